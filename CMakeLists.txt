@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.20)
+project(stylefill VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(STYLEFILL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(STYLEFILL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(doctest REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# The git commit goes into provenance; "unknown" outside a checkout.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE STYLEFILL_GIT_COMMIT
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT STYLEFILL_GIT_COMMIT)
+  set(STYLEFILL_GIT_COMMIT "unknown")
+endif()
+
+# Schemas are embedded into the library so the binary needs no data files.
+set(GEN_DIR ${CMAKE_BINARY_DIR}/generated)
+file(GLOB SCHEMA_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/schemas/*)
+add_custom_command(
+  OUTPUT ${GEN_DIR}/stylefill/generated/schemas.hpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${GEN_DIR}/stylefill/generated/schemas.hpp
+          -DSCHEMA_DIR=${CMAKE_SOURCE_DIR}/schemas -P ${CMAKE_SOURCE_DIR}/scripts/embed-schemas.cmake
+  DEPENDS ${SCHEMA_FILES} ${CMAKE_SOURCE_DIR}/scripts/embed-schemas.cmake
+  COMMENT "Embedding schemas")
+configure_file(lib/version.hpp.in ${GEN_DIR}/stylefill/generated/version.hpp @ONLY)
+
+file(GLOB_RECURSE LIB_SOURCES CONFIGURE_DEPENDS lib/src/*.cpp)
+add_library(stylefill_lib STATIC ${LIB_SOURCES} ${GEN_DIR}/stylefill/generated/schemas.hpp)
+target_include_directories(stylefill_lib PUBLIC lib/include ${GEN_DIR})
+target_compile_options(stylefill_lib PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::FFTW3 SQLite::SQLite3
+  nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX OpenSSL::Crypto Threads::Threads)
+
+file(GLOB CMD_SOURCES CONFIGURE_DEPENDS cmd/*.cpp)
+add_executable(stylefill ${CMD_SOURCES})
+target_compile_options(stylefill PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(stylefill PRIVATE stylefill_lib CLI11::CLI11)
+
+enable_testing()
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+add_executable(stylefill_tests ${TEST_SOURCES})
+target_link_libraries(stylefill_tests PRIVATE stylefill_lib doctest::doctest)
+target_compile_definitions(stylefill_tests PRIVATE
+  STYLEFILL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  STYLEFILL_BINARY="$<TARGET_FILE:stylefill>")
+add_dependencies(stylefill_tests stylefill)
+include(doctest)
+doctest_discover_tests(stylefill_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  PROPERTIES SKIP_REGULAR_EXPRESSION "\\[skipped\\]")
+
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS tests/bench/*.cpp)
+foreach(src ${BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(bench_${name} ${src})
+  target_link_libraries(bench_${name} PRIVATE stylefill_lib)
+endforeach()

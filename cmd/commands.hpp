@@ -1,0 +1,34 @@
+#pragma once
+// Shared plumbing of the subcommands: registration, exit codes, error printing.
+// Each subcommand lives in cmd/<name>.cpp with an options struct, setup_<name>() and
+// run_<name>(); only cmd/ knows CLI11 and exit codes.
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "stylefill/base/result.hpp"
+
+namespace stylefill::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+inline constexpr int kExitInterrupted = 130;
+
+// Adds every subcommand to `app`.
+void register_all(CLI::App& app);
+
+// The exit code chosen by the subcommand that ran.
+int last_exit_code();
+void set_exit_code(int code);
+
+// Prints "stylefill: <error>" on stderr and returns the exit code for its kind.
+int report(const Error& e);
+
+// One setup function per subcommand file.
+void setup_import(CLI::App& app);
+void setup_coverage(CLI::App& app);
+void setup_export(CLI::App& app);
+void setup_inspect(CLI::App& app);
+
+}  // namespace stylefill::cli

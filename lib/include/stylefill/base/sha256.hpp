@@ -1,0 +1,30 @@
+#pragma once
+// SHA-256 content hashes (OpenSSL's libcrypto), as lower-case hex.
+
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace stylefill {
+
+// Incremental SHA-256. Feed bytes with update(), then hex() once.
+class Sha256 {
+ public:
+  Sha256();
+  ~Sha256();
+  Sha256(const Sha256&) = delete;
+  Sha256& operator=(const Sha256&) = delete;
+
+  void update(std::string_view bytes);
+  void update(std::span<const unsigned char> bytes);
+  // The digest as 64 lower-case hex digits. The object cannot be updated afterwards.
+  std::string hex();
+
+ private:
+  void* ctx_;
+};
+
+// One-shot helper.
+std::string sha256_hex(std::string_view bytes);
+
+}  // namespace stylefill

@@ -1,0 +1,29 @@
+#pragma once
+// BVH reader. Accepts any whitespace (spaces, tabs, CR/LF), 0–6 channels per joint
+// in any order, End Sites, and refuses everything else with file:line:column and a
+// reason. No recursion (nesting depth is bounded by ReaderLimits, not by the stack)
+// and no allocation from an untrusted count before checking it against the input size.
+
+#include <string>
+#include <string_view>
+
+#include "stylefill/bvh/document.hpp"
+
+namespace stylefill::bvh {
+
+// Hard limits that keep hostile files from exhausting memory or time.
+struct ReaderLimits {
+  std::size_t max_file_bytes = std::size_t{1} << 30;  // 1 GiB
+  int max_joints = 4096;
+  int max_depth = 256;            // nesting depth of ROOT/JOINT/End Site blocks
+  std::size_t max_token_bytes = 256;  // names and numbers
+};
+
+// Parses BVH text. `source` names the input in error messages.
+Result<BvhDocument> read_bvh(std::string_view text, std::string source,
+                             const ReaderLimits& limits = {});
+
+// Reads and parses a file.
+Result<BvhDocument> read_bvh_file(const std::string& path, const ReaderLimits& limits = {});
+
+}  // namespace stylefill::bvh

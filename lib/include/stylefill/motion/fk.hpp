@@ -1,0 +1,38 @@
+#pragma once
+// Forward kinematics. A joint's local transform is its translation — the OFFSET, or
+// the values of its position channels when it has them (they replace the offset, the
+// convention of Bandai-Namco and CMU files) — then its rotation channels in order.
+
+#include <Eigen/Geometry>
+#include <span>
+#include <vector>
+
+#include "stylefill/motion/animation.hpp"
+
+namespace stylefill::motion {
+
+// Local rotation and translation of joint j at frame f.
+Eigen::Matrix3d local_rotation(const Animation& anim, int joint, int frame);
+Eigen::Vector3d local_translation(const Animation& anim, int joint, int frame);
+
+// A job: world positions of every joint for frames [first, first + count).
+// Output is frame-major: positions[(f - first) * joints + j]. No allocation in run().
+struct FkJob {
+  const Animation* animation = nullptr;
+  int first_frame = 0;
+  int frame_count = 0;
+  std::span<Eigen::Vector3d> positions;   // frame_count * joint_count
+  std::span<Eigen::Matrix3d> rotations;   // world rotations; may be empty
+  void run() const;
+};
+
+// World positions of all frames, frame-major (frame * joint_count + joint).
+std::vector<Eigen::Vector3d> world_positions(const Animation& anim);
+
+// A length scale for tolerances and normalisation: the longest path between two
+// joints along the bones at frame 0 (hand to hand or head to toe in a humanoid,
+// about its standing height). The translation of the first animated-position joint
+// and its ancestors is not a bone and is left out.
+double skeleton_height(const Animation& anim);
+
+}  // namespace stylefill::motion

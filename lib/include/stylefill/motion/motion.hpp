@@ -1,0 +1,77 @@
+#pragma once
+// The spectral view of a clip (paper §4: "all DOF of the skeleton except for
+// translation and rotation of the root node in the ground plane"). A Motion holds
+// the DOFs the spectral engine transforms as continuous signals [dof][frame], and
+// keeps everything else aside so that compose(decompose(a)) reproduces `a`:
+//  - the root path: the world ground-plane position and the heading (yaw about the
+//    world up axis) of the motion root, never touched by a transfer;
+//  - fixed channels: channels that are constant over the clip, copied verbatim.
+// The motion root is the first joint (depth-first) with a non-constant channel; its
+// ancestors are constant by definition (Bandai-Namco's joint_Root, for example).
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "stylefill/motion/animation.hpp"
+
+namespace stylefill::motion {
+
+// Settings of the DOF split. Defaults fit BVH (Y up).
+struct MotionSettings {
+  int up_axis = 1;                 // world up: 0=X, 1=Y, 2=Z
+  double constant_epsilon = 1e-9;  // a channel whose range is within this is kept aside
+};
+
+enum class DofKind {
+  rotation,     // one rotation channel of a joint, degrees, unwrapped (continuous)
+  translation,  // one animated position channel of a non-root joint, length units
+  root_height,  // world height of the motion root, length units
+  root_tilt,    // one of two components of the root's tilt (swing away from up), degrees
+};
+
+struct DofInfo {
+  DofKind kind = DofKind::rotation;
+  int joint = -1;    // joint index in the skeleton
+  int channel = -1;  // channel index for rotation/translation; tilt component (0/1) otherwise
+  std::string label(const Skeleton& sk) const;  // "Hips.Zrotation", "Hips.tilt0", "Hips.height"
+};
+
+struct Motion {
+  SkeletonPtr skeleton;
+  double frame_time = 0.0;
+  int frame_count = 0;
+  MotionSettings settings;
+
+  std::vector<DofInfo> dofs;
+  std::vector<double> values;  // [dof][frame]: what the spectral engine sees
+
+  // Kept aside.
+  int root_joint = -1;                // the motion root, -1 if nothing moves
+  bool root_has_rotation = false;     // the root's 3 rotation channels are animated
+  bool root_has_translation = false;  // the root's 3 position channels are animated
+  std::vector<double> path_a, path_b; // world ground-plane coordinates per frame
+  std::vector<double> heading;        // yaw about up, degrees, unwrapped, per frame
+  std::vector<int> fixed_channels;    // channels copied verbatim
+  std::vector<double> fixed_values;   // [k][frame] for fixed_channels[k]
+  std::vector<double> raw_first_frame;  // channel values at frame 0 (seeds the Euler filter)
+
+  int dof_count() const { return static_cast<int>(dofs.size()); }
+  std::span<double> dof(int d) {
+    return {values.data() + static_cast<std::size_t>(d) * frame_count, static_cast<std::size_t>(frame_count)};
+  }
+  std::span<const double> dof(int d) const {
+    return {values.data() + static_cast<std::size_t>(d) * frame_count, static_cast<std::size_t>(frame_count)};
+  }
+};
+
+// Splits a clip into DOF signals and the parts kept aside. Fails when the motion
+// root's channels cannot be separated (it must have 0 or 3 position channels and 0
+// or 3 distinct rotation axes).
+Result<Motion> decompose(const Animation& anim, const MotionSettings& settings = {});
+
+// Rebuilds channel values from (possibly transformed) DOF signals and the kept-aside
+// parts. Rotation channels come out continuous (not wrapped to ±180°).
+Animation compose(const Motion& motion);
+
+}  // namespace stylefill::motion

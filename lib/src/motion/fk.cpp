@@ -1,0 +1,127 @@
+#include "stylefill/motion/fk.hpp"
+
+#include <algorithm>
+#include <cassert>
+
+#include "stylefill/motion/euler.hpp"
+
+namespace stylefill::motion {
+
+Eigen::Matrix3d local_rotation(const Animation& anim, int joint, int frame) {
+  const Skeleton& sk = *anim.skeleton;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  const int begin = sk.channel_begin(joint);
+  const auto chans = sk.channels(joint);
+  for (std::size_t k = 0; k < chans.size(); ++k)
+    if (bvh::is_rotation(chans[k]))
+      R = R * axis_rotation(bvh::channel_axis(chans[k]), anim.at(begin + static_cast<int>(k), frame));
+  return R;
+}
+
+Eigen::Vector3d local_translation(const Animation& anim, int joint, int frame) {
+  const Skeleton& sk = *anim.skeleton;
+  Eigen::Vector3d t = sk.joint(joint).offset;
+  const int begin = sk.channel_begin(joint);
+  const auto chans = sk.channels(joint);
+  for (std::size_t k = 0; k < chans.size(); ++k)
+    if (!bvh::is_rotation(chans[k])) t[bvh::channel_axis(chans[k])] = anim.at(begin + static_cast<int>(k), frame);
+  return t;
+}
+
+void FkJob::run() const {
+  const Skeleton& sk = *animation->skeleton;
+  const int J = sk.joint_count();
+  assert(positions.size() >= static_cast<std::size_t>(frame_count) * J);
+  assert(rotations.empty() || rotations.size() >= static_cast<std::size_t>(frame_count) * J);
+  // World rotations are needed for the chain even when the caller does not want them:
+  // the caller's span holds them, else a stack buffer (skeletons of up to 64 joints;
+  // larger ones allocate once per frame).
+  for (int f = 0; f < frame_count; ++f) {
+    const int frame = first_frame + f;
+    Eigen::Vector3d* pos = positions.data() + static_cast<std::size_t>(f) * J;
+    Eigen::Matrix3d local_buf[64];
+    std::vector<Eigen::Matrix3d> heap_buf;
+    Eigen::Matrix3d* rot;
+    if (!rotations.empty()) {
+      rot = rotations.data() + static_cast<std::size_t>(f) * J;
+    } else if (J <= 64) {
+      rot = local_buf;
+    } else {
+      heap_buf.resize(J);
+      rot = heap_buf.data();
+    }
+    for (int j = 0; j < J; ++j) {
+      const Eigen::Matrix3d Rl = local_rotation(*animation, j, frame);
+      const Eigen::Vector3d tl = local_translation(*animation, j, frame);
+      const int p = sk.parent(j);
+      if (p < 0) {
+        rot[j] = Rl;
+        pos[j] = tl;
+      } else {
+        rot[j] = rot[p] * Rl;
+        pos[j] = rot[p] * tl + pos[p];
+      }
+    }
+  }
+}
+
+std::vector<Eigen::Vector3d> world_positions(const Animation& anim) {
+  const int J = anim.skeleton->joint_count();
+  std::vector<Eigen::Vector3d> out(static_cast<std::size_t>(anim.frame_count) * J);
+  FkJob job{&anim, 0, anim.frame_count, out, {}};
+  job.run();
+  return out;
+}
+
+namespace {
+bool position_varies(const Animation& anim, int joint) {
+  const Skeleton& sk = *anim.skeleton;
+  const auto chans = sk.channels(joint);
+  for (std::size_t k = 0; k < chans.size(); ++k) {
+    if (bvh::is_rotation(chans[k])) continue;
+    const auto sig = anim.channel(sk.channel_begin(joint) + static_cast<int>(k));
+    const auto [lo, hi] = std::minmax_element(sig.begin(), sig.end());
+    if (*hi - *lo > 1e-9) return true;
+  }
+  return false;
+}
+}  // namespace
+
+double skeleton_height(const Animation& anim) {
+  const Skeleton& sk = *anim.skeleton;
+  const int J = sk.joint_count();
+  // Bones: each joint's translation from its parent at frame 0, except the moving
+  // root translation (the first joint whose position channels vary, and above).
+  std::vector<double> bone(J, 0.0);
+  int moving = -1;
+  for (int j = 0; j < J && moving < 0; ++j)
+    if (position_varies(anim, j)) moving = j;
+  std::vector<bool> excluded(J, false);
+  excluded[0] = true;
+  for (int j = moving; j >= 0; j = sk.parent(j)) excluded[j] = true;
+  for (int j = 0; j < J; ++j)
+    if (!excluded[j]) bone[j] = local_translation(anim, j, 0).norm();
+  // Tree diameter by one reverse pass: longest downward path per joint, and the best
+  // sum of two branches meeting at a joint.
+  std::vector<double> down(J, 0.0);
+  for (int j = 0; j < J; ++j)
+    if (sk.joint(j).end_site) down[j] = sk.joint(j).end_site->norm();
+  std::vector<double> second(J, 0.0);
+  for (int j = 0; j < J; ++j) second[j] = 0.0;
+  double best = 0.0;
+  for (int j = J - 1; j >= 0; --j) {
+    best = std::max(best, down[j] + second[j]);
+    const int p = sk.parent(j);
+    if (p < 0) continue;
+    const double via = down[j] + bone[j];
+    if (via > down[p]) {
+      second[p] = down[p];
+      down[p] = via;
+    } else if (via > second[p]) {
+      second[p] = via;
+    }
+  }
+  return best;
+}
+
+}  // namespace stylefill::motion

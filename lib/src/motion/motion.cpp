@@ -1,0 +1,294 @@
+#include "stylefill/motion/motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "stylefill/motion/euler.hpp"
+#include "stylefill/motion/fk.hpp"
+
+namespace stylefill::motion {
+
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+bool is_constant(std::span<const double> s, double eps) {
+  const auto [lo, hi] = std::minmax_element(s.begin(), s.end());
+  return *hi - *lo <= eps;
+}
+
+// Positions (within the joint's channel list) of its rotation channels, and of its
+// position channels by axis (-1 where absent).
+struct JointChannels {
+  std::vector<int> rotations;  // channel indices into the animation
+  EulerOrder order{0, 1, 2};
+  bool euler3 = false;         // exactly three rotation channels on distinct axes
+  std::array<int, 3> position{-1, -1, -1};
+  int position_count = 0;
+};
+
+JointChannels joint_channels(const Skeleton& sk, int j) {
+  JointChannels jc;
+  const auto chans = sk.channels(j);
+  for (std::size_t k = 0; k < chans.size(); ++k) {
+    const int c = sk.channel_begin(j) + static_cast<int>(k);
+    if (bvh::is_rotation(chans[k])) {
+      jc.rotations.push_back(c);
+    } else {
+      jc.position[bvh::channel_axis(chans[k])] = c;
+      ++jc.position_count;
+    }
+  }
+  if (jc.rotations.size() == 3) {
+    for (int n = 0; n < 3; ++n) jc.order[n] = bvh::channel_axis(sk.channel(jc.rotations[n]));
+    jc.euler3 = jc.order[0] != jc.order[1] && jc.order[1] != jc.order[2] && jc.order[0] != jc.order[2];
+  }
+  return jc;
+}
+
+// World rotation and position of joint j's parent at frame 0 (the motion root's
+// ancestors are constant, so frame 0 stands for every frame).
+void parent_transform(const Animation& anim, int j, Eigen::Matrix3d& R, Eigen::Vector3d& p) {
+  R.setIdentity();
+  p.setZero();
+  std::vector<int> chain;
+  for (int a = anim.skeleton->parent(j); a >= 0; a = anim.skeleton->parent(a)) chain.push_back(a);
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+    p = R * local_translation(anim, *it, 0) + p;
+    R = R * local_rotation(anim, *it, 0);
+  }
+}
+
+// Heading (yaw about `up`) and tilt (log map of the rest, two components across up)
+// of a world rotation: W = R_up(heading) · exp(tilt).
+void split_heading(const Eigen::Matrix3d& W, int up, double& heading_deg, Eigen::Vector2d& tilt_deg) {
+  const Eigen::Quaterniond q(W);
+  heading_deg = 2.0 * std::atan2(q.vec()[up], q.w()) * kDeg;
+  const Eigen::Matrix3d S = axis_rotation(up, -heading_deg) * W;
+  const Eigen::AngleAxisd aa(S);
+  const Eigen::Vector3d v = aa.axis() * aa.angle() * kDeg;
+  tilt_deg = {v[(up + 1) % 3], v[(up + 2) % 3]};
+}
+
+Eigen::Matrix3d join_heading(int up, double heading_deg, const Eigen::Vector2d& tilt_deg) {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  v[(up + 1) % 3] = tilt_deg[0];
+  v[(up + 2) % 3] = tilt_deg[1];
+  const double angle = v.norm();
+  const Eigen::Matrix3d S =
+      angle > 0 ? Eigen::AngleAxisd(angle / kDeg, v / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  return axis_rotation(up, heading_deg) * S;
+}
+
+}  // namespace
+
+std::string DofInfo::label(const Skeleton& sk) const {
+  const std::string& name = sk.joint(joint).name;
+  switch (kind) {
+    case DofKind::rotation:
+    case DofKind::translation: return name + "." + std::string(bvh::channel_name(sk.channel(channel)));
+    case DofKind::root_height: return name + ".height";
+    case DofKind::root_tilt: return name + ".tilt" + std::to_string(channel);
+  }
+  return name;
+}
+
+Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) {
+  const Skeleton& sk = *anim.skeleton;
+  const int F = anim.frame_count;
+  const int C = sk.channel_count();
+  const int up = settings.up_axis;
+  if (up < 0 || up > 2) return make_error(ErrorCode::usage, "up axis must be 0, 1 or 2");
+  Motion m;
+  m.skeleton = anim.skeleton;
+  m.frame_time = anim.frame_time;
+  m.frame_count = F;
+  m.settings = settings;
+  m.raw_first_frame.resize(C);
+  for (int c = 0; c < C; ++c) m.raw_first_frame[c] = anim.at(c, 0);
+
+  std::vector<bool> constant(C);
+  for (int c = 0; c < C; ++c) constant[c] = is_constant(anim.channel(c), settings.constant_epsilon);
+  for (int j = 0; j < sk.joint_count() && m.root_joint < 0; ++j)
+    for (int c = sk.channel_begin(j); c < sk.channel_begin(j) + static_cast<int>(sk.channels(j).size()); ++c)
+      if (!constant[c]) m.root_joint = j;
+
+  std::vector<bool> is_dof_channel(C, false);  // channels reproduced from DOFs or the path
+  auto add_dof = [&](DofInfo info) { m.dofs.push_back(info); };
+
+  if (m.root_joint >= 0) {
+    const int r = m.root_joint;
+    const JointChannels jc = joint_channels(sk, r);
+    bool pos_varies = false, rot_varies = false;
+    for (int a = 0; a < 3; ++a)
+      if (jc.position[a] >= 0 && !constant[jc.position[a]]) pos_varies = true;
+    for (int c : jc.rotations)
+      if (!constant[c]) rot_varies = true;
+    if (pos_varies && jc.position_count != 3)
+      return make_error(ErrorCode::validation,
+                        "motion root '" + sk.joint(r).name + "' must have all three position channels");
+    if (rot_varies && !jc.euler3)
+      return make_error(ErrorCode::validation, "motion root '" + sk.joint(r).name +
+                                                   "' must have three rotation channels on distinct axes");
+    m.root_has_translation = pos_varies;
+    m.root_has_rotation = rot_varies;
+    if (pos_varies) {
+      for (int a = 0; a < 3; ++a) is_dof_channel[jc.position[a]] = true;
+      add_dof({DofKind::root_height, r, 0});
+    }
+    if (rot_varies) {
+      for (int c : jc.rotations) is_dof_channel[c] = true;
+      add_dof({DofKind::root_tilt, r, 0});
+      add_dof({DofKind::root_tilt, r, 1});
+    }
+  }
+  // Every other joint: rotations as continuous angles, varying positions as-is.
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    if (j == m.root_joint) continue;
+    const JointChannels jc = joint_channels(sk, j);
+    const bool any_rot = std::any_of(jc.rotations.begin(), jc.rotations.end(), [&](int c) { return !constant[c]; });
+    if (any_rot)
+      for (int c : jc.rotations) {
+        is_dof_channel[c] = true;
+        add_dof({DofKind::rotation, j, c});
+      }
+    for (int a = 0; a < 3; ++a)
+      if (jc.position[a] >= 0 && !constant[jc.position[a]]) {
+        is_dof_channel[jc.position[a]] = true;
+        add_dof({DofKind::translation, j, jc.position[a]});
+      }
+  }
+  for (int c = 0; c < C; ++c)
+    if (!is_dof_channel[c]) {
+      m.fixed_channels.push_back(c);
+      const auto s = anim.channel(c);
+      m.fixed_values.insert(m.fixed_values.end(), s.begin(), s.end());
+    }
+
+  m.values.assign(static_cast<std::size_t>(m.dofs.size()) * F, 0.0);
+  // Root path, height and tilt.
+  if (m.root_joint >= 0 && (m.root_has_translation || m.root_has_rotation)) {
+    const int r = m.root_joint;
+    const JointChannels jc = joint_channels(sk, r);
+    Eigen::Matrix3d Rp;
+    Eigen::Vector3d pp;
+    parent_transform(anim, r, Rp, pp);
+    const int a_axis = (up + 1) % 3, b_axis = (up + 2) % 3;
+    int d = 0;
+    if (m.root_has_translation) {
+      m.path_a.resize(F);
+      m.path_b.resize(F);
+      auto height = m.dof(d++);
+      for (int f = 0; f < F; ++f) {
+        const Eigen::Vector3d P = Rp * local_translation(anim, r, f) + pp;
+        m.path_a[f] = P[a_axis];
+        m.path_b[f] = P[b_axis];
+        height[f] = P[up];
+      }
+    }
+    if (m.root_has_rotation) {
+      m.heading.resize(F);
+      auto t0 = m.dof(d), t1 = m.dof(d + 1);
+      for (int f = 0; f < F; ++f) {
+        double h;
+        Eigen::Vector2d tilt;
+        split_heading(Rp * local_rotation(anim, r, f), up, h, tilt);
+        // Adding 360° to the heading leaves R_up(heading) unchanged, so the tilt stands.
+        m.heading[f] = f == 0 ? h : unwrap_near(h, m.heading[f - 1]);
+        t0[f] = tilt[0];
+        t1[f] = tilt[1];
+      }
+    }
+  }
+  // Joint rotations: an Euler filter for three-axis joints, 360° unwrapping otherwise.
+  for (int d = 0; d < m.dof_count();) {
+    const DofInfo& info = m.dofs[d];
+    if (info.kind == DofKind::translation) {
+      const auto s = anim.channel(info.channel);
+      std::copy(s.begin(), s.end(), m.dof(d).begin());
+      ++d;
+      continue;
+    }
+    if (info.kind != DofKind::rotation) {
+      ++d;
+      continue;
+    }
+    const JointChannels jc = joint_channels(sk, info.joint);
+    if (jc.euler3) {
+      Eigen::Vector3d prev(anim.at(jc.rotations[0], 0), anim.at(jc.rotations[1], 0), anim.at(jc.rotations[2], 0));
+      for (int f = 0; f < F; ++f) {
+        const Eigen::Vector3d e = matrix_to_euler(jc.order, local_rotation(anim, info.joint, f), prev);
+        for (int n = 0; n < 3; ++n) m.dof(d + n)[f] = e[n];
+        prev = e;
+      }
+      d += 3;
+    } else {
+      auto out = m.dof(d);
+      const auto s = anim.channel(info.channel);
+      out[0] = s[0];
+      for (int f = 1; f < F; ++f) out[f] = unwrap_near(s[f], out[f - 1]);
+      ++d;
+    }
+  }
+  return m;
+}
+
+Animation compose(const Motion& m) {
+  const Skeleton& sk = *m.skeleton;
+  const int F = m.frame_count;
+  const int up = m.settings.up_axis;
+  Animation anim;
+  anim.skeleton = m.skeleton;
+  anim.frame_time = m.frame_time;
+  anim.frame_count = F;
+  anim.values.assign(static_cast<std::size_t>(sk.channel_count()) * F, 0.0);
+  for (std::size_t k = 0; k < m.fixed_channels.size(); ++k)
+    std::copy_n(m.fixed_values.begin() + static_cast<std::ptrdiff_t>(k * F), F,
+                anim.channel(m.fixed_channels[k]).begin());
+  int height_dof = -1, tilt_dof = -1;
+  for (int d = 0; d < m.dof_count(); ++d) {
+    const DofInfo& info = m.dofs[d];
+    if (info.kind == DofKind::rotation || info.kind == DofKind::translation) {
+      const auto s = m.dof(d);
+      std::copy(s.begin(), s.end(), anim.channel(info.channel).begin());
+    } else if (info.kind == DofKind::root_height) {
+      height_dof = d;
+    } else if (info.kind == DofKind::root_tilt && info.channel == 0) {
+      tilt_dof = d;
+    }
+  }
+  if (m.root_joint >= 0 && (m.root_has_translation || m.root_has_rotation)) {
+    const int r = m.root_joint;
+    const JointChannels jc = joint_channels(sk, r);
+    Eigen::Matrix3d Rp;
+    Eigen::Vector3d pp;
+    parent_transform(anim, r, Rp, pp);  // ancestors are fixed channels, already filled
+    const int a_axis = (up + 1) % 3, b_axis = (up + 2) % 3;
+    if (m.root_has_translation) {
+      const auto height = m.dof(height_dof);
+      for (int f = 0; f < F; ++f) {
+        Eigen::Vector3d P;
+        P[a_axis] = m.path_a[f];
+        P[b_axis] = m.path_b[f];
+        P[up] = height[f];
+        const Eigen::Vector3d t = Rp.transpose() * (P - pp);
+        for (int a = 0; a < 3; ++a) anim.channel(jc.position[a])[f] = t[a];
+      }
+    }
+    if (m.root_has_rotation) {
+      const auto t0 = m.dof(tilt_dof), t1 = m.dof(tilt_dof + 1);
+      Eigen::Vector3d prev(m.raw_first_frame[jc.rotations[0]], m.raw_first_frame[jc.rotations[1]],
+                           m.raw_first_frame[jc.rotations[2]]);
+      for (int f = 0; f < F; ++f) {
+        const Eigen::Matrix3d W = join_heading(up, m.heading[f], {t0[f], t1[f]});
+        const Eigen::Vector3d e = matrix_to_euler(jc.order, Rp.transpose() * W, prev);
+        for (int n = 0; n < 3; ++n) anim.channel(jc.rotations[n])[f] = e[n];
+        prev = e;
+      }
+    }
+  }
+  return anim;
+}
+
+}  // namespace stylefill::motion

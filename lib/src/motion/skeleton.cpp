@@ -1,0 +1,44 @@
+#include "stylefill/motion/skeleton.hpp"
+
+#include <array>
+#include <unordered_set>
+
+namespace stylefill::motion {
+
+Result<SkeletonPtr> Skeleton::create(std::vector<JointDesc> joints, const std::string& source) {
+  auto fail = [&](const std::string& msg) { return make_error(ErrorCode::validation, msg, source); };
+  if (joints.empty()) return fail("skeleton has no joints");
+  if (joints[0].parent != -1) return fail("the first joint must be the root");
+  std::unordered_set<std::string> names;
+  auto sk = std::shared_ptr<Skeleton>(new Skeleton());
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    const JointDesc& j = joints[i];
+    if (j.name.empty()) return fail("joint " + std::to_string(i) + " has no name");
+    if (!names.insert(j.name).second) return fail("duplicate joint name '" + j.name + "'");
+    if (i > 0 && (j.parent < 0 || j.parent >= static_cast<int>(i)))
+      return fail("joint '" + j.name + "' must come after its parent (depth-first order)");
+    std::array<int, 6> seen{};
+    for (Channel c : j.channels)
+      if (++seen[static_cast<int>(c)] > 1)
+        return fail("joint '" + j.name + "' lists channel " + std::string(bvh::channel_name(c)) + " twice");
+    if (!j.offset.allFinite() || (j.end_site && !j.end_site->allFinite()))
+      return fail("joint '" + j.name + "' has a non-finite offset");
+    sk->parents_.push_back(j.parent);
+    sk->channel_begin_.push_back(sk->channel_count_);
+    for (Channel c : j.channels) {
+      sk->channel_joint_.push_back(static_cast<int>(i));
+      sk->channel_kind_.push_back(c);
+    }
+    sk->channel_count_ += static_cast<int>(j.channels.size());
+  }
+  sk->joints_ = std::move(joints);
+  return SkeletonPtr(std::move(sk));
+}
+
+int Skeleton::find(std::string_view name) const {
+  for (int j = 0; j < joint_count(); ++j)
+    if (joints_[j].name == name) return j;
+  return -1;
+}
+
+}  // namespace stylefill::motion

@@ -1,0 +1,13 @@
+# Writes a header with every file of SCHEMA_DIR as a raw string constant.
+file(GLOB files ${SCHEMA_DIR}/*)
+list(SORT files)
+set(content "#pragma once\n// Generated from schemas/ by scripts/embed-schemas.cmake. Do not edit.\n#include <string_view>\nnamespace stylefill::schemas {\n")
+foreach(f ${files})
+  get_filename_component(name ${f} NAME)
+  string(MAKE_C_IDENTIFIER ${name} ident)
+  file(READ ${f} text)
+  string(APPEND content "inline constexpr std::string_view ${ident} = R\"sfschema(${text})sfschema\";\n")
+endforeach()
+string(APPEND content "}  // namespace stylefill::schemas\n")
+file(WRITE ${OUT}.tmp "${content}")
+file(COPY_FILE ${OUT}.tmp ${OUT} ONLY_IF_DIFFERENT)

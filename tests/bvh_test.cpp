@@ -1,0 +1,182 @@
+// BVH reader/writer: both skeleton families, exact round trips, and every kind of
+// malformed input gets an error naming the file, line and column.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+
+#include "stylefill/bvh/reader.hpp"
+#include "stylefill/bvh/writer.hpp"
+#include "support.hpp"
+
+using namespace stylefill;
+using namespace stylefill::bvh;
+
+namespace {
+const char* kTiny =
+    "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "  JOINT Leg\n  {\n    OFFSET 0 -10 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n    {\n      OFFSET 0 -10 0\n    }\n  }\n}\n"
+    "MOTION\nFrames: 2\nFrame Time: 0.0333333\n"
+    "0 90 0 0 0 0 10 0 0\n"
+    "1 90 0 0 0 0 20 0 0\n";
+
+void check_same_document(const BvhDocument& a, const BvhDocument& b) {
+  REQUIRE(a.joints.size() == b.joints.size());
+  for (std::size_t i = 0; i < a.joints.size(); ++i) {
+    CHECK(a.joints[i].name == b.joints[i].name);
+    CHECK(a.joints[i].parent == b.joints[i].parent);
+    CHECK(a.joints[i].offset == b.joints[i].offset);
+    CHECK(a.joints[i].channels == b.joints[i].channels);
+    CHECK(a.joints[i].end_site == b.joints[i].end_site);
+  }
+  CHECK(a.frame_count == b.frame_count);
+  CHECK(a.frame_time == b.frame_time);
+  REQUIRE(a.frames.size() == b.frames.size());
+  for (std::size_t k = 0; k < a.frames.size(); ++k) REQUIRE(a.frames[k] == b.frames[k]);
+}
+
+// Parses text that must fail; returns the error.
+Error parse_error(const std::string& text) {
+  auto r = read_bvh(text, "bad.bvh");
+  REQUIRE_MESSAGE(!r.ok(), "expected an error for:\n" << text.substr(0, 200));
+  return r.error();
+}
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const auto pos = s.find(from);
+  REQUIRE(pos != std::string::npos);
+  return s.replace(pos, from.size(), to);
+}
+}  // namespace
+
+TEST_CASE("bvh: tiny document parses with hierarchy, channels, end site and frames") {
+  auto r = read_bvh(kTiny, "tiny.bvh");
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+  const BvhDocument& d = *r;
+  REQUIRE(d.joints.size() == 2);
+  CHECK(d.joints[0].name == "Hips");
+  CHECK(d.joints[1].parent == 0);
+  CHECK(d.joints[1].offset == Vec3{0, -10, 0});
+  REQUIRE(d.joints[1].end_site);
+  CHECK((*d.joints[1].end_site)[1] == -10);
+  CHECK(d.joints[0].channels[3] == Channel::Zrotation);
+  CHECK(d.channel_count() == 9);
+  CHECK(d.frame_count == 2);
+  CHECK(d.frame_time == doctest::Approx(0.0333333));
+  CHECK(d.frames[9] == 1.0);
+  CHECK(d.frames[15] == 20.0);
+}
+
+TEST_CASE("bvh: CMU-style fixture (tabs, CRLF, trailing spaces, zero-length bones, 120 fps)") {
+  auto r = read_bvh_file(test::fixture("cmu_small.bvh").string());
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+  CHECK(r->joints.size() == 8);
+  CHECK(r->joints[0].channels.size() == 6);
+  CHECK(r->joints[0].channels[3] == Channel::Zrotation);
+  CHECK(r->joints[0].channels[4] == Channel::Yrotation);
+  CHECK(r->joints[1].offset == Vec3{0, 0, 0});
+  CHECK(r->channel_count() == 27);
+  CHECK(1.0 / r->frame_time == doctest::Approx(120.0).epsilon(1e-3));
+  auto again = read_bvh(write_bvh(*r), "rewritten.bvh");
+  REQUIRE(again.ok());
+  check_same_document(*r, *again);
+}
+
+TEST_CASE("bvh: zero-channel joints and any channel order are accepted") {
+  std::string text = replace(kTiny, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 0");
+  text = replace(text, "0 90 0 0 0 0 10 0 0\n1 90 0 0 0 0 20 0 0\n", "0 90 0 0 0 0\n1 90 0 0 0 0\n");
+  auto r = read_bvh(text, "zero.bvh");
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+  CHECK(r->joints[1].channels.empty());
+  std::string text2 = replace(kTiny, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Yrotation Zrotation Xrotation");
+  auto r2 = read_bvh(text2, "order.bvh");
+  REQUIRE(r2.ok());
+  CHECK(r2->joints[1].channels[0] == Channel::Yrotation);
+}
+
+TEST_CASE("bvh: every Bandai-Namco clip reads, and write -> read reproduces it exactly") {
+  const auto files = test::bandai_files();
+  if (files.empty()) return;
+  CHECK(files.size() == 174);
+  for (const auto& f : files) {
+    auto r = read_bvh_file(f.string());
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    CHECK(r->joints.size() == 22);
+    CHECK(r->channel_count() == 132);
+    CHECK(1.0 / r->frame_time == doctest::Approx(30.0).epsilon(1e-4));
+    auto again = read_bvh(write_bvh(*r), f.filename().string());
+    REQUIRE_MESSAGE(again.ok(), again.error().to_string());
+    check_same_document(*r, *again);
+  }
+}
+
+TEST_CASE("bvh: malformed inputs are errors with file, line, column and a reason") {
+  struct Case {
+    const char* what;
+    std::string text;
+    int line;          // expected line (0: do not check)
+    const char* says;  // a phrase the message must contain
+  };
+  const std::string t = kTiny;
+  std::string binary = std::string("HIERARCHY\nROOT Hips\n{\n") + std::string("\x01\x02\x03\xff\x00", 5);
+  const std::vector<Case> cases = {
+      {"empty file", "", 1, "empty"},
+      {"truncated in hierarchy", t.substr(0, 60), 0, "file ends"},
+      {"truncated in motion", t.substr(0, t.size() - 8), 17, "is larger than the data"},
+      {"truncated after a frame", t.substr(0, t.find("1 90 0 0 0 0 20")), 0, "larger than the data"},
+      {"non-numeric value", replace(t, "1 90 0 0 0 0 20", "1 90 0 zero 0 0 20"), 20, "expected a channel value"},
+      {"too few values in a frame", replace(t, "1 90 0 0 0 0 20 0 0", "1 90 0 0 0 0 20 0"), 20, "has 8 values, expected 9"},
+      {"too many values in a frame", replace(t, "0 90 0 0 0 0 10 0 0", "0 90 0 0 0 0 10 0 0 7"), 19, "more than 9 values"},
+      {"Frames larger than data", replace(t, "Frames: 2", "Frames: 3") + "\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n", 0, "file ends after frame 2 of 3"},
+      {"absurd Frames", replace(t, "Frames: 2", "Frames: 4000000000"), 17, "rest of the file can hold"},
+      {"unknown channel", replace(t, "Zrotation Xrotation Yrotation\n    End", "Zrotation Xrotation Wrotation\n    End"), 9, "unknown channel 'Wrotation'"},
+      {"unbalanced braces (missing)", replace(t, "    }\n  }\n}\n", "    }\n  }\n"), 0, "unbalanced"},
+      {"unbalanced braces (extra)", replace(t, "}\nMOTION", "}\n}\nMOTION"), 16, "expected 'MOTION'"},
+      {"binary garbage", binary, 4, "binary"},
+      {"NaN value", replace(t, "1 90 0 0 0 0 20", "1 nan 0 0 0 0 20"), 20, "finite"},
+      {"Inf value", replace(t, "1 90 0 0 0 0 20", "1 inf 0 0 0 0 20"), 20, "finite"},
+      {"zero frame time", replace(t, "Frame Time: 0.0333333", "Frame Time: 0"), 18, "positive"},
+      {"negative frame time", replace(t, "Frame Time: 0.0333333", "Frame Time: -0.1"), 18, "positive"},
+      {"missing MOTION", t.substr(0, t.find("MOTION")), 0, "expected 'MOTION'"},
+      {"bad channel count", replace(t, "CHANNELS 3 Z", "CHANNELS 7 Z"), 9, "channel count"},
+      {"missing OFFSET", replace(t, "    OFFSET 0 -10 0\n    CHANNELS", "    CHANNELS"), 0, "OFFSET"},
+      {"not a BVH at all", "hello world\n", 1, "expected 'HIERARCHY'"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.what);
+    const Error e = parse_error(c.text);
+    CAPTURE(e.to_string());
+    CHECK(e.file == "bad.bvh");
+    CHECK(e.line > 0);
+    CHECK(e.column > 0);
+    if (c.line) CHECK(e.line == c.line);
+    CHECK_MESSAGE(e.message.find(c.says) != std::string::npos, e.to_string());
+  }
+}
+
+TEST_CASE("bvh: deep nesting is refused without recursion") {
+  std::string text = "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n";
+  const int depth = 100000;
+  for (int i = 1; i < depth; ++i) text += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\n";
+  for (int i = 0; i < depth; ++i) text += "}\n";
+  text += "MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n";
+  const Error e = parse_error(text);
+  CHECK(e.message.find("nesting deeper") != std::string::npos);
+  ReaderLimits lim;
+  lim.max_depth = 1 << 20;
+  lim.max_joints = 1000;
+  auto r = read_bvh(text, "deep.bvh", lim);
+  REQUIRE(!r.ok());
+  CHECK(r.error().message.find("more than 1000 joints") != std::string::npos);
+}
+
+TEST_CASE("bvh: huge token and file-size limits") {
+  std::string text = "HIERARCHY\nROOT " + std::string(100000, 'a') + "\n{";
+  CHECK(!read_bvh(text, "long.bvh").ok());
+  ReaderLimits lim;
+  lim.max_file_bytes = 10;
+  auto r = read_bvh(kTiny, "big.bvh", lim);
+  REQUIRE(!r.ok());
+  CHECK(r.error().message.find("limit") != std::string::npos);
+}
