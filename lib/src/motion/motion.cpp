@@ -143,12 +143,15 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) 
       add_dof({DofKind::root_tilt, r, 1});
     }
   }
-  // Every other joint: rotations as continuous angles, varying positions as-is.
+  // Every joint below the motion root: all rotation channels as continuous angles
+  // (constant ones too, so every clip of a skeleton has the same rotation DOFs and a
+  // style can move a joint the target holds still), varying positions as-is.
+  std::vector<bool> above_root(sk.joint_count(), false);
+  for (int a = m.root_joint; a >= 0; a = sk.parent(a)) above_root[a] = true;
   for (int j = 0; j < sk.joint_count(); ++j) {
-    if (j == m.root_joint) continue;
+    if (above_root[j]) continue;
     const JointChannels jc = joint_channels(sk, j);
-    const bool any_rot = std::any_of(jc.rotations.begin(), jc.rotations.end(), [&](int c) { return !constant[c]; });
-    if (any_rot)
+    if (m.root_joint >= 0)
       for (int c : jc.rotations) {
         is_dof_channel[c] = true;
         add_dof({DofKind::rotation, j, c});

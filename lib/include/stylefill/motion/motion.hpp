@@ -5,7 +5,10 @@
 // keeps everything else aside so that compose(decompose(a)) reproduces `a`:
 //  - the root path: the world ground-plane position and the heading (yaw about the
 //    world up axis) of the motion root, never touched by a transfer;
-//  - fixed channels: channels that are constant over the clip, copied verbatim.
+//  - fixed channels: constant position channels and the channels of the motion
+//    root's ancestors, copied verbatim.
+// Every rotation channel below the motion root is a DOF, constant or not, so clips
+// of one skeleton share their rotation DOFs.
 // The motion root is the first joint (depth-first) with a non-constant channel; its
 // ancestors are constant by definition (Bandai-Namco's joint_Root, for example).
 

@@ -1,0 +1,59 @@
+#pragma once
+// Core spectral style transfer (paper §3.1, Eq. 5): per DOF, the target keeps its
+// phases and gets its amplitudes moved by the source–reference difference,
+//   R'[ω] = max(0, R[ω] + s[ω]·(R^s[ω] − R^r[ω])),  s[ω] = R[ω] / max R,  A' = A,
+// and the inverse transform is real by construction (c2r). Spectra of clips with
+// other lengths are compared in Hz: the difference is resampled onto the target's bins.
+
+#include <span>
+#include <vector>
+
+#include "stylefill/motion/motion.hpp"
+#include "stylefill/spectral/fft.hpp"
+#include "stylefill/transfer/settings.hpp"
+
+namespace stylefill::transfer {
+
+// The motion's signal for the DOF described by `key` (same kind, joint and channel):
+// its DOF values, or its fixed channel held constant. False if it has neither.
+bool dof_signal(const motion::Motion& m, const motion::DofInfo& key, std::span<double> out);
+
+// Whole-clip amplitude spectra of a motion on a given DOF layout, [dof][bin]. A DOF
+// the motion lacks is marked absent and contributes no style difference.
+struct ClipSpectrum {
+  int n = 0;                    // samples per DOF
+  int bins = 0;                 // n/2 + 1
+  double fs = 0;                // frames per second
+  std::vector<char> present;    // per DOF
+  std::vector<double> R, A;     // [dof][bin]
+  std::vector<double> mean;     // signed mean per DOF
+  std::span<const double> amplitudes(int d) const { return {R.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
+  std::span<const double> phases(int d) const { return {A.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
+};
+
+// Spectra of `m` on `layout` (usually the target's dofs). Plans for m.frame_count must
+// be prepared. `power` settings are unused here; kept for the caller's bookkeeping.
+ClipSpectrum clip_spectrum(const motion::Motion& m, const std::vector<motion::DofInfo>& layout,
+                           const spectral::FftPlans& plans, spectral::FftScratch& scratch);
+
+// Eq. 5 for one DOF, in place on the target's amplitudes/phases:
+// dR is R^s − R^r on those bins, dmean the signed mean difference (used by
+// DcPolicy::signed_mean). Magnitudes stay ≥ 0; phases are untouched except for the
+// DC sign under signed_mean.
+void apply_eq5(std::span<double> R, std::span<double> A, std::span<const double> dR, double dmean,
+               const TransferSettings& settings);
+
+// A job: stylize every DOF of `target` with the difference source − reference.
+// The output has the target's frame count, skeleton, root path and fixed channels.
+struct CoreTransferJob {
+  const motion::Motion* target = nullptr;
+  const ClipSpectrum* source = nullptr;     // on target->dofs
+  const ClipSpectrum* reference = nullptr;  // on target->dofs
+  const TransferSettings* settings = nullptr;
+  const spectral::FftPlans* plans = nullptr;   // prepared for target, source, reference lengths
+  spectral::FftScratch* scratch = nullptr;
+  motion::Motion* output = nullptr;            // a copy of *target, overwritten DOF by DOF
+  void run() const;
+};
+
+}  // namespace stylefill::transfer

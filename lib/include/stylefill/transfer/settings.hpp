@@ -1,0 +1,69 @@
+#pragma once
+// Every knob of the style transfer in one struct with its default and why. Loaded
+// from JSON by transfer/settings_json.hpp (schemas/transfer-config.schema.json).
+
+#include <string>
+#include <vector>
+
+#include "stylefill/base/result.hpp"
+#include "stylefill/motion/motion.hpp"
+#include "stylefill/spectral/power.hpp"
+
+namespace stylefill::transfer {
+
+enum class Method {
+  core,         // Eq. 5 on whole clips (§3.1)
+  windowed,     // Eq. 5 in sliding Hann windows around every frame (§3.2)
+  generalized,  // Eq. 8: windowed plus smoothness and inter-joint phase terms (§3.3)
+};
+
+// How the mean posture (the DC bin) is transferred. A magnitude has no sign, so Eq. 5
+// applied to DC can move a joint away from the style when the means have opposite
+// signs; `signed_mean` adds the signed difference of the means instead.
+enum class DcPolicy {
+  signed_mean,  // mean' = mean + (mean^s − mean^r)                     (default)
+  magnitude,    // Eq. 5 literally: R'[0] = R[0] + s[0]·(R^s[0] − R^r[0])
+  keep,         // mean' = mean (style changes only the motion around the posture)
+};
+
+// Eq. 8's binary phase term: what the relative phase of DOFs i, j is pulled toward.
+enum class PhaseTerm {
+  style_change,  // (A_i − A_j) + ((A^s_i − A^s_j) − (A^r_i − A^r_j)): the style's change (default)
+  paper,         // (A^s_i − A^s_j): the source's absolute relative phase, as printed
+};
+
+// How a styled window is paired with the neutral (reference) window it is compared to.
+enum class Pairing {
+  dtw,      // styled clip aligned to the neutral clip of its action offline (default)
+  nearest,  // styled window nearest in skeletal power to the chosen reference window
+};
+
+struct TransferSettings {
+  Method method = Method::windowed;
+  DcPolicy dc = DcPolicy::signed_mean;
+  // s[ω] = R[ω] / max R (Eq. 5). With a large mean angle the DC bin is the maximum
+  // and s ≈ 0 everywhere else; taking the max over AC bins (mean removed) avoids that.
+  bool s_over_ac = true;
+  // Window lengths for windowed/generalized, in seconds (paper: 17, 19, 21 frames at
+  // 120 fps). Each frame's result is the mean over the scales.
+  std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
+  int k_neighbours = 1;            // reference windows blended per target window
+  Pairing pairing = Pairing::dtw;
+  double lambda_s = 1.0;           // Eq. 8 smoothness weight (paper: 1)
+  // λa = λb = lambda_ab_scale · mean(R)/(π/2) (paper's footnote: scale 1). With both
+  // squared phase terms equal in weight only their ratio matters for the phases.
+  double lambda_ab_scale = 1.0;
+  double lambda_b_ratio = 1.0;     // λb / λa
+  PhaseTerm phase_term = PhaseTerm::style_change;
+  bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
+  spectral::PowerSettings power;
+  motion::MotionSettings motion;
+};
+
+std::string to_string(Method m);
+std::string to_string(DcPolicy p);
+std::string to_string(PhaseTerm p);
+std::string to_string(Pairing p);
+Result<Method> parse_method(const std::string& s);
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,63 @@
+#include "stylefill/spectral/spectrum.hpp"
+
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+namespace stylefill::spectral {
+
+void analyze(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> signal,
+             std::span<double> R, std::span<double> A) {
+  const int n = plan.n;
+  assert(static_cast<int>(signal.size()) == n);
+  assert(static_cast<int>(R.size()) == bin_count(n) && A.size() == R.size());
+  auto in = scratch.real(n);
+  for (int t = 0; t < n; ++t) in[t] = signal[t];
+  forward(plan, scratch);
+  const auto c = scratch.complex(n);
+  for (int k = 0; k < bin_count(n); ++k) {
+    R[k] = std::abs(c[k]) * amplitude_scale(k, n);
+    A[k] = std::arg(c[k]);
+  }
+}
+
+void synthesize(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> R,
+                std::span<const double> A, std::span<double> out) {
+  const int n = plan.n;
+  assert(static_cast<int>(out.size()) == n);
+  auto c = scratch.complex(n);
+  for (int k = 0; k < bin_count(n); ++k) c[k] = std::polar(R[k] / amplitude_scale(k, n), A[k]);
+  inverse(plan, scratch);
+  const auto r = scratch.real(n);
+  for (int t = 0; t < n; ++t) out[t] = r[t];
+}
+
+double synthesize_sample(std::span<const double> R, std::span<const double> A, int n, int t) {
+  const int bins = bin_count(n);
+  // DC and Nyquist are real for a real signal: only their cosine part survives (c2r).
+  double v = R[0] * std::cos(A[0]);
+  const double w = 2.0 * std::numbers::pi * t / n;
+  for (int k = 1; k < bins; ++k) v += R[k] * std::cos(w * k + A[k]);
+  return v;
+}
+
+void resample_bins(std::span<const double> src, int n_src, std::span<double> dst, int n_dst, double beyond) {
+  const int bs = bin_count(n_src), bd = bin_count(n_dst);
+  assert(static_cast<int>(src.size()) == bs && static_cast<int>(dst.size()) == bd);
+  if (n_src == n_dst) {
+    for (int k = 0; k < bd; ++k) dst[k] = src[k];
+    return;
+  }
+  for (int k = 0; k < bd; ++k) {
+    const double x = static_cast<double>(k) * n_src / n_dst;  // position on the source bin axis
+    if (x > bs - 1) {
+      dst[k] = src[bs - 1] * beyond;
+      continue;
+    }
+    const int i = static_cast<int>(x);
+    const double frac = x - i;
+    dst[k] = i + 1 < bs ? src[i] * (1 - frac) + src[i + 1] * frac : src[i];
+  }
+}
+
+}  // namespace stylefill::spectral

@@ -1,0 +1,108 @@
+#include "stylefill/transfer/core.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+#include "stylefill/spectral/spectrum.hpp"
+
+namespace stylefill::transfer {
+
+using motion::DofInfo;
+using motion::DofKind;
+using motion::Motion;
+
+bool dof_signal(const Motion& m, const DofInfo& key, std::span<double> out) {
+  assert(static_cast<int>(out.size()) == m.frame_count);
+  for (int d = 0; d < m.dof_count(); ++d) {
+    const DofInfo& info = m.dofs[d];
+    if (info.kind == key.kind && info.joint == key.joint && info.channel == key.channel) {
+      const auto s = m.dof(d);
+      std::copy(s.begin(), s.end(), out.begin());
+      return true;
+    }
+  }
+  if (key.kind == DofKind::rotation || key.kind == DofKind::translation)
+    for (std::size_t k = 0; k < m.fixed_channels.size(); ++k)
+      if (m.fixed_channels[k] == key.channel) {
+        std::fill(out.begin(), out.end(), m.fixed_values[k * m.frame_count]);
+        return true;
+      }
+  return false;
+}
+
+ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, const spectral::FftPlans& plans,
+                           spectral::FftScratch& scratch) {
+  ClipSpectrum cs;
+  cs.n = m.frame_count;
+  cs.bins = spectral::bin_count(cs.n);
+  cs.fs = 1.0 / m.frame_time;
+  const int D = static_cast<int>(layout.size());
+  cs.present.assign(D, 0);
+  cs.R.assign(static_cast<std::size_t>(D) * cs.bins, 0.0);
+  cs.A.assign(cs.R.size(), 0.0);
+  cs.mean.assign(D, 0.0);
+  const spectral::FftPlanPair* plan = plans.find(cs.n);
+  assert(plan && "FFT plan not prepared for this length");
+  std::vector<double> sig(cs.n);
+  for (int d = 0; d < D; ++d) {
+    if (!dof_signal(m, layout[d], sig)) continue;
+    cs.present[d] = 1;
+    std::span<double> R(cs.R.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);
+    std::span<double> A(cs.A.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);
+    spectral::analyze(*plan, scratch, sig, R, A);
+    cs.mean[d] = spectral::signed_dc(R[0], A[0]);
+  }
+  return cs;
+}
+
+void apply_eq5(std::span<double> R, std::span<double> A, std::span<const double> dR, double dmean,
+               const TransferSettings& st) {
+  const int bins = static_cast<int>(R.size());
+  const int first = st.s_over_ac ? 1 : 0;
+  double peak = 0;
+  for (int k = first; k < bins; ++k) peak = std::max(peak, R[k]);
+  const double inv_peak = peak > 0 ? 1.0 / peak : 0.0;
+  for (int k = 1; k < bins; ++k) R[k] = std::max(0.0, R[k] + R[k] * inv_peak * dR[k]);
+  switch (st.dc) {
+    case DcPolicy::signed_mean: {
+      const double mean = spectral::signed_dc(R[0], A[0]) + dmean;
+      R[0] = std::abs(mean);
+      A[0] = mean < 0 ? std::numbers::pi : 0.0;
+      break;
+    }
+    case DcPolicy::magnitude: {
+      // s[0] = R[0]/max R as printed; with the max over AC bins only, DC is not part
+      // of the normalisation and gets the full difference (s[0] = 1).
+      const double s0 = st.s_over_ac ? 1.0 : R[0] * inv_peak;
+      R[0] = std::max(0.0, R[0] + s0 * dR[0]);
+      break;
+    }
+    case DcPolicy::keep: break;
+  }
+}
+
+void CoreTransferJob::run() const {
+  const Motion& t = *target;
+  const int n = t.frame_count;
+  const int bins = spectral::bin_count(n);
+  const spectral::FftPlanPair* plan = plans->find(n);
+  assert(plan);
+  assert(output->frame_count == n && output->dof_count() == t.dof_count());
+  // Scratch spans for this DOF: target spectrum and the resampled differences. The
+  // job owns no heap memory; the small per-call vectors below are sized once per run.
+  std::vector<double> R(bins), A(bins), dR(bins), tmp_s(bins), tmp_r(bins);
+  for (int d = 0; d < t.dof_count(); ++d) {
+    spectral::analyze(*plan, *scratch, t.dof(d), R, A);
+    if (source->present[d] && reference->present[d]) {
+      spectral::resample_bins(source->amplitudes(d), source->n, tmp_s, n);
+      spectral::resample_bins(reference->amplitudes(d), reference->n, tmp_r, n);
+      for (int k = 0; k < bins; ++k) dR[k] = tmp_s[k] - tmp_r[k];
+      apply_eq5(R, A, dR, source->mean[d] - reference->mean[d], *settings);
+    }
+    spectral::synthesize(*plan, *scratch, R, A, output->dof(d));
+  }
+}
+
+}  // namespace stylefill::transfer

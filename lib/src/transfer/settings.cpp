@@ -1,0 +1,33 @@
+#include "stylefill/transfer/settings.hpp"
+
+namespace stylefill::transfer {
+
+std::string to_string(Method m) {
+  switch (m) {
+    case Method::core: return "core";
+    case Method::windowed: return "windowed";
+    case Method::generalized: return "generalized";
+  }
+  return "?";
+}
+
+std::string to_string(DcPolicy p) {
+  switch (p) {
+    case DcPolicy::signed_mean: return "signed_mean";
+    case DcPolicy::magnitude: return "magnitude";
+    case DcPolicy::keep: return "keep";
+  }
+  return "?";
+}
+
+std::string to_string(PhaseTerm p) { return p == PhaseTerm::paper ? "paper" : "style_change"; }
+std::string to_string(Pairing p) { return p == Pairing::nearest ? "nearest" : "dtw"; }
+
+Result<Method> parse_method(const std::string& s) {
+  if (s == "core") return Method::core;
+  if (s == "windowed") return Method::windowed;
+  if (s == "generalized") return Method::generalized;
+  return make_error(ErrorCode::usage, "unknown method '" + s + "' (expected core, windowed or generalized)");
+}
+
+}  // namespace stylefill::transfer

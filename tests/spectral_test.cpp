@@ -1,0 +1,116 @@
+// Spectral primitives and the core transfer (Eq. 1–6): exact sinusoid amplitudes,
+// identity when source equals reference, known magnitude differences, phase kept.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "stylefill/spectral/power.hpp"
+#include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/core.hpp"
+
+using namespace stylefill;
+using namespace stylefill::spectral;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+std::vector<double> sinusoid(int n, double amp, int k, double phase, double mean = 0) {
+  std::vector<double> s(n);
+  for (int t = 0; t < n; ++t) s[t] = mean + amp * std::cos(2 * kPi * k * t / n + phase);
+  return s;
+}
+}  // namespace
+
+TEST_CASE("spectrum: a sinusoid's amplitude and phase are recovered exactly; DC is the mean") {
+  FftPlans plans;
+  for (int n : {16, 17, 120, 121}) {
+    CAPTURE(n);
+    const auto& plan = plans.prepare(n);
+    FftScratch scratch(n);
+    const auto s = sinusoid(n, 3.5, 4, 0.7, -2.25);
+    std::vector<double> R(bin_count(n)), A(bin_count(n));
+    analyze(plan, scratch, s, R, A);
+    CHECK(R[4] == doctest::Approx(3.5).epsilon(1e-12));
+    CHECK(A[4] == doctest::Approx(0.7).epsilon(1e-12));
+    CHECK(R[0] == doctest::Approx(2.25).epsilon(1e-12));
+    CHECK(signed_dc(R[0], A[0]) == doctest::Approx(-2.25).epsilon(1e-12));
+    for (int k = 1; k < bin_count(n); ++k)
+      if (k != 4) CHECK(R[k] < 1e-10);
+    // Inverse reproduces the signal, and single-sample synthesis agrees.
+    std::vector<double> back(n);
+    synthesize(plan, scratch, R, A, back);
+    for (int t = 0; t < n; ++t) {
+      CHECK(back[t] == doctest::Approx(s[t]).epsilon(1e-12));
+      CHECK(synthesize_sample(R, A, n, t) == doctest::Approx(s[t]).epsilon(1e-10));
+    }
+  }
+}
+
+TEST_CASE("spectrum: Nyquist bin of an even length and the power vector (Parseval)") {
+  FftPlans plans;
+  const int n = 32;
+  const auto& plan = plans.prepare(n);
+  FftScratch scratch(n);
+  std::vector<double> s(n);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  for (double& v : s) v = g(rng);
+  std::vector<double> R(bin_count(n)), A(bin_count(n));
+  analyze(plan, scratch, s, R, A);
+  double mean = 0, ms = 0;
+  for (double v : s) mean += v / n;
+  for (double v : s) ms += (v - mean) * (v - mean) / n;
+  CHECK(drms_power(R, n) == doctest::Approx(std::sqrt(ms)).epsilon(1e-12));
+  PowerSettings with_dc;
+  with_dc.include_dc = true;
+  CHECK(drms_power(R, n, with_dc) == doctest::Approx(std::sqrt(ms + mean * mean)).epsilon(1e-12));
+  std::vector<double> back(n);
+  synthesize(plan, scratch, R, A, back);
+  for (int t = 0; t < n; ++t) CHECK(back[t] == doctest::Approx(s[t]).epsilon(1e-11));
+}
+
+TEST_CASE("spectrum: resampling bins by frequency") {
+  // A quantity linear in frequency stays linear on another grid.
+  const int ns = 20, nd = 50;
+  std::vector<double> src(bin_count(ns)), dst(bin_count(nd));
+  for (int k = 0; k < bin_count(ns); ++k) src[k] = 3.0 * k / ns;  // 3 × (f / fs)
+  resample_bins(src, ns, dst, nd);
+  for (int k = 0; k < bin_count(nd); ++k) CHECK(dst[k] == doctest::Approx(3.0 * k / nd));
+  // Onto a coarser grid, beyond nothing is lost; above the source Nyquist we get `beyond`.
+  std::vector<double> dst2(bin_count(10));
+  resample_bins(src, ns, dst2, 10);
+  CHECK(dst2[5] == doctest::Approx(src[10]));
+}
+
+TEST_CASE("core transfer: Eq. 5 with known magnitudes") {
+  transfer::TransferSettings st;
+  const int n = 64, bins = bin_count(n);
+  std::vector<double> R(bins, 0.0), A(bins, 0.0), dR(bins, 0.0);
+  R[0] = 10;  // mean +10
+  R[3] = 2;   // the peak AC bin: s = 1
+  R[5] = 1;   // s = 0.5
+  A[3] = 0.3;
+  dR[3] = 1.5;
+  dR[5] = -4;  // would go negative: clamped to 0
+  dR[7] = 9;   // R = 0 there: s = 0, nothing appears
+  transfer::apply_eq5(R, A, dR, -25.0, st);
+  CHECK(R[3] == doctest::Approx(3.5));
+  CHECK(A[3] == doctest::Approx(0.3));
+  CHECK(R[5] == 0.0);
+  CHECK(R[7] == 0.0);
+  // signed mean: 10 - 25 = -15
+  CHECK(signed_dc(R[0], A[0]) == doctest::Approx(-15));
+  // Paper's literal policy: s over all bins, DC as a magnitude.
+  st.dc = transfer::DcPolicy::magnitude;
+  st.s_over_ac = false;
+  std::vector<double> R2(bins, 0.0), A2(bins, 0.0), d2(bins, 0.0);
+  R2[0] = 90;
+  R2[3] = 2;
+  d2[0] = 5;
+  d2[3] = 4;
+  transfer::apply_eq5(R2, A2, d2, 0, st);
+  CHECK(R2[0] == doctest::Approx(95));              // s[0] = 1
+  CHECK(R2[3] == doctest::Approx(2 + 2.0 / 90 * 4));  // s ≈ 0: the DC-max problem
+}
