@@ -5,6 +5,9 @@
 
 #include <doctest/doctest.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -48,6 +51,16 @@ inline std::vector<fs::path> bandai_files() {
       if (e.path().extension() == ".bvh") out.push_back(e.path());
   std::sort(out.begin(), out.end());
   return out;
+}
+
+// Tolerances of numeric regression tests, from tests/data/tolerances.json.
+inline const nlohmann::json& tolerances() {
+  static const nlohmann::json j = [] {
+    std::ifstream in(fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "data" / "tolerances.json");
+    REQUIRE_MESSAGE(in.good(), "tests/data/tolerances.json is missing");
+    return nlohmann::json::parse(in);
+  }();
+  return j;
 }
 
 inline fs::path fixture(const std::string& name) { return fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "fixtures" / name; }

@@ -1,0 +1,55 @@
+#pragma once
+// Foot plants (paper §4, post-processing): find when each foot is planted in the
+// input clip, then remove sliding from the stylized clip during those contacts with
+// two-bone analytic IK on hip and knee, blended in and out over a few frames. The
+// foot keeps its world orientation. Foot skate is measured as the mean horizontal
+// speed of a planted foot joint, in skeleton heights per second.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "stylefill/motion/animation.hpp"
+
+namespace stylefill::transfer {
+
+struct FootSettings {
+  // Foot joints (the ankle-like joint whose parent is the knee). Empty: found by name:
+  // joints containing "foot" or "ankle" (case-insensitive) whose grandparent exists.
+  std::vector<std::string> foot_joints;
+  int up_axis = 1;
+  double height_threshold = 0.06;  // × skeleton height above the foot's lowest point in the clip
+  double speed_threshold = 0.25;   // × skeleton height per second, horizontal
+  int min_contact_frames = 3;
+  int blend_frames = 4;            // frames to blend IK in before and out after a contact
+};
+
+// One leg: foot (ankle), knee = parent(foot), hip = parent(knee).
+struct Leg {
+  int hip = -1, knee = -1, foot = -1;
+  std::string name;
+};
+
+// The legs of a skeleton per settings. Joints named in foot_joints must exist.
+Result<std::vector<Leg>> find_legs(const motion::Skeleton& skeleton, const FootSettings& settings);
+
+// Per leg, per frame: 1 where the foot is planted.
+struct Contacts {
+  std::vector<Leg> legs;
+  std::vector<std::vector<char>> planted;  // [leg][frame]
+  std::vector<std::vector<double>> foot_height;  // [leg][frame], the input's foot height
+  int frames_planted() const;
+};
+
+Contacts detect_contacts(const motion::Animation& anim, const std::vector<Leg>& legs, const FootSettings& settings);
+
+// Mean horizontal speed of the planted feet, in skeleton heights per second (0 if no
+// contact). `height` is motion::skeleton_height of the clip.
+double foot_skate(const motion::Animation& anim, const Contacts& contacts, double height, int up_axis = 1);
+
+// Pins each planted foot of `anim` at the mean of its positions over the contact
+// (height from the input), solving hip/knee by two-bone IK; legs whose hip or knee lack
+// three rotation channels are left alone and counted in the return value.
+int remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings);
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,100 @@
+#pragma once
+// The style database of paper §3.1 and §4 for one target style S. It holds every
+// action that has both S and the neutral style, pairs each neutral clip with a styled
+// clip of the same action, and caches, for every window of every neutral clip and
+// every scale, its skeletal power (Eq. 6) and the style difference it stands for:
+// ΔR = R^s − R^r, Δμ = μ^s − μ^r and the phases needed by Eq. 8. Styled windows are
+// matched to neutral ones by DTW of the two clips (Pairing::dtw) or by skeletal power
+// (Pairing::nearest). Built once per style, then read-only and shared by all threads.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stylefill/motion/motion.hpp"
+#include "stylefill/spectral/fft.hpp"
+#include "stylefill/transfer/core.hpp"
+#include "stylefill/transfer/settings.hpp"
+#include "stylefill/transfer/windows.hpp"
+
+namespace stylefill::transfer {
+
+// A clip the database may draw on, with the labels provenance needs.
+struct LibraryClip {
+  std::int64_t id = 0;
+  std::string name, action, style, hash;
+  std::shared_ptr<const motion::Motion> motion;
+};
+
+// A neutral clip and a styled clip of the same action.
+struct StylePair {
+  int neutral = -1;        // index into StyleDb::clips()
+  int styled = -1;
+  std::string action;
+  std::vector<int> match;  // neutral frame -> styled frame (DTW), for Pairing::dtw
+};
+
+// Per scale: one row per neutral window.
+struct ScaleIndex {
+  int N = 0;
+  int bins = 0;
+  Eigen::MatrixXd features;                // windows × dofs, skeletal power
+  Eigen::VectorXd norms2;                  // squared row norms
+  std::vector<std::pair<int, int>> owner;  // (pair, neutral frame)
+  std::vector<float> dR, dA, As;           // [window][dof][bin]: R^s − R^r, wrap(A^s − A^r), A^s
+  std::vector<float> dmu;                  // [window][dof]: μ^s − μ^r
+  std::vector<float> dR0;                  // [window][dof]: |μ^s| − |μ^r| (DcPolicy::magnitude)
+};
+
+// A neighbour of a query window.
+struct Neighbour {
+  int window = -1;
+  double distance2 = 0;
+};
+
+class StyleDb {
+ public:
+  // Builds the database for `style`. `clips` may hold any styles and actions; those
+  // not usable are ignored. Prepares FFT plans for the window lengths (not thread
+  // safe: call outside parallel regions). Fails if no action has both S and neutral.
+  static Result<std::shared_ptr<const StyleDb>> build(std::vector<LibraryClip> clips, const std::string& neutral,
+                                                      const std::string& style, const TransferSettings& settings,
+                                                      spectral::FftPlans& plans);
+
+  const std::string& style() const { return style_; }
+  const std::vector<motion::DofInfo>& layout() const { return layout_; }
+  const std::vector<LibraryClip>& clips() const { return clips_; }
+  const std::vector<StylePair>& pairs() const { return pairs_; }
+  const std::vector<ScaleIndex>& scales() const { return scales_; }
+  std::vector<std::string> actions() const;
+
+  // Whole-clip skeletal power of `m` on the layout (Eq. 6, one value per DOF).
+  Eigen::VectorXd clip_power(const motion::Motion& m, const spectral::FftPlans& plans,
+                             spectral::FftScratch& scratch) const;
+  // Pairs ranked by the distance of their neutral clip's whole-clip power to `power`
+  // (nearest first, ties by index): Table 1's choice of the action to transfer from.
+  std::vector<std::pair<int, double>> rank_pairs(const Eigen::VectorXd& power) const;
+  // Per action: the smallest power distance of its neutral clips to `power`.
+  std::vector<std::pair<std::string, double>> action_distances(const Eigen::VectorXd& power) const;
+
+  // The k nearest neutral windows (squared power distance) of each query row, exact,
+  // nearest first with ties broken by window index, so results never depend on threads.
+  void nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vector<Neighbour>& out) const;
+
+  // Whole-clip spectra of a clip on the layout (for the core method).
+  const ClipSpectrum& clip_spectrum_of(int clip) const { return spectra_[clip]; }
+
+ private:
+  std::string style_, neutral_;
+  std::vector<motion::DofInfo> layout_;
+  std::vector<LibraryClip> clips_;
+  std::vector<ClipSpectrum> spectra_;
+  std::vector<Eigen::VectorXd> clip_power_;
+  std::vector<StylePair> pairs_;
+  std::vector<ScaleIndex> scales_;
+  spectral::PowerSettings power_;
+};
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,20 @@
+#pragma once
+// One entry point for all three methods: stylize a target motion with a StyleDb.
+// The caller prepares FFT plans for the target's length (FftPlans::prepare is not
+// thread safe) and owns one Workspace per thread.
+
+#include "stylefill/transfer/windowed.hpp"
+
+namespace stylefill::transfer {
+
+struct StylizeOutcome {
+  motion::Motion motion;  // stylized DOFs, the target's root path and fixed channels
+  TransferUsage usage;    // share of each StyleDb pair
+};
+
+// Runs settings.method. `core` uses the pair whose neutral clip is nearest in
+// whole-clip skeletal power (Table 1); the windowed methods pick per window.
+StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
+                       const spectral::FftPlans& plans, Workspace& workspace);
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,51 @@
+#pragma once
+// Windowed (§3.2) and generalized (§3.3, Eq. 8) transfer of one target clip with a
+// StyleDb. For every frame and every window scale: analyse the target's window,
+// find the k nearest neutral windows by skeletal power, take their cached style
+// differences, apply Eq. 5 (windowed) or Eq. 8 (generalized), and keep only the
+// window's centre sample, g'[t_f] = f'[t_f] / w[t_f] with w[t_f] = 1. The mean
+// posture of each window is handled by the DC policy (see settings.hpp). The scales
+// are averaged. The job allocates only in its caller-owned Workspace.
+
+#include <vector>
+
+#include "stylefill/transfer/phase_graph.hpp"
+#include "stylefill/transfer/style_db.hpp"
+
+namespace stylefill::transfer {
+
+// How much each (neutral, styled) pair of the database contributed, as a share of
+// all window weights (sums to 1), for provenance.
+struct TransferUsage {
+  std::vector<double> pair_share;
+};
+
+// Per-thread scratch; make one per thread before the parallel region.
+class Workspace {
+ public:
+  Workspace(const StyleDb& db, const spectral::FftPlans& plans, const TransferSettings& settings);
+  spectral::FftScratch fft;
+  std::vector<WindowScratch> windows;          // one per scale
+  PhaseGraph graph;
+  // Grown on demand, reused across jobs.
+  std::vector<double> target_R, target_A, target_mu;  // [frame][dof][bin] / [frame][dof]
+  std::vector<double> out;                            // [dof][frame]
+  Eigen::MatrixXd features;
+  std::vector<Neighbour> neighbours;
+  std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
+  std::vector<double> dmu, dR0, mu_prev;
+  Eigen::VectorXd e, delta;
+};
+
+struct WindowedTransferJob {
+  const motion::Motion* target = nullptr;
+  const StyleDb* db = nullptr;
+  const TransferSettings* settings = nullptr;  // method windowed or generalized
+  Workspace* workspace = nullptr;
+  const spectral::FftPlans* plans = nullptr;
+  motion::Motion* output = nullptr;  // a copy of *target; its DOFs are overwritten
+  TransferUsage* usage = nullptr;    // may be null
+  void run() const;
+};
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,258 @@
+#include "stylefill/transfer/style_db.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <set>
+
+#include "stylefill/motion/dtw.hpp"
+#include "stylefill/spectral/power.hpp"
+#include "stylefill/spectral/spectrum.hpp"
+
+namespace stylefill::transfer {
+
+namespace {
+
+double wrap_angle(double a) {
+  const double two_pi = 2 * std::numbers::pi;
+  a = std::fmod(a + std::numbers::pi, two_pi);
+  if (a < 0) a += two_pi;
+  return a - std::numbers::pi;
+}
+
+// Same joint names and channel layout: DOF keys then mean the same thing.
+bool same_skeleton(const motion::Skeleton& a, const motion::Skeleton& b) {
+  if (&a == &b) return true;
+  if (a.joint_count() != b.joint_count() || a.channel_count() != b.channel_count()) return false;
+  for (int j = 0; j < a.joint_count(); ++j) {
+    if (a.joint(j).name != b.joint(j).name || a.parent(j) != b.parent(j)) return false;
+    const auto ca = a.channels(j), cb = b.channels(j);
+    if (!std::equal(ca.begin(), ca.end(), cb.begin(), cb.end())) return false;
+  }
+  return true;
+}
+
+// Frame-major DOF values for DTW: the DOFs both clips have.
+std::vector<double> frame_major(const DofSignals& s, const std::vector<int>& dofs) {
+  std::vector<double> out(static_cast<std::size_t>(s.frames) * dofs.size());
+  for (int f = 0; f < s.frames; ++f)
+    for (std::size_t k = 0; k < dofs.size(); ++k) out[f * dofs.size() + k] = s.dof(dofs[k])[f];
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> StyleDb::actions() const {
+  std::set<std::string> a;
+  for (const auto& p : pairs_) a.insert(p.action);
+  return {a.begin(), a.end()};
+}
+
+Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> clips, const std::string& neutral,
+                                                      const std::string& style, const TransferSettings& settings,
+                                                      spectral::FftPlans& plans) {
+  auto db = std::make_shared<StyleDb>();
+  db->style_ = style;
+  db->neutral_ = neutral;
+  db->power_ = settings.power;
+  // Keep the clips of actions that have both styles, in a deterministic order.
+  std::map<std::string, std::pair<bool, bool>> has;
+  for (const auto& c : clips) {
+    if (c.style == neutral) has[c.action].first = true;
+    if (c.style == style) has[c.action].second = true;
+  }
+  std::sort(clips.begin(), clips.end(), [](const LibraryClip& a, const LibraryClip& b) {
+    return std::tie(a.action, a.style, a.id) < std::tie(b.action, b.style, b.id);
+  });
+  for (auto& c : clips) {
+    const auto it = has.find(c.action);
+    if (it == has.end() || !it->second.first || !it->second.second) continue;
+    if (c.style != neutral && c.style != style) continue;
+    db->clips_.push_back(std::move(c));
+  }
+  if (db->clips_.empty())
+    return make_error(ErrorCode::not_found, "style '" + style + "' exists in no action that also has '" + neutral +
+                                                "' clips, so there is nothing to learn it from");
+  const motion::Skeleton& sk = *db->clips_.front().motion->skeleton;
+  for (const auto& c : db->clips_)
+    if (!same_skeleton(sk, *c.motion->skeleton))
+      return make_error(ErrorCode::validation, "clip '" + c.name + "' has a different skeleton from '" +
+                                                   db->clips_.front().name + "'; a style database needs one skeleton");
+  // The layout: the first neutral clip's DOFs.
+  for (const auto& c : db->clips_)
+    if (c.style == neutral) {
+      db->layout_ = c.motion->dofs;
+      break;
+    }
+  const int D = static_cast<int>(db->layout_.size());
+  const double fps = 1.0 / db->clips_.front().motion->frame_time;
+  for (const auto& c : db->clips_) {
+    if (std::abs(1.0 / c.motion->frame_time - fps) > 1e-6 * fps)
+      return make_error(ErrorCode::validation, "clip '" + c.name + "' has another frame rate; a style database needs one");
+    plans.prepare(c.motion->frame_count);
+  }
+  for (double sec : settings.window_seconds) plans.prepare(window_frames(sec, fps));
+
+  // Whole-clip spectra and power.
+  {
+    spectral::FftScratch scratch(plans.max_length());
+    for (const auto& c : db->clips_) {
+      db->spectra_.push_back(clip_spectrum(*c.motion, db->layout_, plans, scratch));
+      const ClipSpectrum& cs = db->spectra_.back();
+      Eigen::VectorXd p(D);
+      for (int d = 0; d < D; ++d) p[d] = spectral::drms_power(cs.amplitudes(d), cs.n, settings.power);
+      db->clip_power_.push_back(p);
+    }
+  }
+  std::vector<DofSignals> signals;
+  for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
+
+  // Pairs and their DTW alignment.
+  for (int n = 0; n < static_cast<int>(db->clips_.size()); ++n) {
+    if (db->clips_[n].style != neutral) continue;
+    for (int s = 0; s < static_cast<int>(db->clips_.size()); ++s) {
+      if (db->clips_[s].style != style || db->clips_[s].action != db->clips_[n].action) continue;
+      StylePair p;
+      p.neutral = n;
+      p.styled = s;
+      p.action = db->clips_[n].action;
+      db->pairs_.push_back(std::move(p));
+    }
+  }
+#pragma omp parallel for schedule(dynamic)
+  for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
+    StylePair& p = db->pairs_[k];
+    std::vector<int> common;
+    for (int d = 0; d < D; ++d)
+      if (signals[p.neutral].present[d] && signals[p.styled].present[d]) common.push_back(d);
+    const auto a = frame_major(signals[p.neutral], common), b = frame_major(signals[p.styled], common);
+    p.match = motion::dtw(a, signals[p.neutral].frames, b, signals[p.styled].frames, static_cast<int>(common.size())).match;
+  }
+
+  // Window caches per scale.
+  for (double sec : settings.window_seconds) {
+    ScaleIndex sc;
+    sc.N = window_frames(sec, fps);
+    sc.bins = spectral::bin_count(sc.N);
+    const spectral::FftPlanPair& plan = *plans.find(sc.N);
+    std::vector<int> offset(db->pairs_.size() + 1, 0);
+    for (std::size_t k = 0; k < db->pairs_.size(); ++k)
+      offset[k + 1] = offset[k] + signals[db->pairs_[k].neutral].frames;
+    const int W = offset.back();
+    sc.features.resize(W, D);
+    sc.owner.resize(W);
+    const std::size_t per = static_cast<std::size_t>(D) * sc.bins;
+    sc.dR.resize(W * per);
+    sc.dA.resize(W * per);
+    sc.As.resize(W * per);
+    sc.dmu.resize(static_cast<std::size_t>(W) * D);
+    sc.dR0.resize(static_cast<std::size_t>(W) * D);
+#pragma omp parallel
+    {
+      spectral::FftScratch fft(plans.max_length());
+      WindowScratch ref(sc.N, D), src(sc.N, D);
+      std::vector<double> pw(D);
+      Eigen::MatrixXd styled_features;
+#pragma omp for schedule(dynamic)
+      for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
+        const StylePair& p = db->pairs_[k];
+        const DofSignals& ns = signals[p.neutral];
+        const DofSignals& ss = signals[p.styled];
+        if (settings.pairing == Pairing::nearest) {
+          styled_features.resize(ss.frames, D);
+          for (int j = 0; j < ss.frames; ++j) {
+            analyze_window(ss, j, plan, fft, src);
+            window_power(src, settings.power, pw);
+            for (int d = 0; d < D; ++d) styled_features(j, d) = pw[d];
+          }
+        }
+        for (int i = 0; i < ns.frames; ++i) {
+          const int w = offset[k] + i;
+          analyze_window(ns, i, plan, fft, ref);
+          window_power(ref, settings.power, pw);
+          for (int d = 0; d < D; ++d) sc.features(w, d) = pw[d];
+          int j = p.match[i];
+          if (settings.pairing == Pairing::nearest) {
+            double best = std::numeric_limits<double>::infinity();
+            for (int jj = 0; jj < ss.frames; ++jj) {
+              const double dist = (styled_features.row(jj).transpose() - sc.features.row(w).transpose()).squaredNorm();
+              if (dist < best) {
+                best = dist;
+                j = jj;
+              }
+            }
+          }
+          analyze_window(ss, j, plan, fft, src);
+          sc.owner[w] = {k, i};
+          for (int d = 0; d < D; ++d) {
+            sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(src.mean[d] - ref.mean[d]);
+            sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(src.mean[d]) - std::abs(ref.mean[d]));
+            const auto Rr = ref.amplitudes(d), Ar = ref.phases(d), Rs = src.amplitudes(d), As = src.phases(d);
+            for (int b = 0; b < sc.bins; ++b) {
+              const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins + b;
+              sc.dR[at] = static_cast<float>(Rs[b] - Rr[b]);
+              sc.dA[at] = static_cast<float>(wrap_angle(As[b] - Ar[b]));
+              sc.As[at] = static_cast<float>(As[b]);
+            }
+          }
+        }
+      }
+    }
+    sc.norms2 = sc.features.rowwise().squaredNorm();
+    db->scales_.push_back(std::move(sc));
+  }
+  return std::shared_ptr<const StyleDb>(std::move(db));
+}
+
+Eigen::VectorXd StyleDb::clip_power(const motion::Motion& m, const spectral::FftPlans& plans,
+                                    spectral::FftScratch& scratch) const {
+  const ClipSpectrum cs = clip_spectrum(m, layout_, plans, scratch);
+  Eigen::VectorXd p(layout_.size());
+  for (int d = 0; d < static_cast<int>(layout_.size()); ++d) p[d] = spectral::drms_power(cs.amplitudes(d), cs.n, power_);
+  return p;
+}
+
+std::vector<std::pair<int, double>> StyleDb::rank_pairs(const Eigen::VectorXd& power) const {
+  std::vector<std::pair<int, double>> out;
+  for (int k = 0; k < static_cast<int>(pairs_.size()); ++k)
+    out.push_back({k, (clip_power_[pairs_[k].neutral] - power).squaredNorm()});
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> StyleDb::action_distances(const Eigen::VectorXd& power) const {
+  std::map<std::string, double> best;
+  for (const auto& [k, d] : rank_pairs(power)) {
+    auto it = best.find(pairs_[k].action);
+    if (it == best.end() || d < it->second) best[pairs_[k].action] = d;
+  }
+  std::vector<std::pair<std::string, double>> out(best.begin(), best.end());
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  return out;
+}
+
+void StyleDb::nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vector<Neighbour>& out) const {
+  const ScaleIndex& sc = scales_[scale];
+  const int W = static_cast<int>(sc.features.rows());
+  k = std::max(1, std::min(k, W));
+  out.resize(static_cast<std::size_t>(queries.rows()) * k);
+  // d² = |q|² + |f|² − 2 q·f, one matrix product for the whole batch (Eigen runs it
+  // single-threaded here: EIGEN_DONT_PARALLELIZE keeps the sums order-independent).
+  const Eigen::MatrixXd cross = queries * sc.features.transpose();
+  const Eigen::VectorXd qn = queries.rowwise().squaredNorm();
+  std::vector<int> idx(W);
+  for (int q = 0; q < queries.rows(); ++q) {
+    for (int w = 0; w < W; ++w) idx[w] = w;
+    auto dist = [&](int w) { return std::max(0.0, qn[q] + sc.norms2[w] - 2.0 * cross(q, w)); };
+    std::partial_sort(idx.begin(), idx.begin() + k, idx.end(), [&](int a, int b) {
+      const double da = dist(a), db = dist(b);
+      return da < db || (da == db && a < b);
+    });
+    for (int i = 0; i < k; ++i) out[static_cast<std::size_t>(q) * k + i] = {idx[i], dist(idx[i])};
+  }
+}
+
+}  // namespace stylefill::transfer

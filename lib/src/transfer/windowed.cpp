@@ -1,0 +1,198 @@
+#include "stylefill/transfer/windowed.hpp"
+
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+#include "stylefill/spectral/spectrum.hpp"
+
+namespace stylefill::transfer {
+
+namespace {
+
+double wrap_angle(double a) {
+  const double two_pi = 2 * std::numbers::pi;
+  a = std::fmod(a + std::numbers::pi, two_pi);
+  if (a < 0) a += two_pi;
+  return a - std::numbers::pi;
+}
+
+bool same_key(const motion::DofInfo& a, const motion::DofInfo& b) {
+  return a.kind == b.kind && a.joint == b.joint && a.channel == b.channel;
+}
+
+}  // namespace
+
+Workspace::Workspace(const StyleDb& db, const spectral::FftPlans& plans, const TransferSettings& settings)
+    : fft(plans.max_length()),
+      graph(*db.clips().front().motion->skeleton, db.layout(), 1.0, settings.lambda_b_ratio) {
+  for (const ScaleIndex& sc : db.scales()) windows.emplace_back(sc.N, static_cast<int>(db.layout().size()));
+}
+
+void WindowedTransferJob::run() const {
+  const StyleDb& sdb = *db;
+  const TransferSettings& st = *settings;
+  Workspace& ws = *workspace;
+  const auto& layout = sdb.layout();
+  const int D = static_cast<int>(layout.size());
+  const int T = target->frame_count;
+  const int S = static_cast<int>(sdb.scales().size());
+  const bool generalized = st.method == Method::generalized;
+  const DofSignals sig = dof_signals(*target, layout);
+  ws.out.assign(static_cast<std::size_t>(D) * T, 0.0);
+  if (usage) usage->pair_share.assign(sdb.pairs().size(), 0.0);
+
+  for (int s = 0; s < S; ++s) {
+    const ScaleIndex& sc = sdb.scales()[s];
+    const int N = sc.N, bins = sc.bins, h = N / 2;
+    const std::size_t per = static_cast<std::size_t>(D) * bins;
+    WindowScratch& win = ws.windows[s];
+    const spectral::FftPlanPair& plan = *plans->find(N);
+
+    // Pass 1: every target window, its power feature and spectra.
+    ws.features.resize(T, D);
+    ws.target_R.resize(T * per);
+    ws.target_A.resize(T * per);
+    ws.target_mu.resize(static_cast<std::size_t>(T) * D);
+    std::vector<double>& pw = ws.dmu;  // reused as a D-vector here
+    pw.resize(D);
+    for (int t = 0; t < T; ++t) {
+      analyze_window(sig, t, plan, ws.fft, win);
+      window_power(win, st.power, pw);
+      for (int d = 0; d < D; ++d) ws.features(t, d) = pw[d];
+      std::copy(win.R.begin(), win.R.end(), ws.target_R.begin() + static_cast<std::ptrdiff_t>(t * per));
+      std::copy(win.A.begin(), win.A.end(), ws.target_A.begin() + static_cast<std::ptrdiff_t>(t * per));
+      std::copy(win.mean.begin(), win.mean.end(), ws.target_mu.begin() + static_cast<std::ptrdiff_t>(t) * D);
+    }
+    const int k = std::max(1, st.k_neighbours);
+    sdb.nearest(s, ws.features, k, ws.neighbours);
+    const int kk = static_cast<int>(ws.neighbours.size()) / T;
+
+    ws.R.resize(per);
+    ws.A.resize(per);
+    ws.dR.resize(per);
+    ws.Dprev.resize(per);
+    ws.Dcur.resize(per);
+    ws.dmu.resize(D);
+    ws.dR0.resize(D);
+
+    // Eq. 5 for frame t: fills ws.R/ws.A with R̂ (DC slot: |μ̂|, sign in A) and returns
+    // the modification in ws.Dcur (AC: R̂ − R; DC slot: μ̂ − μ, signed).
+    auto eq5_frame = [&](int t, bool record) {
+      const double* tR = ws.target_R.data() + t * per;
+      const double* tA = ws.target_A.data() + t * per;
+      const double* tmu = ws.target_mu.data() + static_cast<std::size_t>(t) * D;
+      std::fill(ws.dR.begin(), ws.dR.end(), 0.0);
+      std::fill(ws.dmu.begin(), ws.dmu.end(), 0.0);
+      std::fill(ws.dR0.begin(), ws.dR0.end(), 0.0);
+      // Blend the neighbours' differences by inverse distance (k = 1: weight 1).
+      double wsum = 0;
+      for (int i = 0; i < kk; ++i) wsum += 1.0 / (std::sqrt(ws.neighbours[t * kk + i].distance2) + 1e-9);
+      for (int i = 0; i < kk; ++i) {
+        const Neighbour& nb = ws.neighbours[t * kk + i];
+        const double wgt = (1.0 / (std::sqrt(nb.distance2) + 1e-9)) / wsum;
+        const float* dR = sc.dR.data() + static_cast<std::size_t>(nb.window) * per;
+        for (std::size_t x = 0; x < per; ++x) ws.dR[x] += wgt * dR[x];
+        for (int d = 0; d < D; ++d) {
+          ws.dmu[d] += wgt * sc.dmu[static_cast<std::size_t>(nb.window) * D + d];
+          ws.dR0[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
+        }
+        if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt / (static_cast<double>(T) * S);
+      }
+      for (int d = 0; d < D; ++d) {
+        std::span<double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
+        std::span<double> A(ws.A.data() + static_cast<std::size_t>(d) * bins, bins);
+        std::copy(tR + d * bins, tR + (d + 1) * bins, R.begin());
+        std::copy(tA + d * bins, tA + (d + 1) * bins, A.begin());
+        // The window's DC carries its posture μ (the windowed signal itself is mean-free).
+        R[0] = std::abs(tmu[d]);
+        A[0] = tmu[d] < 0 ? std::numbers::pi : 0.0;
+        std::span<double> dR(ws.dR.data() + static_cast<std::size_t>(d) * bins, bins);
+        dR[0] = ws.dR0[d];
+        if (sig.present[d]) apply_eq5(R, A, dR, ws.dmu[d], st);
+        double* Dm = ws.Dcur.data() + static_cast<std::size_t>(d) * bins;
+        Dm[0] = spectral::signed_dc(R[0], A[0]) - tmu[d];
+        for (int b = 1; b < bins; ++b) Dm[b] = R[b] - tR[d * bins + b];
+      }
+    };
+
+    if (!generalized) {
+      for (int t = 0; t < T; ++t) {
+        eq5_frame(t, true);
+        for (int d = 0; d < D; ++d) {
+          std::span<const double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
+          std::span<const double> A(ws.A.data() + static_cast<std::size_t>(d) * bins, bins);
+          ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) / S;
+        }
+      }
+      continue;
+    }
+
+    // Generalized (Eq. 8). Magnitudes: the smoothness term acts on the modification,
+    // D(t) = (D̂(t) + λs·D(t−1)) / (1 + λs), so an unchanged target stays unchanged.
+    // The first frame's D(t−1) comes from a backward pass over one window (§4).
+    const double ls = st.lambda_s;
+    const int init = std::min(T, N);
+    eq5_frame(init - 1, false);
+    ws.Dprev = ws.Dcur;
+    for (int t = init - 2; t >= 0; --t) {
+      eq5_frame(t, false);
+      for (std::size_t x = 0; x < per; ++x) ws.Dprev[x] = (ws.Dcur[x] + ls * ws.Dprev[x]) / (1 + ls);
+    }
+    ws.e.resize(static_cast<Eigen::Index>(ws.graph.edges().size()));
+    for (int t = 0; t < T; ++t) {
+      eq5_frame(t, true);
+      const double* tR = ws.target_R.data() + t * per;
+      const double* tA = ws.target_A.data() + t * per;
+      const double* tmu = ws.target_mu.data() + static_cast<std::size_t>(t) * D;
+      for (std::size_t x = 0; x < per; ++x) ws.Dprev[x] = (ws.Dcur[x] + ls * ws.Dprev[x]) / (1 + ls);
+      // R'' and the DC from the smoothed modification; phases from the target.
+      for (int d = 0; d < D; ++d) {
+        double* R = ws.R.data() + static_cast<std::size_t>(d) * bins;
+        double* A = ws.A.data() + static_cast<std::size_t>(d) * bins;
+        const double* Dm = ws.Dprev.data() + static_cast<std::size_t>(d) * bins;
+        const double mu = tmu[d] + Dm[0];
+        R[0] = std::abs(mu);
+        A[0] = mu < 0 ? std::numbers::pi : 0.0;
+        for (int b = 1; b < bins; ++b) {
+          R[b] = std::max(0.0, tR[d * bins + b] + Dm[b]);
+          A[b] = tA[d * bins + b];
+        }
+      }
+      // Phases: Eq. 8's relaxed and binary terms, solved exactly per bin, from the
+      // nearest neighbour's source phases.
+      const std::size_t nb = static_cast<std::size_t>(ws.neighbours[static_cast<std::size_t>(t) * kk].window);
+      const float* dA = sc.dA.data() + nb * per;
+      const float* As = sc.As.data() + nb * per;
+      for (int b = 1; b < bins; ++b) {
+        const auto& edges = ws.graph.edges();
+        for (std::size_t q = 0; q < edges.size(); ++q) {
+          const int i = edges[q].first, j = edges[q].second;
+          if (st.phase_term == PhaseTerm::style_change)
+            ws.e[static_cast<Eigen::Index>(q)] = wrap_angle(dA[i * bins + b] - dA[j * bins + b]);
+          else
+            ws.e[static_cast<Eigen::Index>(q)] =
+                wrap_angle((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
+        }
+        ws.graph.solve(ws.e, ws.delta);
+        for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += ws.delta[d];
+      }
+      for (int d = 0; d < D; ++d) {
+        std::span<const double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
+        std::span<const double> A(ws.A.data() + static_cast<std::size_t>(d) * bins, bins);
+        ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) / S;
+      }
+    }
+  }
+
+  // Write back onto the target's DOFs (DOFs outside the layout stay as they were).
+  assert(output->frame_count == T);
+  for (int od = 0; od < output->dof_count(); ++od)
+    for (int d = 0; d < D; ++d)
+      if (same_key(output->dofs[od], layout[d]) && sig.present[d]) {
+        std::copy_n(ws.out.begin() + static_cast<std::ptrdiff_t>(d) * T, T, output->dof(od).begin());
+        break;
+      }
+}
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,201 @@
+// Transfer invariants (issue: spectral engine): identity when source equals
+// reference, output real/finite with the target's path, phase preserved, the exact
+// phase solver reaches Eq. 8's minimum, and ground truth between procedural actions.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "stylefill/motion/fk.hpp"
+#include "stylefill/motion/procedural.hpp"
+#include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/stylize.hpp"
+#include "support.hpp"
+
+using namespace stylefill;
+using namespace stylefill::motion;
+using namespace stylefill::transfer;
+
+namespace {
+
+std::shared_ptr<const Motion> motion_of(const Animation& a) {
+  auto m = decompose(a);
+  REQUIRE_MESSAGE(m.ok(), m.error().to_string());
+  return std::make_shared<const Motion>(std::move(m).value());
+}
+
+Animation action(const std::string& name, double seconds = 4.0, double fps = 30.0, int take = 1) {
+  auto a = procedural_action(name, seconds, fps, take);
+  REQUIRE(a.ok());
+  return std::move(a).value();
+}
+
+Animation styled(const Animation& a, const std::string& style) {
+  auto s = procedural_style(style);
+  REQUIRE(s.ok());
+  auto r = apply_style(a, *s);
+  REQUIRE(r.ok());
+  return std::move(r).value();
+}
+
+LibraryClip lib(std::int64_t id, const std::string& action, const std::string& style, const Animation& a) {
+  return {id, action + "_" + style, action, style, "h" + std::to_string(id), motion_of(a)};
+}
+
+double max_dof_diff(const Motion& a, const Motion& b) {
+  double worst = 0;
+  for (std::size_t i = 0; i < a.values.size(); ++i) worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
+  return worst;
+}
+
+// RMS over DOFs and frames.
+double rms_diff(const Motion& a, const Motion& b) {
+  double s = 0;
+  for (std::size_t i = 0; i < a.values.size(); ++i) s += (a.values[i] - b.values[i]) * (a.values[i] - b.values[i]);
+  return std::sqrt(s / a.values.size());
+}
+
+struct Engine {
+  spectral::FftPlans plans;
+  std::shared_ptr<const StyleDb> db;
+  std::unique_ptr<Workspace> ws;
+  TransferSettings st;
+  Engine(std::vector<LibraryClip> clips, const std::string& style, TransferSettings settings) : st(settings) {
+    auto r = StyleDb::build(std::move(clips), "neutral", style, st, plans);
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    db = *r;
+    ws = std::make_unique<Workspace>(*db, plans, st);
+  }
+  Motion run(const Motion& target) {
+    plans.prepare(target.frame_count);
+    ws = std::make_unique<Workspace>(*db, plans, st);  // scratch sized for the new plan
+    return stylize(target, *db, st, plans, *ws).motion;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("transfer: source equal to reference leaves the target unchanged (all methods)") {
+  const Animation walk = action("walk");
+  const Animation wave = action("wave", 3.3);
+  for (Method method : {Method::core, Method::windowed, Method::generalized}) {
+    CAPTURE(to_string(method));
+    TransferSettings st;
+    st.method = method;
+    // "copy" is the neutral clip itself: R^s = R^r everywhere.
+    Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk)}, "copy", st);
+    const auto target = motion_of(wave);
+    const Motion out = e.run(*target);
+    CHECK(max_dof_diff(out, *target) < test::tolerances()["identity_max_abs"].get<double>());
+  }
+}
+
+TEST_CASE("transfer: output is finite, keeps frame count, root path, heading and bone lengths") {
+  const Animation walk = action("walk"), march = action("march", 5.0);
+  for (Method method : {Method::core, Method::windowed, Method::generalized}) {
+    CAPTURE(to_string(method));
+    TransferSettings st;
+    st.method = method;
+    Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "angry", styled(walk, "angry"))}, "angry", st);
+    const auto target = motion_of(march);
+    const Motion out = e.run(*target);
+    CHECK(out.frame_count == target->frame_count);
+    for (double v : out.values) REQUIRE(std::isfinite(v));
+    CHECK(out.path_a == target->path_a);
+    CHECK(out.path_b == target->path_b);
+    CHECK(out.heading == target->heading);
+    CHECK(rms_diff(out, *target) > 0.5);  // something was transferred
+    const Animation anim = compose(out);
+    auto back = decompose(anim);
+    REQUIRE(back.ok());
+    for (int f = 0; f < out.frame_count; ++f) {
+      REQUIRE(std::abs(back->path_a[f] - target->path_a[f]) < 1e-9);
+      REQUIRE(std::abs(back->heading[f] - target->heading[f]) < 1e-7);
+    }
+    const auto p0 = world_positions(march), p1 = world_positions(anim);
+    const int J = anim.skeleton->joint_count();
+    for (int j = 1; j < J; ++j) {
+      const int p = anim.skeleton->parent(j);
+      const double l0 = (p0[j] - p0[p]).norm();
+      for (int f = 0; f < anim.frame_count; ++f) REQUIRE(std::abs((p1[f * J + j] - p1[f * J + p]).norm() - l0) < 1e-9);
+    }
+  }
+}
+
+TEST_CASE("transfer: the core method keeps phase (cross-correlation peaks at lag 0)") {
+  const Animation walk = action("walk"), march = action("march", 5.0);
+  TransferSettings st;
+  st.method = Method::core;
+  Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "angry", styled(walk, "angry"))}, "angry", st);
+  const auto target = motion_of(march);
+  const Motion out = e.run(*target);
+  const int T = out.frame_count;
+  int checked = 0;
+  for (int d = 0; d < out.dof_count(); ++d) {
+    const auto a = target->dof(d), b = out.dof(d);
+    double ma = 0, mb = 0, va = 0;
+    for (int t = 0; t < T; ++t) ma += a[t] / T, mb += b[t] / T;
+    for (int t = 0; t < T; ++t) va += (a[t] - ma) * (a[t] - ma);
+    if (va / T < 1.0) continue;  // DOFs that barely move have no meaningful phase
+    auto xcorr = [&](int lag) {
+      double s = 0;
+      for (int t = 0; t < T; ++t) s += (a[t] - ma) * (b[(t + lag + T) % T] - mb);  // circular, as the DFT is
+      return s;
+    };
+    const double at0 = xcorr(0);
+    for (int lag = -T / 4; lag <= T / 4; ++lag)
+      if (lag != 0) CHECK(xcorr(lag) < at0);
+    ++checked;
+  }
+  CHECK(checked >= 8);
+}
+
+TEST_CASE("transfer: Eq. 8's phase system is solved exactly (matches gradient descent to convergence)") {
+  const Animation walk = action("walk");
+  auto m = motion_of(walk);
+  PhaseGraph g(*walk.skeleton, m->dofs, 1.0, 1.0);
+  REQUIRE(!g.edges().empty());
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::VectorXd e(g.edges().size());
+  for (auto& v : e) v = u(rng);
+  Eigen::VectorXd exact;
+  g.solve(e, exact);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(g.dofs()), grad;
+  for (int it = 0; it < 20000; ++it) {
+    g.gradient(x, e, grad);
+    x -= 0.01 * grad;
+  }
+  CHECK((x - exact).norm() < 1e-6);
+  g.gradient(exact, e, grad);
+  CHECK(grad.norm() < 1e-9);
+  CHECK(g.objective(exact, e) <= g.objective(x, e) + 1e-12);
+}
+
+TEST_CASE("transfer: ground truth between actions (style given on walk only, stylize march)") {
+  // Each style is a known per-DOF operator; the database has it on walk only. The
+  // stylized march must come much closer to the operator applied to march than the
+  // neutral march is, for each method.
+  const Animation walk = action("walk", 6.0), march = action("march", 6.0, 30.0, 2);
+  for (std::string style : {"proud", "tired", "angry"}) {
+    for (Method method : {Method::core, Method::windowed, Method::generalized}) {
+      CAPTURE(style);
+      CAPTURE(to_string(method));
+      TransferSettings st;
+      st.method = method;
+      st.window_seconds = {1.0, 1.2, 1.4};
+      Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", style, styled(walk, style))}, style, st);
+      const auto target = motion_of(march);
+      const auto truth = motion_of(styled(march, style));
+      const Motion out = e.run(*target);
+      const double before = rms_diff(*target, *truth), after = rms_diff(out, *truth);
+      MESSAGE(style << " " << to_string(method) << ": rms to truth " << before << " -> " << after);
+      // Measured 2026-12-13: proud 0.35/0.25/0.25, tired 0.42/0.36/0.35, angry 0.30/0.21/0.20
+      // (core/windowed/generalized). The remainder is the method's own: differences
+      // are additive in amplitude, so an amplitude *scale* learned on walk's legs
+      // under-shoots on march's larger swing.
+      const double tol = test::tolerances()["ground_truth_ratio"][style][to_string(method)].get<double>();
+      CHECK(after < tol * before);
+    }
+  }
+}
