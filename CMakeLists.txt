@@ -49,6 +49,7 @@ file(GLOB_RECURSE LIB_SOURCES CONFIGURE_DEPENDS lib/src/*.cpp)
 add_library(stylefill_lib STATIC ${LIB_SOURCES} ${GEN_DIR}/stylefill/generated/schemas.hpp)
 target_include_directories(stylefill_lib PUBLIC lib/include ${GEN_DIR})
 target_compile_options(stylefill_lib PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(stylefill_lib PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::FFTW3 SQLite::SQLite3
   nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX OpenSSL::Crypto Threads::Threads)
 
