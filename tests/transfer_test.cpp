@@ -18,8 +18,18 @@ using namespace stylefill::transfer;
 
 namespace {
 
+// Every clip of a test is decomposed around one rotation reference, as enhance does.
+const RotationReferencePtr& shared_reference() {
+  static const RotationReferencePtr ref = [] {
+    auto w = procedural_action("walk", 4.0, 30.0, 1);
+    const Animation* clips[] = {&w.value()};
+    return rotation_reference(clips);
+  }();
+  return ref;
+}
+
 std::shared_ptr<const Motion> motion_of(const Animation& a) {
-  auto m = decompose(a);
+  auto m = decompose(a, {}, shared_reference());
   REQUIRE_MESSAGE(m.ok(), m.error().to_string());
   return std::make_shared<const Motion>(std::move(m).value());
 }
@@ -190,7 +200,7 @@ TEST_CASE("transfer: ground truth between actions (style given on walk only, sty
       const Motion out = e.run(*target);
       const double before = rms_diff(*target, *truth), after = rms_diff(out, *truth);
       MESSAGE(style << " " << to_string(method) << ": rms to truth " << before << " -> " << after);
-      // Measured 2026-12-13: proud 0.35/0.25/0.25, tired 0.42/0.36/0.35, angry 0.30/0.21/0.20
+      // Measured 2026-12-13: proud 0.35/0.24/0.32, tired 0.42/0.36/0.35, angry 0.30/0.21/0.20
       // (core/windowed/generalized). The remainder is the method's own: differences
       // are additive in amplitude, so an amplitude *scale* learned on walk's legs
       // under-shoots on march's larger swing.

@@ -88,13 +88,40 @@ std::string DofInfo::label(const Skeleton& sk) const {
   switch (kind) {
     case DofKind::rotation:
     case DofKind::translation: return name + "." + std::string(bvh::channel_name(sk.channel(channel)));
+    case DofKind::rotation_log: return name + ".log" + std::to_string(channel);
     case DofKind::root_height: return name + ".height";
     case DofKind::root_tilt: return name + ".tilt" + std::to_string(channel);
   }
   return name;
 }
 
-Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) {
+RotationReferencePtr rotation_reference(std::span<const Animation* const> clips) {
+  auto ref = std::make_shared<RotationReference>();
+  if (clips.empty()) return ref;
+  const Skeleton& sk = *clips.front()->skeleton;
+  ref->joint.assign(sk.joint_count(), Eigen::Quaterniond::Identity());
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+    Eigen::Vector4d first = Eigen::Vector4d::Zero();
+    bool have_first = false;
+    for (const Animation* a : clips) {
+      if (a->skeleton->joint_count() != sk.joint_count()) continue;
+      for (int f = 0; f < a->frame_count; ++f) {
+        Eigen::Vector4d q = Eigen::Quaterniond(local_rotation(*a, j, f)).coeffs();
+        if (!have_first) {
+          first = q;
+          have_first = true;
+        }
+        if (q.dot(first) < 0) q = -q;  // one hemisphere
+        sum += q;
+      }
+    }
+    if (sum.norm() > 0) ref->joint[j] = Eigen::Quaterniond(Eigen::Vector4d(sum / sum.norm()));
+  }
+  return ref;
+}
+
+Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, RotationReferencePtr reference) {
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count;
   const int C = sk.channel_count();
@@ -151,11 +178,15 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) 
   for (int j = 0; j < sk.joint_count(); ++j) {
     if (above_root[j]) continue;
     const JointChannels jc = joint_channels(sk, j);
-    if (m.root_joint >= 0)
+    if (m.root_joint >= 0 && jc.euler3 && settings.rotations == RotationDofs::log_map) {
+      for (int c : jc.rotations) is_dof_channel[c] = true;
+      for (int k = 0; k < 3; ++k) add_dof({DofKind::rotation_log, j, k});
+    } else if (m.root_joint >= 0) {
       for (int c : jc.rotations) {
         is_dof_channel[c] = true;
         add_dof({DofKind::rotation, j, c});
       }
+    }
     for (int a = 0; a < 3; ++a)
       if (jc.position[a] >= 0 && !constant[jc.position[a]]) {
         is_dof_channel[jc.position[a]] = true;
@@ -204,6 +235,34 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) 
       }
     }
   }
+  // Log-map rotations around the reference (the clip's own mean if none is given).
+  bool any_log = false;
+  for (const DofInfo& info : m.dofs) any_log |= info.kind == DofKind::rotation_log;
+  if (any_log) {
+    if (!reference) {
+      const Animation* self[] = {&anim};
+      reference = rotation_reference(self);
+    }
+    if (static_cast<int>(reference->joint.size()) != sk.joint_count())
+      return make_error(ErrorCode::validation, "rotation reference does not match the skeleton");
+    m.reference = reference;
+    for (int d = 0; d < m.dof_count(); d += 1) {
+      if (m.dofs[d].kind != DofKind::rotation_log || m.dofs[d].channel != 0) continue;
+      const int j = m.dofs[d].joint;
+      const Eigen::Matrix3d Rt = reference->joint[j].toRotationMatrix().transpose();
+      for (int f = 0; f < F; ++f) {
+        const Eigen::AngleAxisd aa(Rt * local_rotation(anim, j, f));
+        Eigen::Vector3d v = aa.axis() * aa.angle() * kDeg;
+        // Continuity across the 180° shell: v and v − 360°·axis are the same rotation.
+        if (f > 0 && aa.angle() > 0) {
+          const Eigen::Vector3d prev(m.dof(d)[f - 1], m.dof(d + 1)[f - 1], m.dof(d + 2)[f - 1]);
+          const Eigen::Vector3d alt = v - 360.0 * aa.axis();
+          if ((alt - prev).squaredNorm() < (v - prev).squaredNorm()) v = alt;
+        }
+        for (int k = 0; k < 3; ++k) m.dof(d + k)[f] = v[k];
+      }
+    }
+  }
   // Joint rotations: an Euler filter for three-axis joints, 360° unwrapping otherwise.
   for (int d = 0; d < m.dof_count();) {
     const DofInfo& info = m.dofs[d];
@@ -219,7 +278,9 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) 
     }
     const JointChannels jc = joint_channels(sk, info.joint);
     if (jc.euler3) {
-      Eigen::Vector3d prev(anim.at(jc.rotations[0], 0), anim.at(jc.rotations[1], 0), anim.at(jc.rotations[2], 0));
+      // Start every clip in the same branch: the principal triple (middle angle within
+      // ±90°, all angles within ±180°) of frame 0, so clips of one skeleton compare.
+      Eigen::Vector3d prev = matrix_to_euler(jc.order, local_rotation(anim, info.joint, 0), Eigen::Vector3d::Zero());
       for (int f = 0; f < F; ++f) {
         const Eigen::Vector3d e = matrix_to_euler(jc.order, local_rotation(anim, info.joint, f), prev);
         for (int n = 0; n < 3; ++n) m.dof(d + n)[f] = e[n];
@@ -233,6 +294,17 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings) 
       for (int f = 1; f < F; ++f) out[f] = unwrap_near(s[f], out[f - 1]);
       ++d;
     }
+  }
+  // Shift each rotation signal by whole turns so its mean lies in (−180°, 180°]:
+  // the same posture then has the same DC in every clip.
+  for (int d = 0; d < m.dof_count(); ++d) {
+    if (m.dofs[d].kind != DofKind::rotation) continue;
+    auto s = m.dof(d);
+    double mean = 0;
+    for (double v : s) mean += v / F;
+    const double shift = unwrap_near(mean, 0.0) - mean;
+    if (shift != 0)
+      for (double& v : s) v += shift;
   }
   return m;
 }
@@ -255,6 +327,21 @@ Animation compose(const Motion& m) {
     if (info.kind == DofKind::rotation || info.kind == DofKind::translation) {
       const auto s = m.dof(d);
       std::copy(s.begin(), s.end(), anim.channel(info.channel).begin());
+    } else if (info.kind == DofKind::rotation_log && info.channel == 0) {
+      const int j = info.joint;
+      const JointChannels jc = joint_channels(sk, j);
+      const Eigen::Matrix3d Rref = m.reference->joint[j].toRotationMatrix();
+      Eigen::Vector3d prev(m.raw_first_frame[jc.rotations[0]], m.raw_first_frame[jc.rotations[1]],
+                           m.raw_first_frame[jc.rotations[2]]);
+      for (int f = 0; f < F; ++f) {
+        const Eigen::Vector3d v(m.dof(d)[f], m.dof(d + 1)[f], m.dof(d + 2)[f]);
+        const double angle = v.norm();
+        const Eigen::Matrix3d E =
+            angle > 0 ? Eigen::AngleAxisd(angle / kDeg, v / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+        const Eigen::Vector3d e = matrix_to_euler(jc.order, Rref * E, prev);
+        for (int n = 0; n < 3; ++n) anim.channel(jc.rotations[n])[f] = e[n];
+        prev = e;
+      }
     } else if (info.kind == DofKind::root_height) {
       height_dof = d;
     } else if (info.kind == DofKind::root_tilt && info.channel == 0) {

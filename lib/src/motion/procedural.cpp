@@ -155,7 +155,10 @@ Result<ProceduralStyle> procedural_style(const std::string& name) {
 }
 
 Result<Animation> apply_style(const Animation& anim, const ProceduralStyle& style) {
-  SF_ASSIGN(Motion m, decompose(anim));
+  // The operators are defined on Euler channels, which the procedural clips animate.
+  MotionSettings euler;
+  euler.rotations = RotationDofs::euler;
+  SF_ASSIGN(Motion m, decompose(anim, euler));
   const Skeleton& sk = *anim.skeleton;
   for (int d = 0; d < m.dof_count(); ++d) {
     const DofInfo& info = m.dofs[d];

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/spectrum.hpp"
 
 namespace stylefill::transfer {
@@ -99,7 +100,10 @@ void CoreTransferJob::run() const {
       spectral::resample_bins(source->amplitudes(d), source->n, tmp_s, n);
       spectral::resample_bins(reference->amplitudes(d), reference->n, tmp_r, n);
       for (int k = 0; k < bins; ++k) dR[k] = tmp_s[k] - tmp_r[k];
-      apply_eq5(R, A, dR, source->mean[d] - reference->mean[d], *settings);
+      const double dmean = t.dofs[d].kind == DofKind::rotation
+                               ? motion::unwrap_near(source->mean[d] - reference->mean[d], 0.0)
+                               : source->mean[d] - reference->mean[d];
+      apply_eq5(R, A, dR, dmean, *settings);
     }
     spectral::synthesize(*plan, *scratch, R, A, output->dof(d));
   }

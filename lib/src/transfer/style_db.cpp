@@ -9,6 +9,7 @@
 #include <set>
 
 #include "stylefill/motion/dtw.hpp"
+#include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
 
@@ -81,6 +82,17 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     if (!same_skeleton(sk, *c.motion->skeleton))
       return make_error(ErrorCode::validation, "clip '" + c.name + "' has a different skeleton from '" +
                                                    db->clips_.front().name + "'; a style database needs one skeleton");
+  db->reference_ = db->clips_.front().motion->reference;
+  auto same_reference = [&](const motion::RotationReferencePtr& r) {
+    if (r == db->reference_) return true;
+    if (!r || !db->reference_ || r->joint.size() != db->reference_->joint.size()) return false;
+    for (std::size_t j = 0; j < r->joint.size(); ++j)
+      if (r->joint[j].coeffs() != db->reference_->joint[j].coeffs()) return false;
+    return true;
+  };
+  for (const auto& c : db->clips_)
+    if (!same_reference(c.motion->reference))
+      return make_error(ErrorCode::internal, "clip '" + c.name + "' was decomposed with another rotation reference");
   // The layout: the first neutral clip's DOFs.
   for (const auto& c : db->clips_)
     if (c.style == neutral) {
@@ -188,7 +200,11 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
           analyze_window(ss, j, plan, fft, src);
           sc.owner[w] = {k, i};
           for (int d = 0; d < D; ++d) {
-            sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(src.mean[d] - ref.mean[d]);
+            // A posture difference of a rotation is an angle: the shorter way round.
+            const double dmu = db->layout_[d].kind == motion::DofKind::rotation
+                                   ? motion::unwrap_near(src.mean[d] - ref.mean[d], 0.0)
+                                   : src.mean[d] - ref.mean[d];
+            sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(dmu);
             sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(src.mean[d]) - std::abs(ref.mean[d]));
             const auto Rr = ref.amplitudes(d), Ar = ref.phases(d), Rs = src.amplitudes(d), As = src.phases(d);
             for (int b = 0; b < sc.bins; ++b) {

@@ -12,6 +12,8 @@
 // The motion root is the first joint (depth-first) with a non-constant channel; its
 // ancestors are constant by definition (Bandai-Namco's joint_Root, for example).
 
+#include <Eigen/Geometry>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,14 +22,38 @@
 
 namespace stylefill::motion {
 
+// How a joint with three rotation channels becomes DOFs.
+enum class RotationDofs {
+  // R = R_ref · exp(v): the three components of v (degrees) around a per-joint
+  // reference orientation shared by every clip of the job (default). Free of gimbal
+  // lock: Bandai's spines sit at X ≈ 90° in Z X Y order, where Euler Z and Y swing
+  // ±50° against each other and per-DOF spectra stop meaning anything.
+  log_map,
+  euler,  // the three Euler channels, continuous (Euler filter)
+};
+
 // Settings of the DOF split. Defaults fit BVH (Y up).
 struct MotionSettings {
   int up_axis = 1;                 // world up: 0=X, 1=Y, 2=Z
   double constant_epsilon = 1e-9;  // a channel whose range is within this is kept aside
+  RotationDofs rotations = RotationDofs::log_map;
 };
+
+// Per-joint reference orientations for RotationDofs::log_map. Clips compared or
+// transferred together must be decomposed with the same reference.
+struct RotationReference {
+  std::vector<Eigen::Quaterniond> joint;  // local rotation per joint
+};
+using RotationReferencePtr = std::shared_ptr<const RotationReference>;
+
+// The mean local rotation of every joint over all frames of `clips` (sign-aligned
+// quaternion average, normalised; deterministic for a given clip order). The clips
+// must share one skeleton layout.
+RotationReferencePtr rotation_reference(std::span<const Animation* const> clips);
 
 enum class DofKind {
   rotation,     // one rotation channel of a joint, degrees, unwrapped (continuous)
+  rotation_log, // one component (channel = 0/1/2) of a joint's log map around its reference, degrees
   translation,  // one animated position channel of a non-root joint, length units
   root_height,  // world height of the motion root, length units
   root_tilt,    // one of two components of the root's tilt (swing away from up), degrees
@@ -58,6 +84,7 @@ struct Motion {
   std::vector<int> fixed_channels;    // channels copied verbatim
   std::vector<double> fixed_values;   // [k][frame] for fixed_channels[k]
   std::vector<double> raw_first_frame;  // channel values at frame 0 (seeds the Euler filter)
+  RotationReferencePtr reference;       // for rotation_log DOFs
 
   int dof_count() const { return static_cast<int>(dofs.size()); }
   std::span<double> dof(int d) {
@@ -71,7 +98,9 @@ struct Motion {
 // Splits a clip into DOF signals and the parts kept aside. Fails when the motion
 // root's channels cannot be separated (it must have 0 or 3 position channels and 0
 // or 3 distinct rotation axes).
-Result<Motion> decompose(const Animation& anim, const MotionSettings& settings = {});
+// With RotationDofs::log_map and no `reference`, the clip's own mean is used.
+Result<Motion> decompose(const Animation& anim, const MotionSettings& settings = {},
+                         RotationReferencePtr reference = nullptr);
 
 // Rebuilds channel values from (possibly transformed) DOF signals and the kept-aside
 // parts. Rotation channels come out continuous (not wrapped to ±180°).

@@ -8,6 +8,7 @@
 #include "stylefill/base/result.hpp"
 #include "stylefill/motion/motion.hpp"
 #include "stylefill/spectral/power.hpp"
+#include "stylefill/transfer/foot_plants.hpp"
 
 namespace stylefill::transfer {
 
@@ -56,6 +57,7 @@ struct TransferSettings {
   double lambda_b_ratio = 1.0;     // λb / λa
   PhaseTerm phase_term = PhaseTerm::style_change;
   bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
+  FootSettings feet;
   spectral::PowerSettings power;
   motion::MotionSettings motion;
 };

@@ -65,6 +65,8 @@ class StyleDb {
 
   const std::string& style() const { return style_; }
   const std::vector<motion::DofInfo>& layout() const { return layout_; }
+  // The rotation reference every clip was decomposed with; decompose targets with it.
+  const motion::RotationReferencePtr& reference() const { return reference_; }
   const std::vector<LibraryClip>& clips() const { return clips_; }
   const std::vector<StylePair>& pairs() const { return pairs_; }
   const std::vector<ScaleIndex>& scales() const { return scales_; }
@@ -89,6 +91,7 @@ class StyleDb {
  private:
   std::string style_, neutral_;
   std::vector<motion::DofInfo> layout_;
+  motion::RotationReferencePtr reference_;
   std::vector<LibraryClip> clips_;
   std::vector<ClipSpectrum> spectra_;
   std::vector<Eigen::VectorXd> clip_power_;

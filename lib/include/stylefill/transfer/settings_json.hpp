@@ -1,0 +1,21 @@
+#pragma once
+// TransferSettings <-> JSON (schemas/transfer-config.schema.json). Reading is strict:
+// an unknown key or a value of the wrong type or range is an error naming the key,
+// so a typo in a CI config cannot silently fall back to a default.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "stylefill/transfer/settings.hpp"
+
+namespace stylefill::transfer {
+
+// Applies the keys present in `j` on top of `base`. `source` names the file in errors.
+Result<TransferSettings> settings_from_json(const nlohmann::json& j, const std::string& source,
+                                            TransferSettings base = {});
+// Reads and parses a JSON file, then settings_from_json.
+Result<TransferSettings> settings_from_file(const std::string& path, TransferSettings base = {});
+// Every value, for provenance and job records.
+nlohmann::json to_json(const TransferSettings& s);
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,159 @@
+#include "stylefill/transfer/settings_json.hpp"
+
+#include <set>
+
+#include "stylefill/base/fs.hpp"
+
+namespace stylefill::transfer {
+
+namespace {
+
+using nlohmann::json;
+
+Error bad(const std::string& source, const std::string& key, const std::string& why) {
+  return make_error(ErrorCode::validation, "config key '" + key + "': " + why, source);
+}
+
+Result<double> number(const json& j, const std::string& key, const std::string& source, double lo, double hi) {
+  if (!j.is_number()) return bad(source, key, "must be a number");
+  const double v = j.get<double>();
+  if (!(v >= lo && v <= hi)) return bad(source, key, "must be between " + std::to_string(lo) + " and " + std::to_string(hi));
+  return v;
+}
+
+template <class E>
+Result<E> enum_value(const json& j, const std::string& key, const std::string& source,
+                     std::initializer_list<std::pair<const char*, E>> values) {
+  std::string known;
+  if (j.is_string())
+    for (const auto& [name, v] : values)
+      if (j.get<std::string>() == name) return v;
+  for (const auto& [name, v] : values) known += std::string(known.empty() ? "" : ", ") + name;
+  return bad(source, key, "must be one of " + known);
+}
+
+}  // namespace
+
+Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
+  if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
+  static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
+                                              "pairing", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
+                                              "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
+                                              "$schema"};
+  for (const auto& [key, value] : j.items())
+    if (!known.count(key)) return bad(source, key, "unknown key");
+  if (j.contains("method")) {
+    SF_ASSIGN(s.method, enum_value<Method>(j["method"], "method", source,
+                                           {{"core", Method::core}, {"windowed", Method::windowed}, {"generalized", Method::generalized}}));
+  }
+  if (j.contains("dc_policy")) {
+    SF_ASSIGN(s.dc, enum_value<DcPolicy>(j["dc_policy"], "dc_policy", source,
+                                         {{"signed_mean", DcPolicy::signed_mean}, {"magnitude", DcPolicy::magnitude}, {"keep", DcPolicy::keep}}));
+  }
+  if (j.contains("pairing")) {
+    SF_ASSIGN(s.pairing, enum_value<Pairing>(j["pairing"], "pairing", source, {{"dtw", Pairing::dtw}, {"nearest", Pairing::nearest}}));
+  }
+  if (j.contains("phase_term")) {
+    SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
+                                                  {{"style_change", PhaseTerm::style_change}, {"paper", PhaseTerm::paper}}));
+  }
+  for (const char* key : {"s_over_ac", "foot_cleanup", "power_include_dc"})
+    if (j.contains(key) && !j[key].is_boolean()) return bad(source, key, "must be true or false");
+  if (j.contains("s_over_ac")) s.s_over_ac = j["s_over_ac"].get<bool>();
+  if (j.contains("foot_cleanup")) s.foot_cleanup = j["foot_cleanup"].get<bool>();
+  if (j.contains("power_include_dc")) s.power.include_dc = j["power_include_dc"].get<bool>();
+  if (j.contains("window_seconds")) {
+    const json& w = j["window_seconds"];
+    if (!w.is_array() || w.empty() || w.size() > 16) return bad(source, "window_seconds", "must be a list of 1 to 16 numbers");
+    s.window_seconds.clear();
+    for (const auto& v : w) {
+      SF_ASSIGN(double sec, number(v, "window_seconds", source, 1e-3, 60.0));
+      s.window_seconds.push_back(sec);
+    }
+  }
+  if (j.contains("k_neighbours")) {
+    if (!j["k_neighbours"].is_number_integer()) return bad(source, "k_neighbours", "must be a whole number");
+    const int k = j["k_neighbours"].get<int>();
+    if (k < 1 || k > 64) return bad(source, "k_neighbours", "must be between 1 and 64");
+    s.k_neighbours = k;
+  }
+  if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
+  if (j.contains("lambda_ab_scale")) { SF_ASSIGN(s.lambda_ab_scale, number(j["lambda_ab_scale"], "lambda_ab_scale", source, 1e-9, 1e6)); }
+  if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
+  if (j.contains("up_axis")) {
+    if (!j["up_axis"].is_number_integer() || j["up_axis"].get<int>() < 0 || j["up_axis"].get<int>() > 2)
+      return bad(source, "up_axis", "must be 0, 1 or 2");
+    s.motion.up_axis = j["up_axis"].get<int>();
+    s.feet.up_axis = s.motion.up_axis;
+  }
+  if (j.contains("feet")) {
+    const json& f = j["feet"];
+    if (!f.is_object()) return bad(source, "feet", "must be an object");
+    static const std::set<std::string> fk = {"foot_joints", "height_threshold", "speed_threshold", "min_contact_frames", "blend_frames"};
+    for (const auto& [key, value] : f.items())
+      if (!fk.count(key)) return bad(source, "feet." + key, "unknown key");
+    if (f.contains("foot_joints")) {
+      if (!f["foot_joints"].is_array()) return bad(source, "feet.foot_joints", "must be a list of joint names");
+      s.feet.foot_joints.clear();
+      for (const auto& v : f["foot_joints"]) {
+        if (!v.is_string()) return bad(source, "feet.foot_joints", "must be a list of joint names");
+        s.feet.foot_joints.push_back(v.get<std::string>());
+      }
+    }
+    if (f.contains("height_threshold")) { SF_ASSIGN(s.feet.height_threshold, number(f["height_threshold"], "feet.height_threshold", source, 0, 1)); }
+    if (f.contains("speed_threshold")) { SF_ASSIGN(s.feet.speed_threshold, number(f["speed_threshold"], "feet.speed_threshold", source, 0, 10)); }
+    for (const char* key : {"min_contact_frames", "blend_frames"})
+      if (f.contains(key) && (!f[key].is_number_integer() || f[key].get<int>() < 0 || f[key].get<int>() > 1000))
+        return bad(source, std::string("feet.") + key, "must be a whole number from 0 to 1000");
+    if (f.contains("min_contact_frames")) s.feet.min_contact_frames = f["min_contact_frames"].get<int>();
+    if (f.contains("blend_frames")) s.feet.blend_frames = f["blend_frames"].get<int>();
+  }
+  return s;
+}
+
+Result<TransferSettings> settings_from_file(const std::string& path, TransferSettings base) {
+  SF_ASSIGN(const std::string text, read_file(path, 1 << 20));
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // nlohmann reports a byte offset; turn it into line and column.
+    int line = 1, col = 1;
+    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    return make_error(ErrorCode::parse, std::string("invalid JSON: ") + e.what(), path, line, col);
+  }
+  return settings_from_json(j, path, std::move(base));
+}
+
+json to_json(const TransferSettings& s) {
+  return {
+      {"method", to_string(s.method)},
+      {"dc_policy", to_string(s.dc)},
+      {"s_over_ac", s.s_over_ac},
+      {"window_seconds", s.window_seconds},
+      {"k_neighbours", s.k_neighbours},
+      {"pairing", to_string(s.pairing)},
+      {"lambda_s", s.lambda_s},
+      {"lambda_ab_scale", s.lambda_ab_scale},
+      {"lambda_b_ratio", s.lambda_b_ratio},
+      {"phase_term", to_string(s.phase_term)},
+      {"foot_cleanup", s.foot_cleanup},
+      {"power_include_dc", s.power.include_dc},
+      {"up_axis", s.motion.up_axis},
+      {"feet",
+       {{"foot_joints", s.feet.foot_joints},
+        {"height_threshold", s.feet.height_threshold},
+        {"speed_threshold", s.feet.speed_threshold},
+        {"min_contact_frames", s.feet.min_contact_frames},
+        {"blend_frames", s.feet.blend_frames}}},
+  };
+}
+
+}  // namespace stylefill::transfer
