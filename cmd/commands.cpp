@@ -25,6 +25,7 @@ void register_all(CLI::App& app) {
   setup_coverage(app);
   setup_export(app);
   setup_inspect(app);
+  setup_transfer(app);
 }
 
 }  // namespace stylefill::cli

@@ -30,5 +30,6 @@ void setup_import(CLI::App& app);
 void setup_coverage(CLI::App& app);
 void setup_export(CLI::App& app);
 void setup_inspect(CLI::App& app);
+void setup_transfer(CLI::App& app);
 
 }  // namespace stylefill::cli
