@@ -26,6 +26,8 @@ void register_all(CLI::App& app) {
   setup_export(app);
   setup_inspect(app);
   setup_transfer(app);
+  setup_plan(app);
+  setup_enhance(app);
 }
 
 }  // namespace stylefill::cli

@@ -31,5 +31,7 @@ void setup_coverage(CLI::App& app);
 void setup_export(CLI::App& app);
 void setup_inspect(CLI::App& app);
 void setup_transfer(CLI::App& app);
+void setup_plan(CLI::App& app);
+void setup_enhance(CLI::App& app);
 
 }  // namespace stylefill::cli

@@ -1,6 +1,19 @@
 #include "stylefill/enhance/library.hpp"
 
+#include "stylefill/base/sha256.hpp"
+
 namespace stylefill::enhance {
+
+std::string topology_key(const motion::Skeleton& sk) {
+  Sha256 h;
+  h.update("stylefill-topology-v1\n");
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    h.update(sk.joint(j).name + "\n" + std::to_string(sk.parent(j)) + "\n");
+    for (motion::Channel c : sk.channels(j)) h.update(bvh::channel_name(c));
+    h.update("\n");
+  }
+  return h.hex();
+}
 
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
                                                         const motion::MotionSettings& settings) {
@@ -13,16 +26,20 @@ Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& co
     SF_ASSIGN(motion::Animation anim, corpus.load_animation(rec.id));
     anims.push_back(std::move(anim));
   }
-  // One rotation reference for the whole library, so every DOF means the same in
-  // every clip (a corpus of several skeletons is split by the caller).
-  std::vector<const motion::Animation*> ptrs;
-  for (const auto& a : anims) ptrs.push_back(&a);
-  const motion::RotationReferencePtr reference = motion::rotation_reference(ptrs);
+  // One rotation reference per skeleton, so every DOF means the same in every clip.
+  std::vector<std::string> topology(records.size());
+  std::map<std::string, std::vector<const motion::Animation*>> by_skeleton;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    topology[i] = topology_key(*anims[i].skeleton);
+    by_skeleton[topology[i]].push_back(&anims[i]);
+  }
+  std::map<std::string, motion::RotationReferencePtr> references;
+  for (const auto& [hash, ptrs] : by_skeleton) references[hash] = motion::rotation_reference(ptrs);
   std::vector<transfer::LibraryClip> out;
   out.reserve(records.size());
   for (std::size_t i = 0; i < records.size(); ++i) {
     const corpus::ClipRecord& rec = records[i];
-    auto m = motion::decompose(anims[i], settings, reference);
+    auto m = motion::decompose(anims[i], settings, references.at(topology[i]));
     if (!m.ok()) {
       Error e = m.take_error();
       e.message = "clip " + std::to_string(rec.id) + " (" + rec.name + "): " + e.message;
@@ -30,7 +47,7 @@ Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& co
       return e;
     }
     out.push_back({rec.id, rec.name, rec.action, rec.style, rec.hash,
-                   std::make_shared<const motion::Motion>(std::move(m).value())});
+                   std::make_shared<const motion::Motion>(std::move(m).value()), topology[i], rec.take});
   }
   return out;
 }

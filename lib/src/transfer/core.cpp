@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "stylefill/motion/euler.hpp"
+#include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
 
 namespace stylefill::transfer {
@@ -56,6 +57,13 @@ ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, 
     cs.mean[d] = spectral::signed_dc(R[0], A[0]);
   }
   return cs;
+}
+
+Eigen::VectorXd clip_power(const ClipSpectrum& cs, const spectral::PowerSettings& settings) {
+  const int D = static_cast<int>(cs.present.size());
+  Eigen::VectorXd p(D);
+  for (int d = 0; d < D; ++d) p[d] = spectral::drms_power(cs.amplitudes(d), cs.n, settings);
+  return p;
 }
 
 void apply_eq5(std::span<double> R, std::span<double> A, std::span<const double> dR, double dmean,

@@ -24,7 +24,8 @@ double wrap_angle(double a) {
   return a - std::numbers::pi;
 }
 
-// Same joint names and channel layout: DOF keys then mean the same thing.
+// Same joint names, parents and channel layout: DOF keys then mean the same thing
+// (offsets may differ: other performers, other bone lengths).
 bool same_skeleton(const motion::Skeleton& a, const motion::Skeleton& b) {
   if (&a == &b) return true;
   if (a.joint_count() != b.joint_count() || a.channel_count() != b.channel_count()) return false;
@@ -113,10 +114,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     spectral::FftScratch scratch(plans.max_length());
     for (const auto& c : db->clips_) {
       db->spectra_.push_back(clip_spectrum(*c.motion, db->layout_, plans, scratch));
-      const ClipSpectrum& cs = db->spectra_.back();
-      Eigen::VectorXd p(D);
-      for (int d = 0; d < D; ++d) p[d] = spectral::drms_power(cs.amplitudes(d), cs.n, settings.power);
-      db->clip_power_.push_back(p);
+      db->clip_power_.push_back(transfer::clip_power(db->spectra_.back(), settings.power));
     }
   }
   std::vector<DofSignals> signals;
@@ -144,10 +142,21 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     p.match = motion::dtw(a, signals[p.neutral].frames, b, signals[p.styled].frames, static_cast<int>(common.size())).match;
   }
 
-  // Window caches per scale.
+  // Window caches per distinct window length: at 30 fps the paper's 17, 19 and 21
+  // frames at 120 fps all round to 5 frames, which is then one scale of weight 1.
+  std::vector<std::pair<int, int>> lengths;  // (N, how many configured scales give it)
   for (double sec : settings.window_seconds) {
+    const int N = window_frames(sec, fps);
+    auto it = std::find_if(lengths.begin(), lengths.end(), [N](const auto& l) { return l.first == N; });
+    if (it == lengths.end())
+      lengths.push_back({N, 1});
+    else
+      ++it->second;
+  }
+  for (const auto& [N, count] : lengths) {
     ScaleIndex sc;
-    sc.N = window_frames(sec, fps);
+    sc.N = N;
+    sc.weight = static_cast<double>(count) / settings.window_seconds.size();
     sc.bins = spectral::bin_count(sc.N);
     const spectral::FftPlanPair& plan = *plans.find(sc.N);
     std::vector<int> offset(db->pairs_.size() + 1, 0);
@@ -225,10 +234,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
 
 Eigen::VectorXd StyleDb::clip_power(const motion::Motion& m, const spectral::FftPlans& plans,
                                     spectral::FftScratch& scratch) const {
-  const ClipSpectrum cs = clip_spectrum(m, layout_, plans, scratch);
-  Eigen::VectorXd p(layout_.size());
-  for (int d = 0; d < static_cast<int>(layout_.size()); ++d) p[d] = spectral::drms_power(cs.amplitudes(d), cs.n, power_);
-  return p;
+  return transfer::clip_power(clip_spectrum(m, layout_, plans, scratch), power_);
 }
 
 std::vector<std::pair<int, double>> StyleDb::rank_pairs(const Eigen::VectorXd& power) const {
@@ -259,15 +265,22 @@ void StyleDb::nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vec
   // single-threaded here: EIGEN_DONT_PARALLELIZE keeps the sums order-independent).
   const Eigen::MatrixXd cross = queries * sc.features.transpose();
   const Eigen::VectorXd qn = queries.rowwise().squaredNorm();
+  std::vector<double> dist(W);
   std::vector<int> idx(W);
   for (int q = 0; q < queries.rows(); ++q) {
+    for (int w = 0; w < W; ++w) dist[w] = std::max(0.0, qn[q] + sc.norms2[w] - 2.0 * cross(q, w));
+    auto closer = [&](int a, int b) { return dist[a] < dist[b] || (dist[a] == dist[b] && a < b); };
+    if (k == 1) {
+      int best = 0;
+      for (int w = 1; w < W; ++w)
+        if (closer(w, best)) best = w;
+      out[static_cast<std::size_t>(q)] = {best, dist[best]};
+      continue;
+    }
     for (int w = 0; w < W; ++w) idx[w] = w;
-    auto dist = [&](int w) { return std::max(0.0, qn[q] + sc.norms2[w] - 2.0 * cross(q, w)); };
-    std::partial_sort(idx.begin(), idx.begin() + k, idx.end(), [&](int a, int b) {
-      const double da = dist(a), db = dist(b);
-      return da < db || (da == db && a < b);
-    });
-    for (int i = 0; i < k; ++i) out[static_cast<std::size_t>(q) * k + i] = {idx[i], dist(idx[i])};
+    std::nth_element(idx.begin(), idx.begin() + (k - 1), idx.end(), closer);
+    std::sort(idx.begin(), idx.begin() + k, closer);
+    for (int i = 0; i < k; ++i) out[static_cast<std::size_t>(q) * k + i] = {idx[i], dist[idx[i]]};
   }
 }
 

@@ -36,7 +36,7 @@ void WindowedTransferJob::run() const {
   const auto& layout = sdb.layout();
   const int D = static_cast<int>(layout.size());
   const int T = target->frame_count;
-  const int S = static_cast<int>(sdb.scales().size());
+  const int S = static_cast<int>(sdb.scales().size());  // distinct window lengths
   const bool generalized = st.method == Method::generalized;
   const DofSignals sig = dof_signals(*target, layout);
   ws.out.assign(static_cast<std::size_t>(D) * T, 0.0);
@@ -97,7 +97,7 @@ void WindowedTransferJob::run() const {
           ws.dmu[d] += wgt * sc.dmu[static_cast<std::size_t>(nb.window) * D + d];
           ws.dR0[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
         }
-        if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt / (static_cast<double>(T) * S);
+        if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt * sc.weight / T;
       }
       for (int d = 0; d < D; ++d) {
         std::span<double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
@@ -122,7 +122,7 @@ void WindowedTransferJob::run() const {
         for (int d = 0; d < D; ++d) {
           std::span<const double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
           std::span<const double> A(ws.A.data() + static_cast<std::size_t>(d) * bins, bins);
-          ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) / S;
+          ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) * sc.weight;
         }
       }
       continue;
@@ -180,7 +180,7 @@ void WindowedTransferJob::run() const {
       for (int d = 0; d < D; ++d) {
         std::span<const double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
         std::span<const double> A(ws.A.data() + static_cast<std::size_t>(d) * bins, bins);
-        ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) / S;
+        ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) * sc.weight;
       }
     }
   }

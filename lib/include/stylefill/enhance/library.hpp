@@ -11,8 +11,14 @@
 
 namespace stylefill::enhance {
 
-// Every captured clip, decomposed into DOFs with `settings`, in id order. Clips are
-// loaded once and shared (LibraryClip::motion is a shared_ptr).
+// Skeletons are compatible for transfer when they have the same joints, parents and
+// channel layouts: DOFs then mean the same thing; bone lengths and End Sites may
+// differ (the output keeps the target's). This is that identity, as a hash.
+std::string topology_key(const motion::Skeleton& skeleton);
+
+// Every captured clip, decomposed into DOFs with `settings` around one rotation
+// reference per topology (the mean of its captured clips), in id order.
+// LibraryClip::skeleton is the topology key.
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
                                                         const motion::MotionSettings& settings);
 

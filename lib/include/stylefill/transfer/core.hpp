@@ -5,6 +5,7 @@
 // and the inverse transform is real by construction (c2r). Spectra of clips with
 // other lengths are compared in Hz: the difference is resampled onto the target's bins.
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
 
@@ -35,6 +36,9 @@ struct ClipSpectrum {
 // be prepared. `power` settings are unused here; kept for the caller's bookkeeping.
 ClipSpectrum clip_spectrum(const motion::Motion& m, const std::vector<motion::DofInfo>& layout,
                            const spectral::FftPlans& plans, spectral::FftScratch& scratch);
+
+// Whole-clip skeletal power (Eq. 6) from a clip's spectra, one value per DOF.
+Eigen::VectorXd clip_power(const ClipSpectrum& spectrum, const spectral::PowerSettings& settings);
 
 // Eq. 5 for one DOF, in place on the target's amplitudes/phases:
 // dR is R^s − R^r on those bins, dmean the signed mean difference (used by

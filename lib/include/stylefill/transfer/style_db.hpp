@@ -26,6 +26,8 @@ struct LibraryClip {
   std::int64_t id = 0;
   std::string name, action, style, hash;
   std::shared_ptr<const motion::Motion> motion;
+  std::string skeleton;  // skeleton identity (a hash); a StyleDb uses one skeleton
+  std::string take;
 };
 
 // A neutral clip and a styled clip of the same action.
@@ -40,6 +42,7 @@ struct StylePair {
 struct ScaleIndex {
   int N = 0;
   int bins = 0;
+  double weight = 1;  // share of this length among the configured scales (they may round alike)
   Eigen::MatrixXd features;                // windows × dofs, skeletal power
   Eigen::VectorXd norms2;                  // squared row norms
   std::vector<std::pair<int, int>> owner;  // (pair, neutral frame)

@@ -1,0 +1,111 @@
+// stylefill enhance: fill every missing cell of a corpus and write the clips back.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "commands.hpp"
+#include "stylefill/base/interrupt.hpp"
+#include "stylefill/enhance/run.hpp"
+#include "stylefill/transfer/settings_json.hpp"
+
+namespace stylefill::cli {
+
+namespace {
+
+struct EnhanceOptions {
+  std::string db, config, method;
+  std::vector<std::string> styles, actions;
+  int threads = 0;
+  int max_clips_per_cell = 0;
+  bool dry_run = false, regenerate = false, quiet = false, timings = false;
+};
+
+void draw_progress(const enhance::Progress& p, bool tty) {
+  static double last = -1e9;
+  if (!tty && p.seconds - last < 2.0 && p.cells_done < p.cells_total) return;
+  last = p.seconds;
+  const double fps = p.seconds > 0 ? p.frames_done / p.seconds : 0;
+  const double eta = fps > 0 ? (p.frames_total - p.frames_done) / fps : 0;
+  if (tty) {
+    const int width = 30;
+    const int filled = p.frames_total ? static_cast<int>(width * p.frames_done / p.frames_total) : width;
+    std::fprintf(stderr, "\r[%-*s] cells %d/%d  %.0f frames/s  ETA %.0f s ", width, std::string(filled, '#').c_str(),
+                 p.cells_done, p.cells_total, fps, eta);
+    if (p.cells_done == p.cells_total) std::fprintf(stderr, "\n");
+  } else {
+    std::fprintf(stderr, "enhance: cells %d/%d, frames %lld/%lld, %.0f frames/s, ETA %.0f s\n", p.cells_done,
+                 p.cells_total, p.frames_done, p.frames_total, fps, eta);
+  }
+}
+
+int run_enhance(const EnhanceOptions& o) {
+  enhance::EnhanceOptions eo;
+  if (!o.config.empty()) {
+    auto s = transfer::settings_from_file(o.config, eo.settings);
+    if (!s.ok()) return report(s.error());
+    eo.settings = *s;
+    eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
+  }
+  if (!o.method.empty()) {
+    auto m = transfer::parse_method(o.method);
+    if (!m.ok()) return report(m.error());
+    eo.settings.method = *m;
+  }
+  eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
+  eo.threads = o.threads;
+  eo.dry_run = o.dry_run;
+  eo.interrupt = &interrupt_flag();
+  const bool tty = ::isatty(STDERR_FILENO);
+  if (!o.quiet) eo.progress = [tty](const enhance::Progress& p) { draw_progress(p, tty); };
+
+  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
+  if (!corpus.ok()) return report(corpus.error());
+  install_interrupt_handlers();
+  auto r = enhance::run_enhance(*corpus, eo);
+  if (!r.ok()) return report(r.error());
+  if (o.dry_run) {
+    std::cout << "dry run: " << r->cells_planned << " cells would be filled (" << r->plan.total_frames()
+              << " frames), " << r->cells_unfillable << " cannot be filled; nothing written\n";
+    return kExitOk;
+  }
+  if (r->job_id == 0) {
+    std::cout << "nothing to do: no missing cell can be filled (" << r->cells_unfillable
+              << " unfillable); nothing written\n";
+    return kExitOk;
+  }
+  const double fps = r->seconds > 0 ? r->frames_written / r->seconds : 0;
+  std::cout << (r->interrupted ? "interrupted: " : "") << "job " << r->job_id << ": filled " << r->cells_filled << " of "
+            << r->cells_planned << " cells, wrote " << r->clips_written << " clips (" << r->frames_written
+            << " frames)";
+  if (r->clips_resumed) std::cout << ", " << r->clips_resumed << " already there from an earlier run";
+  if (r->clips_replaced) std::cout << ", replaced " << r->clips_replaced << " generated clips";
+  std::cout << " in " << r->seconds << " s (" << static_cast<long long>(fps) << " frames/s)";
+  if (r->cells_unfillable) std::cout << "; " << r->cells_unfillable << " cells cannot be filled (see stylefill plan)";
+  std::cout << '\n';
+  if (o.timings)
+    std::cout << "timings (s): library " << r->t_library << ", plan " << r->t_plan << ", style databases "
+              << r->t_style_db << ", stylize " << r->t_stylize << ", write " << r->t_write << '\n';
+  return r->interrupted ? kExitInterrupted : kExitOk;
+}
+
+}  // namespace
+
+void setup_enhance(CLI::App& app) {
+  auto o = std::make_shared<EnhanceOptions>();
+  CLI::App* sub = app.add_subcommand("enhance", "Fill the missing action x style cells of a corpus");
+  sub->add_option("db", o->db, "Corpus database")->required();
+  sub->add_option("--styles", o->styles, "Only these styles (comma-separated)")->delimiter(',');
+  sub->add_option("--actions", o->actions, "Only these actions (comma-separated)")->delimiter(',');
+  sub->add_option("--method", o->method, "core, windowed or generalized");
+  sub->add_option("--threads", o->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 256));
+  sub->add_option("--config", o->config, "Transfer settings JSON (schemas/transfer-config.schema.json)")->check(CLI::ExistingFile);
+  sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);
+  sub->add_flag("--dry-run", o->dry_run, "Plan only; write nothing");
+  sub->add_flag("--regenerate", o->regenerate, "Replace the generated clips of the selected cells");
+  sub->add_flag("--quiet", o->quiet, "No progress output");
+  sub->add_flag("--timings", o->timings, "Print where the wall time went");
+  sub->callback([o] { set_exit_code(run_enhance(*o)); });
+}
+
+}  // namespace stylefill::cli

@@ -1,0 +1,102 @@
+// stylefill plan: what an enhance would fill, from where, and what it cannot fill.
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "stylefill/enhance/library.hpp"
+#include "stylefill/enhance/plan.hpp"
+#include "stylefill/transfer/settings_json.hpp"
+
+namespace stylefill::cli {
+
+namespace {
+
+struct PlanOptions {
+  std::string db, config, method;
+  std::vector<std::string> styles, actions;
+  int max_clips_per_cell = 0;
+  bool regenerate = false;
+  bool json = false;
+};
+
+nlohmann::json to_json(const enhance::Plan& plan) {
+  nlohmann::json cells = nlohmann::json::array(), unfillable = nlohmann::json::array();
+  for (const auto& c : plan.cells) {
+    nlohmann::json inputs = nlohmann::json::array(), sources = nlohmann::json::array();
+    for (const auto& in : c.inputs)
+      inputs.push_back({{"id", in.id}, {"name", in.name}, {"frames", in.frames}, {"already_generated", in.done}});
+    for (const auto& s : c.source_actions) sources.push_back({{"action", s.action}, {"power_distance", s.power_distance}});
+    nlohmann::json j = {{"action", c.action},        {"style", c.style},
+                        {"inputs", inputs},          {"source_actions", sources},
+                        {"expected_frames", c.expected_frames}, {"expected_bytes", c.expected_bytes},
+                        {"replaces_generated", c.replaces_generated}};
+    if (c.unfillable.empty()) {
+      cells.push_back(std::move(j));
+    } else {
+      j["reason"] = c.unfillable;
+      unfillable.push_back(std::move(j));
+    }
+  }
+  return {{"neutral", plan.neutral}, {"cells", cells}, {"unfillable", unfillable},
+          {"total_frames", plan.total_frames()}};
+}
+
+int run_plan(const PlanOptions& o) {
+  transfer::TransferSettings st;
+  if (!o.config.empty()) {
+    auto s = transfer::settings_from_file(o.config, st);
+    if (!s.ok()) return report(s.error());
+    st = *s;
+  }
+  if (!o.method.empty()) {
+    auto m = transfer::parse_method(o.method);
+    if (!m.ok()) return report(m.error());
+    st.method = *m;
+  }
+  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
+  if (!corpus.ok()) return report(corpus.error());
+  auto lib = enhance::load_library(*corpus, st.motion);
+  if (!lib.ok()) return report(lib.error());
+  enhance::PlanFilter filter{o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
+  auto plan = enhance::make_plan(*corpus, *lib, filter, st);
+  if (!plan.ok()) return report(plan.error());
+  if (o.json) {
+    std::cout << to_json(*plan).dump(2) << '\n';
+    return kExitOk;
+  }
+  std::cout << plan->fillable() << " cells to fill (" << plan->total_frames() << " frames), "
+            << plan->cells.size() - plan->fillable() << " unfillable; neutral style '" << plan->neutral << "'\n";
+  for (const auto& c : plan->cells) {
+    std::cout << "  " << std::left << std::setw(28) << (c.action + " x " + c.style);
+    if (!c.unfillable.empty()) {
+      std::cout << "cannot fill: " << c.unfillable << '\n';
+      continue;
+    }
+    std::cout << c.inputs.size() << " clip(s), " << c.expected_frames << " frames; learn from";
+    for (std::size_t k = 0; k < c.source_actions.size() && k < 3; ++k)
+      std::cout << ' ' << c.source_actions[k].action << " (" << std::setprecision(3) << c.source_actions[k].power_distance
+                << ")";
+    if (c.source_actions.size() > 3) std::cout << " +" << c.source_actions.size() - 3 << " more";
+    std::cout << '\n';
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void setup_plan(CLI::App& app) {
+  auto o = std::make_shared<PlanOptions>();
+  CLI::App* sub = app.add_subcommand("plan", "List the missing cells an enhance would fill, and how");
+  sub->add_option("db", o->db, "Corpus database")->required();
+  sub->add_option("--styles", o->styles, "Only these styles (comma-separated)")->delimiter(',');
+  sub->add_option("--actions", o->actions, "Only these actions (comma-separated)")->delimiter(',');
+  sub->add_option("--method", o->method, "core, windowed or generalized");
+  sub->add_option("--config", o->config, "Transfer settings JSON")->check(CLI::ExistingFile);
+  sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);
+  sub->add_flag("--regenerate", o->regenerate, "Also plan cells that hold only generated clips");
+  sub->add_flag("--json", o->json, "Machine-readable plan");
+  sub->callback([o] { set_exit_code(run_plan(*o)); });
+}
+
+}  // namespace stylefill::cli

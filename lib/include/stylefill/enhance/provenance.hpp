@@ -1,0 +1,39 @@
+#pragma once
+// Provenance of a generated clip (schemas/provenance.schema.json), in W3C PROV's
+// words where they fit: the clip is an `entity` that `wasGeneratedBy` an activity
+// (tool, method, every parameter), `wasDerivedFrom` its neutral target clip, and
+// `used` source-style and reference-neutral clips with the share of windows each
+// contributed. Everything but the `volatile` object (job id, creation time) is a
+// function of the inputs, so regenerated provenance compares byte for byte.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "stylefill/transfer/pipeline.hpp"
+#include "stylefill/transfer/style_db.hpp"
+
+namespace stylefill::enhance {
+
+struct ProvenanceInput {
+  std::string name, action, style, take, content_hash;  // the generated clip
+  int frames = 0;
+  double fps = 0;
+  const transfer::LibraryClip* target = nullptr;  // the neutral clip stylized
+  const transfer::StyleDb* db = nullptr;
+  const transfer::ClipResult* result = nullptr;
+  const transfer::TransferSettings* settings = nullptr;
+  std::string corpus_digest;  // captured clips before the job
+  int captured_clips = 0;
+  std::int64_t job_id = 0;
+  std::string created_at;     // ISO-8601 UTC
+};
+
+nlohmann::json provenance_document(const ProvenanceInput& in);
+
+// The document without its `volatile` part, for byte-for-byte comparisons.
+nlohmann::json stable_part(const nlohmann::json& provenance);
+
+// ISO-8601 UTC now, e.g. 2026-12-13T14:05:00Z.
+std::string utc_now();
+
+}  // namespace stylefill::enhance

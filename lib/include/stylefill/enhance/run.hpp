@@ -1,0 +1,51 @@
+#pragma once
+// The enhancement job: fill every planned cell and write the clips back. Work items
+// are (cell, neutral clip) pairs. Per style (and skeleton) the StyleDb is built once
+// and shared read-only; items are stylized in parallel (OpenMP) in chunks and written
+// in plan order, one transaction per clip, so ids, frames and hashes do not depend on
+// the thread count, and a crash leaves only whole clips (a rerun resumes).
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "stylefill/corpus/corpus.hpp"
+#include "stylefill/enhance/plan.hpp"
+
+namespace stylefill::enhance {
+
+struct Progress {
+  int cells_done = 0, cells_total = 0;
+  long long frames_done = 0, frames_total = 0;
+  double seconds = 0;
+};
+
+struct EnhanceOptions {
+  PlanFilter filter;
+  transfer::TransferSettings settings;
+  int threads = 0;  // 0: OpenMP's default (OMP_NUM_THREADS or the core count)
+  bool dry_run = false;  // plan, build nothing, write nothing
+  const std::atomic<bool>* interrupt = nullptr;  // set by a signal handler; checked between clips
+  std::function<void(const Progress&)> progress;  // called from the writing thread
+  std::string job_config_extra;  // JSON text of anything else worth recording (e.g. config file path)
+};
+
+struct EnhanceReport {
+  std::int64_t job_id = 0;  // 0 for a dry run or when there was nothing to do
+  int cells_planned = 0, cells_unfillable = 0, cells_filled = 0;
+  int clips_written = 0, clips_resumed = 0, clips_replaced = 0;
+  long long frames_written = 0;
+  double seconds = 0;
+  // Where the wall time went (seconds): loading and decomposing the library, planning,
+  // building style databases, stylizing (parallel), writing to SQLite.
+  double t_library = 0, t_plan = 0, t_style_db = 0, t_stylize = 0, t_write = 0;
+  bool interrupted = false;
+  Plan plan;
+};
+
+// Runs the job on `corpus` (opened read_write). Takes the corpus lock (lock.hpp).
+// An interrupt stops between clips: the job is marked interrupted and the report
+// says so (the caller exits 130); what was written stays whole.
+Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& options);
+
+}  // namespace stylefill::enhance

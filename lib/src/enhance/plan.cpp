@@ -1,0 +1,157 @@
+#include "stylefill/enhance/plan.hpp"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "stylefill/corpus/coverage.hpp"
+#include "stylefill/transfer/core.hpp"
+
+namespace stylefill::enhance {
+
+namespace {
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+Status check_known(const std::vector<std::string>& asked, const std::vector<std::string>& known, const char* what) {
+  for (const auto& a : asked)
+    if (std::find(known.begin(), known.end(), a) == known.end())
+      return make_error(ErrorCode::usage, std::string("unknown ") + what + " '" + a + "' (known: " + join(known) + ")");
+  return {};
+}
+
+}  // namespace
+
+int Plan::fillable() const {
+  return static_cast<int>(std::count_if(cells.begin(), cells.end(), [](const PlanCell& c) { return c.unfillable.empty(); }));
+}
+
+long long Plan::total_frames() const {
+  long long n = 0;
+  for (const auto& c : cells)
+    if (c.unfillable.empty()) n += c.expected_frames;
+  return n;
+}
+
+std::string generated_take(const std::string& take) {
+  return take.size() <= 60 ? take + "-gen" : take.substr(0, 60) + "-gen";
+}
+
+std::string generated_name(const std::string& input_name, const std::string& style) {
+  std::string n = input_name + "--" + style;
+  return n.size() <= 128 ? n : n.substr(0, 128);
+}
+
+Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer::LibraryClip>& library,
+                       const PlanFilter& filter, const transfer::TransferSettings& settings) {
+  SF_ASSIGN(const corpus::Coverage cov, corpus::coverage(corpus));
+  Plan plan;
+  plan.neutral = cov.neutral;
+  SF_TRY(check_known(filter.styles, cov.styles, "style"));
+  SF_TRY(check_known(filter.actions, cov.actions, "action"));
+  auto wanted = [](const std::vector<std::string>& f, const std::string& x) {
+    return f.empty() || std::find(f.begin(), f.end(), x) != f.end();
+  };
+
+  // Generated clips already stored, by (action, style, take).
+  corpus::ClipFilter gen_filter;
+  gen_filter.origin = corpus::Origin::generated;
+  SF_ASSIGN(const std::vector<corpus::ClipRecord> generated, corpus.list_clips(gen_filter));
+  std::set<std::tuple<std::string, std::string, std::string>> have;
+  for (const auto& g : generated) have.insert({g.action, g.style, g.take});
+
+  // Whole-clip skeletal power of every neutral clip, on its skeleton's layout.
+  std::map<std::string, std::vector<motion::DofInfo>> layout;  // per skeleton
+  for (const auto& c : library)
+    if (c.style == cov.neutral && !layout.count(c.skeleton)) layout[c.skeleton] = c.motion->dofs;
+  std::map<std::int64_t, Eigen::VectorXd> power;
+  {
+    spectral::FftPlans plans;
+    for (const auto& c : library)
+      if (c.style == cov.neutral) plans.prepare(c.motion->frame_count);
+    spectral::FftScratch scratch(std::max(1, plans.max_length()));
+    for (const auto& c : library)
+      if (c.style == cov.neutral)
+        power[c.id] = transfer::clip_power(transfer::clip_spectrum(*c.motion, layout[c.skeleton], plans, scratch),
+                                           settings.power);
+  }
+
+  for (const std::string& style : cov.styles) {
+    if (style == cov.neutral || !wanted(filter.styles, style)) continue;
+    for (const std::string& action : cov.actions) {
+      if (!wanted(filter.actions, action)) continue;
+      const corpus::CoverageCell* cell = cov.find(action, style);
+      const bool no_captured = !cell || cell->captured == 0;
+      const bool regen = filter.regenerate && cell && cell->captured == 0 && cell->generated > 0;
+      if (!no_captured) continue;
+      PlanCell pc;
+      pc.action = action;
+      pc.style = style;
+      pc.replaces_generated = regen;
+      std::set<std::string> skeletons;
+      for (const auto& c : library)
+        if (c.action == action && c.style == cov.neutral) {
+          pc.inputs.push_back({c.id, c.name, c.take, c.hash, c.motion->frame_count});
+          skeletons.insert(c.skeleton);
+        }
+      if (filter.max_clips_per_cell > 0 && static_cast<int>(pc.inputs.size()) > filter.max_clips_per_cell)
+        pc.inputs.resize(filter.max_clips_per_cell);
+      bool all_done = !pc.inputs.empty();
+      for (auto& in : pc.inputs) {
+        in.done = !regen && have.count({action, style, generated_take(in.take)});
+        all_done &= in.done;
+      }
+      if (cell && cell->generated > 0 && all_done) continue;  // filled by an earlier run
+      if (pc.inputs.empty()) {
+        pc.unfillable = "no '" + cov.neutral + "' clip of action '" + action + "' to stylize";
+        plan.cells.push_back(std::move(pc));
+        continue;
+      }
+      // Actions that have both the style and neutral clips, on the inputs' skeleton.
+      std::map<std::string, std::pair<bool, bool>> has;
+      bool other_skeleton = false;
+      for (const auto& c : library) {
+        if (c.style != style && c.style != cov.neutral) continue;
+        if (!skeletons.count(c.skeleton)) {
+          if (c.style == style) other_skeleton = true;
+          continue;
+        }
+        (c.style == style ? has[c.action].second : has[c.action].first) = true;
+      }
+      for (const auto& [a, h] : has) {
+        if (!h.first || !h.second) continue;
+        double best = std::numeric_limits<double>::infinity();
+        for (const auto& in : pc.inputs)
+          for (const auto& c : library)
+            if (c.action == a && c.style == cov.neutral && power.count(in.id) && power.count(c.id) &&
+                power[in.id].size() == power[c.id].size())
+              best = std::min(best, (power[in.id] - power[c.id]).squaredNorm());
+        pc.source_actions.push_back({a, best});
+      }
+      std::stable_sort(pc.source_actions.begin(), pc.source_actions.end(),
+                       [](const SourceAction& x, const SourceAction& y) { return x.power_distance < y.power_distance; });
+      if (pc.source_actions.empty())
+        pc.unfillable = other_skeleton ? "style '" + style + "' exists only on another skeleton (skeleton mismatch)"
+                                       : "style '" + style + "' exists in no action that also has '" + cov.neutral +
+                                             "' clips";
+      for (const auto& in : pc.inputs) {
+        if (in.done) continue;
+        pc.expected_frames += in.frames;
+        for (const auto& c : library)
+          if (c.id == in.id) pc.expected_bytes += 8LL * in.frames * c.motion->skeleton->channel_count();
+      }
+      plan.cells.push_back(std::move(pc));
+    }
+  }
+  std::stable_sort(plan.cells.begin(), plan.cells.end(), [](const PlanCell& a, const PlanCell& b) {
+    return std::tie(a.style, a.action) < std::tie(b.style, b.action);
+  });
+  return plan;
+}
+
+}  // namespace stylefill::enhance

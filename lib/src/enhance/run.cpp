@@ -1,0 +1,255 @@
+#include "stylefill/enhance/run.hpp"
+
+#include <omp.h>
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <optional>
+
+#include "stylefill/corpus/encoding.hpp"
+#include "stylefill/corpus/export.hpp"
+#include "stylefill/enhance/library.hpp"
+#include "stylefill/enhance/lock.hpp"
+#include "stylefill/enhance/provenance.hpp"
+#include "stylefill/generated/version.hpp"
+#include "stylefill/transfer/settings_json.hpp"
+
+namespace stylefill::enhance {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Item {
+  int cell = -1;
+  int input = -1;
+  const transfer::LibraryClip* target = nullptr;
+};
+
+Result<std::int64_t> start_job(corpus::Corpus& corpus, const EnhanceOptions& o) {
+  auto& db = corpus.database();
+  // We hold the corpus lock, so a job still marked running died without finishing.
+  {
+    SF_ASSIGN(auto st, db.prepare("UPDATE jobs SET status = 'interrupted', finished_at = ?1 WHERE status = 'running'"));
+    SF_TRY(st.bind_all(utc_now()));
+    SF_TRY(st.run());
+  }
+  nlohmann::json config = {{"settings", transfer::to_json(o.settings)},
+                           {"styles", o.filter.styles},
+                           {"actions", o.filter.actions},
+                           {"regenerate", o.filter.regenerate},
+                           {"max_clips_per_cell", o.filter.max_clips_per_cell},
+                           {"threads", o.threads}};
+  if (!o.job_config_extra.empty()) config["extra"] = nlohmann::json::parse(o.job_config_extra, nullptr, false);
+  SF_ASSIGN(auto st, db.prepare("INSERT INTO jobs (kind, config, tool_version, started_at, status) "
+                                "VALUES ('enhance', ?1, ?2, ?3, 'running')"));
+  SF_TRY(st.bind_all(config.dump(), std::string(kVersion) + " (" + kGitCommit + ")", utc_now()));
+  SF_TRY(st.run());
+  return db.last_insert_rowid();
+}
+
+Status finish_job(corpus::Corpus& corpus, std::int64_t job, const std::string& status, const EnhanceReport& r) {
+  const nlohmann::json counts = {{"cells_planned", r.cells_planned},     {"cells_unfillable", r.cells_unfillable},
+                                 {"cells_filled", r.cells_filled},       {"clips_written", r.clips_written},
+                                 {"clips_resumed", r.clips_resumed},     {"clips_replaced", r.clips_replaced},
+                                 {"frames_written", r.frames_written},   {"seconds", r.seconds}};
+  SF_ASSIGN(auto st, corpus.database().prepare("UPDATE jobs SET status = ?1, finished_at = ?2, counts = ?3 WHERE id = ?4"));
+  SF_TRY(st.bind_all(status, utc_now(), counts.dump(), job));
+  return st.run();
+}
+
+// --regenerate: drop the generated clips of the cells to be replaced, in one
+// transaction (their provenance goes with them: ON DELETE CASCADE).
+Result<int> delete_generated(corpus::Corpus& corpus, const Plan& plan) {
+  auto& db = corpus.database();
+  SF_ASSIGN(auto tx, corpus::sql::Transaction::begin(db));
+  int n = 0;
+  SF_ASSIGN(auto st, db.prepare("DELETE FROM clips WHERE action = ?1 AND style = ?2 AND origin = 'generated'"));
+  for (const PlanCell& c : plan.cells) {
+    if (!c.replaces_generated || !c.unfillable.empty()) continue;
+    st.reset();
+    SF_TRY(st.bind_all(c.action, c.style));
+    SF_TRY(st.run());
+    n += sqlite3_changes(db.handle());
+  }
+  SF_TRY(tx.commit());
+  return n;
+}
+
+}  // namespace
+
+Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) {
+  const auto t0 = Clock::now();
+  SF_ASSIGN(JobLock lock, JobLock::acquire(corpus.path()));
+  auto lap = [t = Clock::now()]() mutable {
+    const auto now = Clock::now();
+    const double s = std::chrono::duration<double>(now - t).count();
+    t = now;
+    return s;
+  };
+  SF_ASSIGN(std::vector<transfer::LibraryClip> library, load_library(corpus, o.settings.motion));
+  EnhanceReport report;
+  report.t_library = lap();
+  SF_ASSIGN(report.plan, make_plan(corpus, library, o.filter, o.settings));
+  report.t_plan = lap();
+  const Plan& plan = report.plan;
+  for (const auto& c : plan.cells) (c.unfillable.empty() ? report.cells_planned : report.cells_unfillable) += 1;
+  if (o.dry_run || report.cells_planned == 0) return report;
+
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  const int threads = omp_get_max_threads();
+  SF_ASSIGN(report.job_id, start_job(corpus, o));
+  auto fail = [&](Error e) -> Error {
+    report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    (void)finish_job(corpus, report.job_id, "failed", report);
+    return e;
+  };
+  if (o.filter.regenerate) {
+    auto n = delete_generated(corpus, plan);
+    if (!n.ok()) return fail(n.take_error());
+    report.clips_replaced = *n;
+  }
+  std::vector<corpus::ClipRecord> captured;
+  {
+    corpus::ClipFilter f;
+    f.origin = corpus::Origin::captured;
+    auto c = corpus.list_clips(f);
+    if (!c.ok()) return fail(c.take_error());
+    captured = std::move(c).value();
+  }
+  const std::string digest = corpus::corpus_digest(captured);
+  std::map<std::int64_t, const transfer::LibraryClip*> by_id;
+  for (const auto& c : library) by_id[c.id] = &c;
+
+  Progress progress;
+  for (const auto& c : plan.cells)
+    if (c.unfillable.empty()) {
+      ++progress.cells_total;
+      progress.frames_total += c.expected_frames;
+      for (const auto& in : c.inputs) report.clips_resumed += in.done ? 1 : 0;
+    }
+  std::vector<int> remaining(plan.cells.size(), 0);
+  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci)
+    for (const auto& in : plan.cells[ci].inputs) remaining[ci] += in.done ? 0 : 1;
+  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci)
+    if (plan.cells[ci].unfillable.empty() && remaining[ci] == 0) ++progress.cells_done;
+
+  // Work per style and skeleton, in plan order.
+  std::map<std::pair<std::string, std::string>, std::vector<Item>> groups;
+  std::vector<std::pair<std::string, std::string>> group_order;
+  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci) {
+    const PlanCell& c = plan.cells[ci];
+    if (!c.unfillable.empty()) continue;
+    for (std::size_t ii = 0; ii < c.inputs.size(); ++ii) {
+      if (c.inputs[ii].done) continue;
+      const transfer::LibraryClip* t = by_id.at(c.inputs[ii].id);
+      const auto key = std::make_pair(c.style, t->skeleton);
+      if (!groups.count(key)) group_order.push_back(key);
+      groups[key].push_back({static_cast<int>(ci), static_cast<int>(ii), t});
+    }
+  }
+
+  for (const auto& key : group_order) {
+    const std::vector<Item>& items = groups[key];
+    lap();
+    std::vector<transfer::LibraryClip> clips;
+    for (const auto& c : library)
+      if (c.skeleton == key.second) clips.push_back(c);
+    spectral::FftPlans plans;
+    auto db = transfer::StyleDb::build(std::move(clips), plan.neutral, key.first, o.settings, plans);
+    if (!db.ok()) return fail(db.take_error());
+    for (const Item& it : items) plans.prepare(it.target->motion->frame_count);
+    std::vector<std::unique_ptr<transfer::Workspace>> workspaces;
+    for (int t = 0; t < threads; ++t)
+      workspaces.push_back(std::make_unique<transfer::Workspace>(**db, plans, o.settings));
+    report.t_style_db += lap();
+
+    // One chunk per style group (at most a few dozen clips); inside it the largest
+    // clips start first (longest-processing-time order) so threads finish together.
+    // Results are still written in plan order.
+    const int chunk = std::max<int>(1, static_cast<int>(items.size()));
+    for (std::size_t begin = 0; begin < items.size(); begin += chunk) {
+      if (o.interrupt && o.interrupt->load()) break;
+      const std::size_t end = std::min(items.size(), begin + chunk);
+      std::vector<motion::Animation> targets;
+      for (std::size_t i = begin; i < end; ++i) {
+        auto a = corpus.load_animation(items[i].target->id);
+        if (!a.ok()) return fail(a.take_error());
+        targets.push_back(std::move(a).value());
+      }
+      std::vector<std::optional<Result<transfer::ClipResult>>> results(end - begin);
+      std::vector<int> order(end - begin);
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return targets[a].frame_count > targets[b].frame_count; });
+#pragma omp parallel for schedule(dynamic, 1)
+      for (int k = 0; k < static_cast<int>(order.size()); ++k) {
+        const int i = order[k];
+        results[i] = transfer::stylize_clip(targets[i], **db, o.settings, plans, *workspaces[omp_get_thread_num()]);
+      }
+      report.t_stylize += lap();
+
+      for (std::size_t i = begin; i < end; ++i) {
+        if (o.interrupt && o.interrupt->load()) break;
+        auto& res = *results[i - begin];
+        const Item& it = items[i];
+        const PlanCell& cell = plan.cells[it.cell];
+        const PlannedInput& in = cell.inputs[it.input];
+        if (!res.ok()) {
+          Error e = res.take_error();
+          e.message = "stylizing clip " + std::to_string(in.id) + " (" + in.name + ") as '" + cell.style + "': " + e.message;
+          return fail(std::move(e));
+        }
+        const transfer::ClipResult& r = *res;
+        ProvenanceInput pin;
+        pin.name = generated_name(in.name, cell.style);
+        pin.action = cell.action;
+        pin.style = cell.style;
+        pin.take = generated_take(in.take);
+        pin.content_hash = corpus::content_hash(r.animation);
+        pin.frames = r.animation.frame_count;
+        pin.fps = r.animation.fps();
+        pin.target = it.target;
+        pin.db = db->get();
+        pin.result = &r;
+        pin.settings = &o.settings;
+        pin.corpus_digest = digest;
+        pin.captured_clips = static_cast<int>(captured.size());
+        pin.job_id = report.job_id;
+        pin.created_at = utc_now();
+        corpus::NewClip nc;
+        nc.animation = &r.animation;
+        nc.labels = {pin.name, pin.action, pin.style, pin.take};
+        nc.origin = corpus::Origin::generated;
+        nc.provenance = provenance_document(pin);
+        nc.job_id = report.job_id;
+        auto out = corpus.insert_clip(nc);
+        if (!out.ok()) return fail(out.take_error());
+        if (out->duplicate)
+          return fail(make_error(ErrorCode::conflict,
+                                 "the clip generated for " + cell.action + "/" + cell.style + " from '" + in.name +
+                                     "' has the same content as " + out->describe() + "; nothing was written for it",
+                                 corpus.path()));
+        ++report.clips_written;
+        report.frames_written += r.animation.frame_count;
+        progress.frames_done += r.animation.frame_count;
+        if (--remaining[it.cell] == 0) {
+          ++progress.cells_done;
+          ++report.cells_filled;
+        }
+        progress.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        if (o.progress) o.progress(progress);
+      }
+      report.t_write += lap();
+    }
+    if (o.interrupt && o.interrupt->load()) break;
+  }
+  report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  report.interrupted = o.interrupt && o.interrupt->load();
+  SF_TRY(finish_job(corpus, report.job_id, report.interrupted ? "interrupted" : "done", report));
+  return report;
+}
+
+}  // namespace stylefill::enhance
