@@ -4,6 +4,12 @@ BUILD ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?=
 
+BIN = $(BUILD)/stylefill
+# make demo DATA=dir imports real BVH files instead of the procedural corpus.
+DATA ?=
+TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
+NEUTRAL ?= normal
+
 .PHONY: all build test demo clean asan
 
 all: build
@@ -16,6 +22,22 @@ build: $(BUILD)/CMakeCache.txt
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+demo: build
+	rm -rf demo && mkdir -p demo
+ifeq ($(DATA),)
+	$(BIN) synth demo/bvh
+	$(BIN) import demo/corpus.db demo/bvh --name-template '{action}_{style}_{take}.bvh'
+else
+	$(BIN) import demo/corpus.db $(DATA) --name-template '$(TEMPLATE)' --neutral $(NEUTRAL)
+endif
+	@echo "== coverage before"
+	$(BIN) coverage demo/corpus.db
+	$(BIN) plan demo/corpus.db
+	$(BIN) enhance demo/corpus.db
+	@echo "== coverage after"
+	$(BIN) coverage demo/corpus.db
+	$(BIN) export demo/corpus.db demo/export --force
 
 asan:
 	$(MAKE) test BUILD=build-asan CMAKE_FLAGS="-DSTYLEFILL_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo"

@@ -33,5 +33,6 @@ void setup_inspect(CLI::App& app);
 void setup_transfer(CLI::App& app);
 void setup_plan(CLI::App& app);
 void setup_enhance(CLI::App& app);
+void setup_synth(CLI::App& app);
 
 }  // namespace stylefill::cli

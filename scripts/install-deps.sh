@@ -6,6 +6,7 @@ PKGS=(
   build-essential cmake pkg-config
   libfftw3-dev libeigen3-dev libsqlite3-dev sqlite3
   nlohmann-json3-dev doctest-dev libcli11-dev libssl-dev
+  python3 python3-jsonschema
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -1,0 +1,336 @@
+// The enhancement runner: fills the holes, deterministic across thread counts and
+// reruns, idempotent, resumable after SIGKILL and SIGINT, locked against a second run,
+// provenance that validates and names real clips.
+#include <doctest/doctest.h>
+#include <sqlite3.h>
+
+#include <chrono>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "cli_support.hpp"
+#include "corpus_support.hpp"
+#include "stylefill/corpus/corpus.hpp"
+#include "stylefill/corpus/coverage.hpp"
+#include "stylefill/corpus/export.hpp"
+#include "stylefill/corpus/importer.hpp"
+#include "stylefill/corpus/labels.hpp"
+#include "stylefill/enhance/lock.hpp"
+#include "stylefill/enhance/provenance.hpp"
+#include "stylefill/enhance/run.hpp"
+#include "stylefill/motion/procedural.hpp"
+
+using namespace stylefill;
+namespace fs = std::filesystem;
+
+namespace {
+
+corpus::Corpus open_rw(const fs::path& db) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);
+  REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+  return std::move(c).value();
+}
+
+// A procedural corpus: walk, wave, squat in neutral + proud/tired/angry; kick and
+// march neutral only, with `extra_takes` more neutral takes each (more work items).
+void make_procedural_corpus(const fs::path& db, int extra_takes = 0, double seconds = 3.0) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
+  REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+  REQUIRE(c->set_neutral_style("neutral", false).ok());
+  std::vector<motion::Animation> anims;
+  std::vector<corpus::ClipLabels> labels;
+  auto add = [&](const std::string& action, const std::string& style, int take, motion::Animation a) {
+    anims.push_back(std::move(a));
+    char t[8];
+    std::snprintf(t, sizeof t, "%03d", take);
+    labels.push_back({action + "_" + style + "_" + t, action, style, t});
+  };
+  for (const std::string action : {"walk", "wave", "squat"}) {
+    add(action, "neutral", 1, *motion::procedural_action(action, seconds, 30, 1));
+    for (const auto& st : motion::procedural_styles())
+      add(action, st.name, 1, *motion::apply_style(*motion::procedural_action(action, seconds, 30, 2), st));
+  }
+  for (const std::string action : {"kick", "march"})
+    for (int t = 1; t <= 1 + extra_takes; ++t) add(action, "neutral", t, *motion::procedural_action(action, seconds, 30, t));
+  std::vector<corpus::NewClip> clips;
+  for (std::size_t i = 0; i < anims.size(); ++i) clips.push_back({&anims[i], labels[i], corpus::Origin::captured, "", {}, {}});
+  auto r = c->insert_clips(clips);
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+}
+
+// (action, style, take) -> content hash of every clip of one origin.
+std::map<std::string, std::string> hashes(const fs::path& db, corpus::Origin origin) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+  corpus::ClipFilter f;
+  f.origin = origin;
+  std::map<std::string, std::string> out;
+  const auto records = c->list_clips(f);
+  REQUIRE(records.ok());
+  for (const auto& r : *records) out[r.action + "/" + r.style + "/" + r.take] = r.hash;
+  return out;
+}
+
+int count_rows(const fs::path& db, const std::string& sql) {
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK);
+  sqlite3_busy_timeout(h, 5000);
+  sqlite3_stmt* st = nullptr;
+  int n = -1;
+  if (sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
+    n = sqlite3_column_int(st, 0);
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return n;
+}
+
+enhance::EnhanceReport enhance_in_process(const fs::path& db, int threads, bool regenerate = false) {
+  corpus::Corpus c = open_rw(db);
+  enhance::EnhanceOptions o;
+  o.threads = threads;
+  o.filter.regenerate = regenerate;
+  auto r = enhance::run_enhance(c, o);
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+  return std::move(r).value();
+}
+
+// Every provenance document: stable part keyed by clip take, plus checks that each
+// names only clips that exist and carry the target style or the neutral style.
+std::map<std::string, std::string> check_provenance(const fs::path& db) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  const std::string neutral = c->neutral_style()->value_or("neutral");
+  std::map<std::int64_t, corpus::ClipRecord> all;
+  const auto records = c->list_clips();
+  REQUIRE(records.ok());
+  for (const auto& r : *records) all[r.id] = r;
+  std::map<std::string, std::string> out;
+  for (const auto& [id, rec] : all) {
+    if (rec.origin != corpus::Origin::generated) continue;
+    auto p = c->provenance(id);
+    REQUIRE(p.ok());
+    REQUIRE(p->has_value());
+    const nlohmann::json& j = **p;
+    CHECK(j["entity"]["content_hash"].get<std::string>() == rec.hash);
+    CHECK(j["entity"]["style"].get<std::string>() == rec.style);
+    const nlohmann::json& target = j["wasDerivedFrom"];
+    const auto tid = target["id"].get<std::int64_t>();
+    REQUIRE(all.count(tid));
+    CHECK(all.at(tid).style == neutral);
+    CHECK(all.at(tid).hash == target["content_hash"].get<std::string>());
+    CHECK(all.at(tid).action == rec.action);
+    double share_sum = 0;
+    for (const auto& u : j["used"]) {
+      const auto uid = u["id"].get<std::int64_t>();
+      REQUIRE(all.count(uid));
+      const auto& used = all.at(uid);
+      CHECK(used.origin == corpus::Origin::captured);
+      CHECK(used.hash == u["content_hash"].get<std::string>());
+      CHECK(used.action != rec.action);  // the style is learned from other actions
+      if (u["role"] == "source_style") {
+        CHECK(used.style == rec.style);
+        share_sum += u["share"].get<double>();
+      } else {
+        CHECK(used.style == neutral);
+      }
+    }
+    CHECK(share_sum == doctest::Approx(1.0));
+    out[rec.action + "/" + rec.style + "/" + rec.take] = enhance::stable_part(j).dump();
+  }
+  return out;
+}
+
+void validate_provenance_schema(const fs::path& db, const fs::path& dir) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  corpus::ExportOptions eo;
+  eo.generated_only = true;
+  auto ex = corpus::export_corpus(*c, (dir / "export").string(), eo);
+  REQUIRE_MESSAGE(ex.ok(), ex.error().to_string());
+  const std::string cmd = "/usr/bin/python3 " + test::shell_quote(STYLEFILL_SOURCE_DIR "/scripts/validate-json.py") + " " +
+                          test::shell_quote(STYLEFILL_SOURCE_DIR "/schemas/provenance.schema.json") + " --manifest " +
+                          test::shell_quote(ex->manifest_path) + " > " + test::shell_quote((dir / "validate.log").string()) +
+                          " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  CHECK_MESSAGE(rc == 0, test::slurp(dir / "validate.log"));
+}
+
+// Waits until the DB holds at least n generated clips (or the run ends).
+void wait_for_generated(const fs::path& db, int n, test::Background& bg) {
+  for (int i = 0; i < 6000 && bg.running(); ++i) {
+    if (count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") >= n) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("enhance (procedural): fills every hole, same hashes for 1 and 2 threads, second run writes nothing") {
+  test::TempDir dir("enhance-proc");
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  make_procedural_corpus(a);
+  fs::copy_file(a, b);
+  const auto captured_before = hashes(a, corpus::Origin::captured);
+
+  const auto ra = enhance_in_process(a, 1);
+  const auto rb = enhance_in_process(b, 2);
+  CHECK(ra.cells_planned == 6);  // kick and march x 3 styles
+  CHECK(ra.cells_filled == 6);
+  CHECK(ra.clips_written == 6);
+  CHECK(rb.clips_written == 6);
+  const auto ga = hashes(a, corpus::Origin::generated), gb = hashes(b, corpus::Origin::generated);
+  CHECK(ga.size() == 6);
+  CHECK(ga == gb);
+  CHECK(hashes(a, corpus::Origin::captured) == captured_before);
+  {
+    auto c = corpus::Corpus::open(a.string(), corpus::OpenMode::read_only);
+    auto cov = corpus::coverage(*c);
+    REQUIRE(cov.ok());
+    CHECK(cov->missing.empty());
+  }
+  // Provenance: names real clips of the right styles; identical bytes but for `volatile`.
+  const auto pa = check_provenance(a), pb = check_provenance(b);
+  CHECK(pa == pb);
+  validate_provenance_schema(a, dir.path);
+  // Idempotent.
+  const auto again = enhance_in_process(a, 2);
+  CHECK(again.job_id == 0);
+  CHECK(again.clips_written == 0);
+  CHECK(hashes(a, corpus::Origin::generated) == ga);
+  CHECK(count_rows(a, "SELECT count(*) FROM jobs WHERE status = 'done'") == 1);
+}
+
+TEST_CASE("enhance: --regenerate replaces generated clips only, and the job record says how many") {
+  test::TempDir dir("enhance-regen");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  const auto captured = hashes(db, corpus::Origin::captured);
+  enhance_in_process(db, 2);
+  const auto first = hashes(db, corpus::Origin::generated);
+  const auto r = enhance_in_process(db, 1, true);
+  CHECK(r.clips_replaced == 6);
+  CHECK(r.clips_written == 6);
+  CHECK(hashes(db, corpus::Origin::generated) == first);  // same method, same bytes
+  CHECK(hashes(db, corpus::Origin::captured) == captured);
+  CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE json_extract(counts, '$.clips_replaced') = 6") == 1);
+  CHECK(count_rows(db, "SELECT count(*) FROM provenance") == 6);  // no orphans
+}
+
+TEST_CASE("enhance: a second enhance on the same corpus is refused while the first holds the lock") {
+  test::TempDir dir("enhance-lock");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  auto held = enhance::JobLock::acquire(db.string());
+  REQUIRE(held.ok());
+  test::Background bg({"enhance", db.string(), "--quiet"}, dir.path / "second");
+  CHECK(bg.wait() == 1);
+  CHECK(test::slurp(dir.path / "second.err").find("another stylefill enhance is running") != std::string::npos);
+  CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 0);
+}
+
+TEST_CASE("enhance (procedural): SIGKILL at several points, then a rerun, ends as an uninterrupted run") {
+  test::TempDir dir("enhance-kill");
+  const fs::path ref = dir.path / "ref.db";
+  make_procedural_corpus(ref, 7, 6.0);  // kick and march: 8 takes each -> 48 clips
+  const fs::path pristine = dir.path / "pristine.db";
+  fs::copy_file(ref, pristine);
+  enhance_in_process(ref, 2);
+  const auto expected = hashes(ref, corpus::Origin::generated);
+  REQUIRE(expected.size() == 48);
+  for (int kill_after : {0, 1, 20, 47}) {
+    CAPTURE(kill_after);
+    const fs::path db = dir.path / ("k" + std::to_string(kill_after) + ".db");
+    fs::copy_file(pristine, db);
+    {
+      test::Background bg({"enhance", db.string(), "--quiet", "--threads", "1"}, dir.path / "killed");
+      if (kill_after > 0) wait_for_generated(db, kill_after, bg);
+      bg.signal(SIGKILL);
+      bg.wait();
+    }
+    CHECK(count_rows(db, "PRAGMA integrity_check") >= 0);
+    test::Background rerun({"enhance", db.string(), "--quiet", "--threads", "2"}, dir.path / "rerun");
+    CHECK(rerun.wait() == 0);
+    CHECK(hashes(db, corpus::Origin::generated) == expected);
+    CHECK(count_rows(db, "SELECT count(*) FROM provenance") == 48);
+    CHECK(count_rows(db, "SELECT count(*) FROM clips c LEFT JOIN provenance p ON p.clip_id = c.id "
+                         "WHERE c.origin = 'generated' AND p.clip_id IS NULL") == 0);
+    CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'running'") == 0);
+  }
+}
+
+TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a rerun completes") {
+  test::TempDir dir("enhance-int");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db, 7, 6.0);
+  test::Background bg({"enhance", db.string(), "--quiet", "--threads", "1"}, dir.path / "int");
+  wait_for_generated(db, 2, bg);
+  bg.signal(SIGINT);
+  CHECK(bg.wait() == 130);
+  const int written = count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'");
+  CHECK(written < 48);
+  CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'interrupted'") == 1);
+  const auto r = enhance_in_process(db, 2);
+  CHECK(r.clips_resumed == written);
+  CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 48);
+}
+
+TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells; deterministic, idempotent, resumable after SIGKILL") {
+  const auto files = test::bandai_files();
+  if (files.empty()) return;
+  test::TempDir dir("enhance-bandai");
+  const fs::path a = dir.path / "a.db";
+  {
+    auto c = corpus::Corpus::open(a.string(), corpus::OpenMode::create);
+    REQUIRE(c.ok());
+    REQUIRE(c->set_neutral_style("normal", false).ok());
+    auto labeler = corpus::Labeler::from_template("dataset-1_{action}_{style}_{take}.bvh");
+    REQUIRE(labeler.ok());
+    std::vector<std::string> paths;
+    for (const auto& f : files) paths.push_back(f.string());
+    auto rep = corpus::import_files(*c, paths, *labeler, {});
+    REQUIRE(rep.ok());
+  }
+  const fs::path b = dir.path / "b.db", k = dir.path / "k.db";
+  fs::copy_file(a, b);
+  fs::copy_file(a, k);
+  const auto captured = hashes(a, corpus::Origin::captured);
+  REQUIRE(captured.size() == 174);
+
+  const auto ra = enhance_in_process(a, 2);
+  CHECK(ra.cells_planned == 84);
+  CHECK(ra.cells_unfillable == 0);
+  CHECK(ra.cells_filled == 84);
+  MESSAGE("Bandai fill: " << ra.clips_written << " clips, " << ra.frames_written << " frames in " << ra.seconds << " s");
+  {
+    auto c = corpus::Corpus::open(a.string(), corpus::OpenMode::read_only);
+    auto cov = corpus::coverage(*c);
+    REQUIRE(cov.ok());
+    CHECK(cov->actions.size() == 16);
+    CHECK(cov->missing.empty());
+  }
+  const auto captured_after = hashes(a, corpus::Origin::captured);
+  CHECK(captured_after.size() == captured.size());
+  CHECK(captured_after == captured);
+  const auto generated = hashes(a, corpus::Origin::generated);
+  CHECK(generated.size() == static_cast<std::size_t>(ra.clips_written));
+  check_provenance(a);
+  validate_provenance_schema(a, dir.path);
+  CHECK(enhance_in_process(a, 2).clips_written == 0);
+
+  enhance_in_process(b, 1);
+  CHECK(hashes(b, corpus::Origin::generated) == generated);
+
+  {
+    test::Background bg({"enhance", k.string(), "--quiet", "--threads", "2"}, dir.path / "kill");
+    wait_for_generated(k, 40, bg);
+    bg.signal(SIGKILL);
+    bg.wait();
+  }
+  const int partial = count_rows(k, "SELECT count(*) FROM clips WHERE origin = 'generated'");
+  CHECK(partial > 0);
+  CHECK(partial < static_cast<int>(generated.size()));
+  test::Background rerun({"enhance", k.string(), "--quiet"}, dir.path / "rerun");
+  CHECK(rerun.wait() == 0);
+  CHECK(hashes(k, corpus::Origin::generated) == generated);
+}
