@@ -1,0 +1,94 @@
+// Foot plants: contact detection, the skate metric on known cases, and IK cleanup
+// that pins planted feet while keeping bone lengths and the root path.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "stylefill/motion/fk.hpp"
+#include "stylefill/motion/motion.hpp"
+#include "stylefill/motion/procedural.hpp"
+#include "stylefill/transfer/foot_plants.hpp"
+
+using namespace stylefill;
+using namespace stylefill::motion;
+using namespace stylefill::transfer;
+
+namespace {
+
+// Standing still: every channel constant (the procedural skeleton's neutral pose).
+Animation standing(int frames = 90) {
+  Animation a;
+  a.skeleton = procedural_skeleton();
+  a.frame_time = 1.0 / 30;
+  a.frame_count = frames;
+  a.values.assign(static_cast<std::size_t>(a.skeleton->channel_count()) * frames, 0.0);
+  for (int f = 0; f < frames; ++f) a.channel(1)[f] = 93.0;  // root height: feet on the floor
+  return a;
+}
+
+// Swings both hips (and so the feet) while the root stays put: pure sliding.
+void swing_hips(Animation& a, double amplitude_deg) {
+  for (const char* name : {"LeftUpLeg", "RightUpLeg"}) {
+    const int j = a.skeleton->find(name);
+    const int x = a.skeleton->channel_begin(j) + 1;  // Z X Y: the X rotation
+    for (int f = 0; f < a.frame_count; ++f) a.channel(x)[f] = amplitude_deg * std::sin(2 * 3.14159265 * f / 30.0);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("feet: legs are found by name; a still clip is planted throughout with zero skate") {
+  const Animation a = standing();
+  auto legs = find_legs(*a.skeleton, {});
+  REQUIRE(legs.ok());
+  REQUIRE(legs->size() == 2);
+  CHECK(a.skeleton->joint((*legs)[0].foot).name == "LeftFoot");
+  CHECK(a.skeleton->joint((*legs)[0].knee).name == "LeftLeg");
+  CHECK(a.skeleton->joint((*legs)[0].hip).name == "LeftUpLeg");
+  const Contacts c = detect_contacts(a, *legs, {});
+  CHECK(c.frames_planted() == 2 * a.frame_count);
+  CHECK(foot_skate(a, c, skeleton_height(a)) == 0.0);
+  FootSettings named;
+  named.foot_joints = {"RightFoot"};
+  auto one = find_legs(*a.skeleton, named);
+  REQUIRE(one.ok());
+  CHECK(one->size() == 1);
+  named.foot_joints = {"NoSuchFoot"};
+  CHECK(!find_legs(*a.skeleton, named).ok());
+}
+
+TEST_CASE("feet: a foot moving fast or high is not planted") {
+  Animation a = standing();
+  swing_hips(a, 40.0);  // feet swing ~60 cm: fast and lifted
+  auto legs = find_legs(*a.skeleton, {});
+  REQUIRE(legs.ok());
+  const Contacts c = detect_contacts(a, *legs, {});
+  CHECK(c.frames_planted() < a.frame_count);  // only near the turning points, if at all
+}
+
+TEST_CASE("feet: cleanup pins the planted feet of a sliding clip, keeping bones and the root") {
+  const Animation input = standing();
+  auto legs = find_legs(*input.skeleton, {});
+  REQUIRE(legs.ok());
+  const Contacts c = detect_contacts(input, *legs, {});
+  Animation out = input;
+  swing_hips(out, 6.0);  // the "stylized" clip slides its feet
+  const double H = skeleton_height(input);
+  const double raw = foot_skate(out, c, H);
+  CHECK(raw > 0.05);
+  CHECK(remove_foot_sliding(out, c, {}) == 0);
+  const double clean = foot_skate(out, c, H);
+  MESSAGE("skate raw " << raw << " -> cleaned " << clean << " skeleton heights/s");
+  CHECK(clean < 0.02 * raw);
+  const auto p_in = world_positions(input), p_out = world_positions(out);
+  const int J = input.skeleton->joint_count();
+  for (int f = 0; f < out.frame_count; ++f) {
+    CHECK((p_out[f * J] - p_in[f * J]).norm() < 1e-12);  // root untouched
+    for (int j = 1; j < J; ++j) {
+      const int p = input.skeleton->parent(j);
+      REQUIRE(std::abs((p_out[f * J + j] - p_out[f * J + p]).norm() - (p_in[f * J + j] - p_in[f * J + p]).norm()) < 1e-9);
+    }
+    // Feet back on the input's spot (the mean over the contact of a symmetric swing).
+    for (const Leg& leg : *legs) CHECK((p_out[f * J + leg.foot] - p_in[f * J + leg.foot]).norm() < 0.5);
+  }
+}
