@@ -10,14 +10,18 @@ DATA ?=
 TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
 NEUTRAL ?= normal
 
-.PHONY: all build test demo clean asan
+.PHONY: all deps build test demo clean asan
 
 all: build
 
-$(BUILD)/CMakeCache.txt:
+# Debian packages (apt-get, idempotent: a quick check when everything is present).
+deps:
+	@bash scripts/install-deps.sh
+
+$(BUILD)/CMakeCache.txt: | deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
 
-build: $(BUILD)/CMakeCache.txt
+build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 test: build
