@@ -29,6 +29,7 @@ void register_all(CLI::App& app) {
   setup_plan(app);
   setup_enhance(app);
   setup_synth(app);
+  setup_eval(app);
 }
 
 }  // namespace stylefill::cli

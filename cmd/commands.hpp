@@ -34,5 +34,6 @@ void setup_transfer(CLI::App& app);
 void setup_plan(CLI::App& app);
 void setup_enhance(CLI::App& app);
 void setup_synth(CLI::App& app);
+void setup_eval(CLI::App& app);
 
 }  // namespace stylefill::cli

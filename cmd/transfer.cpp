@@ -31,7 +31,8 @@ Result<transfer::LibraryClip> library_clip(const motion::Animation& anim, const 
                                            const std::string& style, std::int64_t id, const motion::MotionSettings& ms,
                                            const motion::RotationReferencePtr& reference) {
   SF_ASSIGN(motion::Motion m, motion::decompose(anim, ms, reference));
-  return transfer::LibraryClip{id, path, "source", style, "", std::make_shared<const motion::Motion>(std::move(m))};
+  return transfer::LibraryClip{id, path, "source", style, "", std::make_shared<const motion::Motion>(std::move(m)),
+                               "explicit", "001"};
 }
 
 int run_transfer(const TransferOptions& o) {

@@ -4,11 +4,22 @@
 
 #include <algorithm>
 #include <cassert>
+#include <mutex>
 #include <new>
 
 namespace stylefill::spectral {
 
+namespace {
+// FFTW's planner (plan creation and destruction) must not run on two threads at once;
+// execution may run concurrently with it. Every planner call here takes this lock.
+std::mutex& planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+}  // namespace
+
 FftPlans::~FftPlans() {
+  std::lock_guard<std::mutex> lock(planner_mutex());
   for (auto& [n, p] : plans_) {
     fftw_destroy_plan(static_cast<fftw_plan>(p.r2c));
     fftw_destroy_plan(static_cast<fftw_plan>(p.c2r));
@@ -21,6 +32,7 @@ const FftPlanPair& FftPlans::prepare(int n) {
   if (it != plans_.end()) return it->second;
   // Plans are made on aligned buffers; the new-array execute functions then need
   // equally aligned arrays, which FftScratch (fftw_malloc) provides.
+  std::lock_guard<std::mutex> lock(planner_mutex());
   double* in = fftw_alloc_real(static_cast<std::size_t>(n));
   fftw_complex* out = fftw_alloc_complex(static_cast<std::size_t>(n / 2 + 1));
   if (!in || !out) throw std::bad_alloc();

@@ -1,8 +1,8 @@
 #pragma once
 // FFTW3 plans and scratch for per-DOF real transforms. FFTW's planner is not thread
-// safe, so plans are made up front (FftPlans::prepare) with FFTW_ESTIMATE, which is
-// deterministic, and then only executed (new-array API) from any number of threads,
-// each with its own FftScratch. Nothing here allocates after preparation.
+// safe, so plans are made up front (FftPlans::prepare, under a global lock) with
+// FFTW_ESTIMATE, which is deterministic, and then only executed (new-array API) from
+// any number of threads, each with its own FftScratch. Nothing allocates after that.
 
 #include <complex>
 #include <map>
@@ -20,8 +20,9 @@ struct FftPlanPair {
   void* c2r = nullptr;  // fftw_plan
 };
 
-// Plans cached per length. prepare() must not run concurrently with itself or any
-// other FFTW planning; find() is read-only and safe from many threads afterwards.
+// Plans cached per length. prepare() must not run concurrently on the same object;
+// different FftPlans may prepare on different threads (FFTW's planner is guarded by
+// one process-wide lock). find() is read-only and safe from many threads.
 class FftPlans {
  public:
   FftPlans() = default;

@@ -1,0 +1,69 @@
+// stylefill eval: leave-one-cell-out evaluation of the transfer methods on a corpus.
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "stylefill/eval/loo.hpp"
+#include "stylefill/eval/report.hpp"
+
+namespace stylefill::cli {
+
+namespace {
+
+struct EvalOptions {
+  std::string db, report_dir, holdout = "all";
+  std::vector<std::string> methods = {"identity", "core", "windowed", "generalized"};
+  std::vector<int> restricted;
+  int threads = 0;
+};
+
+int run_eval(const EvalOptions& o) {
+  eval::EvalOptions eo;
+  eo.threads = o.threads;
+  eo.restricted_k = o.restricted;
+  for (const auto& m : o.methods) {
+    auto spec = eval::parse_method_spec(m);
+    if (!spec.ok()) return report(spec.error());
+    eo.methods.push_back(*spec);
+  }
+  if (o.holdout != "all") {
+    std::stringstream ss(o.holdout);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) {
+      const auto colon = cell.find(':');
+      if (colon == std::string::npos)
+        return report(make_error(ErrorCode::usage, "--holdout takes 'all' or ACTION:STYLE,... (got '" + cell + "')"));
+      eo.cells.push_back({cell.substr(0, colon), cell.substr(colon + 1)});
+    }
+  }
+  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
+  if (!corpus.ok()) return report(corpus.error());
+  auto rep = eval::run_eval(*corpus, eo);
+  if (!rep.ok()) return report(rep.error());
+  if (auto s = eval::write_report(*rep, o.report_dir); !s.ok()) return report(s.error());
+  std::cout << "method          recognition  real   identity  dist.ratio  NPSS   skate out\n";
+  for (const auto& s : eval::summarize(*rep))
+    std::printf("%-15s %9.1f%%  %5.1f%%  %6.1f%%  %9.3f  %5.3f  %8.4f\n", s.method.c_str(), 100 * s.recognition,
+                100 * s.recognition_real, 100 * s.recognition_identity, s.distance_ratio_median, s.npss, s.skate_output);
+  std::cout << "report: " << o.report_dir << "/index.md (" << rep->seconds << " s)\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+void setup_eval(CLI::App& app) {
+  auto o = std::make_shared<EvalOptions>();
+  CLI::App* sub = app.add_subcommand("eval", "Leave-one-cell-out evaluation: does a filled cell carry its style?");
+  sub->add_option("db", o->db, "Corpus database")->required();
+  sub->add_option("--report", o->report_dir, "Folder for eval.json, index.md and recognition.svg")->required();
+  sub->add_option("--holdout", o->holdout, "'all' or ACTION:STYLE,... cells to hold out");
+  sub->add_option("--methods", o->methods,
+                  "Methods, e.g. identity,core,windowed,generalized,core+dc=magnitude,windowed+nofoot,windowed+win=1.0")
+      ->delimiter(',');
+  sub->add_option("--restricted", o->restricted, "Also evaluate with only the k nearest source actions (e.g. 1,3)")
+      ->delimiter(',');
+  sub->add_option("--threads", o->threads, "Worker threads")->check(CLI::Range(1, 256));
+  sub->callback([o] { set_exit_code(run_eval(*o)); });
+}
+
+}  // namespace stylefill::cli

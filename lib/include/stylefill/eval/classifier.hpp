@@ -1,0 +1,29 @@
+#pragma once
+// A style classifier for the evaluation: one-vs-rest ridge regression on standardised
+// features, solved in closed form (deterministic, no iterations, no seeds). It stands
+// in for the paper's human raters (§5.2): trained on real clips only.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace stylefill::eval {
+
+class StyleClassifier {
+ public:
+  // `x` rows are samples; `labels` their classes. `ridge` is the L2 weight relative to
+  // the number of samples. Features with zero spread are ignored.
+  static StyleClassifier train(const std::vector<Eigen::VectorXd>& x, const std::vector<std::string>& labels,
+                               double ridge = 0.1);
+  std::string predict(const Eigen::VectorXd& x) const;
+  // The standardisation learned from the training set (for distances in that space).
+  Eigen::VectorXd standardize(const Eigen::VectorXd& x) const;
+  const std::vector<std::string>& classes() const { return classes_; }
+
+ private:
+  Eigen::VectorXd mean_, inv_scale_;
+  Eigen::MatrixXd W_;  // (features + 1) × classes
+  std::vector<std::string> classes_;
+};
+
+}  // namespace stylefill::eval

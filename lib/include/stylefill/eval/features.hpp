@@ -1,0 +1,28 @@
+#pragma once
+// Time-domain clip features for style recognition and distances (issue: evaluation).
+// Joint positions are taken relative to the motion root, in its heading frame, and
+// divided by the skeleton height, so features do not depend on where the clip walks,
+// which way it faces, or the performer's size. Per joint: mean and standard deviation
+// of that relative position (posture and how much it moves), mean and standard
+// deviation of its speed (heights/s); plus the root height (mean, std) and the mean
+// per-frame extent of the body along each axis.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "stylefill/motion/animation.hpp"
+
+namespace stylefill::eval {
+
+// Root-relative joint positions in the heading frame, / height: [frame][joint]; the
+// vertical coordinate stays relative to the floor. `root` is the motion root.
+struct RelativePositions {
+  std::vector<Eigen::Vector3d> p;
+  int root = 0;
+};
+RelativePositions root_relative_positions(const motion::Animation& anim, double height, int up_axis = 1);
+
+// The feature vector of a clip (see above). Length: 8·joints + 5.
+Eigen::VectorXd clip_features(const motion::Animation& anim, int up_axis = 1);
+
+}  // namespace stylefill::eval

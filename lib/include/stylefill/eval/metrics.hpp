@@ -1,0 +1,31 @@
+#pragma once
+// Quality metrics of the evaluation, each with a known answer tested:
+//  - NPSS (normalised power spectrum similarity) per DOF, weighted by the real clip's
+//    power: 1 − EMD between the two normalised power spectra on a common frequency
+//    grid, divided by its maximum; identical clips give 1.
+//  - DTW-aligned joint position error: mean joint distance (root-relative, heading
+//    frame) along the DTW path, in the clip's length unit and in % of skeleton height.
+//  - Jerk: mean magnitude of the third difference of world joint positions, in
+//    skeleton heights per s³.
+//  - Bone-length deviation: max |length − length in the reference| / height.
+
+#include <span>
+
+#include "stylefill/motion/animation.hpp"
+#include "stylefill/motion/motion.hpp"
+
+namespace stylefill::eval {
+
+double npss(const motion::Motion& a, const motion::Motion& real);
+
+struct JointError {
+  double mean = 0;          // length units (cm for Bandai)
+  double percent_height = 0;
+};
+JointError dtw_joint_error(const motion::Animation& a, const motion::Animation& real);
+
+double jerk(const motion::Animation& anim);
+double bone_length_deviation(const motion::Animation& anim, const motion::Animation& reference);
+int non_finite_count(const motion::Animation& anim);
+
+}  // namespace stylefill::eval

@@ -1,0 +1,86 @@
+#include "stylefill/eval/features.hpp"
+
+#include <cmath>
+
+#include "stylefill/motion/euler.hpp"
+#include "stylefill/motion/fk.hpp"
+#include "stylefill/motion/motion.hpp"
+
+namespace stylefill::eval {
+
+RelativePositions root_relative_positions(const motion::Animation& anim, double height, int up) {
+  const int F = anim.frame_count, J = anim.skeleton->joint_count();
+  std::vector<Eigen::Vector3d> pos(static_cast<std::size_t>(F) * J);
+  std::vector<Eigen::Matrix3d> rot(pos.size());
+  motion::FkJob{&anim, 0, F, pos, rot}.run();
+  motion::MotionSettings ms;
+  ms.up_axis = up;
+  ms.rotations = motion::RotationDofs::euler;
+  auto m = motion::decompose(anim, ms);
+  const int root = m.ok() && m->root_joint >= 0 ? m->root_joint : 0;
+  RelativePositions out;
+  out.root = root;
+  out.p.resize(pos.size());
+  for (int f = 0; f < F; ++f) {
+    // Heading of the root's world rotation (even when it is constant over the clip).
+    const Eigen::Quaterniond q(rot[static_cast<std::size_t>(f) * J + root]);
+    const double heading_deg = 2.0 * std::atan2(q.vec()[up], q.w()) * 180.0 / 3.14159265358979323846;
+    const Eigen::Matrix3d unturn = motion::axis_rotation(up, -heading_deg);
+    const Eigen::Vector3d r = pos[static_cast<std::size_t>(f) * J + root];
+    for (int j = 0; j < J; ++j) {
+      Eigen::Vector3d p = pos[static_cast<std::size_t>(f) * J + j] - r;
+      // Heights stay absolute (relative to the floor is what "crouched" means); the
+      // ground plane is relative to the root.
+      p[up] = pos[static_cast<std::size_t>(f) * J + j][up];
+      out.p[static_cast<std::size_t>(f) * J + j] = unturn * p / height;
+    }
+  }
+  return out;
+}
+
+Eigen::VectorXd clip_features(const motion::Animation& anim, int up) {
+  const int F = anim.frame_count, J = anim.skeleton->joint_count();
+  const double H = std::max(1e-9, motion::skeleton_height(anim));
+  const RelativePositions rp = root_relative_positions(anim, H, up);
+  const auto& rel = rp.p;
+  const auto world = motion::world_positions(anim);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(8 * J + 5);
+  for (int j = 0; j < J; ++j) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+    for (int f = 0; f < F; ++f) mean += rel[static_cast<std::size_t>(f) * J + j] / F;
+    for (int f = 0; f < F; ++f) sq += (rel[static_cast<std::size_t>(f) * J + j] - mean).cwiseAbs2() / F;
+    double sm = 0, ss = 0;
+    for (int f = 1; f < F; ++f)
+      sm += (world[static_cast<std::size_t>(f) * J + j] - world[static_cast<std::size_t>(f - 1) * J + j]).norm() /
+            anim.frame_time / H / std::max(1, F - 1);
+    for (int f = 1; f < F; ++f) {
+      const double s = (world[static_cast<std::size_t>(f) * J + j] - world[static_cast<std::size_t>(f - 1) * J + j]).norm() /
+                       anim.frame_time / H;
+      ss += (s - sm) * (s - sm) / std::max(1, F - 1);
+    }
+    x.segment<3>(8 * j) = mean;
+    x.segment<3>(8 * j + 3) = sq.cwiseSqrt();
+    x[8 * j + 6] = sm;
+    x[8 * j + 7] = std::sqrt(ss);
+  }
+  // Root height and the body's mean extent per axis.
+  double hm = 0, hs = 0;
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();
+  const int root = rp.root;
+  for (int f = 0; f < F; ++f) hm += rel[static_cast<std::size_t>(f) * J + root][up] / F;
+  for (int f = 0; f < F; ++f) hs += std::pow(rel[static_cast<std::size_t>(f) * J + root][up] - hm, 2) / F;
+  for (int f = 0; f < F; ++f) {
+    Eigen::Vector3d lo = rel[static_cast<std::size_t>(f) * J], hi = lo;
+    for (int j = 1; j < J; ++j) {
+      lo = lo.cwiseMin(rel[static_cast<std::size_t>(f) * J + j]);
+      hi = hi.cwiseMax(rel[static_cast<std::size_t>(f) * J + j]);
+    }
+    extent += (hi - lo) / F;
+  }
+  x[8 * J] = hm;
+  x[8 * J + 1] = std::sqrt(hs);
+  x.segment<3>(8 * J + 2) = extent;
+  return x;
+}
+
+}  // namespace stylefill::eval
