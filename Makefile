@@ -10,7 +10,7 @@ DATA ?=
 TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
 NEUTRAL ?= normal
 
-.PHONY: all deps build test demo clean asan
+.PHONY: all deps build test demo eval clean asan
 
 all: build
 
@@ -42,6 +42,17 @@ endif
 	@echo "== coverage after"
 	$(BIN) coverage demo/corpus.db
 	$(BIN) export demo/corpus.db demo/export --force
+
+# Leave-one-cell-out evaluation on the Bandai-Namco data; rewrites docs/EVALUATION.md.
+EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
+EVAL_METHODS ?= identity,core,windowed,generalized,core+dc=magnitude,core+nofoot,core+sel=validated,windowed+win=2.0,generalized+win=2.0,windowed+win=1.0+pair=nearest
+eval: build
+	rm -rf $(BUILD)/eval && mkdir -p $(BUILD)/eval docs/eval
+	$(BIN) import $(BUILD)/eval/corpus.db $(EVAL_DATA) --name-template '$(TEMPLATE)' --neutral $(NEUTRAL)
+	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/report --methods $(EVAL_METHODS) --restricted 1
+	cp $(BUILD)/eval/report/index.md docs/EVALUATION.md
+	cp $(BUILD)/eval/report/recognition.svg $(BUILD)/eval/report/eval.json docs/eval/
+	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md
 
 asan:
 	$(MAKE) test BUILD=build-asan CMAKE_FLAGS="-DSTYLEFILL_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo"

@@ -92,8 +92,13 @@ TEST_CASE("transfer: source equal to reference leaves the target unchanged (all 
     CAPTURE(to_string(method));
     TransferSettings st;
     st.method = method;
-    // "copy" is the neutral clip itself: R^s = R^r everywhere.
-    Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk)}, "copy", st);
+    // "copy" is the neutral clip itself: R^s = R^r everywhere (two actions, so the
+    // validated source selection has something to cross-validate).
+    if (method == Method::core) st.selection = SourceSelection::validated;
+    const Animation squat = action("squat");
+    Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk), lib(3, "squat", "neutral", squat),
+              lib(4, "squat", "copy", squat)},
+             "copy", st);
     const auto target = motion_of(wave);
     const Motion out = e.run(*target);
     CHECK(max_dof_diff(out, *target) < test::tolerances()["identity_max_abs"].get<double>());

@@ -58,6 +58,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "sall") j["s_over_ac"] = false;
     else if (key == "dc") j["dc_policy"] = value;
     else if (key == "pair") j["pairing"] = value;
+    else if (key == "sel") j["selection"] = value;
     else if (key == "phase") j["phase_term"] = value;
     else if (key == "k") j["k_neighbours"] = std::atoi(value.c_str());
     else if (key == "win") {
@@ -65,7 +66,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       for (const auto& w : split(value, '/')) j["window_seconds"].push_back(std::atof(w.c_str()));
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, dc=, pair=, phase=, k=, win=)");
+                                              "' (known: nofoot, sall, dc=, pair=, sel=, phase=, k=, win=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -22,6 +22,7 @@ std::string to_string(DcPolicy p) {
 
 std::string to_string(PhaseTerm p) { return p == PhaseTerm::paper ? "paper" : "style_change"; }
 std::string to_string(Pairing p) { return p == Pairing::nearest ? "nearest" : "dtw"; }
+std::string to_string(SourceSelection s) { return s == SourceSelection::validated ? "validated" : "power"; }
 
 Result<Method> parse_method(const std::string& s) {
   if (s == "core") return Method::core;

@@ -37,7 +37,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
+                                              "pairing", "selection", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -52,6 +52,10 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   }
   if (j.contains("pairing")) {
     SF_ASSIGN(s.pairing, enum_value<Pairing>(j["pairing"], "pairing", source, {{"dtw", Pairing::dtw}, {"nearest", Pairing::nearest}}));
+  }
+  if (j.contains("selection")) {
+    SF_ASSIGN(s.selection, enum_value<SourceSelection>(j["selection"], "selection", source,
+                                                       {{"power", SourceSelection::power}, {"validated", SourceSelection::validated}}));
   }
   if (j.contains("phase_term")) {
     SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
@@ -140,6 +144,7 @@ json to_json(const TransferSettings& s) {
       {"window_seconds", s.window_seconds},
       {"k_neighbours", s.k_neighbours},
       {"pairing", to_string(s.pairing)},
+      {"selection", to_string(s.selection)},
       {"lambda_s", s.lambda_s},
       {"lambda_ab_scale", s.lambda_ab_scale},
       {"lambda_b_ratio", s.lambda_b_ratio},

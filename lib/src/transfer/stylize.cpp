@@ -8,7 +8,9 @@ StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const Tr
                        const spectral::FftPlans& plans, Workspace& workspace) {
   StylizeOutcome out{target, {}};
   if (settings.method == Method::core) {
-    const auto ranked = db.rank_pairs(db.clip_power(target, plans, workspace.fft));
+    const Eigen::VectorXd power = db.clip_power(target, plans, workspace.fft);
+    const auto ranked =
+        settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
     assert(!ranked.empty());
     const StylePair& p = db.pairs()[ranked.front().first];
     // The clip spectra are on the database layout; map them onto the target's DOFs.

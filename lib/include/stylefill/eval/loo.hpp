@@ -22,7 +22,8 @@ namespace stylefill::eval {
 
 // A method under evaluation: "identity", "core", "windowed", "generalized", with
 // '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
-// bins), win=SECONDS[/SECONDS...], k=N, pair=dtw|nearest, phase=paper|style_change.
+// bins), win=SECONDS[/SECONDS...], k=N, pair=dtw|nearest, sel=power|validated,
+// phase=paper|style_change.
 struct MethodSpec {
   std::string name;
   bool identity = false;

@@ -39,8 +39,17 @@ enum class Pairing {
   nearest,  // styled window nearest in skeletal power to the chosen reference window
 };
 
+// How the core method picks the (neutral, styled) pair to learn the style from.
+enum class SourceSelection {
+  power,      // the pair whose neutral clip is nearest in whole-clip skeletal power (Table 1)
+  validated,  // the pair whose transfer best reproduces the style on the corpus's other
+              // full actions, weighted toward actions near the target in skeletal power
+};
+
 struct TransferSettings {
-  Method method = Method::windowed;
+  // Default from the leave-one-cell-out evaluation on Bandai-Namco (docs/EVALUATION.md):
+  // core 22.1% recognition vs windowed 9.1–17.5% and generalized 11–20% (real: 52.6%).
+  Method method = Method::core;
   DcPolicy dc = DcPolicy::signed_mean;
   // s[ω] = R[ω] / max R (Eq. 5). With a large mean angle the DC bin is the maximum
   // and s ≈ 0 everywhere else; taking the max over AC bins (mean removed) avoids that.
@@ -50,6 +59,7 @@ struct TransferSettings {
   std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
   int k_neighbours = 1;            // reference windows blended per target window
   Pairing pairing = Pairing::dtw;
+  SourceSelection selection = SourceSelection::power;
   double lambda_s = 1.0;           // Eq. 8 smoothness weight (paper: 1)
   // λa = λb = lambda_ab_scale · mean(R)/(π/2) (paper's footnote: scale 1). With both
   // squared phase terms equal in weight only their ratio matters for the phases.
@@ -66,6 +76,7 @@ std::string to_string(Method m);
 std::string to_string(DcPolicy p);
 std::string to_string(PhaseTerm p);
 std::string to_string(Pairing p);
+std::string to_string(SourceSelection s);
 Result<Method> parse_method(const std::string& s);
 
 }  // namespace stylefill::transfer

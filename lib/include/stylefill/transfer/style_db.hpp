@@ -81,6 +81,12 @@ class StyleDb {
   // Pairs ranked by the distance of their neutral clip's whole-clip power to `power`
   // (nearest first, ties by index): Table 1's choice of the action to transfer from.
   std::vector<std::pair<int, double>> rank_pairs(const Eigen::VectorXd& power) const;
+  // SourceSelection::validated: pairs ranked by how well their style difference,
+  // applied by the core method to the other pairs' neutral clips, reproduces those
+  // pairs' styled clips (error in per-DOF mean and spread), averaged with weights
+  // exp(−d/d̄) for each other pair's power distance d to `power`. Best first.
+  std::vector<std::pair<int, double>> rank_pairs_validated(const Eigen::VectorXd& power) const;
+
   // Per action: the smallest power distance of its neutral clips to `power`.
   std::vector<std::pair<std::string, double>> action_distances(const Eigen::VectorXd& power) const;
 
@@ -99,6 +105,7 @@ class StyleDb {
   std::vector<ClipSpectrum> spectra_;
   std::vector<Eigen::VectorXd> clip_power_;
   std::vector<StylePair> pairs_;
+  Eigen::MatrixXd validation_;  // [source pair][validation pair] error, when selection = validated
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;
 };
