@@ -41,17 +41,10 @@ void draw_progress(const enhance::Progress& p, bool tty) {
 
 int run_enhance(const EnhanceOptions& o) {
   enhance::EnhanceOptions eo;
-  if (!o.config.empty()) {
-    auto s = transfer::settings_from_file(o.config, eo.settings);
-    if (!s.ok()) return report(s.error());
-    eo.settings = *s;
-    eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
-  }
-  if (!o.method.empty()) {
-    auto m = transfer::parse_method(o.method);
-    if (!m.ok()) return report(m.error());
-    eo.settings.method = *m;
-  }
+  auto settings = transfer::settings_from_options(o.config, o.method);
+  if (!settings.ok()) return report(settings.error());
+  eo.settings = *settings;
+  if (!o.config.empty()) eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
   eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
   eo.threads = o.threads;
   eo.dry_run = o.dry_run;

@@ -43,17 +43,9 @@ nlohmann::json to_json(const enhance::Plan& plan) {
 }
 
 int run_plan(const PlanOptions& o) {
-  transfer::TransferSettings st;
-  if (!o.config.empty()) {
-    auto s = transfer::settings_from_file(o.config, st);
-    if (!s.ok()) return report(s.error());
-    st = *s;
-  }
-  if (!o.method.empty()) {
-    auto m = transfer::parse_method(o.method);
-    if (!m.ok()) return report(m.error());
-    st.method = *m;
-  }
+  auto settings = transfer::settings_from_options(o.config, o.method);
+  if (!settings.ok()) return report(settings.error());
+  transfer::TransferSettings st = *settings;
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
   if (!corpus.ok()) return report(corpus.error());
   auto lib = enhance::load_library(*corpus, st.motion);

@@ -43,17 +43,9 @@ int run_transfer(const TransferOptions& o) {
     return report(make_error(ErrorCode::usage, "--source and --reference go together"));
   if (!explicit_mode && o.style.empty()) return report(make_error(ErrorCode::usage, "--corpus needs --style"));
 
-  transfer::TransferSettings st;
-  if (!o.config.empty()) {
-    auto s = transfer::settings_from_file(o.config, st);
-    if (!s.ok()) return report(s.error());
-    st = *s;
-  }
-  if (!o.method.empty()) {
-    auto m = transfer::parse_method(o.method);
-    if (!m.ok()) return report(m.error());
-    st.method = *m;
-  }
+  auto settings = transfer::settings_from_options(o.config, o.method);
+  if (!settings.ok()) return report(settings.error());
+  transfer::TransferSettings st = *settings;
   if (o.no_foot_cleanup) st.foot_cleanup = false;
 
   auto target = load_bvh(o.target);

@@ -21,6 +21,13 @@ void analyze(const FftPlanPair& plan, FftScratch& scratch, std::span<const doubl
   }
 }
 
+double wrap_phase(double a) {
+  const double two_pi = 2 * std::numbers::pi;
+  a = std::fmod(a + std::numbers::pi, two_pi);
+  if (a < 0) a += two_pi;
+  return a - std::numbers::pi;
+}
+
 void synthesize(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> R,
                 std::span<const double> A, std::span<double> out) {
   const int n = plan.n;

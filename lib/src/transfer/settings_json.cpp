@@ -136,6 +136,17 @@ Result<TransferSettings> settings_from_file(const std::string& path, TransferSet
   return settings_from_json(j, path, std::move(base));
 }
 
+Result<TransferSettings> settings_from_options(const std::string& config_path, const std::string& method) {
+  TransferSettings st;
+  if (!config_path.empty()) {
+    SF_ASSIGN(st, settings_from_file(config_path, st));
+  }
+  if (!method.empty()) {
+    SF_ASSIGN(st.method, parse_method(method));
+  }
+  return st;
+}
+
 json to_json(const TransferSettings& s) {
   return {
       {"method", to_string(s.method)},

@@ -17,13 +17,6 @@ namespace stylefill::transfer {
 
 namespace {
 
-double wrap_angle(double a) {
-  const double two_pi = 2 * std::numbers::pi;
-  a = std::fmod(a + std::numbers::pi, two_pi);
-  if (a < 0) a += two_pi;
-  return a - std::numbers::pi;
-}
-
 // Same joint names, parents and channel layout: DOF keys then mean the same thing
 // (offsets may differ: other performers, other bone lengths).
 bool same_skeleton(const motion::Skeleton& a, const motion::Skeleton& b) {
@@ -256,7 +249,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
             for (int b = 0; b < sc.bins; ++b) {
               const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins + b;
               sc.dR[at] = static_cast<float>(Rs[b] - Rr[b]);
-              sc.dA[at] = static_cast<float>(wrap_angle(As[b] - Ar[b]));
+              sc.dA[at] = static_cast<float>(spectral::wrap_phase(As[b] - Ar[b]));
               sc.As[at] = static_cast<float>(As[b]);
             }
           }

@@ -10,13 +10,6 @@ namespace stylefill::transfer {
 
 namespace {
 
-double wrap_angle(double a) {
-  const double two_pi = 2 * std::numbers::pi;
-  a = std::fmod(a + std::numbers::pi, two_pi);
-  if (a < 0) a += two_pi;
-  return a - std::numbers::pi;
-}
-
 bool same_key(const motion::DofInfo& a, const motion::DofInfo& b) {
   return a.kind == b.kind && a.joint == b.joint && a.channel == b.channel;
 }
@@ -169,10 +162,10 @@ void WindowedTransferJob::run() const {
         for (std::size_t q = 0; q < edges.size(); ++q) {
           const int i = edges[q].first, j = edges[q].second;
           if (st.phase_term == PhaseTerm::style_change)
-            ws.e[static_cast<Eigen::Index>(q)] = wrap_angle(dA[i * bins + b] - dA[j * bins + b]);
+            ws.e[static_cast<Eigen::Index>(q)] = spectral::wrap_phase(dA[i * bins + b] - dA[j * bins + b]);
           else
             ws.e[static_cast<Eigen::Index>(q)] =
-                wrap_angle((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
+                spectral::wrap_phase((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
         }
         ws.graph.solve(ws.e, ws.delta);
         for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += ws.delta[d];

@@ -24,6 +24,9 @@ void analyze(const FftPlanPair& plan, FftScratch& scratch, std::span<const doubl
 // Signed DC: the mean of the signal, which R[0] = |mean| and A[0] ∈ {0, π} encode.
 inline double signed_dc(double R0, double A0) { return (A0 > 1.5707963267948966 || A0 < -1.5707963267948966) ? -R0 : R0; }
 
+// A phase difference wrapped into [−π, π).
+double wrap_phase(double radians);
+
 // The real signal with amplitudes R and phases A (Eq. 4), written to `out` (n samples).
 void synthesize(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> R,
                 std::span<const double> A, std::span<double> out);

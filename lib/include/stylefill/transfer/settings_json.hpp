@@ -15,6 +15,10 @@ Result<TransferSettings> settings_from_json(const nlohmann::json& j, const std::
                                             TransferSettings base = {});
 // Reads and parses a JSON file, then settings_from_json.
 Result<TransferSettings> settings_from_file(const std::string& path, TransferSettings base = {});
+// The settings a command line asks for: defaults, then the --config file (if any),
+// then --method (if any) on top.
+Result<TransferSettings> settings_from_options(const std::string& config_path, const std::string& method);
+
 // Every value, for provenance and job records.
 nlohmann::json to_json(const TransferSettings& s);
 
