@@ -51,7 +51,7 @@ eval: build
 	$(BIN) import $(BUILD)/eval/corpus.db $(EVAL_DATA) --name-template '$(TEMPLATE)' --neutral $(NEUTRAL)
 	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/report --methods $(EVAL_METHODS) --restricted 1
 	cp $(BUILD)/eval/report/index.md docs/EVALUATION.md
-	cp $(BUILD)/eval/report/recognition.svg $(BUILD)/eval/report/eval.json docs/eval/
+	cp $(BUILD)/eval/report/recognition.svg docs/eval/  # eval.json (2 MB) stays in $(BUILD)/eval/report
 	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md
 
 asan:

@@ -1,5 +1,7 @@
 #include "stylefill/enhance/library.hpp"
 
+#include <optional>
+
 #include "stylefill/base/sha256.hpp"
 
 namespace stylefill::enhance {
@@ -35,11 +37,16 @@ Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& co
   }
   std::map<std::string, motion::RotationReferencePtr> references;
   for (const auto& [hash, ptrs] : by_skeleton) references[hash] = motion::rotation_reference(ptrs);
+  // Decomposition is per clip and independent: in parallel, results kept in id order.
+  std::vector<std::optional<Result<motion::Motion>>> motions(records.size());
+#pragma omp parallel for schedule(dynamic)
+  for (int i = 0; i < static_cast<int>(records.size()); ++i)
+    motions[i] = motion::decompose(anims[i], settings, references.at(topology[i]));
   std::vector<transfer::LibraryClip> out;
   out.reserve(records.size());
   for (std::size_t i = 0; i < records.size(); ++i) {
     const corpus::ClipRecord& rec = records[i];
-    auto m = motion::decompose(anims[i], settings, references.at(topology[i]));
+    auto& m = *motions[i];
     if (!m.ok()) {
       Error e = m.take_error();
       e.message = "clip " + std::to_string(rec.id) + " (" + rec.name + "): " + e.message;

@@ -100,6 +100,9 @@ RotationReferencePtr rotation_reference(std::span<const Animation* const> clips)
   if (clips.empty()) return ref;
   const Skeleton& sk = *clips.front()->skeleton;
   ref->joint.assign(sk.joint_count(), Eigen::Quaterniond::Identity());
+  // Joints are independent; each sums its frames in clip order, so any thread count
+  // gives the same bits.
+#pragma omp parallel for schedule(dynamic)
   for (int j = 0; j < sk.joint_count(); ++j) {
     Eigen::Vector4d sum = Eigen::Vector4d::Zero();
     Eigen::Vector4d first = Eigen::Vector4d::Zero();
