@@ -1,0 +1,141 @@
+#pragma once
+// A corpus: labelled BVH clips in one SQLite file (schemas/corpus.sql). Opening
+// sets WAL mode, foreign keys and a 5 s busy timeout, creates or migrates the
+// schema as the mode allows, and refuses files that are not ours. Every write is
+// one IMMEDIATE transaction, so a crash or a concurrent reader never sees half a clip.
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "stylefill/corpus/labels.hpp"
+#include "stylefill/corpus/sqlite.hpp"
+#include "stylefill/motion/animation.hpp"
+
+namespace stylefill::corpus {
+
+enum class OpenMode {
+  create,      // create the file and schema if missing; migrate an older schema
+  read_write,  // the file must exist; migrate an older schema
+  read_only,   // the file must exist at the current version; never written (SQLITE_OPEN_READONLY)
+};
+
+// Captured clips come from mocap files; generated ones from style transfer.
+enum class Origin { captured, generated };
+std::string_view origin_name(Origin o);
+std::optional<Origin> parse_origin(std::string_view s);
+
+// The neutral style of a corpus that never had one set.
+inline constexpr std::string_view kDefaultNeutralStyle = "neutral";
+
+// One clip's row, without its frames.
+struct ClipRecord {
+  std::int64_t id = 0;
+  std::string name, action, style, take;
+  std::int64_t skeleton_id = 0;
+  std::string skeleton_hash;
+  double frame_time = 0.0;  // seconds per frame
+  double fps = 0.0;
+  int frame_count = 0;
+  int channel_count = 0;
+  std::string hash;         // content hash (corpus/encoding.hpp)
+  Origin origin = Origin::captured;
+  std::optional<std::string> source_path;
+  std::string created_at;   // ISO-8601 UTC
+  std::optional<std::int64_t> job_id;
+
+  double duration() const { return frame_time * frame_count; }
+};
+
+// A stored skeleton's facts.
+struct SkeletonRecord {
+  std::int64_t id = 0;
+  std::string hash;
+  int joint_count = 0;
+  int channel_count = 0;
+};
+
+// A clip to insert. `animation` is not owned and must outlive the call.
+struct NewClip {
+  const motion::Animation* animation = nullptr;
+  ClipLabels labels;
+  Origin origin = Origin::captured;
+  std::string source_path;                 // "" stores NULL
+  std::optional<nlohmann::json> provenance;  // for generated clips
+  std::optional<std::int64_t> job_id;
+};
+
+// What an insert did: a new row, or nothing because the same content is already
+// stored (then clip_id is the existing clip).
+struct InsertOutcome {
+  std::int64_t clip_id = 0;
+  bool duplicate = false;
+  std::string hash;
+  // "clip N" or "duplicate of clip N (same content hash)".
+  std::string describe() const;
+};
+
+// Which clips list_clips returns; unset fields match everything.
+struct ClipFilter {
+  std::optional<std::string> action, style;
+  std::optional<Origin> origin;
+};
+
+class Corpus {
+ public:
+  // Opens or creates a corpus. Errors name the file: missing (read_write/read_only),
+  // "not a stylefill corpus: file is not a database", a foreign SQLite file, a
+  // newer schema version, or a failed integrity check (read_write).
+  static Result<Corpus> open(const std::string& path, OpenMode mode);
+
+  const std::string& path() const { return db_.path(); }
+  OpenMode mode() const { return mode_; }
+
+  // Inserts one clip in its own transaction. A clip whose content hash is present is
+  // a duplicate (not an error); the same labels (action, style, take) or export name
+  // (action, style, name) with other content is a conflict naming the stored clip.
+  Result<InsertOutcome> insert_clip(const NewClip& clip);
+  // All or nothing: one transaction for every clip; the first failure rolls back all.
+  Result<std::vector<InsertOutcome>> insert_clips(std::span<const NewClip> clips);
+
+  // Clips in id order.
+  Result<std::vector<ClipRecord>> list_clips(const ClipFilter& filter = {}) const;
+  Result<ClipRecord> clip(std::int64_t id) const;  // not_found for an unknown id
+  Result<std::int64_t> clip_count() const;
+  Result<std::optional<nlohmann::json>> provenance(std::int64_t clip_id) const;
+  Result<SkeletonRecord> skeleton(std::int64_t skeleton_id) const;
+
+  // The clip's animation. Skeletons are cached per id, so clips of one skeleton share
+  // one SkeletonPtr. The content hash is re-computed and must match the stored one.
+  Result<motion::Animation> load_animation(std::int64_t clip_id) const;
+
+  // The neutral style stored in meta, or nullopt when none was set.
+  Result<std::optional<std::string>> neutral_style() const;
+  // Stores the neutral style (a label). Changing an existing different value is a
+  // conflict unless `force`.
+  Status set_neutral_style(std::string_view name, bool force);
+  Result<std::optional<std::string>> meta(std::string_view key) const;
+
+  // The connection, for modules that keep their own tables here (jobs).
+  sql::Database& database() { return db_; }
+  const sql::Database& database() const { return db_; }
+
+ private:
+  Corpus(sql::Database db, OpenMode mode) : db_(std::move(db)), mode_(mode) {}
+  Status require_writable() const;
+  Result<InsertOutcome> insert_in_transaction(const NewClip& clip);
+  Result<motion::SkeletonPtr> load_skeleton(std::int64_t skeleton_id) const;
+  Result<std::int64_t> store_skeleton(const motion::Skeleton& skeleton, const std::string& text,
+                                      const std::string& hash);
+
+  sql::Database db_;
+  OpenMode mode_;
+  mutable std::unordered_map<std::int64_t, motion::SkeletonPtr> skeletons_;
+};
+
+}  // namespace stylefill::corpus

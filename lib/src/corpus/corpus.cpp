@@ -1,0 +1,327 @@
+#include "stylefill/corpus/corpus.hpp"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "stylefill/base/label.hpp"
+#include "stylefill/base/sha256.hpp"
+#include "stylefill/bvh/reader.hpp"
+#include "stylefill/corpus/encoding.hpp"
+#include "stylefill/corpus/schema.hpp"
+#include "stylefill/motion/builder.hpp"
+
+namespace stylefill::corpus {
+
+namespace {
+
+constexpr int kBusyTimeoutMs = 5000;
+
+// Columns of a ClipRecord, in the order read_record expects.
+constexpr std::string_view kRecordSelect =
+    "SELECT c.id, c.name, c.action, c.style, c.take, c.skeleton_id, s.hash, c.frame_time, c.fps, "
+    "c.frame_count, c.channel_count, c.hash, c.origin, c.source_path, c.created_at, c.job_id "
+    "FROM clips c JOIN skeletons s ON s.id = c.skeleton_id ";
+
+ClipRecord read_record(const sql::Statement& st) {
+  ClipRecord r;
+  r.id = st.column_int(0);
+  r.name = st.column_text(1);
+  r.action = st.column_text(2);
+  r.style = st.column_text(3);
+  r.take = st.column_text(4);
+  r.skeleton_id = st.column_int(5);
+  r.skeleton_hash = st.column_text(6);
+  r.frame_time = st.column_double(7);
+  r.fps = st.column_double(8);
+  r.frame_count = static_cast<int>(st.column_int(9));
+  r.channel_count = static_cast<int>(st.column_int(10));
+  r.hash = st.column_text(11);
+  r.origin = parse_origin(st.column_text(12)).value_or(Origin::captured);
+  r.source_path = st.column_optional_text(13);
+  r.created_at = st.column_text(14);
+  r.job_id = st.column_optional_int(15);
+  return r;
+}
+
+Status quick_check(const sql::Database& db) {
+  SF_ASSIGN(sql::Statement st, db.prepare("PRAGMA quick_check"));
+  std::string problems;
+  for (int n = 0; n < 5; ++n) {
+    SF_ASSIGN(const bool row, st.step());
+    if (!row) break;
+    const std::string line = st.column_text(0);
+    if (line == "ok") return {};
+    problems += (problems.empty() ? "" : "; ") + line;
+  }
+  return make_error(ErrorCode::database, "integrity check failed: " + problems, db.path());
+}
+
+Error clip_error(const sql::Database& db, std::int64_t id, const std::string& why) {
+  return make_error(ErrorCode::database, "clip " + std::to_string(id) + ": " + why, db.path());
+}
+
+}  // namespace
+
+std::string_view origin_name(Origin o) { return o == Origin::captured ? "captured" : "generated"; }
+
+std::optional<Origin> parse_origin(std::string_view s) {
+  if (s == "captured") return Origin::captured;
+  if (s == "generated") return Origin::generated;
+  return std::nullopt;
+}
+
+std::string InsertOutcome::describe() const {
+  return duplicate ? "duplicate of clip " + std::to_string(clip_id) + " (same content hash)"
+                   : "clip " + std::to_string(clip_id);
+}
+
+Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (fs::is_directory(status)) return make_error(ErrorCode::io, "is a folder, not a corpus file", path);
+  if (!fs::exists(status) && mode != OpenMode::create)
+    return make_error(ErrorCode::not_found, "corpus file does not exist", path);
+  const int flags = mode == OpenMode::read_only ? SQLITE_OPEN_READONLY
+                    : mode == OpenMode::read_write ? SQLITE_OPEN_READWRITE
+                                                   : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  SF_ASSIGN(sql::Database db, sql::Database::open(path, flags));
+  sqlite3_busy_timeout(db.handle(), kBusyTimeoutMs);
+  SF_ASSIGN(const SchemaState state, inspect_schema(db));
+  if (mode == OpenMode::read_only) {
+    if (state.empty) return make_error(ErrorCode::database, "not a stylefill corpus: the database is empty", path);
+    if (state.version < kSchemaVersion)
+      return make_error(ErrorCode::database,
+                        "schema version " + std::to_string(state.version) +
+                            " is older than this build's; open it for writing once to upgrade it",
+                        path);
+  } else {
+    SF_TRY(db.exec("PRAGMA journal_mode = WAL"));
+    if (state.version < kSchemaVersion) SF_TRY(migrate(db));
+    if (!state.empty) SF_TRY(quick_check(db));
+  }
+  SF_TRY(db.exec("PRAGMA foreign_keys = ON"));
+  return Corpus(std::move(db), mode);
+}
+
+Status Corpus::require_writable() const {
+  if (mode_ == OpenMode::read_only)
+    return make_error(ErrorCode::internal, "the corpus was opened read-only", path());
+  return {};
+}
+
+Result<InsertOutcome> Corpus::insert_clip(const NewClip& clip) {
+  SF_ASSIGN(auto outcomes, insert_clips(std::span<const NewClip>(&clip, 1)));
+  return outcomes.front();
+}
+
+Result<std::vector<InsertOutcome>> Corpus::insert_clips(std::span<const NewClip> clips) {
+  SF_TRY(require_writable());
+  SF_ASSIGN(sql::Transaction tx, sql::Transaction::begin(db_));
+  std::vector<InsertOutcome> out;
+  out.reserve(clips.size());
+  for (const NewClip& c : clips) {
+    SF_ASSIGN(InsertOutcome o, insert_in_transaction(c));
+    out.push_back(std::move(o));
+  }
+  SF_TRY(tx.commit());
+  return out;
+}
+
+Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
+  const std::string source = clip.source_path.empty() ? clip.labels.name : clip.source_path;
+  if (!clip.animation || !clip.animation->skeleton)
+    return make_error(ErrorCode::internal, "insert without an animation", source);
+  const motion::Animation& a = *clip.animation;
+  const int channels = a.skeleton->channel_count();
+  if (a.frame_count < 1 || !(a.frame_time > 0) || !std::isfinite(a.frame_time) ||
+      a.values.size() != static_cast<std::size_t>(a.frame_count) * channels)
+    return make_error(ErrorCode::validation, "animation has no frames, a bad frame time or the wrong value count",
+                      source);
+  for (double v : a.values)
+    if (!std::isfinite(v)) return make_error(ErrorCode::validation, "animation holds a non-finite value", source);
+
+  const std::string sk_text = skeleton_text(*a.skeleton);
+  const std::string sk_hash = sha256_hex(sk_text);
+  const std::vector<unsigned char> blob = encode_frames(a);
+  InsertOutcome outcome;
+  outcome.hash = content_hash(sk_hash, a.frame_time, a.frame_count, channels, blob);
+
+  SF_ASSIGN(sql::Statement dup, db_.prepare("SELECT id FROM clips WHERE hash = ?1"));
+  SF_TRY(dup.bind_all(outcome.hash));
+  SF_ASSIGN(const bool present, dup.step());
+  if (present) {
+    outcome.clip_id = dup.column_int(0);
+    outcome.duplicate = true;
+    return outcome;
+  }
+  const ClipLabels& l = clip.labels;
+  SF_ASSIGN(sql::Statement taken, db_.prepare("SELECT id, take = ?3 FROM clips WHERE action = ?1 AND style = ?2 "
+                                              "AND (take = ?3 OR name = ?4) ORDER BY id LIMIT 1"));
+  SF_TRY(taken.bind_all(l.action, l.style, l.take, l.name));
+  SF_ASSIGN(const bool clash, taken.step());
+  if (clash) {
+    const std::string what = taken.column_int(1) ? "take '" + l.take + "'" : "clip name '" + l.name + "'";
+    return make_error(ErrorCode::conflict,
+                      "action '" + l.action + "', style '" + l.style + "', " + what + " already belong to clip " +
+                          std::to_string(taken.column_int(0)) + ", which has other content",
+                      source);
+  }
+  SF_ASSIGN(const std::int64_t skeleton_id, store_skeleton(*a.skeleton, sk_text, sk_hash));
+  SF_ASSIGN(sql::Statement ins,
+            db_.prepare("INSERT INTO clips (name, action, style, take, skeleton_id, frame_time, fps, frame_count, "
+                        "channel_count, frames, hash, origin, source_path, job_id, created_at) VALUES (?1, ?2, ?3, "
+                        "?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))"));
+  const std::optional<std::string> src =
+      clip.source_path.empty() ? std::nullopt : std::optional<std::string>(clip.source_path);
+  SF_TRY(ins.bind_all(l.name, l.action, l.style, l.take, skeleton_id, a.frame_time, a.fps(), a.frame_count,
+                      channels, std::span<const unsigned char>(blob), outcome.hash, origin_name(clip.origin), src,
+                      clip.job_id));
+  Status st = ins.run();
+  if (!st.ok()) {
+    Error e = st.take_error();
+    e.message = "cannot store the clip: " + e.message;
+    e.file = source;
+    return e;
+  }
+  outcome.clip_id = db_.last_insert_rowid();
+  if (clip.provenance) {
+    SF_ASSIGN(sql::Statement prov, db_.prepare("INSERT INTO provenance (clip_id, document) VALUES (?1, ?2)"));
+    SF_TRY(prov.bind_all(outcome.clip_id, clip.provenance->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+    SF_TRY(prov.run());
+  }
+  return outcome;
+}
+
+Result<std::int64_t> Corpus::store_skeleton(const motion::Skeleton& skeleton, const std::string& text,
+                                            const std::string& hash) {
+  SF_ASSIGN(sql::Statement ins, db_.prepare("INSERT INTO skeletons (hash, joint_count, channel_count, hierarchy) "
+                                            "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (hash) DO NOTHING"));
+  SF_TRY(ins.bind_all(hash, skeleton.joint_count(), skeleton.channel_count(), text));
+  SF_TRY(ins.run());
+  SF_ASSIGN(sql::Statement sel, db_.prepare("SELECT id FROM skeletons WHERE hash = ?1"));
+  SF_TRY(sel.bind_all(hash));
+  SF_TRY(sel.step_row());
+  return sel.column_int(0);
+}
+
+Result<std::vector<ClipRecord>> Corpus::list_clips(const ClipFilter& filter) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare(std::string(kRecordSelect) +
+                                           "WHERE (?1 IS NULL OR c.action = ?1) AND (?2 IS NULL OR c.style = ?2) "
+                                           "AND (?3 IS NULL OR c.origin = ?3) ORDER BY c.id"));
+  std::optional<std::string_view> origin;
+  if (filter.origin) origin = origin_name(*filter.origin);
+  SF_TRY(st.bind_all(filter.action, filter.style, origin));
+  std::vector<ClipRecord> out;
+  for (;;) {
+    SF_ASSIGN(const bool row, st.step());
+    if (!row) return out;
+    out.push_back(read_record(st));
+  }
+}
+
+Result<ClipRecord> Corpus::clip(std::int64_t id) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare(std::string(kRecordSelect) + "WHERE c.id = ?1"));
+  SF_TRY(st.bind_all(id));
+  SF_ASSIGN(const bool row, st.step());
+  if (!row) return make_error(ErrorCode::not_found, "no clip with id " + std::to_string(id), path());
+  return read_record(st);
+}
+
+Result<std::int64_t> Corpus::clip_count() const {
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT count(*) FROM clips"));
+  SF_TRY(st.step_row());
+  return st.column_int(0);
+}
+
+Result<std::optional<nlohmann::json>> Corpus::provenance(std::int64_t clip_id) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT document FROM provenance WHERE clip_id = ?1"));
+  SF_TRY(st.bind_all(clip_id));
+  SF_ASSIGN(const bool row, st.step());
+  if (!row) return std::optional<nlohmann::json>();
+  auto doc = nlohmann::json::parse(st.column_text(0), nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) return clip_error(db_, clip_id, "provenance is not valid JSON");
+  return std::optional<nlohmann::json>(std::move(doc));
+}
+
+Result<SkeletonRecord> Corpus::skeleton(std::int64_t skeleton_id) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT hash, joint_count, channel_count FROM skeletons WHERE id = ?1"));
+  SF_TRY(st.bind_all(skeleton_id));
+  SF_ASSIGN(const bool row, st.step());
+  if (!row) return make_error(ErrorCode::not_found, "no skeleton with id " + std::to_string(skeleton_id), path());
+  return SkeletonRecord{skeleton_id, st.column_text(0), static_cast<int>(st.column_int(1)),
+                        static_cast<int>(st.column_int(2))};
+}
+
+Result<motion::SkeletonPtr> Corpus::load_skeleton(std::int64_t skeleton_id) const {
+  if (const auto it = skeletons_.find(skeleton_id); it != skeletons_.end()) return it->second;
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT hash, hierarchy, channel_count FROM skeletons WHERE id = ?1"));
+  SF_TRY(st.bind_all(skeleton_id));
+  SF_TRY(st.step_row());
+  const std::string hash = st.column_text(0);
+  const std::string name = path() + " skeleton " + std::to_string(skeleton_id);
+  // The reader parses whole files only: give the hierarchy one frame of zeros.
+  std::string text = st.column_text(1) + "MOTION\nFrames: 1\nFrame Time: 1\n";
+  for (std::int64_t c = 0; c < st.column_int(2); ++c) text += "0 ";
+  text += '\n';
+  SF_ASSIGN(const bvh::BvhDocument doc, bvh::read_bvh(text, name));
+  SF_ASSIGN(const motion::Animation probe, motion::build_animation(doc));
+  if (skeleton_hash(*probe.skeleton) != hash)
+    return make_error(ErrorCode::database, "stored hierarchy does not match its hash", name);
+  skeletons_.emplace(skeleton_id, probe.skeleton);
+  return probe.skeleton;
+}
+
+Result<motion::Animation> Corpus::load_animation(std::int64_t clip_id) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT c.skeleton_id, c.frame_time, c.frame_count, c.channel_count, "
+                                           "c.frames, c.hash, s.hash FROM clips c JOIN skeletons s "
+                                           "ON s.id = c.skeleton_id WHERE c.id = ?1"));
+  SF_TRY(st.bind_all(clip_id));
+  SF_ASSIGN(const bool row, st.step());
+  if (!row) return make_error(ErrorCode::not_found, "no clip with id " + std::to_string(clip_id), path());
+  motion::Animation anim;
+  SF_ASSIGN(anim.skeleton, load_skeleton(st.column_int(0)));
+  anim.frame_time = st.column_double(1);
+  anim.frame_count = static_cast<int>(st.column_int(2));
+  const int channels = static_cast<int>(st.column_int(3));
+  if (channels != anim.skeleton->channel_count())
+    return clip_error(db_, clip_id, "channel count does not match its skeleton");
+  const auto blob = st.column_blob(4);
+  if (content_hash(st.column_text(6), anim.frame_time, anim.frame_count, channels, blob) != st.column_text(5))
+    return clip_error(db_, clip_id, "stored frames do not match the content hash (the file is damaged)");
+  SF_TRY(decode_frames(blob, anim.frame_count, channels, anim.values,
+                       path() + " clip " + std::to_string(clip_id)));
+  return anim;
+}
+
+Result<std::optional<std::string>> Corpus::meta(std::string_view key) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT value FROM meta WHERE key = ?1"));
+  SF_TRY(st.bind_all(key));
+  SF_ASSIGN(const bool row, st.step());
+  if (!row) return std::optional<std::string>();
+  return std::optional<std::string>(st.column_text(0));
+}
+
+Result<std::optional<std::string>> Corpus::neutral_style() const { return meta("neutral_style"); }
+
+Status Corpus::set_neutral_style(std::string_view name, bool force) {
+  SF_TRY(require_writable());
+  SF_ASSIGN(const std::string style, normalize_label(name, "neutral style", path()));
+  SF_ASSIGN(sql::Transaction tx, sql::Transaction::begin(db_));
+  SF_ASSIGN(const std::optional<std::string> current, neutral_style());
+  if (current == style) return {};
+  if (current && !force)
+    return make_error(ErrorCode::conflict,
+                      "the corpus's neutral style is '" + *current + "'; changing it to '" + style +
+                          "' needs force",
+                      path());
+  SF_ASSIGN(sql::Statement st, db_.prepare("INSERT INTO meta (key, value) VALUES ('neutral_style', ?1) "
+                                           "ON CONFLICT (key) DO UPDATE SET value = excluded.value"));
+  SF_TRY(st.bind_all(style));
+  SF_TRY(st.run());
+  return tx.commit();
+}
+
+}  // namespace stylefill::corpus
