@@ -275,7 +275,7 @@ TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a 
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 48);
 }
 
-TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells; deterministic, idempotent, resumable after SIGKILL") {
+TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic, idempotent, resumable after SIGKILL") {
   const auto files = test::bandai_files();
   if (files.empty()) return;
   test::TempDir dir("enhance-bandai");

@@ -37,7 +37,7 @@ void swing_hips(Animation& a, double amplitude_deg) {
 
 }  // namespace
 
-TEST_CASE("feet: legs are found by name; a still clip is planted throughout with zero skate") {
+TEST_CASE("feet: legs are found by name, and a still clip is planted throughout with zero skate") {
   const Animation a = standing();
   auto legs = find_legs(*a.skeleton, {});
   REQUIRE(legs.ok());

@@ -34,9 +34,9 @@ double max_fk_error(const Animation& a, const Animation& b) {
 
 // Round trip through the DOF split; FK must agree within 1e-4 of the skeleton height,
 // no DOF may jump more than 180 degrees between frames.
-void check_motion_round_trip(const Animation& anim, const std::string& name) {
+void check_motion_round_trip(const Animation& anim, const std::string& name, MotionSettings settings = {}) {
   CAPTURE(name);
-  auto m = decompose(anim);
+  auto m = decompose(anim, settings);
   REQUIRE_MESSAGE(m.ok(), m.error().to_string());
   for (int d = 0; d < m->dof_count(); ++d) {
     const auto s = m->dof(d);
@@ -118,6 +118,9 @@ TEST_CASE("fk: a hand-built two-joint chain") {
 TEST_CASE("motion: CMU fixture round trip and a ±180 unwrap on its root") {
   const Animation anim = load(test::fixture("cmu_small.bvh").string());
   check_motion_round_trip(anim, "cmu_small.bvh");
+  MotionSettings euler;
+  euler.rotations = RotationDofs::euler;
+  check_motion_round_trip(anim, "cmu_small.bvh", euler);
   auto m = decompose(anim);
   REQUIRE(m.ok());
   CHECK(m->root_joint == 0);
@@ -133,7 +136,10 @@ TEST_CASE("motion: every Bandai clip round-trips through the DOF split, with bon
   int raw_jumps = 0;
   for (const auto& f : files) {
     const Animation anim = load(f.string());
-    check_motion_round_trip(anim, f.filename().string());
+    check_motion_round_trip(anim, f.filename().string());  // log-map rotation DOFs
+    MotionSettings euler;
+    euler.rotations = RotationDofs::euler;  // Euler channels: the ±180 flips unwrapped
+    check_motion_round_trip(anim, f.filename().string(), euler);
     // Bone lengths: distance joint-parent is the same in every frame.
     const auto pos = world_positions(anim);
     const int J = anim.skeleton->joint_count();

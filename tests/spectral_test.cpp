@@ -23,7 +23,7 @@ std::vector<double> sinusoid(int n, double amp, int k, double phase, double mean
 }
 }  // namespace
 
-TEST_CASE("spectrum: a sinusoid's amplitude and phase are recovered exactly; DC is the mean") {
+TEST_CASE("spectrum: a sinusoid's amplitude and phase are recovered exactly, and DC is the mean") {
   FftPlans plans;
   for (int n : {16, 17, 120, 121}) {
     CAPTURE(n);

@@ -30,12 +30,6 @@ struct Item {
 
 Result<std::int64_t> start_job(corpus::Corpus& corpus, const EnhanceOptions& o) {
   auto& db = corpus.database();
-  // We hold the corpus lock, so a job still marked running died without finishing.
-  {
-    SF_ASSIGN(auto st, db.prepare("UPDATE jobs SET status = 'interrupted', finished_at = ?1 WHERE status = 'running'"));
-    SF_TRY(st.bind_all(utc_now()));
-    SF_TRY(st.run());
-  }
   nlohmann::json config = {{"settings", transfer::to_json(o.settings)},
                            {"styles", o.filter.styles},
                            {"actions", o.filter.actions},
@@ -48,6 +42,15 @@ Result<std::int64_t> start_job(corpus::Corpus& corpus, const EnhanceOptions& o) 
   SF_TRY(st.bind_all(config.dump(), std::string(kVersion) + " (" + kGitCommit + ")", utc_now()));
   SF_TRY(st.run());
   return db.last_insert_rowid();
+}
+
+// We hold the corpus lock, so a job still marked running died without finishing
+// (SIGKILL, power loss): record it as interrupted.
+Status close_stale_jobs(corpus::Corpus& corpus) {
+  SF_ASSIGN(auto st, corpus.database().prepare(
+                         "UPDATE jobs SET status = 'interrupted', finished_at = ?1 WHERE status = 'running'"));
+  SF_TRY(st.bind_all(utc_now()));
+  return st.run();
 }
 
 Status finish_job(corpus::Corpus& corpus, std::int64_t job, const std::string& status, const EnhanceReport& r) {
@@ -83,6 +86,7 @@ Result<int> delete_generated(corpus::Corpus& corpus, const Plan& plan) {
 Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) {
   const auto t0 = Clock::now();
   SF_ASSIGN(JobLock lock, JobLock::acquire(corpus.path()));
+  if (!o.dry_run) SF_TRY(close_stale_jobs(corpus));
   auto lap = [t = Clock::now()]() mutable {
     const auto now = Clock::now();
     const double s = std::chrono::duration<double>(now - t).count();
