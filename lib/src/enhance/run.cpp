@@ -184,6 +184,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         targets.push_back(std::move(a).value());
       }
       std::vector<std::optional<Result<transfer::ClipResult>>> results(end - begin);
+      std::vector<std::string> content_hashes(end - begin);  // hashed by the workers, not the writer
       std::vector<int> order(end - begin);
       for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
       std::stable_sort(order.begin(), order.end(),
@@ -192,6 +193,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
       for (int k = 0; k < static_cast<int>(order.size()); ++k) {
         const int i = order[k];
         results[i] = transfer::stylize_clip(targets[i], **db, o.settings, plans, *workspaces[omp_get_thread_num()]);
+        if (results[i]->ok()) content_hashes[i] = corpus::content_hash((*results[i])->animation);
       }
       report.t_stylize += lap();
 
@@ -212,7 +214,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         pin.action = cell.action;
         pin.style = cell.style;
         pin.take = generated_take(in.take);
-        pin.content_hash = corpus::content_hash(r.animation);
+        pin.content_hash = content_hashes[i - begin];
         pin.frames = r.animation.frame_count;
         pin.fps = r.animation.fps();
         pin.target = it.target;
