@@ -366,3 +366,26 @@ TEST_CASE("corpus load: damaged frames or skeletons are caught by their hashes")
   CHECK(sqlite3_exec(db, "UPDATE clips SET name = 'a/b'", nullptr, nullptr, nullptr) != SQLITE_OK);
   sqlite3_close(db);
 }
+
+TEST_CASE("corpus: a clip inserted with a precomputed blob and hash reads back identically; a wrong-sized blob is refused") {
+  test::TempDir dir("corpus-precomputed");
+  auto c = Corpus::open((dir.path / "c.db").string(), OpenMode::create);
+  REQUIRE(c.ok());
+  const motion::Animation a = test::tiny_animation(4, 1.0);
+  const std::vector<unsigned char> blob = encode_frames(a);
+  NewClip nc{&a, {"tiny", "walk", "neutral", "001"}, Origin::captured, "", {}, {}};
+  nc.frames_blob = &blob;
+  nc.content_hash = content_hash(a);
+  auto out = c->insert_clip(nc);
+  REQUIRE_MESSAGE(out.ok(), out.error().to_string());
+  CHECK(out->hash == content_hash(a));
+  auto back = c->load_animation(out->clip_id);  // re-checks the stored hash
+  REQUIRE(back.ok());
+  CHECK(back->values == a.values);
+  const std::vector<unsigned char> short_blob(blob.begin(), blob.end() - 8);
+  const motion::Animation b = test::tiny_animation(4, 2.0);
+  NewClip bad{&b, {"tiny2", "walk", "neutral", "002"}, Origin::captured, "", {}, {}};
+  bad.frames_blob = &short_blob;
+  CHECK(!c->insert_clip(bad).ok());
+  CHECK(*c->clip_count() == 1);
+}

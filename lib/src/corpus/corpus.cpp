@@ -145,9 +145,14 @@ Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
 
   const std::string sk_text = skeleton_text(*a.skeleton);
   const std::string sk_hash = sha256_hex(sk_text);
-  const std::vector<unsigned char> blob = encode_frames(a);
+  std::vector<unsigned char> own_blob;
+  if (!clip.frames_blob) own_blob = encode_frames(a);
+  const std::vector<unsigned char>& blob = clip.frames_blob ? *clip.frames_blob : own_blob;
+  if (blob.size() != static_cast<std::size_t>(8) * a.frame_count * channels)
+    return make_error(ErrorCode::internal, "frames blob does not match the animation", source);
   InsertOutcome outcome;
-  outcome.hash = content_hash(sk_hash, a.frame_time, a.frame_count, channels, blob);
+  outcome.hash = clip.content_hash ? *clip.content_hash
+                                   : content_hash(sk_hash, a.frame_time, a.frame_count, channels, blob);
 
   SF_ASSIGN(sql::Statement dup, db_.prepare("SELECT id FROM clips WHERE hash = ?1"));
   SF_TRY(dup.bind_all(outcome.hash));

@@ -184,7 +184,9 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         targets.push_back(std::move(a).value());
       }
       std::vector<std::optional<Result<transfer::ClipResult>>> results(end - begin);
-      std::vector<std::string> content_hashes(end - begin);  // hashed by the workers, not the writer
+      // Encoded and hashed by the workers, so the writer only talks to SQLite.
+      std::vector<std::string> content_hashes(end - begin);
+      std::vector<std::vector<unsigned char>> blobs(end - begin);
       std::vector<int> order(end - begin);
       for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
       std::stable_sort(order.begin(), order.end(),
@@ -193,7 +195,12 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
       for (int k = 0; k < static_cast<int>(order.size()); ++k) {
         const int i = order[k];
         results[i] = transfer::stylize_clip(targets[i], **db, o.settings, plans, *workspaces[omp_get_thread_num()]);
-        if (results[i]->ok()) content_hashes[i] = corpus::content_hash((*results[i])->animation);
+        if (results[i]->ok()) {
+          const motion::Animation& a = (*results[i])->animation;
+          blobs[i] = corpus::encode_frames(a);
+          content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
+                                                   a.skeleton->channel_count(), blobs[i]);
+        }
       }
       report.t_stylize += lap();
 
@@ -231,6 +238,8 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         nc.origin = corpus::Origin::generated;
         nc.provenance = provenance_document(pin);
         nc.job_id = report.job_id;
+        nc.frames_blob = &blobs[i - begin];
+        nc.content_hash = content_hashes[i - begin];
         auto out = corpus.insert_clip(nc);
         if (!out.ok()) return fail(out.take_error());
         if (out->duplicate)

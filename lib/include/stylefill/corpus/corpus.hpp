@@ -68,6 +68,11 @@ struct NewClip {
   std::string source_path;                 // "" stores NULL
   std::optional<nlohmann::json> provenance;  // for generated clips
   std::optional<std::int64_t> job_id;
+  // Optional, for writers that encode in parallel: the frames blob (encode_frames) and
+  // content hash of `animation`, computed beforehand. They must be exactly what
+  // encode_frames/content_hash give (load_animation re-checks the hash on every read).
+  const std::vector<unsigned char>* frames_blob = nullptr;
+  std::optional<std::string> content_hash;
 };
 
 // What an insert did: a new row, or nothing because the same content is already
