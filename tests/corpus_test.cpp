@@ -367,7 +367,7 @@ TEST_CASE("corpus load: damaged frames or skeletons are caught by their hashes")
   sqlite3_close(db);
 }
 
-TEST_CASE("corpus: a clip inserted with a precomputed blob and hash reads back identically; a wrong-sized blob is refused") {
+TEST_CASE("corpus: a clip inserted with a precomputed blob and hash reads back identically, and a wrong-sized blob is refused") {
   test::TempDir dir("corpus-precomputed");
   auto c = Corpus::open((dir.path / "c.db").string(), OpenMode::create);
   REQUIRE(c.ok());
