@@ -183,8 +183,20 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
           kept.push_back(c);
       rest = std::move(kept);
     }
+    // The hidden clips' own numbers do not depend on the method: once per cell.
+    double jerk_real = 0, skate_real = 0;
+    for (const auto* h : hidden) {
+      jerk_real += jerk(h->anim) / hidden.size();
+      transfer::TransferSettings st;
+      auto legs = transfer::find_legs(*h->anim.skeleton, st.feet);
+      if (!legs.ok()) continue;
+      const auto c = transfer::detect_contacts(h->anim, *legs, st.feet);
+      skate_real += transfer::foot_skate(h->anim, c, motion::skeleton_height(h->anim)) / hidden.size();
+    }
     for (const MethodSpec& method : o.methods) {
       CellResult r;
+      r.jerk_real = jerk_real;
+      r.skate_real = skate_real;
       r.action = action;
       r.style = style;
       r.method = method.name;
@@ -193,8 +205,6 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
       for (const auto* h : hidden) {
         ++r.real;
         r.real_hit += clf.predict(h->features - neutral_mean.at(action)) == style;
-        r.skate_real += 0;  // filled below per synthesized clip
-        r.jerk_real += jerk(h->anim) / hidden.size();
       }
       for (const auto* in : inputs) {
         ++r.identity;
@@ -269,13 +279,6 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
           r.skate_input += s / nin;
           r.skate_output += s / nin;
         }
-      }
-      for (const auto* h : hidden) {
-        transfer::TransferSettings st;
-        auto legs = transfer::find_legs(*h->anim.skeleton, st.feet);
-        if (!legs.ok()) continue;
-        const auto c = transfer::detect_contacts(h->anim, *legs, st.feet);
-        r.skate_real += transfer::foot_skate(h->anim, c, motion::skeleton_height(h->anim)) / hidden.size();
       }
       results[ti].push_back(std::move(r));
     }

@@ -33,7 +33,7 @@ struct ClipSpectrum {
 };
 
 // Spectra of `m` on `layout` (usually the target's dofs). Plans for m.frame_count must
-// be prepared. `power` settings are unused here; kept for the caller's bookkeeping.
+// be prepared.
 ClipSpectrum clip_spectrum(const motion::Motion& m, const std::vector<motion::DofInfo>& layout,
                            const spectral::FftPlans& plans, spectral::FftScratch& scratch);
 
