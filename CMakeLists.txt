@@ -25,6 +25,7 @@ find_package(OpenSSL REQUIRED)
 find_package(doctest REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # The git commit goes into provenance; "unknown" outside a checkout.
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -36,22 +37,28 @@ endif()
 
 # Schemas are embedded into the library so the binary needs no data files.
 set(GEN_DIR ${CMAKE_BINARY_DIR}/generated)
-file(GLOB SCHEMA_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/schemas/*)
-add_custom_command(
-  OUTPUT ${GEN_DIR}/stylefill/generated/schemas.hpp
-  COMMAND ${CMAKE_COMMAND} -DOUT=${GEN_DIR}/stylefill/generated/schemas.hpp
-          -DSCHEMA_DIR=${CMAKE_SOURCE_DIR}/schemas -P ${CMAKE_SOURCE_DIR}/scripts/embed-schemas.cmake
-  DEPENDS ${SCHEMA_FILES} ${CMAKE_SOURCE_DIR}/scripts/embed-schemas.cmake
-  COMMENT "Embedding schemas")
+# So are the report page's HTML, CSS and JavaScript (lib/src/report/assets).
+function(stylefill_embed dir header namespace)
+  file(GLOB files CONFIGURE_DEPENDS ${dir}/*)
+  add_custom_command(
+    OUTPUT ${GEN_DIR}/stylefill/generated/${header}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${GEN_DIR}/stylefill/generated/${header}
+            -DDIR=${dir} -DNAMESPACE=${namespace} -P ${CMAKE_SOURCE_DIR}/scripts/embed-files.cmake
+    DEPENDS ${files} ${CMAKE_SOURCE_DIR}/scripts/embed-files.cmake
+    COMMENT "Embedding ${dir}")
+endfunction()
+stylefill_embed(${CMAKE_SOURCE_DIR}/schemas schemas.hpp stylefill::schemas)
+stylefill_embed(${CMAKE_SOURCE_DIR}/lib/src/report/assets report_assets.hpp stylefill::report_assets)
 configure_file(lib/version.hpp.in ${GEN_DIR}/stylefill/generated/version.hpp @ONLY)
 
 file(GLOB_RECURSE LIB_SOURCES CONFIGURE_DEPENDS lib/src/*.cpp)
-add_library(stylefill_lib STATIC ${LIB_SOURCES} ${GEN_DIR}/stylefill/generated/schemas.hpp)
+add_library(stylefill_lib STATIC ${LIB_SOURCES} ${GEN_DIR}/stylefill/generated/schemas.hpp
+  ${GEN_DIR}/stylefill/generated/report_assets.hpp)
 target_include_directories(stylefill_lib PUBLIC lib/include ${GEN_DIR})
 target_compile_options(stylefill_lib PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(stylefill_lib PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::FFTW3 SQLite::SQLite3
-  nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX OpenSSL::Crypto Threads::Threads)
+  nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX OpenSSL::Crypto Threads::Threads ZLIB::ZLIB)
 
 file(GLOB CMD_SOURCES CONFIGURE_DEPENDS cmd/*.cpp)
 add_executable(stylefill ${CMD_SOURCES})
@@ -76,3 +83,14 @@ foreach(src ${BENCH_SOURCES})
   add_executable(bench_${name} ${src})
   target_link_libraries(bench_${name} PRIVATE stylefill_lib)
 endforeach()
+
+# The report page in headless Chromium (tests/browser/report_e2e.py, WebDriver over
+# HTTP, standard library only). Exit 77 = skipped where Chromium is absent, unless
+# STYLEFILL_REQUIRE_BROWSER=1 (set by .ci/run).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME report_browser_e2e
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/browser/report_e2e.py
+            --stylefill $<TARGET_FILE:stylefill> --workdir ${CMAKE_BINARY_DIR}/browser-e2e)
+  set_tests_properties(report_browser_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

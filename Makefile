@@ -10,7 +10,7 @@ DATA ?=
 TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
 NEUTRAL ?= normal
 
-.PHONY: all deps build test demo eval clean asan
+.PHONY: all deps build test demo eval clean asan screenshot
 
 all: build
 
@@ -42,6 +42,8 @@ endif
 	@echo "== coverage after"
 	$(BIN) coverage demo/corpus.db
 	$(BIN) export demo/corpus.db demo/export --force
+	$(BIN) report demo/corpus.db -o demo/report.html
+	@echo "== open demo/report.html in a browser"
 
 # Leave-one-cell-out evaluation on the Bandai-Namco data; rewrites docs/EVALUATION.md.
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
@@ -53,6 +55,11 @@ eval: build
 	cp $(BUILD)/eval/report/index.md docs/EVALUATION.md
 	cp $(BUILD)/eval/report/recognition.svg docs/eval/  # eval.json (2 MB) stays in $(BUILD)/eval/report
 	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md
+
+# The README's picture: the filled Bandai-Namco corpus's report in headless Chromium.
+screenshot: build
+	python3 tests/browser/report_e2e.py --stylefill $(BIN) --workdir $(BUILD)/screenshot \
+	  --bvh-dir $(EVAL_DATA) --cell kick:angry --screenshot docs/report.png
 
 asan:
 	$(MAKE) test BUILD=build-asan CMAKE_FLAGS="-DSTYLEFILL_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo"

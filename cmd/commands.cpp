@@ -30,6 +30,7 @@ void register_all(CLI::App& app) {
   setup_enhance(app);
   setup_synth(app);
   setup_eval(app);
+  setup_report(app);
 }
 
 }  // namespace stylefill::cli

@@ -35,5 +35,6 @@ void setup_plan(CLI::App& app);
 void setup_enhance(CLI::App& app);
 void setup_synth(CLI::App& app);
 void setup_eval(CLI::App& app);
+void setup_report(CLI::App& app);
 
 }  // namespace stylefill::cli

@@ -6,7 +6,8 @@ PKGS=(
   build-essential cmake pkg-config
   libfftw3-dev libeigen3-dev libsqlite3-dev sqlite3
   nlohmann-json3-dev doctest-dev libcli11-dev libssl-dev
-  python3 python3-jsonschema
+  python3 python3-jsonschema zlib1g-dev
+  chromium chromium-driver
 )
 missing=()
 for p in "${PKGS[@]}"; do

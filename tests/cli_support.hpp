@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,26 @@ inline std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
+}
+
+// A finished run: exit code (-1 if it did not exit normally), stdout, stderr.
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs `stylefill ARGS` (already shell-quoted as needed) with stdin closed.
+inline CliRun run_stylefill(const std::string& args) {
+  static const TempDir io("cli-run");
+  const fs::path out = io.path / "stdout", err = io.path / "stderr";
+  const std::string cmd = shell_quote(STYLEFILL_BINARY) + " " + args + " >" + shell_quote(out.string()) + " 2>" +
+                          shell_quote(err.string()) + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
 }
 
 // A background `stylefill ARGS...` with stdout/stderr sent to files.

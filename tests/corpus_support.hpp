@@ -79,9 +79,4 @@ inline void write_text(const fs::path& path, const std::string& text) {
   REQUIRE(out.good());
 }
 
-inline std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 }  // namespace stylefill::test

@@ -65,6 +65,12 @@ inline const nlohmann::json& tolerances() {
 
 inline fs::path fixture(const std::string& name) { return fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "fixtures" / name; }
 
+// A whole file's bytes ("" when it cannot be read).
+inline std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 // A fresh empty folder under the build's temp area, removed when the object dies.
 struct TempDir {
   fs::path path;

@@ -87,18 +87,25 @@ bool position_varies(const Animation& anim, int joint) {
 }
 }  // namespace
 
+std::vector<bool> root_path_joints(const Animation& anim) {
+  const Skeleton& sk = *anim.skeleton;
+  const int J = sk.joint_count();
+  int moving = -1;
+  for (int j = 0; j < J && moving < 0; ++j)
+    if (position_varies(anim, j)) moving = j;
+  std::vector<bool> excluded(J, false);
+  if (J > 0) excluded[0] = true;
+  for (int j = moving; j >= 0; j = sk.parent(j)) excluded[j] = true;
+  return excluded;
+}
+
 double skeleton_height(const Animation& anim) {
   const Skeleton& sk = *anim.skeleton;
   const int J = sk.joint_count();
   // Bones: each joint's translation from its parent at frame 0, except the moving
   // root translation (the first joint whose position channels vary, and above).
   std::vector<double> bone(J, 0.0);
-  int moving = -1;
-  for (int j = 0; j < J && moving < 0; ++j)
-    if (position_varies(anim, j)) moving = j;
-  std::vector<bool> excluded(J, false);
-  excluded[0] = true;
-  for (int j = moving; j >= 0; j = sk.parent(j)) excluded[j] = true;
+  const std::vector<bool> excluded = root_path_joints(anim);
   for (int j = 0; j < J; ++j)
     if (!excluded[j]) bone[j] = local_translation(anim, j, 0).norm();
   // Tree diameter by one reverse pass: longest downward path per joint, and the best

@@ -29,6 +29,11 @@ struct FkJob {
 // World positions of all frames, frame-major (frame * joint_count + joint).
 std::vector<Eigen::Vector3d> world_positions(const Animation& anim);
 
+// Per joint: true when its translation from the parent is not a bone but the moving
+// root path — the root, the first joint whose position channels vary, and its
+// ancestors. Bone lengths, heights and stick figures leave these segments out.
+std::vector<bool> root_path_joints(const Animation& anim);
+
 // A length scale for tolerances and normalisation: the longest path between two
 // joints along the bones at frame 0 (hand to hand or head to toe in a humanoid,
 // about its standing height). The translation of the first animated-position joint
