@@ -1,5 +1,6 @@
 // stylefill report DB -o report.html : one self-contained HTML page to look at a corpus
 // (coverage grid, stick-figure clip viewer, provenance, optional evaluation).
+#include <cstdio>
 #include <iostream>
 #include <memory>
 
@@ -35,8 +36,9 @@ int run_report(const ReportOptions& o) {
   if (!data.ok()) return report(data.error());
   const std::string page = report::render_html(*data);
   if (auto st = write_file_atomic(o.output, page); !st.ok()) return report(st.error());
-  std::cout << "wrote " << o.output << " (" << (page.size() + 512 * 1024) / (1024 * 1024) << " MiB, "
-            << page.size() << " bytes): " << (*data)["cells"].size() << " cells, "
+  char size[32];
+  std::snprintf(size, sizeof size, "%.1f MiB", static_cast<double>(page.size()) / (1024.0 * 1024.0));
+  std::cout << "wrote " << o.output << " (" << size << "): " << (*data)["cells"].size() << " cells, "
             << (*data)["clips"].size() << " clips embedded"
             << ((*data)["eval"].is_null() ? "" : ", evaluation included") << "\n";
   return kExitOk;

@@ -175,9 +175,12 @@ def main():
         bvh = os.path.join(args.workdir, "bvh")
         run([sf, "synth", bvh])
         run([sf, "import", db, bvh, "--name-template", "{action}_{style}_{take}.bvh"])
+    evaluation = os.path.join(args.workdir, "eval")
+    if not args.bvh_dir:  # seconds on the demo corpus; minutes on Bandai
+        run([sf, "eval", db, "--report", evaluation, "--methods", "identity,core"])
     run([sf, "enhance", db, "--quiet"])
     report = os.path.join(args.workdir, "report.html")
-    run([sf, "report", db, "-o", report])
+    run([sf, "report", db, "-o", report] + ([] if args.bvh_dir else ["--eval", evaluation]))
     cov = json.loads(run([sf, "coverage", db, "--json"]))
     data = embedded_data(report)
 
@@ -186,6 +189,15 @@ def main():
     try:
         wd.s("POST", "/url", {"url": "file://" + os.path.abspath(report)})
         wd.wait_for("return !!(window.stylefillReport && window.stylefillReport.ready)", "the report script")
+
+        # The evaluation section: one summary row per method, the plot decoded as an image.
+        if not args.bvh_dir:
+            wd.wait_for("const i = document.querySelector('#eval-body img'); return i && i.complete", "the plot")
+            ev = wd.js("""return {rows: document.querySelectorAll('#eval-summary tr').length - 1,
+                hidden: document.getElementById('evaluation').hidden,
+                width: document.querySelector('#eval-body img').naturalWidth}""")
+            if ev["hidden"] or ev["rows"] != len(data["eval"]["summary"]) or ev["width"] <= 0:
+                fail("evaluation section: %s, %d summary rows embedded" % (ev, len(data["eval"]["summary"])))
 
         # The grid: one cell per action x style, statuses as coverage implies.
         cells = wd.find("td.cell")
