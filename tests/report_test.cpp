@@ -10,6 +10,7 @@
 #include "cli_support.hpp"
 #include "corpus_support.hpp"
 #include "stylefill/corpus/corpus.hpp"
+#include "stylefill/enhance/provenance.hpp"
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/procedural.hpp"
 #include "stylefill/report/eval_section.hpp"
@@ -147,6 +148,42 @@ TEST_CASE("report page: self-contained, and no string in the data can close its 
   for (const char* remote : {"src=\"http", "href=\"http", "src=\"//", "href=\"//", "@import", "url(http"})
     CHECK_MESSAGE(page.find(remote) == std::string::npos, remote);
   CHECK(page.find("/*@") == std::string::npos);  // every placeholder filled
+}
+
+TEST_CASE("provenance links: read strictly, each damage named by its JSON pointer") {
+  const nlohmann::json good = nlohmann::json::parse(R"({
+    "schema": "stylefill-provenance", "schema_version": 1,
+    "wasDerivedFrom": {"id": 4, "name": "kick_neutral_001"},
+    "used": [{"id": 7, "role": "source_style", "share": 0.25}, {"id": 3, "role": "reference_neutral", "share": 0.25},
+             {"id": 9, "role": "source_style", "share": 0.75}, {"id": 2, "role": "reference_neutral", "share": 0.75}]})");
+  auto links = enhance::read_provenance_links(good, "db: clip 12");
+  REQUIRE_MESSAGE(links.ok(), links.error().to_string());
+  CHECK(links->derived_from == 4);
+  CHECK(links->used.size() == 4);
+  CHECK(links->main_source() == 9);
+
+  const std::vector<std::pair<std::string, std::string>> damage = {
+      {"/schema", "not \"stylefill-provenance\""},
+      {"/schema_version", "version 2 is not 1"},
+      {"/wasDerivedFrom/id", "missing or not an integer"},
+      {"/used", "missing or not an array"},
+      {"/used/1/role", "missing or not a string"},
+      {"/used/2/share", "not between 0 and 1"},
+      {"/used/0/id", "not a clip id"}};
+  for (const auto& [pointer, reason] : damage) {
+    nlohmann::json doc = good;
+    if (pointer == "/schema") doc["schema"] = "other";
+    if (pointer == "/schema_version") doc["schema_version"] = 2;
+    if (pointer == "/wasDerivedFrom/id") doc["wasDerivedFrom"]["id"] = "4";
+    if (pointer == "/used") doc["used"] = nlohmann::json::object();
+    if (pointer == "/used/1/role") doc["used"][1].erase("role");
+    if (pointer == "/used/2/share") doc["used"][2]["share"] = 1.5;
+    if (pointer == "/used/0/id") doc["used"][0]["id"] = 0;
+    auto r = enhance::read_provenance_links(doc, "db: clip 12");
+    REQUIRE_MESSAGE(!r.ok(), pointer);
+    CHECK(r.error().file == "db: clip 12");
+    CHECK_MESSAGE(r.error().message.find(pointer + ": " + reason) != std::string::npos, r.error().message);
+  }
 }
 
 TEST_CASE("report cells option: ACTION:STYLE items are labels, anything else is a usage error") {
@@ -318,6 +355,17 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
   // The SVG is an image (data URL), so its script cannot run in the page.
   CHECK(with_eval["eval"]["recognition_svg"].get<std::string>().rfind("data:image/svg+xml;base64,", 0) == 0);
   CHECK(test::slurp(out).find("alert(1)") == std::string::npos);
+
+  // A generated clip whose provenance lost its link: the report names the clip and the key.
+  const std::string before = test::slurp(out);
+  const std::string sql = "UPDATE provenance SET document = json_remove(document, '$.wasDerivedFrom.id') "
+                          "WHERE clip_id = (SELECT max(clip_id) FROM provenance)";
+  REQUIRE(std::system(("sqlite3 " + shell_quote(db.string()) + " " + shell_quote(sql)).c_str()) == 0);
+  r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()));
+  CHECK(r.code == 1);
+  CHECK_MESSAGE(r.err.find(": clip ") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("provenance /wasDerivedFrom/id: missing or not an integer") != std::string::npos, r.err);
+  CHECK(test::slurp(out) == before);
 
   r = test::run_stylefill("report " + shell_quote((dir.path / "none.db").string()) + " -o " +
                           shell_quote((dir.path / "x.html").string()));

@@ -71,6 +71,55 @@ nlohmann::json stable_part(const nlohmann::json& provenance) {
   return j;
 }
 
+std::int64_t ProvenanceLinks::main_source() const {
+  std::int64_t best = 0;
+  double share = -1;
+  for (const auto& u : used)
+    if (u.role == "source_style" && u.share > share) {
+      best = u.id;
+      share = u.share;
+    }
+  return best;
+}
+
+Result<ProvenanceLinks> read_provenance_links(const nlohmann::json& doc, const std::string& source) {
+  using json = nlohmann::json;
+  auto bad = [&](const std::string& pointer, const std::string& what) {
+    return make_error(ErrorCode::validation, "provenance " + pointer + ": " + what, source);
+  };
+  if (!doc.is_object()) return bad("/", "not a JSON object");
+  if (!doc.contains("schema") || doc["schema"] != "stylefill-provenance")
+    return bad("/schema", "not \"stylefill-provenance\"");
+  if (!doc.contains("schema_version") || !doc["schema_version"].is_number_integer())
+    return bad("/schema_version", "missing or not an integer");
+  if (doc["schema_version"].get<std::int64_t>() != 1)
+    return bad("/schema_version", "version " + doc["schema_version"].dump() + " is not 1 (written by a newer stylefill?)");
+  auto id_at = [&](const json& obj, const std::string& pointer) -> Result<std::int64_t> {
+    if (!obj.is_object() || !obj.contains("id") || !obj["id"].is_number_integer())
+      return bad(pointer + "/id", "missing or not an integer");
+    const auto id = obj["id"].get<std::int64_t>();
+    if (id <= 0) return bad(pointer + "/id", "not a clip id (must be positive)");
+    return id;
+  };
+  ProvenanceLinks out;
+  if (!doc.contains("wasDerivedFrom")) return bad("/wasDerivedFrom", "missing");
+  SF_ASSIGN(out.derived_from, id_at(doc["wasDerivedFrom"], "/wasDerivedFrom"));
+  if (!doc.contains("used") || !doc["used"].is_array()) return bad("/used", "missing or not an array");
+  for (std::size_t k = 0; k < doc["used"].size(); ++k) {
+    const json& u = doc["used"][k];
+    const std::string at = "/used/" + std::to_string(k);
+    ProvenanceLinks::Use use;
+    SF_ASSIGN(use.id, id_at(u, at));
+    if (!u.contains("role") || !u["role"].is_string()) return bad(at + "/role", "missing or not a string");
+    use.role = u["role"].get<std::string>();
+    if (!u.contains("share") || !u["share"].is_number()) return bad(at + "/share", "missing or not a number");
+    use.share = u["share"].get<double>();
+    if (!(use.share >= 0 && use.share <= 1)) return bad(at + "/share", "not between 0 and 1");
+    out.used.push_back(std::move(use));
+  }
+  return out;
+}
+
 std::string utc_now() {
   const std::time_t t = std::time(nullptr);
   std::tm tm{};

@@ -9,6 +9,7 @@
 #include "stylefill/corpus/coverage.hpp"
 #include "stylefill/enhance/library.hpp"
 #include "stylefill/enhance/plan.hpp"
+#include "stylefill/enhance/provenance.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/report/eval_section.hpp"
@@ -25,28 +26,6 @@ std::string join(const std::vector<std::string>& v) {
   std::string out;
   for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
   return out;
-}
-
-// The clip a generated clip was stylized from, and the captured clip of its style
-// that contributed most (provenance "used", role source_style); 0 when absent.
-std::pair<std::int64_t, std::int64_t> input_and_example(const nlohmann::json& prov) {
-  std::int64_t input = 0, example = 0;
-  if (prov.contains("wasDerivedFrom") && prov["wasDerivedFrom"].contains("id") &&
-      prov["wasDerivedFrom"]["id"].is_number_integer())
-    input = prov["wasDerivedFrom"]["id"].get<std::int64_t>();
-  double best = -1;
-  if (prov.contains("used") && prov["used"].is_array())
-    for (const auto& u : prov["used"]) {
-      if (!u.is_object() || u.value("role", "") != "source_style" || !u.contains("id") ||
-          !u["id"].is_number_integer())
-        continue;
-      const double share = u.contains("share") && u["share"].is_number() ? u["share"].get<double>() : 0.0;
-      if (share > best) {
-        best = share;
-        example = u["id"].get<std::int64_t>();
-      }
-    }
-  return {input, example};
 }
 
 // One clip for display: positions every `k`-th frame, contacts in display frames.
@@ -182,15 +161,18 @@ Result<nlohmann::json> build_report(const corpus::Corpus& corpus, const ReportOp
   const std::set<Cell> chosen(options.cells.begin(), options.cells.end());
   std::set<std::int64_t> shown;
   std::map<std::int64_t, nlohmann::json> provenance;
+  std::map<std::int64_t, std::pair<std::int64_t, std::int64_t>> comparisons;  // id -> (input, example)
   for (const auto& r : records) {
     if (!chosen.empty() && !chosen.count({r.action, r.style})) continue;
     shown.insert(r.id);
     if (r.origin != corpus::Origin::generated) continue;
     SF_ASSIGN(const std::optional<nlohmann::json> prov, corpus.provenance(r.id));
     if (!prov) continue;
-    const auto [input, example] = input_and_example(*prov);
-    if (by_id.count(input)) shown.insert(input);
-    if (by_id.count(example)) shown.insert(example);
+    SF_ASSIGN(const enhance::ProvenanceLinks links,
+              enhance::read_provenance_links(*prov, corpus.path() + ": clip " + std::to_string(r.id)));
+    comparisons[r.id] = {links.derived_from, links.main_source()};
+    for (const std::int64_t linked : {links.derived_from, links.main_source()})
+      if (by_id.count(linked)) shown.insert(linked);
     provenance[r.id] = *prov;
   }
 
@@ -202,7 +184,7 @@ Result<nlohmann::json> build_report(const corpus::Corpus& corpus, const ReportOp
     const corpus::ClipRecord& rec = *by_id.at(id);
     SF_ASSIGN(nlohmann::json view, clip_view(corpus, rec, options.max_fps, skeleton_index, skeletons));
     if (auto p = provenance.find(id); p != provenance.end()) {
-      const auto [input, example] = input_and_example(p->second);
+      const auto [input, example] = comparisons.at(id);
       if (shown.count(input)) view["input"] = input;
       if (shown.count(example)) view["example"] = example;
       view["provenance"] = p->second;

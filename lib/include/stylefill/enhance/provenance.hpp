@@ -7,7 +7,9 @@
 // function of the inputs, so regenerated provenance compares byte for byte.
 
 #include <nlohmann/json.hpp>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "stylefill/transfer/pipeline.hpp"
 #include "stylefill/transfer/style_db.hpp"
@@ -32,6 +34,25 @@ nlohmann::json provenance_document(const ProvenanceInput& in);
 
 // The document without its `volatile` part, for byte-for-byte comparisons.
 nlohmann::json stable_part(const nlohmann::json& provenance);
+
+// The clips a provenance document links to: the neutral clip it was derived from and
+// every clip it used, with role ("source_style", "reference_neutral") and share.
+struct ProvenanceLinks {
+  struct Use {
+    std::int64_t id = 0;
+    std::string role;
+    double share = 0;
+  };
+  std::int64_t derived_from = 0;
+  std::vector<Use> used;
+  // The source_style clip with the largest share (the first on ties), or 0 when none.
+  std::int64_t main_source() const;
+};
+
+// Reads the links strictly: "schema" must be "stylefill-provenance" at version 1, and a
+// missing key or a value of the wrong type is a validation error naming `source` and
+// the key's JSON pointer (e.g. "/used/3/share"). Unrelated keys are not inspected.
+Result<ProvenanceLinks> read_provenance_links(const nlohmann::json& doc, const std::string& source);
 
 // ISO-8601 UTC now, e.g. 2026-12-13T14:05:00Z.
 std::string utc_now();
