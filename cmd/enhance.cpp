@@ -1,8 +1,12 @@
 // stylefill enhance: fill every missing cell of a corpus and write the clips back.
+#include <signal.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
@@ -39,6 +43,53 @@ void draw_progress(const enhance::Progress& p, bool tty) {
   }
 }
 
+// Test hook for the crash tests (tests/enhance_test.cpp), read from the environment:
+// STYLEFILL_TEST_CRASH=after-clip:N kills the process with SIGKILL right after this
+// run's N-th clip is committed; in-clip:N while the next write transaction (clip N+1,
+// or the job record after the last clip) is committing, before anything of it is
+// durable. Nothing else reads it; unset or malformed, it does nothing.
+struct CrashPoint {
+  bool in_transaction = false;
+  long long clips = 0;
+};
+
+std::optional<CrashPoint> crash_point_from_env() {
+  const char* env = std::getenv("STYLEFILL_TEST_CRASH");
+  if (!env) return std::nullopt;
+  const std::string s(env);
+  for (const auto& [prefix, in_tx] : {std::pair{"after-clip:", false}, std::pair{"in-clip:", true}}) {
+    const std::string p(prefix);
+    if (s.rfind(p, 0) != 0 || s.size() == p.size()) continue;
+    char* end = nullptr;
+    const long long n = std::strtoll(s.c_str() + p.size(), &end, 10);
+    if (*end != '\0' || n < 0) return std::nullopt;
+    return CrashPoint{in_tx, n};
+  }
+  return std::nullopt;
+}
+
+extern "C" int kill_in_commit(void*) {
+  ::raise(SIGKILL);
+  return 1;
+}
+
+// Wraps the progress callback so that it counts committed clips and fires the crash.
+void arm_crash_point(enhance::EnhanceOptions& eo, corpus::Corpus& corpus, const CrashPoint& cp) {
+  auto inner = std::move(eo.progress);
+  sqlite3* db = corpus.database().handle();
+  auto fire = [db, cp] {
+    if (cp.in_transaction)
+      sqlite3_commit_hook(db, kill_in_commit, nullptr);
+    else
+      ::raise(SIGKILL);
+  };
+  if (cp.clips == 0) fire();
+  eo.progress = [inner, fire, cp, n = 0LL](const enhance::Progress& p) mutable {
+    if (inner) inner(p);
+    if (++n == cp.clips) fire();
+  };
+}
+
 int run_enhance(const EnhanceOptions& o) {
   enhance::EnhanceOptions eo;
   auto settings = transfer::settings_from_options(o.config, o.method);
@@ -54,6 +105,7 @@ int run_enhance(const EnhanceOptions& o) {
 
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
   if (!corpus.ok()) return report(corpus.error());
+  if (const auto cp = crash_point_from_env()) arm_crash_point(eo, *corpus, *cp);
   install_interrupt_handlers();
   auto r = enhance::run_enhance(*corpus, eo);
   if (!r.ok()) return report(r.error());

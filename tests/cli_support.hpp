@@ -1,13 +1,24 @@
 #pragma once
 // Running the stylefill binary from tests: blocking runs with captured output, and
-// background runs that a test can signal (SIGINT, SIGKILL) mid-job.
+// background runs that a test can signal (SIGINT, SIGKILL, SIGSTOP) mid-job. A run
+// can get extra environment variables, a file-size limit (RLIMIT_FSIZE, with SIGXFSZ
+// ignored so writes fail with EFBIG), or run as an unprivileged user (so that
+// permission bits hold even when the tests run as root), and reports its peak RSS.
 
 #include <doctest/doctest.h>
+#include <grp.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "support.hpp"
@@ -21,10 +32,22 @@ inline std::string shell_quote(const std::string& s) {
   return out + "'";
 }
 
-// A background `stylefill ARGS...` with stdout/stderr sent to files.
+// How a child is started.
+struct RunOptions {
+  std::vector<std::string> env;               // "NAME=value" added to the environment
+  std::optional<rlim_t> max_file_bytes;       // RLIMIT_FSIZE
+  std::optional<uid_t> uid;                   // setgid/setuid to this id (root only)
+};
+
+// The uid the permission tests run their children as: nobody when the tests run as
+// root (root ignores permission bits), else the current user.
+inline uid_t unprivileged_uid() { return ::geteuid() == 0 ? 65534 : ::geteuid(); }
+
+// A background `stylefill ARGS...` with stdout/stderr sent to LOG.out and LOG.err.
 class Background {
  public:
-  Background(const std::vector<std::string>& args, const fs::path& log) {
+  Background(const std::vector<std::string>& args, const fs::path& log, const RunOptions& opts = {}) {
+    std::fflush(nullptr);  // or the child would write out what the parent had buffered
     pid_ = ::fork();
     REQUIRE(pid_ >= 0);
     if (pid_ == 0) {
@@ -33,6 +56,17 @@ class Background {
       FILE* e = std::freopen(err.c_str(), "w", stderr);
       (void)o;
       (void)e;
+      std::FILE* in = std::freopen("/dev/null", "r", stdin);
+      (void)in;
+      for (const std::string& kv : opts.env) ::putenv(::strdup(kv.c_str()));
+      if (opts.max_file_bytes) {
+        ::signal(SIGXFSZ, SIG_IGN);  // exec keeps an ignored disposition
+        const rlimit lim{*opts.max_file_bytes, *opts.max_file_bytes};
+        if (::setrlimit(RLIMIT_FSIZE, &lim) != 0) ::_exit(125);
+      }
+      if (opts.uid && *opts.uid != ::geteuid()) {
+        if (::setgroups(0, nullptr) != 0 || ::setgid(*opts.uid) != 0 || ::setuid(*opts.uid) != 0) ::_exit(126);
+      }
       std::vector<char*> argv;
       std::string bin = STYLEFILL_BINARY;
       argv.push_back(bin.data());
@@ -43,35 +77,76 @@ class Background {
       ::_exit(127);
     }
   }
+  Background(const Background&) = delete;
+  Background& operator=(const Background&) = delete;
   ~Background() {
     if (pid_ > 0 && !reaped_) {
       ::kill(pid_, SIGKILL);
       ::waitpid(pid_, nullptr, 0);
     }
   }
+  pid_t pid() const { return pid_; }
   void signal(int sig) { ::kill(pid_, sig); }
   // Exit code, or 128 + signal when killed.
   int wait() {
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    reaped_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (!reaped_) reap(0);
+    return exit_;
   }
   bool running() {
-    int status = 0;
-    const pid_t r = ::waitpid(pid_, &status, WNOHANG);
-    if (r == pid_) {
-      reaped_ = true;
-      exit_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      return false;
+    if (reaped_) return false;
+    return !reap(WNOHANG);
+  }
+  // Waits at most `limit` for the child to end; a child still running after it is
+  // killed and the test fails: a hang detector, not a timing assertion.
+  int wait_or_kill(std::chrono::seconds limit) {
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (running() && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (running()) {
+      signal(SIGKILL);
+      wait();
+      FAIL("stylefill still ran after " << limit.count() << " s (it hangs)");
     }
+    return exit_;
+  }
+  // Peak resident set of the child in bytes (after it was reaped).
+  long long peak_rss_bytes() const { return max_rss_kib_ * 1024; }
+
+ private:
+  bool reap(int flags) {
+    int status = 0;
+    rusage ru{};
+    const pid_t r = ::wait4(pid_, &status, flags, &ru);
+    if (r != pid_) return false;
+    reaped_ = true;
+    exit_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    max_rss_kib_ = ru.ru_maxrss;
     return true;
   }
 
- private:
   pid_t pid_ = -1;
   bool reaped_ = false;
   int exit_ = -1;
+  long long max_rss_kib_ = 0;
 };
+
+// A finished run's exit code and output.
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+  long long peak_rss_bytes = 0;
+};
+
+// Runs `stylefill ARGS...` to completion; LOG names the files the output goes to.
+inline CliRun run_cli(const std::vector<std::string>& args, const fs::path& log, const RunOptions& opts = {}) {
+  Background bg(args, log, opts);
+  CliRun r;
+  r.code = bg.wait_or_kill(std::chrono::seconds(300));
+  r.peak_rss_bytes = bg.peak_rss_bytes();
+  std::ifstream o(log.string() + ".out", std::ios::binary), e(log.string() + ".err", std::ios::binary);
+  r.out.assign(std::istreambuf_iterator<char>(o), {});
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  return r;
+}
 
 }  // namespace stylefill::test

@@ -11,6 +11,7 @@
 
 #include "cli_support.hpp"
 #include "corpus_support.hpp"
+#include "db_support.hpp"
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/corpus/coverage.hpp"
 #include "stylefill/corpus/export.hpp"
@@ -72,18 +73,7 @@ std::map<std::string, std::string> hashes(const fs::path& db, corpus::Origin ori
   return out;
 }
 
-int count_rows(const fs::path& db, const std::string& sql) {
-  sqlite3* h = nullptr;
-  REQUIRE(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK);
-  sqlite3_busy_timeout(h, 5000);
-  sqlite3_stmt* st = nullptr;
-  int n = -1;
-  if (sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
-    n = sqlite3_column_int(st, 0);
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return n;
-}
+int count_rows(const fs::path& db, const std::string& sql) { return static_cast<int>(test::sql_count(db, sql)); }
 
 enhance::EnhanceReport enhance_in_process(const fs::path& db, int threads, bool regenerate = false) {
   corpus::Corpus c = open_rw(db);
@@ -156,12 +146,17 @@ void validate_provenance_schema(const fs::path& db, const fs::path& dir) {
   CHECK_MESSAGE(rc == 0, test::slurp(dir / "validate.log"));
 }
 
-// Waits until the DB holds at least n generated clips (or the run ends).
-void wait_for_generated(const fs::path& db, int n, test::Background& bg) {
-  for (int i = 0; i < 6000 && bg.running(); ++i) {
-    if (count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") >= n) return;
+// Waits until `count_sql` gives at least n (or the run ends).
+void wait_for_rows(const fs::path& db, const std::string& count_sql, int n, test::Background& bg) {
+  for (int i = 0; i < 12000 && bg.running(); ++i) {
+    if (count_rows(db, count_sql) >= n) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+// Waits until the DB holds at least n generated clips (or the run ends).
+void wait_for_generated(const fs::path& db, int n, test::Background& bg) {
+  wait_for_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'", n, bg);
 }
 
 }  // namespace
@@ -248,14 +243,13 @@ TEST_CASE("enhance (procedural): SIGKILL at several points, then a rerun, ends a
       bg.signal(SIGKILL);
       bg.wait();
     }
-    CHECK(count_rows(db, "PRAGMA integrity_check") >= 0);
+    test::check_corpus_consistent(db, /*settled=*/false);
     test::Background rerun({"enhance", db.string(), "--quiet", "--threads", "2"}, dir.path / "rerun");
     CHECK(rerun.wait() == 0);
     CHECK(hashes(db, corpus::Origin::generated) == expected);
+    CHECK(test::all_content_hashes(db) == test::all_content_hashes(ref));
     CHECK(count_rows(db, "SELECT count(*) FROM provenance") == 48);
-    CHECK(count_rows(db, "SELECT count(*) FROM clips c LEFT JOIN provenance p ON p.clip_id = c.id "
-                         "WHERE c.origin = 'generated' AND p.clip_id IS NULL") == 0);
-    CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'running'") == 0);
+    test::check_corpus_consistent(db);
   }
 }
 
@@ -275,7 +269,7 @@ TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a 
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 48);
 }
 
-TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic, idempotent, resumable after SIGKILL") {
+TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic, idempotent, resumable after SIGKILL early, mid-cell and late") {
   const auto files = test::bandai_files();
   if (files.empty()) return;
   test::TempDir dir("enhance-bandai");
@@ -321,16 +315,58 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
   enhance_in_process(b, 1);
   CHECK(hashes(b, corpus::Origin::generated) == generated);
 
-  {
-    test::Background bg({"enhance", k.string(), "--quiet", "--threads", "2"}, dir.path / "kill");
-    wait_for_generated(k, 40, bg);
-    bg.signal(SIGKILL);
-    bg.wait();
+  // SIGKILL early (from outside, once the job is recorded), mid-cell (inside the write
+  // transaction of a cell's second clip, by the STYLEFILL_TEST_CRASH hook) and late
+  // (after the last clip, before the job is closed); each rerun must end as `a` did.
+  const auto reference_hashes = test::all_content_hashes(a);
+  const auto reference_provenance = check_provenance(a);
+  const auto order = test::sql_column(a, "SELECT action || '/' || style FROM clips WHERE origin = 'generated' ORDER BY id");
+  REQUIRE(order.size() == generated.size());
+  std::size_t mid = 0;  // clips committed before the mid-cell kill
+  for (std::size_t i = 1; i < order.size() && mid == 0; ++i)
+    if (order[i] == order[i - 1]) mid = i;
+  REQUIRE(mid > 0);
+  const std::string mid_cell = order[mid - 1];
+  const auto in_cell = [&](const fs::path& db) {
+    return count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated' AND action || '/' || style = '" +
+                              mid_cell + "'");
+  };
+  struct Kill {
+    const char* name;
+    std::vector<std::string> env;
+  };
+  const Kill kills[] = {{"early", {}},
+                        {"mid-cell", {"STYLEFILL_TEST_CRASH=in-clip:" + std::to_string(mid)}},
+                        {"late", {"STYLEFILL_TEST_CRASH=after-clip:" + std::to_string(generated.size())}}};
+  for (const Kill& kill : kills) {
+    const std::string kill_name = kill.name;
+    CAPTURE(kill_name);
+    const fs::path db = dir.path / (std::string(kill.name) + ".db");
+    fs::copy_file(k, db);
+    {
+      test::Background bg({"enhance", db.string(), "--quiet", "--threads", "2"}, dir.path / kill.name, {kill.env});
+      if (kill.env.empty()) {
+        wait_for_rows(db, "SELECT count(*) FROM jobs", 1, bg);
+        bg.signal(SIGKILL);
+      }
+      CHECK(bg.wait() == 128 + SIGKILL);
+    }
+    test::check_corpus_consistent(db, /*settled=*/false);
+    const int partial = count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'");
+    MESSAGE("killed " << kill.name << " with " << partial << " of " << generated.size() << " clips written");
+    CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'running'") == 1);
+    if (std::string(kill.name) == "mid-cell") {
+      CHECK(partial == static_cast<int>(mid));
+      CHECK(in_cell(db) > 0);
+      CHECK(in_cell(db) < in_cell(a));
+    }
+    if (std::string(kill.name) == "late") CHECK(partial == static_cast<int>(generated.size()));
+    test::Background rerun({"enhance", db.string(), "--quiet"}, dir.path / (std::string(kill.name) + "-rerun"));
+    CHECK(rerun.wait() == 0);
+    CHECK(hashes(db, corpus::Origin::generated) == generated);
+    CHECK(test::all_content_hashes(db) == reference_hashes);
+    test::check_corpus_consistent(db);
+    CHECK(check_provenance(db) == reference_provenance);
+    CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'interrupted'") == 1);
   }
-  const int partial = count_rows(k, "SELECT count(*) FROM clips WHERE origin = 'generated'");
-  CHECK(partial > 0);
-  CHECK(partial < static_cast<int>(generated.size()));
-  test::Background rerun({"enhance", k.string(), "--quiet"}, dir.path / "rerun");
-  CHECK(rerun.wait() == 0);
-  CHECK(hashes(k, corpus::Origin::generated) == generated);
 }
