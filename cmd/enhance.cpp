@@ -43,27 +43,38 @@ void draw_progress(const enhance::Progress& p, bool tty) {
   }
 }
 
-// Test hook for the crash tests (tests/enhance_test.cpp), read from the environment:
-// STYLEFILL_TEST_CRASH=after-clip:N kills the process with SIGKILL right after this
-// run's N-th clip is committed; in-clip:N while the next write transaction (clip N+1,
-// or the job record after the last clip) is committing, before anything of it is
-// durable. Nothing else reads it; unset or malformed, it does nothing.
-struct CrashPoint {
+// Test hook for the crash and concurrency tests (tests/enhance_test.cpp,
+// tests/concurrency_test.cpp), read from the environment. STYLEFILL_TEST_HOOK=
+//   kill-after-clip:N  SIGKILL right after this run's N-th clip is committed;
+//   kill-in-clip:N     SIGKILL while the next write transaction (clip N+1, or the job
+//                      record after the last clip) commits, before any of it is durable;
+//   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
+//                      a test to act on a paused run and SIGCONT it.
+// Nothing else reads it; unset or malformed, it does nothing.
+struct TestHook {
+  int signal = 0;
   bool in_transaction = false;
   long long clips = 0;
 };
 
-std::optional<CrashPoint> crash_point_from_env() {
-  const char* env = std::getenv("STYLEFILL_TEST_CRASH");
+std::optional<TestHook> test_hook_from_env() {
+  const char* env = std::getenv("STYLEFILL_TEST_HOOK");
   if (!env) return std::nullopt;
   const std::string s(env);
-  for (const auto& [prefix, in_tx] : {std::pair{"after-clip:", false}, std::pair{"in-clip:", true}}) {
-    const std::string p(prefix);
+  struct Kind {
+    const char* prefix;
+    TestHook hook;
+  };
+  for (const Kind& k : {Kind{"kill-after-clip:", {SIGKILL, false, 0}}, Kind{"kill-in-clip:", {SIGKILL, true, 0}},
+                        Kind{"stop-after-clip:", {SIGSTOP, false, 0}}}) {
+    const std::string p(k.prefix);
     if (s.rfind(p, 0) != 0 || s.size() == p.size()) continue;
     char* end = nullptr;
     const long long n = std::strtoll(s.c_str() + p.size(), &end, 10);
     if (*end != '\0' || n < 0) return std::nullopt;
-    return CrashPoint{in_tx, n};
+    TestHook h = k.hook;
+    h.clips = n;
+    return h;
   }
   return std::nullopt;
 }
@@ -73,20 +84,20 @@ extern "C" int kill_in_commit(void*) {
   return 1;
 }
 
-// Wraps the progress callback so that it counts committed clips and fires the crash.
-void arm_crash_point(enhance::EnhanceOptions& eo, corpus::Corpus& corpus, const CrashPoint& cp) {
+// Wraps the progress callback so that it counts committed clips and fires the hook.
+void arm_test_hook(enhance::EnhanceOptions& eo, corpus::Corpus& corpus, const TestHook& hook) {
   auto inner = std::move(eo.progress);
   sqlite3* db = corpus.database().handle();
-  auto fire = [db, cp] {
-    if (cp.in_transaction)
+  auto fire = [db, hook] {
+    if (hook.in_transaction)
       sqlite3_commit_hook(db, kill_in_commit, nullptr);
     else
-      ::raise(SIGKILL);
+      ::raise(hook.signal);
   };
-  if (cp.clips == 0) fire();
-  eo.progress = [inner, fire, cp, n = 0LL](const enhance::Progress& p) mutable {
+  if (hook.clips == 0) fire();
+  eo.progress = [inner, fire, hook, n = 0LL](const enhance::Progress& p) mutable {
     if (inner) inner(p);
-    if (++n == cp.clips) fire();
+    if (++n == hook.clips) fire();
   };
 }
 
@@ -105,7 +116,7 @@ int run_enhance(const EnhanceOptions& o) {
 
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
   if (!corpus.ok()) return report(corpus.error());
-  if (const auto cp = crash_point_from_env()) arm_crash_point(eo, *corpus, *cp);
+  if (const auto hook = test_hook_from_env()) arm_test_hook(eo, *corpus, *hook);
   install_interrupt_handlers();
   auto r = enhance::run_enhance(*corpus, eo);
   if (!r.ok()) return report(r.error());

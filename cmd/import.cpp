@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
 #include "stylefill/corpus/importer.hpp"
+#include "stylefill/corpus/lock.hpp"
 
 namespace stylefill::cli {
 
@@ -57,6 +58,10 @@ int run_import(const ImportOptions& o) {
 
   auto db = corpus::Corpus::open(o.db, corpus::OpenMode::create);
   if (!db.ok()) return report(db.error());
+  // One writer at a time: an enhance (or another import) running on this corpus makes
+  // this import stop here, before it changes anything.
+  auto lock = corpus::WriterLock::acquire(o.db, "import");
+  if (!lock.ok()) return report(lock.error());
   const auto current = db->neutral_style();
   if (!current.ok()) return report(current.error());
   if (!o.neutral.empty() || !current->has_value()) {

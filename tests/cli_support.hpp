@@ -109,6 +109,21 @@ class Background {
     }
     return exit_;
   }
+  // Waits until the child stops itself (SIGSTOP, e.g. STYLEFILL_TEST_HOOK=stop-after-clip:N);
+  // false when it ended instead.
+  bool wait_stopped() {
+    int status = 0;
+    rusage ru{};
+    const pid_t r = ::wait4(pid_, &status, WUNTRACED, &ru);
+    if (r == pid_ && WIFSTOPPED(status)) return true;
+    if (r == pid_) {
+      reaped_ = true;
+      exit_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      max_rss_kib_ = ru.ru_maxrss;
+    }
+    return false;
+  }
+  void resume() { ::kill(pid_, SIGCONT); }
   // Peak resident set of the child in bytes (after it was reaped).
   long long peak_rss_bytes() const { return max_rss_kib_ * 1024; }
 
@@ -147,6 +162,19 @@ inline CliRun run_cli(const std::vector<std::string>& args, const fs::path& log,
   r.out.assign(std::istreambuf_iterator<char>(o), {});
   r.err.assign(std::istreambuf_iterator<char>(e), {});
   return r;
+}
+
+// DIR/bvh written by `stylefill synth` and DIR/NAME imported from it: 13 captured
+// clips (walk, wave, squat in neutral, proud, tired, angry; kick neutral only), so
+// `enhance` has 3 cells (3 clips) to fill.
+inline fs::path synth_corpus(const fs::path& dir, const std::string& name = "c.db") {
+  const CliRun synth = run_cli({"synth", (dir / "bvh").string()}, dir / "synth");
+  REQUIRE_MESSAGE(synth.code == 0, synth.err);
+  const fs::path db = dir / name;
+  const CliRun imp = run_cli({"import", db.string(), (dir / "bvh").string(), "--name-template", "{action}_{style}_{take}.bvh"},
+                             dir / "synth-import");
+  REQUIRE_MESSAGE(imp.code == 0, imp.err);
+  return db;
 }
 
 }  // namespace stylefill::test

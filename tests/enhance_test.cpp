@@ -17,7 +17,7 @@
 #include "stylefill/corpus/export.hpp"
 #include "stylefill/corpus/importer.hpp"
 #include "stylefill/corpus/labels.hpp"
-#include "stylefill/enhance/lock.hpp"
+#include "stylefill/corpus/lock.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/enhance/run.hpp"
 #include "stylefill/motion/procedural.hpp"
@@ -216,7 +216,7 @@ TEST_CASE("enhance: a second enhance on the same corpus is refused while the fir
   test::TempDir dir("enhance-lock");
   const fs::path db = dir.path / "c.db";
   make_procedural_corpus(db);
-  auto held = enhance::JobLock::acquire(db.string());
+  auto held = corpus::WriterLock::acquire(db.string(), "enhance");
   REQUIRE(held.ok());
   test::Background bg({"enhance", db.string(), "--quiet"}, dir.path / "second");
   CHECK(bg.wait() == 1);
@@ -316,7 +316,7 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
   CHECK(hashes(b, corpus::Origin::generated) == generated);
 
   // SIGKILL early (from outside, once the job is recorded), mid-cell (inside the write
-  // transaction of a cell's second clip, by the STYLEFILL_TEST_CRASH hook) and late
+  // transaction of a cell's second clip, by the STYLEFILL_TEST_HOOK hook) and late
   // (after the last clip, before the job is closed); each rerun must end as `a` did.
   const auto reference_hashes = test::all_content_hashes(a);
   const auto reference_provenance = check_provenance(a);
@@ -336,8 +336,8 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     std::vector<std::string> env;
   };
   const Kill kills[] = {{"early", {}},
-                        {"mid-cell", {"STYLEFILL_TEST_CRASH=in-clip:" + std::to_string(mid)}},
-                        {"late", {"STYLEFILL_TEST_CRASH=after-clip:" + std::to_string(generated.size())}}};
+                        {"mid-cell", {"STYLEFILL_TEST_HOOK=kill-in-clip:" + std::to_string(mid)}},
+                        {"late", {"STYLEFILL_TEST_HOOK=kill-after-clip:" + std::to_string(generated.size())}}};
   for (const Kill& kill : kills) {
     const std::string kill_name = kill.name;
     CAPTURE(kill_name);

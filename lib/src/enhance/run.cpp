@@ -11,7 +11,7 @@
 #include "stylefill/corpus/encoding.hpp"
 #include "stylefill/corpus/export.hpp"
 #include "stylefill/enhance/library.hpp"
-#include "stylefill/enhance/lock.hpp"
+#include "stylefill/corpus/lock.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/transfer/settings_json.hpp"
@@ -85,7 +85,7 @@ Result<int> delete_generated(corpus::Corpus& corpus, const Plan& plan) {
 
 Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) {
   const auto t0 = Clock::now();
-  SF_ASSIGN(JobLock lock, JobLock::acquire(corpus.path()));
+  SF_ASSIGN(corpus::WriterLock lock, corpus::WriterLock::acquire(corpus.path(), "enhance"));
   if (!o.dry_run) SF_TRY(close_stale_jobs(corpus));
   auto lap = [t = Clock::now()]() mutable {
     const auto now = Clock::now();

@@ -3,6 +3,8 @@
 // own (one transaction per file), so a bad file is reported and skipped while the
 // rest go in; in strict mode every file is parsed first and all are stored in one
 // transaction, or none is. Files whose content is already stored are skipped.
+// Callers that may run beside an enhance hold a WriterLock (corpus/lock.hpp) first,
+// as `stylefill import` does.
 
 #include <atomic>
 #include <cstdint>
