@@ -270,3 +270,97 @@ TEST_CASE("corpus export: folders, force, symbolic links and the manifest") {
   CHECK(fs::is_regular_file(out / "walk" / "sad" / "gen_1.bvh"));
   CHECK(!fs::exists(out / "walk" / "happy"));
 }
+
+TEST_CASE("corpus export: links below OUTDIR are never followed out of it (style folder, clip file, manifest)") {
+  test::TempDir tmp("export-links");
+  Corpus c = open_new(tmp.path / "c.db");
+  const motion::Animation a = test::tiny_animation(3, 0.0);
+  NewClip ca;
+  ca.animation = &a;
+  ca.labels = {"Clip.A", "walk", "happy", "1"};
+  REQUIRE(c.insert_clip(ca).ok());
+  const fs::path out = tmp.path / "out", elsewhere = tmp.path / "elsewhere";
+  fs::create_directories(elsewhere);
+  const auto untouched = [&] {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(elsewhere)) {
+      CHECK(test::slurp(e.path()) == "precious\n");
+      ++n;
+    }
+    return n;
+  };
+  test::write_text(elsewhere / "victim.bvh", "precious\n");
+  test::write_text(elsewhere / "victim.json", "precious\n");
+
+  // A linked style folder: refused, naming the link, nothing written through it.
+  fs::create_directories(out / "walk");
+  fs::create_directory_symlink(elsewhere, out / "walk" / "happy");
+  const auto linked = export_corpus(c, out.string(), {.force = true});
+  REQUIRE(!linked.ok());
+  CHECK(linked.error().file == (out / "walk" / "happy").string());
+  CHECK(linked.error().message.find("symbolic link") != std::string::npos);
+  CHECK(!fs::exists(out / "manifest.json"));
+  CHECK(untouched() == 2);
+
+  // Links at the clip's file name and at manifest.json: replaced by the new files,
+  // their targets untouched.
+  fs::remove(out / "walk" / "happy");
+  fs::create_directories(out / "walk" / "happy");
+  fs::create_symlink(elsewhere / "victim.bvh", out / "walk" / "happy" / "Clip.A.bvh");
+  fs::create_symlink(elsewhere / "victim.json", out / "manifest.json");
+  const auto rep = export_corpus(c, out.string(), {.force = true});
+  REQUIRE_MESSAGE(rep.ok(), rep.error().to_string());
+  CHECK(untouched() == 2);
+  CHECK(fs::is_regular_file(fs::symlink_status(out / "walk" / "happy" / "Clip.A.bvh")));
+  CHECK(fs::is_regular_file(fs::symlink_status(out / "manifest.json")));
+  CHECK(nlohmann::json::parse(test::slurp(out / "manifest.json"))["clip_count"] == 1);
+}
+
+TEST_CASE("corpus export: reads one snapshot, so clips deleted while it writes are still exported whole") {
+  test::TempDir tmp("export-snapshot");
+  const fs::path db = tmp.path / "c.db";
+  Corpus c = open_new(db);
+  std::vector<motion::Animation> anims;
+  for (int i = 0; i < 4; ++i) anims.push_back(test::tiny_animation(3, 10.0 * i));
+  for (int i = 0; i < 4; ++i) {
+    NewClip n;
+    n.animation = &anims[i];
+    n.labels = {"clip_" + std::to_string(i), "walk", i < 2 ? "neutral" : "happy", std::to_string(i)};
+    if (i >= 2) {
+      n.origin = Origin::generated;
+      n.provenance = nlohmann::json{{"n", i}};
+    }
+    REQUIRE(c.insert_clip(n).ok());
+  }
+  const std::string digest = corpus_digest(*c.list_clips());
+  // After the first file, another connection deletes the generated clips (as
+  // `enhance --regenerate` does) and adds one.
+  bool changed = false;
+  ExportOptions o;
+  o.progress = [&](int done, int total) {
+    CHECK(total == 4);
+    if (done != 1) return;
+    Corpus writer = [&] {
+      auto w = Corpus::open(db.string(), OpenMode::read_write);
+      REQUIRE(w.ok());
+      return std::move(w).value();
+    }();
+    REQUIRE(writer.database().exec("DELETE FROM clips WHERE origin = 'generated'").ok());
+    const motion::Animation extra = test::tiny_animation(5, 99.0);
+    NewClip n;
+    n.animation = &extra;
+    n.labels = {"late", "walk", "neutral", "9"};
+    REQUIRE(writer.insert_clip(n).ok());
+    changed = true;
+  };
+  const auto rep = export_corpus(c, (tmp.path / "out").string(), o);
+  REQUIRE_MESSAGE(rep.ok(), rep.error().to_string());
+  CHECK(changed);
+  CHECK(rep->clips == 4);
+  CHECK(rep->digest == digest);
+  const auto m = nlohmann::json::parse(test::slurp(tmp.path / "out" / "manifest.json"));
+  REQUIRE(m["clips"].size() == 4);
+  CHECK(m["clips"][3]["provenance"]["n"] == 3);
+  for (int i = 0; i < 4; ++i) CHECK(fs::is_regular_file(tmp.path / "out" / m["clips"][i]["path"].get<std::string>()));
+  CHECK(*c.clip_count() == 3);  // the live corpus did change
+}

@@ -8,6 +8,7 @@
 #include "stylefill/base/label.hpp"
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/bvh/writer.hpp"
+#include "stylefill/corpus/sqlite.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/motion/builder.hpp"
 
@@ -18,20 +19,6 @@ namespace fs = std::filesystem;
 namespace {
 
 Error io_error(const fs::path& p, const std::string& why) { return make_error(ErrorCode::io, why, p.string()); }
-
-// `dir` as a real folder: created when missing, refused when it is a symbolic link
-// (which could point outside OUTDIR) or anything but a folder.
-Status ensure_real_dir(const fs::path& dir) {
-  std::error_code ec;
-  const fs::file_status st = fs::symlink_status(dir, ec);
-  if (fs::is_symlink(st)) return io_error(dir, "is a symbolic link; export does not follow links");
-  if (fs::exists(st)) {
-    if (!fs::is_directory(st)) return io_error(dir, "exists and is not a folder");
-    return {};
-  }
-  if (!fs::create_directory(dir, ec) && ec) return io_error(dir, "cannot create folder: " + ec.message());
-  return {};
-}
 
 // The clip's labels must still pass the import rules: they become path components.
 Status check_path_labels(const ClipRecord& r, const std::string& db) {
@@ -45,25 +32,25 @@ Status check_path_labels(const ClipRecord& r, const std::string& db) {
   return validate_clip_name(r.name, where);
 }
 
-Status prepare_outdir(const fs::path& out, bool force) {
+// OUTDIR, created when missing, open without following a link at its last component.
+// A non-empty OUTDIR needs force; then its old manifest goes first, since it would
+// make a half-written export look complete.
+Result<Dir> prepare_outdir(const fs::path& out, bool force) {
   std::error_code ec;
   const fs::file_status st = fs::symlink_status(out, ec);
   if (fs::is_symlink(st)) return io_error(out, "is a symbolic link; give the real folder to export into");
   if (!fs::exists(st)) {
     fs::create_directories(out, ec);
     if (ec) return io_error(out, "cannot create folder: " + ec.message());
-    return {};
   }
-  if (!fs::is_directory(st)) return io_error(out, "exists and is not a folder");
+  SF_ASSIGN(Dir dir, Dir::open(out.string(), /*follow_last=*/false));
   const bool empty = fs::is_empty(out, ec);
   if (ec) return io_error(out, "cannot list folder: " + ec.message());
   if (!empty && !force)
     return make_error(ErrorCode::conflict, "folder is not empty (force writes into it)", out.string());
-  // An old manifest would make a half-written export look complete.
-  const fs::path manifest = out / "manifest.json";
-  if (fs::exists(fs::symlink_status(manifest, ec)) && !fs::remove(manifest, ec))
-    return io_error(manifest, "cannot remove the old manifest: " + ec.message());
-  return {};
+  const Status removed = dir.remove_file("manifest.json");
+  if (!removed.ok()) return io_error(out / "manifest.json", "cannot remove the old manifest: " + removed.error().message);
+  return dir;
 }
 
 nlohmann::ordered_json manifest_entry(const ClipRecord& r, const std::string& rel,
@@ -103,28 +90,42 @@ std::string corpus_digest(std::span<const ClipRecord> clips) {
 
 Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options) {
   const fs::path out(outdir);
-  SF_TRY(prepare_outdir(out, options.force));
+  SF_ASSIGN(const Dir out_dir, prepare_outdir(out, options.force));
+  // One snapshot for the clip list, every clip and the manifest.
+  SF_ASSIGN(const sql::ReadTransaction snapshot, sql::ReadTransaction::begin(corpus.database()));
   ClipFilter filter;
   if (options.generated_only) filter.origin = Origin::generated;
   SF_ASSIGN(const std::vector<ClipRecord> records, corpus.list_clips(filter));
   SF_ASSIGN(const std::optional<std::string> neutral, corpus.neutral_style());
 
+  int written = 0;
+  auto incomplete = [&](Error e) {
+    if (written > 0 || e.code == ErrorCode::interrupted)
+      e.message += "; the export in " + outdir + " is incomplete (no manifest.json was written)";
+    return e;
+  };
   nlohmann::ordered_json clips = nlohmann::ordered_json::array();
   for (const ClipRecord& r : records) {
     if (options.cancel && options.cancel->load())
-      return make_error(ErrorCode::interrupted, "export interrupted; no manifest was written", outdir);
-    SF_TRY(check_path_labels(r, corpus.path()));
-    SF_TRY(ensure_real_dir(out / r.action));
-    SF_TRY(ensure_real_dir(out / r.action / r.style));
+      return incomplete(make_error(ErrorCode::interrupted, "export interrupted", outdir));
+    if (Status st = check_path_labels(r, corpus.path()); !st.ok()) return incomplete(st.take_error());
+    // Each level is opened relative to the one above, never through a link.
+    auto action_dir = out_dir.subdir(r.action, /*create=*/true);
+    if (!action_dir.ok()) return incomplete(action_dir.take_error());
+    auto style_dir = action_dir->subdir(r.style, /*create=*/true);
+    if (!style_dir.ok()) return incomplete(style_dir.take_error());
     const std::string rel = r.action + "/" + r.style + "/" + r.name + ".bvh";
-    const fs::path target = out / r.action / r.style / (r.name + ".bvh");
-    std::error_code ec;
-    if (fs::is_directory(fs::symlink_status(target, ec))) return io_error(target, "is a folder, not a clip file");
-    SF_ASSIGN(const motion::Animation anim, corpus.load_animation(r.id));
-    // write_bvh_file renames a new file into place, replacing (never following) a link.
-    SF_TRY(bvh::write_bvh_file(target.string(), motion::to_document(anim)));
-    SF_ASSIGN(const std::optional<nlohmann::json> provenance, corpus.provenance(r.id));
-    clips.push_back(manifest_entry(r, rel, provenance));
+    auto anim = corpus.load_animation(r.id);
+    if (!anim.ok()) return incomplete(anim.take_error());
+    // A link at the file's name is replaced by the new file, never followed.
+    if (Status st = style_dir->write_file_atomic(r.name + ".bvh", bvh::write_bvh(motion::to_document(*anim)));
+        !st.ok())
+      return incomplete(st.take_error());
+    auto provenance = corpus.provenance(r.id);
+    if (!provenance.ok()) return incomplete(provenance.take_error());
+    clips.push_back(manifest_entry(r, rel, *provenance));
+    ++written;
+    if (options.progress) options.progress(written, static_cast<int>(records.size()));
   }
 
   ExportReport rep;
@@ -143,7 +144,10 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
   m["clip_count"] = rep.clips;
   m["clips"] = std::move(clips);
   rep.manifest_path = (out / "manifest.json").string();
-  SF_TRY(write_file_atomic(rep.manifest_path, m.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n"));
+  if (Status st = out_dir.write_file_atomic(
+          "manifest.json", m.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
+      !st.ok())
+    return incomplete(st.take_error());
   return rep;
 }
 

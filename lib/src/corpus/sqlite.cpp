@@ -3,27 +3,38 @@
 #include <sqlite3.h>
 
 #include <climits>
+#include <cstring>
 
 namespace stylefill::corpus::sql {
 
 namespace {
+// SQLite's message, plus the operating system's reason where a system call failed
+// ("disk I/O error (File too large)").
+std::string db_message(sqlite3* db, int rc) {
+  std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+  const int primary = (db ? sqlite3_extended_errcode(db) : rc) & 0xff;
+  const int sys = db ? sqlite3_system_errno(db) : 0;
+  if (sys != 0 && (primary == SQLITE_IOERR || primary == SQLITE_FULL || primary == SQLITE_CANTOPEN))
+    msg += std::string(" (") + std::strerror(sys) + ")";
+  return msg;
+}
+
 Error db_error(sqlite3* db, const std::string& path, std::string_view what) {
-  return make_error(ErrorCode::database, std::string(what) + ": " + sqlite3_errmsg(db), path);
+  return make_error(ErrorCode::database, std::string(what) + ": " + db_message(db, SQLITE_ERROR), path);
 }
 }  // namespace
 
 void Database::Closer::operator()(sqlite3* db) const { sqlite3_close_v2(db); }
 void Statement::Finalizer::operator()(sqlite3_stmt* s) const { sqlite3_finalize(s); }
 
-Result<Database> Database::open(const std::string& path, int flags) {
+Result<Database> Database::open(const std::string& path, int flags, const std::string& uri) {
   sqlite3* raw = nullptr;
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags, nullptr);
+  const int rc = sqlite3_open_v2(uri.empty() ? path.c_str() : uri.c_str(), &raw, flags, nullptr);
   Database db;
   db.db_.reset(raw);
   db.path_ = path;
   if (rc != SQLITE_OK) {
-    const std::string msg = raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc);
-    return make_error(ErrorCode::database, "cannot open database: " + msg, path);
+    return make_error(ErrorCode::database, "cannot open database: " + db_message(raw, rc), path);
   }
   sqlite3_extended_result_codes(raw, 1);
   return db;
@@ -34,9 +45,8 @@ Status Database::exec(std::string_view sql) {
   char* err = nullptr;
   const int rc = sqlite3_exec(db_.get(), text.c_str(), nullptr, nullptr, &err);
   if (rc == SQLITE_OK) return {};
-  const std::string msg = err ? err : sqlite3_errstr(rc);
   sqlite3_free(err);
-  return make_error(ErrorCode::database, msg, path_);
+  return make_error(ErrorCode::database, db_message(db_.get(), rc), path_);
 }
 
 Result<Statement> Database::prepare(std::string_view sql) const {
@@ -149,6 +159,17 @@ Status Transaction::commit() {
   Status st = db->exec("COMMIT");
   if (!st.ok()) (void)db->exec("ROLLBACK");
   return st;
+}
+
+Result<ReadTransaction> ReadTransaction::begin(const Database& db) {
+  SF_ASSIGN(Statement st, db.prepare("BEGIN DEFERRED"));
+  SF_TRY(st.run());
+  return ReadTransaction(&db);
+}
+
+ReadTransaction::~ReadTransaction() {
+  if (!db_) return;
+  if (auto st = db_->prepare("COMMIT"); st.ok()) (void)st->run();
 }
 
 }  // namespace stylefill::corpus::sql

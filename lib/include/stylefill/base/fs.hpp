@@ -1,17 +1,79 @@
 #pragma once
-// File helpers shared by every module: whole-file reads and crash-safe writes.
+// File helpers shared by every module: bounded reads of regular files, and
+// crash-safe writes, by path or inside an open folder without following links.
 
+#include <cstddef>
 #include <string>
+#include <string_view>
 
 #include "stylefill/base/result.hpp"
 
 namespace stylefill {
 
-// Reads a whole file into memory; refuses files over `max_bytes`.
+// Reads a whole regular file into memory; refuses files over `max_bytes`, and
+// anything that is not a regular file (a FIFO or device would block or never end).
 Result<std::string> read_file(const std::string& path, std::size_t max_bytes = std::size_t{1} << 30);
 
+// An open regular file for reading in pieces (bvh/reader.cpp streams through one).
+// Opening never blocks: FIFOs, devices and folders are refused.
+class InputFile {
+ public:
+  static Result<InputFile> open(const std::string& path);
+  InputFile(InputFile&& o) noexcept : fd_(o.fd_), size_(o.size_), path_(std::move(o.path_)) { o.fd_ = -1; }
+  InputFile& operator=(InputFile&&) = delete;
+  ~InputFile();
+  // Size when opened.
+  std::size_t size() const { return size_; }
+  const std::string& path() const { return path_; }
+  // Reads up to `n` bytes into `out`; 0 at the end of the file.
+  Result<std::size_t> read(char* out, std::size_t n);
+
+ private:
+  InputFile(int fd, std::size_t size, std::string path) : fd_(fd), size_(size), path_(std::move(path)) {}
+  int fd_ = -1;
+  std::size_t size_ = 0;
+  std::string path_;
+};
+
 // Writes `data` to `path` so that a crash leaves either the old file or the new one:
-// a temporary file in the same folder, fsync, rename, fsync of the folder.
-Status write_file_atomic(const std::string& path, const std::string& data);
+// a temporary file in the same folder, fsync, rename, fsync of the folder. The folder
+// part of `path` is followed as given; a link at `path` itself is replaced.
+Status write_file_atomic(const std::string& path, std::string_view data);
+
+// An open folder, for writing below it without ever following a symbolic link:
+// every name is one path component resolved against the descriptor with O_NOFOLLOW,
+// so a link planted below the folder (even one swapped in while we write) is refused,
+// never followed, and nothing lands outside it.
+class Dir {
+ public:
+  // Opens the folder `path`. With `follow_last` false its last component must not be a
+  // symbolic link (the components above it are the caller's choice).
+  static Result<Dir> open(const std::string& path, bool follow_last);
+  Dir(Dir&& o) noexcept : fd_(o.fd_), path_(std::move(o.path_)) { o.fd_ = -1; }
+  Dir& operator=(Dir&&) = delete;
+  ~Dir();
+
+  const std::string& path() const { return path_; }
+  // path() + "/" + name, for messages.
+  std::string child(std::string_view name) const;
+
+  enum class Kind { missing, file, folder, link, other };
+  // What `name` is, without following a link.
+  Result<Kind> kind(const std::string& name) const;
+  // The folder `name` inside this one, created (0755) when missing and `create`.
+  // A link or a non-folder there is an io error naming it.
+  Result<Dir> subdir(const std::string& name, bool create) const;
+  // Writes the file `name` crash-safely (temporary file created with O_EXCL, fsync,
+  // rename, fsync of the folder). A link at `name` is replaced, never followed; on
+  // failure the temporary file is removed and an old `name` is left as it was.
+  Status write_file_atomic(const std::string& name, std::string_view data) const;
+  // Removes the file or link `name` if it exists (never a folder).
+  Status remove_file(const std::string& name) const;
+
+ private:
+  Dir(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
+  int fd_ = -1;
+  std::string path_;
+};
 
 }  // namespace stylefill

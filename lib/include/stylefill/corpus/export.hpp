@@ -5,6 +5,7 @@
 // folder names), and no symbolic link is followed below OUTDIR.
 
 #include <atomic>
+#include <functional>
 #include <span>
 #include <string>
 
@@ -16,6 +17,7 @@ struct ExportOptions {
   bool generated_only = false;  // only clips with origin 'generated'
   bool force = false;           // write into an existing non-empty OUTDIR (replacing files)
   const std::atomic<bool>* cancel = nullptr;  // checked between clips; no manifest when it fires
+  std::function<void(int done, int total)> progress;  // after each clip file is written
 };
 
 struct ExportReport {
@@ -26,7 +28,10 @@ struct ExportReport {
 
 // Exports `corpus` into `outdir` (created if missing). Refuses an OUTDIR that is a
 // symbolic link or not a folder, and a non-empty one unless `force`; with force an
-// old manifest.json is removed before the first clip is written.
+// old manifest.json is removed before the first clip is written. Everything is read
+// in one read transaction, so an export taken while `enhance` or `import` writes is
+// the corpus as it was at one moment. An error after the first file says that the
+// export is incomplete (it has no manifest).
 Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options = {});
 
 // SHA-256 (hex) of "stylefill-corpus-digest-v1\n" followed, for each clip in order of

@@ -24,8 +24,9 @@ class Statement;
 // One connection. Movable, not copyable; closes on destruction.
 class Database {
  public:
-  // sqlite3_open_v2 with `flags` (SQLITE_OPEN_*), extended result codes on.
-  static Result<Database> open(const std::string& path, int flags);
+  // sqlite3_open_v2 with `flags` (SQLITE_OPEN_*), extended result codes on. `uri`,
+  // when given, is what is opened (with SQLITE_OPEN_URI); `path` names it in errors.
+  static Result<Database> open(const std::string& path, int flags, const std::string& uri = {});
 
   sqlite3* handle() const { return db_.get(); }
   const std::string& path() const { return path_; }
@@ -109,6 +110,21 @@ class Transaction {
  private:
   explicit Transaction(Database* db) : db_(db) {}
   Database* db_;
+};
+
+// A deferred read transaction: every read inside it sees one snapshot of the file (in
+// WAL mode, the one at its first read), however many writers commit meanwhile. Ends
+// on destruction; works on read-only connections.
+class ReadTransaction {
+ public:
+  static Result<ReadTransaction> begin(const Database& db);
+  ReadTransaction(ReadTransaction&& o) noexcept : db_(o.db_) { o.db_ = nullptr; }
+  ReadTransaction& operator=(ReadTransaction&&) = delete;
+  ~ReadTransaction();
+
+ private:
+  explicit ReadTransaction(const Database* db) : db_(db) {}
+  const Database* db_;
 };
 
 template <class T>
