@@ -1,16 +1,20 @@
 // BVH reader/writer: both skeleton families, exact round trips, and every kind of
 // malformed input gets an error naming the file, line and column.
 #include <doctest/doctest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <string>
 
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/bvh/writer.hpp"
+#include "cli_support.hpp"
+#include "corpus_support.hpp"
 #include "support.hpp"
 
 using namespace stylefill;
 using namespace stylefill::bvh;
+namespace fs = std::filesystem;
 
 namespace {
 const char* kTiny =
@@ -129,7 +133,8 @@ TEST_CASE("bvh: malformed inputs are errors with file, line, column and a reason
       {"too few values in a frame", replace(t, "1 90 0 0 0 0 20 0 0", "1 90 0 0 0 0 20 0"), 20, "has 8 values, expected 9"},
       {"too many values in a frame", replace(t, "0 90 0 0 0 0 10 0 0", "0 90 0 0 0 0 10 0 0 7"), 19, "more than 9 values"},
       {"Frames larger than data", replace(t, "Frames: 2", "Frames: 3") + "\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n", 0, "file ends after frame 2 of 3"},
-      {"absurd Frames", replace(t, "Frames: 2", "Frames: 4000000000"), 17, "rest of the file can hold"},
+      {"absurd Frames", replace(t, "Frames: 2", "Frames: 4000000000"), 17, "more than the limit of 16777216 values"},
+      {"Frames beyond the file", replace(t, "Frames: 2", "Frames: 100000"), 17, "rest of the file can hold"},
       {"unknown channel", replace(t, "Zrotation Xrotation Yrotation\n    End", "Zrotation Xrotation Wrotation\n    End"), 9, "unknown channel 'Wrotation'"},
       {"unbalanced braces (missing)", replace(t, "    }\n  }\n}\n", "    }\n  }\n"), 0, "unbalanced"},
       {"unbalanced braces (extra)", replace(t, "}\nMOTION", "}\n}\nMOTION"), 16, "expected 'MOTION'"},
@@ -179,4 +184,120 @@ TEST_CASE("bvh: huge token and file-size limits") {
   auto r = read_bvh(kTiny, "big.bvh", lim);
   REQUIRE(!r.ok());
   CHECK(r.error().message.find("limit") != std::string::npos);
+}
+
+namespace {
+// ROOT with `children` joints below it, each with an End Site, and one frame.
+std::string wide_bvh(int children) {
+  std::string text = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n";
+  for (int i = 0; i < children; ++i)
+    text += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n";
+  return text + "}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n";
+}
+}  // namespace
+
+TEST_CASE("bvh: 10,000 joints are refused at the 4,096-joint limit, and 4,096 are read") {
+  const Error e = parse_error(wide_bvh(10000));
+  CHECK(e.message == "more than 4096 joints");
+  CHECK(e.line == 5 + 4095 * 8 + 1);  // refused where joint 4097 starts
+  auto ok = read_bvh(wide_bvh(4095), "wide.bvh");
+  REQUIRE_MESSAGE(ok.ok(), ok.error().to_string());
+  CHECK(ok->joints.size() == 4096);
+}
+
+TEST_CASE("bvh: Frames claiming billions of frames is refused before anything is allocated") {
+  for (const std::string frames : {"3000000000", "1e12", "2000000"}) {
+    CAPTURE(frames);
+    const Error e = parse_error(replace(kTiny, "Frames: 2", "Frames: " + frames));
+    CHECK(e.line == 17);
+    CHECK(e.message.find("more than the limit of 16777216 values in one clip") != std::string::npos);
+  }
+  // Within the value limit but beyond what the rest of the file can hold.
+  CHECK(parse_error(replace(kTiny, "Frames: 2", "Frames: 1000")).message.find("rest of the file can hold") !=
+        std::string::npos);
+  ReaderLimits lim;
+  lim.max_values = 17;
+  auto r = read_bvh(kTiny, "t.bvh", lim);  // 2 frames x 9 channels = 18 values
+  REQUIRE(!r.ok());
+  CHECK(r.error().message.find("limit of 17 values") != std::string::npos);
+}
+
+TEST_CASE("bvh: a 1 GB file with a 1 GB line is refused after its first bytes, in bounded memory") {
+  // 10^9 bytes (under the 1 GiB file limit) with no line break: a MiB of text, then a
+  // hole that reads as zero bytes. The reader must stop at the first over-long token,
+  // joint name or frame, without reading the file into memory.
+  test::TempDir dir("bvh-huge");
+  const std::uintmax_t size = 1000000000;
+  const std::string mib(std::size_t{1} << 20, '1');
+  struct Case {
+    const char* what;
+    std::string head;
+    const char* says;
+  };
+  const Case cases[] = {
+      {"token", "HIERARCHY\nROOT Hips\n{\nOFFSET " + mib, "token longer than 256 bytes"},
+      {"joint name", "HIERARCHY\nROOT " + std::string(mib.size(), 'a'), "joint name longer than 256 bytes"},
+      {"frame", replace(kTiny, "Frames: 2\nFrame Time: 0.0333333\n0 90 0 0 0 0 10 0 0\n1 90 0 0 0 0 20 0 0\n",
+                        "Frames: 2\nFrame Time: 0.0333333\n") + [&] {
+         std::string line;
+         while (line.size() < mib.size()) line += "0 ";
+         return line;
+       }(), "has more than 9 values"},
+  };
+  for (const Case& c : cases) {
+    const std::string what = c.what;
+    CAPTURE(what);
+    const fs::path file = dir.path / "huge.bvh";
+    test::sparse_file(file, c.head, size);
+    REQUIRE(fs::file_size(file) == size);
+    std::string message;
+    const auto child = test::run_in_child([&] {
+      const auto r = read_bvh_file(file.string());
+      if (r.ok()) return 2;
+      return r.error().message.find(c.says) != std::string::npos && r.error().file == file.string() ? 0 : 1;
+    });
+    CHECK(child.code == 0);
+    MESSAGE(what << ": peak RSS " << child.peak_rss_bytes / (1 << 20) << " MiB");
+    CHECK(child.peak_rss_bytes < 100LL << 20);
+    const auto r = read_bvh_file(file.string());  // the same here, for the message
+    REQUIRE(!r.ok());
+    CHECK_MESSAGE(r.error().message.find(c.says) != std::string::npos, r.error().to_string());
+    CHECK(r.error().line > 0);
+  }
+}
+
+TEST_CASE("bvh: files are read in pieces to the same result as text in memory, BOM and CRLF included") {
+  test::TempDir dir("bvh-stream");
+  // Frames long enough that tokens straddle the reader's 1 MiB window many times.
+  std::string text = replace(kTiny, "Frames: 2", "Frames: 120000");
+  std::string frames;
+  for (int f = 0; f < 120000; ++f)
+    frames += std::to_string(f) + ".125 90 -0.5 0 0 0 " + std::to_string(f % 360) + " 0 1e-3\r\n";
+  text = replace(text, "0 90 0 0 0 0 10 0 0\n1 90 0 0 0 0 20 0 0\n", frames);
+  text = "\xEF\xBB\xBF" + text;
+  test::write_text(dir.path / "long.bvh", text);
+  REQUIRE(text.size() > 3 * (std::size_t{1} << 20));
+  auto from_file = read_bvh_file((dir.path / "long.bvh").string());
+  REQUIRE_MESSAGE(from_file.ok(), from_file.error().to_string());
+  auto from_text = read_bvh(text, "long.bvh");
+  REQUIRE(from_text.ok());
+  check_same_document(*from_file, *from_text);
+  CHECK(from_file->frames[9 * 119999] == 119999.125);
+  // An error late in the file has the same line and column either way.
+  std::string bad = text;
+  bad[bad.size() - 10] = 'x';
+  test::write_text(dir.path / "bad.bvh", bad);
+  const auto e_file = read_bvh_file((dir.path / "bad.bvh").string());
+  const auto e_text = read_bvh(bad, (dir.path / "bad.bvh").string());
+  REQUIRE(!e_file.ok());
+  REQUIRE(!e_text.ok());
+  CHECK(e_file.error().to_string() == e_text.error().to_string());
+  CHECK(e_file.error().line == 120018);
+  // Not regular files.
+  REQUIRE(::mkfifo((dir.path / "pipe.bvh").c_str(), 0644) == 0);
+  CHECK(read_bvh_file((dir.path / "pipe.bvh").string()).error().message == "is not a regular file");
+  CHECK(read_bvh_file("/dev/zero").error().message == "is not a regular file");
+  test::write_text(dir.path / "empty.bvh", "");
+  CHECK(read_bvh_file((dir.path / "empty.bvh").string()).error().to_string() ==
+        (dir.path / "empty.bvh").string() + ":1:1: file is empty");
 }

@@ -145,6 +145,36 @@ class Background {
   long long max_rss_kib_ = 0;
 };
 
+// Runs `body` in a forked child (the test process's own code, no exec) and reports
+// its exit code (or 128 + signal) and peak RSS: for measuring what one library call
+// allocates. `body` must not use doctest assertions; its return value is the exit code.
+struct ChildResult {
+  int code = -1;
+  long long peak_rss_bytes = 0;
+};
+template <class Body>
+ChildResult run_in_child(Body body) {
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) ::_exit(body());
+  int status = 0;
+  rusage ru{};
+  REQUIRE(::wait4(pid, &status, 0, &ru) == pid);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), ru.ru_maxrss * 1024LL};
+}
+
+// A file of `size` bytes that starts with `head`; the rest is a hole, which reads as
+// zero bytes and takes no disk space.
+inline void sparse_file(const fs::path& path, const std::string& head, std::uintmax_t size) {
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << head;
+    REQUIRE(out.good());
+  }
+  fs::resize_file(path, size);
+}
+
 // A finished run's exit code and output.
 struct CliRun {
   int code = -1;

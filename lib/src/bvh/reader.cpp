@@ -2,8 +2,10 @@
 
 #include "stylefill/base/fs.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 namespace stylefill::bvh {
@@ -19,24 +21,49 @@ struct Token {
 // Splits text into whitespace-separated tokens, with '{' and '}' always tokens of
 // their own. Tracks 1-based line and column. Stops at the first NUL byte or other
 // control character, which marks binary input.
+//
+// The bytes come from a text in memory or, for files, from a window the lexer refills
+// as it goes: tokens and joint names are short (ReaderLimits), so memory does not grow
+// with the file and a hostile file is refused as soon as its first bad token is read.
+// A token's text is valid until the next call.
 class Lexer {
  public:
+  static constexpr std::size_t kWindowBytes = std::size_t{1} << 20;
+
   Lexer(std::string_view text, const std::string& source, const ReaderLimits& limits)
-      : text_(text), source_(source), limits_(limits) {}
+      : text_(text), size_(text.size()), source_(source), limits_(limits) {}
+  Lexer(InputFile& file, const std::string& source, const ReaderLimits& limits)
+      : size_(file.size()), source_(source), limits_(limits), file_(&file) {
+    window_.reserve(kWindowBytes);
+  }
+
+  // Steps over a UTF-8 byte order mark at the very start.
+  Status skip_bom() {
+    while (text_.size() < 3 && !eof_) SF_TRY(fill_keep(pos_));
+    if (text_.size() >= 3 && static_cast<unsigned char>(text_[0]) == 0xEF &&
+        static_cast<unsigned char>(text_[1]) == 0xBB && static_cast<unsigned char>(text_[2]) == 0xBF)
+      pos_ = 3;
+    return {};
+  }
 
   // Next token, or an empty token at end of input.
   Result<Token> next() {
-    skip_space();
+    SF_TRY(skip_space());
     Token t{{}, line_, col_};
-    if (pos_ >= text_.size()) return t;
+    SF_ASSIGN(const bool any, have());
+    if (!any) return t;
     const char c = text_[pos_];
     if (c == '{' || c == '}') {
       t.text = text_.substr(pos_, 1);
       advance(1);
       return t;
     }
-    const std::size_t start = pos_;
-    while (pos_ < text_.size()) {
+    std::size_t start = pos_;
+    for (;;) {
+      if (pos_ >= text_.size()) {
+        SF_TRY(fill_keep(start));
+        if (pos_ >= text_.size()) break;
+      }
       const unsigned char d = static_cast<unsigned char>(text_[pos_]);
       if (d == ' ' || d == '\t' || d == '\r' || d == '\n' || d == '\v' || d == '\f' || d == '{' ||
           d == '}')
@@ -57,21 +84,32 @@ class Lexer {
     return t;
   }
 
-  // The rest of the current line after the last token (trimmed), consumed. Used for
-  // joint names, which some exporters write with spaces.
-  std::string_view rest_of_line() {
+  // The rest of the current line after the last token (trimmed), consumed, or
+  // nullopt when it is longer than max_token_bytes (then it is not read further). Used
+  // for joint names, which some exporters write with spaces.
+  Result<std::optional<std::string_view>> rest_of_line() {
     std::size_t start = pos_;
-    while (pos_ < text_.size() && text_[pos_] != '\n' && text_[pos_] != '{') {
+    for (;;) {
+      if (pos_ >= text_.size()) {
+        SF_TRY(fill_keep(start));
+        if (pos_ >= text_.size()) break;
+      }
+      if (text_[pos_] == '\n' || text_[pos_] == '{') break;
+      if (pos_ - start >= limits_.max_token_bytes) return std::optional<std::string_view>();
       ++pos_;
       ++col_;
     }
     std::string_view s = text_.substr(start, pos_ - start);
     while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
     while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-    return s;
+    return std::optional<std::string_view>(s);
   }
 
-  std::size_t remaining_bytes() const { return text_.size() - pos_; }
+  // Bytes after the current position, counted from the size when the input was opened.
+  std::size_t remaining_bytes() const {
+    const std::size_t at = base_ + pos_;
+    return at < size_ ? size_ - at : 0;
+  }
   int line() const { return line_; }
   int column() const { return col_; }
 
@@ -84,8 +122,38 @@ class Lexer {
     pos_ += n;
     col_ += static_cast<int>(n);
   }
-  void skip_space() {
-    while (pos_ < text_.size()) {
+  // Is there a byte at pos_ (reading more of a file when needed)?
+  Result<bool> have() {
+    if (pos_ < text_.size()) return true;
+    SF_TRY(fill_keep(pos_));
+    return pos_ < text_.size();
+  }
+  // Reads more of the file into the window, keeping the bytes from `keep` on (the
+  // token being scanned); `keep` and pos_ follow the bytes they point at. A no-op
+  // for text in memory and at the end of the file.
+  Status fill_keep(std::size_t& keep) {
+    if (!file_ || eof_) return {};
+    window_.erase(0, keep);
+    base_ += keep;
+    pos_ -= keep;
+    keep = 0;
+    const std::size_t kept = window_.size();
+    window_.resize(std::max(kWindowBytes, kept + 4096));
+    auto got = file_->read(window_.data() + kept, window_.size() - kept);
+    if (!got.ok()) {
+      window_.resize(kept);
+      text_ = window_;
+      return got.take_error();
+    }
+    window_.resize(kept + *got);
+    if (*got == 0) eof_ = true;
+    text_ = window_;
+    return {};
+  }
+  Status skip_space() {
+    for (;;) {
+      SF_ASSIGN(const bool any, have());
+      if (!any) return {};
       const char c = text_[pos_];
       if (c == '\n') {
         ++line_;
@@ -94,14 +162,19 @@ class Lexer {
       } else if (c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f') {
         advance(1);
       } else {
-        break;
+        return {};
       }
     }
   }
 
-  std::string_view text_;
+  std::string_view text_;  // the text, or the file's window
+  std::size_t size_ = 0;   // bytes of the whole input
   const std::string& source_;
   const ReaderLimits& limits_;
+  InputFile* file_ = nullptr;
+  std::string window_;
+  bool eof_ = false;
+  std::size_t base_ = 0;  // input offset of text_[0]
   std::size_t pos_ = 0;
   int line_ = 1;
   int col_ = 1;
@@ -109,12 +182,14 @@ class Lexer {
 
 class Parser {
  public:
-  Parser(std::string_view text, std::string source, const ReaderLimits& limits)
-      : source_(std::move(source)), lex_(text, source_, limits), limits_(limits) {
+  template <class Input>
+  Parser(Input& input, std::string source, const ReaderLimits& limits)
+      : source_(std::move(source)), lex_(input, source_, limits), limits_(limits) {
     doc_.source = source_;
   }
 
   Result<BvhDocument> parse() {
+    SF_TRY(lex_.skip_bom());
     SF_TRY(expect_word("HIERARCHY"));
     SF_TRY(parse_hierarchy());
     SF_TRY(parse_motion());
@@ -127,7 +202,10 @@ class Parser {
     return make_error(ErrorCode::parse, msg, source_, t.line, t.column);
   }
   std::string describe(const Token& t) const {
-    return t.text.empty() ? std::string("end of file") : "'" + std::string(t.text) + "'";
+    if (t.text.empty()) return "end of file";
+    std::string out;  // appended, not operator+: GCC 12 warns falsely (-Wrestrict) on that
+    out.reserve(t.text.size() + 2);
+    return out.append("'").append(t.text).append("'");
   }
 
   Result<Token> take() { return lex_.next(); }
@@ -243,9 +321,11 @@ class Parser {
   Status open_joint(const Token& kw, int parent) {
     if (static_cast<int>(doc_.joints.size()) >= limits_.max_joints)
       return error_at(kw, "more than " + std::to_string(limits_.max_joints) + " joints");
-    std::string name(lex_.rest_of_line());
+    SF_ASSIGN(const std::optional<std::string_view> rest, lex_.rest_of_line());
+    if (!rest)
+      return error_at(kw, "joint name longer than " + std::to_string(limits_.max_token_bytes) + " bytes");
+    std::string name(*rest);
     if (name.empty()) return error_at(kw, "joint without a name");
-    if (name.size() > limits_.max_token_bytes) return error_at(kw, "joint name too long");
     SF_ASSIGN(Token brace, take());
     if (brace.text != "{") return error_at(brace, "expected '{' after joint '" + name + "', found " + describe(brace));
     BvhJoint j;
@@ -266,6 +346,7 @@ class Parser {
     SF_ASSIGN(double n, number(n_tok, "a frame count"));
     if (n != std::floor(n) || n < 1)
       return error_at(n_tok, "Frames: must be a whole number of at least 1, found " + describe(n_tok));
+    const std::string n_text(n_tok.text);  // the token's text does not outlive the next take()
     SF_TRY(expect_word("Frame"));
     SF_TRY(expect_word("Time:"));
     SF_ASSIGN(Token ft_tok, take());
@@ -275,11 +356,15 @@ class Parser {
 
     const int channels = doc_.channel_count();
     if (channels == 0) return error_at(m, "the hierarchy has no channels, so there is nothing to animate");
+    if (n * channels > static_cast<double>(limits_.max_values))
+      return error_at(n_tok, "Frames: " + n_text + " with " + std::to_string(channels) +
+                                 " channels is more than the limit of " + std::to_string(limits_.max_values) +
+                                 " values in one clip");
     // Every value needs at least two bytes (a digit and a separator): refuse counts
     // the remaining text cannot hold before allocating anything.
     const double capacity = static_cast<double>(lex_.remaining_bytes() + 1) / 2.0;
     if (n * channels > capacity)
-      return error_at(n_tok, "Frames: " + std::string(n_tok.text) + " is larger than the data: " +
+      return error_at(n_tok, "Frames: " + n_text + " is larger than the data: " +
                                  std::to_string(channels) +
                                  " values per frame need more than the rest of the file can hold");
     doc_.frame_count = static_cast<int>(n);
@@ -329,24 +414,26 @@ class Parser {
   BvhDocument doc_;
 };
 
+Error too_large(const ReaderLimits& limits, const std::string& source) {
+  return make_error(ErrorCode::validation,
+                    "file is larger than the " + std::to_string(limits.max_file_bytes) + "-byte limit", source);
+}
+
 }  // namespace
 
 Result<BvhDocument> read_bvh(std::string_view text, std::string source, const ReaderLimits& limits) {
-  if (text.size() > limits.max_file_bytes)
-    return make_error(ErrorCode::validation,
-                      "file is larger than the " + std::to_string(limits.max_file_bytes) + "-byte limit",
-                      source);
+  if (text.size() > limits.max_file_bytes) return too_large(limits, source);
   if (text.empty()) return make_error(ErrorCode::parse, "file is empty", source, 1, 1);
-  if (text.size() >= 3 && static_cast<unsigned char>(text[0]) == 0xEF &&
-      static_cast<unsigned char>(text[1]) == 0xBB && static_cast<unsigned char>(text[2]) == 0xBF)
-    text.remove_prefix(3);  // UTF-8 byte order mark
   Parser p(text, std::move(source), limits);
   return p.parse();
 }
 
 Result<BvhDocument> read_bvh_file(const std::string& path, const ReaderLimits& limits) {
-  SF_ASSIGN(std::string text, read_file(path, limits.max_file_bytes));
-  return read_bvh(text, path, limits);
+  SF_ASSIGN(InputFile file, InputFile::open(path));
+  if (file.size() > limits.max_file_bytes) return too_large(limits, path);
+  if (file.size() == 0) return make_error(ErrorCode::parse, "file is empty", path, 1, 1);
+  Parser p(file, path, limits);
+  return p.parse();
 }
 
 }  // namespace stylefill::bvh

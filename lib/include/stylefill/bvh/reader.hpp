@@ -17,13 +17,17 @@ struct ReaderLimits {
   int max_joints = 4096;
   int max_depth = 256;            // nesting depth of ROOT/JOINT/End Site blocks
   std::size_t max_token_bytes = 256;  // names and numbers
+  // Frames x channels of one clip: 2^24 values, 128 MiB as doubles (e.g. 35 minutes of
+  // a 132-channel skeleton at 60 fps), checked before the frames are read.
+  std::size_t max_values = std::size_t{1} << 24;
 };
 
 // Parses BVH text. `source` names the input in error messages.
 Result<BvhDocument> read_bvh(std::string_view text, std::string source,
                              const ReaderLimits& limits = {});
 
-// Reads and parses a file.
+// Reads and parses a regular file, streaming it through a 1 MiB window: memory does
+// not grow with the file's size, only with the clip it holds.
 Result<BvhDocument> read_bvh_file(const std::string& path, const ReaderLimits& limits = {});
 
 }  // namespace stylefill::bvh
