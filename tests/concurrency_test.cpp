@@ -16,22 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One more captured clip (jump in proud, a new action without a neutral clip). An
-// import of it is not neutral to enhance: the per-joint reference orientation is the
-// mean over every captured clip of the skeleton, so enhance writes other clips after it.
-fs::path extra_clip(const fs::path& dir) {
-  const test::CliRun synth = test::run_cli({"synth", (dir / "other").string(), "--seconds", "2"}, dir / "synth-other");
-  REQUIRE_MESSAGE(synth.code == 0, synth.err);
-  const fs::path clip = dir / "extra" / "jump_proud_001.bvh";
-  fs::create_directories(clip.parent_path());
-  fs::copy_file(dir / "other" / "walk_proud_001.bvh", clip);
-  return clip;
-}
-
-std::vector<std::string> import_args(const fs::path& db, const fs::path& file) {
-  return {"import", db.string(), file.string(), "--name-template", "{action}_{style}_{take}.bvh"};
-}
-
 // The hashes an enhance alone ends with, on a copy of `db`.
 std::vector<std::string> enhanced_alone(const fs::path& db, const fs::path& dir) {
   const fs::path copy = dir / "alone.db";
@@ -51,7 +35,7 @@ std::string lock_message(const fs::path& db, const std::string& command, pid_t p
 TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and an import are refused by name, an export reads a snapshot, and the run then completes") {
   test::TempDir dir("conc-paused");
   const fs::path db = test::synth_corpus(dir.path);
-  const fs::path extra = extra_clip(dir.path);
+  const fs::path extra = test::extra_clip(dir.path);
   const auto expected = enhanced_alone(db, dir.path);
   REQUIRE(expected.size() == 16);
 
@@ -64,7 +48,7 @@ TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and 
   const test::CliRun second = test::run_cli({"enhance", db.string(), "--quiet"}, dir.path / "second");
   CHECK(second.code == 1);
   CHECK(second.err == "stylefill: " + db.string() + ": " + lock_message(db, "enhance", first.pid()) + "\n");
-  const test::CliRun imp = test::run_cli(import_args(db, extra), dir.path / "import");
+  const test::CliRun imp = test::run_cli(test::synth_import_args(db, extra), dir.path / "import");
   CHECK(imp.code == 1);
   CHECK(imp.err.find(lock_message(db, "enhance", first.pid())) != std::string::npos);
   CHECK(imp.out.empty());  // refused before it looked at a file
@@ -87,7 +71,7 @@ TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and 
   CHECK(test::all_content_hashes(db) == expected);
   CHECK(test::sql_count(db, "SELECT count(*) FROM jobs WHERE status = 'done'") == 1);
   // With the lock free the import goes in; the enhance result is untouched by it.
-  const test::CliRun later = test::run_cli(import_args(db, extra), dir.path / "later");
+  const test::CliRun later = test::run_cli(test::synth_import_args(db, extra), dir.path / "later");
   CHECK(later.code == 0);
   CHECK(later.out == "imported 1, skipped 0 (already present), rejected 0\n");
   CHECK(test::sql_count(db, "SELECT count(*) FROM clips") == 17);
@@ -97,15 +81,15 @@ TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and 
 TEST_CASE("concurrency: enhance, import and export racing on one corpus never corrupt it, duplicate a clip or change the result") {
   test::TempDir dir("conc-race");
   const fs::path base = test::synth_corpus(dir.path, "base.db");
-  const fs::path extra = extra_clip(dir.path);
+  const fs::path extra = test::extra_clip(dir.path);
   // The lock serializes the writers, so the corpus ends as import-then-enhance or as
   // enhance-then-import, never as a mix.
   const auto serial = [&](bool import_first) {
     const fs::path db = dir.path / (import_first ? "import-first.db" : "enhance-first.db");
     fs::copy_file(base, db);
     const std::vector<std::string> enhance = {"enhance", db.string(), "--quiet"};
-    const auto first = import_first ? import_args(db, extra) : enhance;
-    const auto second = import_first ? enhance : import_args(db, extra);
+    const auto first = import_first ? test::synth_import_args(db, extra) : enhance;
+    const auto second = import_first ? enhance : test::synth_import_args(db, extra);
     REQUIRE(test::run_cli(first, dir.path / "serial").code == 0);
     REQUIRE(test::run_cli(second, dir.path / "serial").code == 0);
     return test::all_content_hashes(db);
@@ -128,7 +112,7 @@ TEST_CASE("concurrency: enhance, import and export racing on one corpus never co
     const std::vector<std::string> exp = {"export", db.string(), (dir.path / (tag + "-out")).string()};
     const int order[3][3] = {{0, 1, 2}, {1, 0, 2}, {2, 1, 0}};
     for (int k : order[round]) {
-      const std::vector<std::string>& args = k == 0 ? enhance : k == 1 ? import_args(db, extra) : exp;
+      const std::vector<std::string>& args = k == 0 ? enhance : k == 1 ? test::synth_import_args(db, extra) : exp;
       runs[k] = std::make_unique<test::Background>(args, dir.path / (tag + "-" + std::to_string(k)));
     }
     int codes[3];
@@ -151,7 +135,7 @@ TEST_CASE("concurrency: enhance, import and export racing on one corpus never co
     }
     // Finish what a refused writer did not do; the end state is the same every round.
     if (codes[0] != 0) CHECK(test::run_cli(enhance, dir.path / (tag + "-again")).code == 0);
-    if (codes[1] != 0) CHECK(test::run_cli(import_args(db, extra), dir.path / (tag + "-again")).code == 0);
+    if (codes[1] != 0) CHECK(test::run_cli(test::synth_import_args(db, extra), dir.path / (tag + "-again")).code == 0);
     const auto end = test::all_content_hashes(db);
     CHECK((end == enhance_first || end == import_first));
     test::check_corpus_consistent(db);

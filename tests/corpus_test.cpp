@@ -192,7 +192,11 @@ TEST_CASE("corpus schema: missing, newer, foreign, empty and garbage files are r
   test::write_text(empty, "");
   CHECK(open_error(empty, OpenMode::read_only).message.find("empty") != std::string::npos);
   CHECK(test::slurp(empty).empty());
-  CHECK(open_ok(empty, OpenMode::read_write).clip_count().ok());  // an empty file may become a corpus
+  // Only create mode (import) may make an empty file a corpus: to enhance, an empty
+  // file is a corpus truncated to nothing, not one to start afresh.
+  CHECK(open_error(empty, OpenMode::read_write).message.find("empty") != std::string::npos);
+  CHECK(test::slurp(empty).empty());
+  CHECK(open_ok(empty, OpenMode::create).clip_count().ok());
   CHECK(open_error(dir.path, OpenMode::create).message.find("folder") != std::string::npos);
 }
 

@@ -1,7 +1,9 @@
 #include "stylefill/corpus/corpus.hpp"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 
@@ -77,6 +79,35 @@ std::string InsertOutcome::describe() const {
                    : "clip " + std::to_string(clip_id);
 }
 
+namespace {
+
+// "file:" URI of `path` that opens it immutable (no -shm, no -wal, no locks).
+std::string immutable_uri(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string abs = fs::absolute(path, ec).string();
+  static const char* hex = "0123456789ABCDEF";
+  std::string uri = "file:";
+  for (const unsigned char c : ec ? path : abs) {
+    if (std::isalnum(c) || c == '/' || c == '-' || c == '_' || c == '.' || c == '~') {
+      uri += static_cast<char>(c);
+    } else {
+      uri += '%';
+      uri += hex[c >> 4];
+      uri += hex[c & 15];
+    }
+  }
+  return uri + "?immutable=1";
+}
+
+bool has_wal_content(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path + "-wal", ec);
+  return !ec && size > 0;
+}
+
+}  // namespace
+
 Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -88,10 +119,35 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
                     : mode == OpenMode::read_write ? SQLITE_OPEN_READWRITE
                                                    : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
   SF_ASSIGN(sql::Database db, sql::Database::open(path, flags));
+  // SQLite opens a file it may not write read-only without saying so.
+  if (mode != OpenMode::read_only && sqlite3_db_readonly(db.handle(), "main") == 1)
+    return make_error(ErrorCode::io, "the corpus file is read-only for this user; this command needs to write it",
+                      path);
   sqlite3_busy_timeout(db.handle(), kBusyTimeoutMs);
-  SF_ASSIGN(const SchemaState state, inspect_schema(db));
+  auto inspected = inspect_schema(db);
+  const std::string folder = fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : ".";
+  if (!inspected.ok() && ::access(folder.c_str(), W_OK) != 0) {
+    // A WAL corpus needs DB-shm (and DB-wal) beside it, which a read-only folder forbids:
+    // SQLite says "attempt to write a readonly database" or "unable to open database file".
+    if (mode != OpenMode::read_only)
+      return make_error(ErrorCode::io,
+                        "the folder " + folder + " is not writable, and writing a corpus needs its -wal and -shm "
+                        "files beside it",
+                        path);
+    if (has_wal_content(path))
+      return make_error(ErrorCode::io,
+                        "the folder " + folder + " is not writable and the corpus has unsaved changes in " + path +
+                            "-wal; open it once where it can be written",
+                        path);
+    // Nothing waits in a -wal: the file alone is the whole corpus. Read it immutable.
+    SF_ASSIGN(db, sql::Database::open(path, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, immutable_uri(path)));
+    inspected = inspect_schema(db);
+  }
+  if (!inspected.ok()) return inspected.take_error();
+  const SchemaState state = *inspected;
+  if (state.empty && mode != OpenMode::create)
+    return make_error(ErrorCode::database, "not a stylefill corpus: the database is empty", path);
   if (mode == OpenMode::read_only) {
-    if (state.empty) return make_error(ErrorCode::database, "not a stylefill corpus: the database is empty", path);
     if (state.version < kSchemaVersion)
       return make_error(ErrorCode::database,
                         "schema version " + std::to_string(state.version) +

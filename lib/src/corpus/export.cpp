@@ -100,8 +100,7 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
 
   int written = 0;
   auto incomplete = [&](Error e) {
-    if (written > 0 || e.code == ErrorCode::interrupted)
-      e.message += "; the export in " + outdir + " is incomplete (no manifest.json was written)";
+    e.message += "; the export in " + outdir + " is incomplete (no manifest.json was written)";
     return e;
   };
   nlohmann::ordered_json clips = nlohmann::ordered_json::array();

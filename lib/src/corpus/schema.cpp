@@ -1,5 +1,7 @@
 #include "stylefill/corpus/schema.hpp"
 
+#include <sqlite3.h>
+
 #include "stylefill/generated/schemas.hpp"
 #include "stylefill/generated/version.hpp"
 
@@ -40,7 +42,11 @@ Result<SchemaState> inspect_schema(const sql::Database& db) {
   if (!version.ok()) {
     std::string why = version.error().message;
     if (const auto colon = why.find(": "); colon != std::string::npos) why = why.substr(colon + 2);
-    return foreign(why);
+    switch (sqlite3_extended_errcode(db.handle()) & 0xff) {
+      case SQLITE_NOTADB: return foreign(why);  // "file is not a database"
+      case SQLITE_CORRUPT: return make_error(ErrorCode::database, "the corpus file is damaged: " + why, db.path());
+      default: return make_error(ErrorCode::database, "cannot read the corpus: " + why, db.path());
+    }
   }
   SchemaState s;
   s.version = static_cast<int>(*version);

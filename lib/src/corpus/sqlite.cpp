@@ -8,18 +8,42 @@
 namespace stylefill::corpus::sql {
 
 namespace {
-// SQLite's message, plus the operating system's reason where a system call failed
-// ("disk I/O error (File too large)").
+// What an I/O error was doing, from its extended code.
+const char* io_step(int extended) {
+  switch (extended) {
+    case SQLITE_IOERR_WRITE: return "writing";
+    case SQLITE_IOERR_READ:
+    case SQLITE_IOERR_SHORT_READ: return "reading";
+    case SQLITE_IOERR_FSYNC:
+    case SQLITE_IOERR_DIR_FSYNC: return "syncing";
+    case SQLITE_IOERR_TRUNCATE: return "truncating";
+    case SQLITE_IOERR_SHMOPEN:
+    case SQLITE_IOERR_SHMSIZE:
+    case SQLITE_IOERR_SHMMAP: return "the -shm file";
+    default: return nullptr;
+  }
+}
+
+// SQLite's message, plus what failed and the operating system's reason where SQLite
+// kept it: "disk I/O error (writing: File too large)".
 std::string db_message(sqlite3* db, int rc) {
   std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
-  const int primary = (db ? sqlite3_extended_errcode(db) : rc) & 0xff;
+  const int extended = db ? sqlite3_extended_errcode(db) : rc;
+  const int primary = extended & 0xff;
+  if (primary != SQLITE_IOERR && primary != SQLITE_FULL && primary != SQLITE_CANTOPEN) return msg;
+  const char* step = primary == SQLITE_IOERR ? io_step(extended) : nullptr;
   const int sys = db ? sqlite3_system_errno(db) : 0;
-  if (sys != 0 && (primary == SQLITE_IOERR || primary == SQLITE_FULL || primary == SQLITE_CANTOPEN))
-    msg += std::string(" (") + std::strerror(sys) + ")";
+  if (step && sys) return msg + " (" + step + ": " + std::strerror(sys) + ")";
+  if (step) return msg + " (" + step + ")";
+  if (sys) return msg + " (" + std::strerror(sys) + ")";
   return msg;
 }
 
+// "<what>: <message>"; damage is named as such whatever statement met it.
 Error db_error(sqlite3* db, const std::string& path, std::string_view what) {
+  const int primary = sqlite3_extended_errcode(db) & 0xff;
+  if (primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB)
+    return make_error(ErrorCode::database, "the corpus file is damaged: " + db_message(db, SQLITE_ERROR), path);
   return make_error(ErrorCode::database, std::string(what) + ": " + db_message(db, SQLITE_ERROR), path);
 }
 }  // namespace

@@ -30,7 +30,7 @@ struct ExportReport {
 // symbolic link or not a folder, and a non-empty one unless `force`; with force an
 // old manifest.json is removed before the first clip is written. Everything is read
 // in one read transaction, so an export taken while `enhance` or `import` writes is
-// the corpus as it was at one moment. An error after the first file says that the
+// the corpus as it was at one moment. An error once writing has begun says that the
 // export is incomplete (it has no manifest).
 Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options = {});
 
