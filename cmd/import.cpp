@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
+#include "stylefill/base/label.hpp"
 #include "stylefill/corpus/importer.hpp"
 #include "stylefill/corpus/lock.hpp"
 
@@ -55,6 +56,9 @@ int run_import(const ImportOptions& o) {
   if (!labeler.ok()) return report(labeler.error());
   auto files = corpus::collect_bvh_files(o.paths);
   if (!files.ok()) return report(files.error());
+  if (!o.neutral.empty())  // checked before the corpus file is created or opened
+    if (auto neutral = normalize_label(o.neutral, "neutral style", "--neutral"); !neutral.ok())
+      return report(neutral.error());
 
   auto db = corpus::Corpus::open(o.db, corpus::OpenMode::create);
   if (!db.ok()) return report(db.error());

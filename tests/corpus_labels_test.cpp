@@ -236,3 +236,44 @@ TEST_CASE("corpus labeler: labels CSV with relative paths, optional take and err
   CHECK(from_file->label((dir.path / "clips/one.bvh").string()).ok());
   CHECK(!Labeler::from_csv_file((dir.path / "missing.csv").string()).ok());
 }
+
+TEST_CASE("corpus labels: SQL fragments, path pieces, control bytes and Unicode lookalikes are refused, shown escaped") {
+  struct Case {
+    std::string label;
+    std::string shown;  // how the message quotes it
+  };
+  const Case cases[] = {
+      {"'; DROP TABLE clips; --", "'; DROP TABLE clips; --"},
+      {"x\" OR \"1\"=\"1", "x\" OR \"1\"=\"1"},
+      {"../../etc", "../../etc"},
+      {"/abs", "/abs"},
+      {"a\\b", "a\\b"},
+      {"..", ".."},
+      {std::string("ok\0../x", 7), "ok\\x00../x"},
+      {"line\nbreak", "line\\x0abreak"},
+      {"tab\there", "tab\\x09here"},
+      {"\xd0\xb0ngry", "\\xd0\\xb0ngry"},          // Cyrillic a (U+0430), looks like "angry"
+      {"\xef\xbd\x81ngry", "\\xef\\xbd\\x81ngry"},  // fullwidth a (U+FF41)
+      {"angry\xe2\x80\x8b", "angry\\xe2\\x80\\x8b"},  // zero-width space after it
+      {"an\xcc\x81gry", "an\\xcc\\x81gry"},         // combining acute accent
+      {"\x7f", "\\x7f"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.shown);
+    const auto r = normalize_label(c.label, "style", "x.bvh", 3);
+    REQUIRE(!r.ok());
+    CHECK(r.error().code == ErrorCode::validation);
+    CHECK(r.error().to_string().rfind("x.bvh:3: style label '" + c.shown + "': ", 0) == 0);
+  }
+  // Length: 64 is the most, whatever the characters.
+  CHECK(normalize_label(std::string(64, 'a'), "action", "x").ok());
+  const auto very_long = normalize_label(std::string(5000, 'a'), "action", "x");
+  REQUIRE(!very_long.ok());
+  CHECK(very_long.error().message.find("longer than 64") != std::string::npos);
+  CHECK(very_long.error().message.size() < 200);
+  // Clip names (file stems) follow their own rule, with the same escapes.
+  CHECK(validate_clip_name("a'; DROP TABLE clips; --", "x").error().message.find("may only contain") !=
+        std::string::npos);
+  CHECK(!validate_clip_name("\xd0\xb0ngry", "x").ok());
+  CHECK(!validate_clip_name("a\nb", "x").ok());
+}
