@@ -353,7 +353,7 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     }
     test::check_corpus_consistent(db, /*settled=*/false);
     const int partial = count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'");
-    MESSAGE("killed " << kill.name << " with " << partial << " of " << generated.size() << " clips written");
+    MESSAGE("killed " << kill_name << " with " << partial << " of " << generated.size() << " clips written");
     CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'running'") == 1);
     if (std::string(kill.name) == "mid-cell") {
       CHECK(partial == static_cast<int>(mid));
