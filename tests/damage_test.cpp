@@ -300,7 +300,7 @@ TEST_CASE("damage: a read-only corpus file and a read-only folder refuse writers
   REQUIRE(::chmod(ro_dir.c_str(), 0555) == 0);
   const test::CliRun ex = test::run_cli({"export", b.string(), (writable / "out-pending").string()}, writable / "log", as_user);
   CHECK(ex.code == 1);
-  CHECK(ex.err.find("has unsaved changes in " + b.string() + "-wal") != std::string::npos);
+  CHECK(ex.err.find("has committed changes still in " + b.string() + "-wal") != std::string::npos);
   REQUIRE(::chmod(ro_dir.c_str(), 0755) == 0);  // so that TempDir can remove it
 }
 

@@ -136,8 +136,9 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
                         path);
     if (has_wal_content(path))
       return make_error(ErrorCode::io,
-                        "the folder " + folder + " is not writable and the corpus has unsaved changes in " + path +
-                            "-wal; open it once where it can be written",
+                        "the folder " + folder + " is not writable and the corpus has committed changes still in " +
+                            path + "-wal, which cannot be read without a -shm file; open it once where its folder "
+                            "is writable",
                         path);
     // Nothing waits in a -wal: the file alone is the whole corpus. Read it immutable.
     SF_ASSIGN(db, sql::Database::open(path, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, immutable_uri(path)));
