@@ -1,8 +1,12 @@
 // stylefill enhance: fill every missing cell of a corpus and write the clips back.
+#include <signal.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
@@ -39,6 +43,64 @@ void draw_progress(const enhance::Progress& p, bool tty) {
   }
 }
 
+// Test hook for the crash and concurrency tests (tests/enhance_test.cpp,
+// tests/concurrency_test.cpp), read from the environment. STYLEFILL_TEST_HOOK=
+//   kill-after-clip:N  SIGKILL right after this run's N-th clip is committed;
+//   kill-in-clip:N     SIGKILL while the next write transaction (clip N+1, or the job
+//                      record after the last clip) commits, before any of it is durable;
+//   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
+//                      a test to act on a paused run and SIGCONT it.
+// Nothing else reads it; unset or malformed, it does nothing.
+struct TestHook {
+  int signal = 0;
+  bool in_transaction = false;
+  long long clips = 0;
+};
+
+std::optional<TestHook> test_hook_from_env() {
+  const char* env = std::getenv("STYLEFILL_TEST_HOOK");
+  if (!env) return std::nullopt;
+  const std::string s(env);
+  struct Kind {
+    const char* prefix;
+    TestHook hook;
+  };
+  for (const Kind& k : {Kind{"kill-after-clip:", {SIGKILL, false, 0}}, Kind{"kill-in-clip:", {SIGKILL, true, 0}},
+                        Kind{"stop-after-clip:", {SIGSTOP, false, 0}}}) {
+    const std::string p(k.prefix);
+    if (s.rfind(p, 0) != 0 || s.size() == p.size()) continue;
+    char* end = nullptr;
+    const long long n = std::strtoll(s.c_str() + p.size(), &end, 10);
+    if (*end != '\0' || n < 0) return std::nullopt;
+    TestHook h = k.hook;
+    h.clips = n;
+    return h;
+  }
+  return std::nullopt;
+}
+
+extern "C" int kill_in_commit(void*) {
+  ::raise(SIGKILL);
+  return 1;
+}
+
+// Wraps the progress callback so that it counts committed clips and fires the hook.
+void arm_test_hook(enhance::EnhanceOptions& eo, corpus::Corpus& corpus, const TestHook& hook) {
+  auto inner = std::move(eo.progress);
+  sqlite3* db = corpus.database().handle();
+  auto fire = [db, hook] {
+    if (hook.in_transaction)
+      sqlite3_commit_hook(db, kill_in_commit, nullptr);
+    else
+      ::raise(hook.signal);
+  };
+  if (hook.clips == 0) fire();
+  eo.progress = [inner, fire, hook, n = 0LL](const enhance::Progress& p) mutable {
+    if (inner) inner(p);
+    if (++n == hook.clips) fire();
+  };
+}
+
 int run_enhance(const EnhanceOptions& o) {
   enhance::EnhanceOptions eo;
   auto settings = transfer::settings_from_options(o.config, o.method);
@@ -54,6 +116,7 @@ int run_enhance(const EnhanceOptions& o) {
 
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
   if (!corpus.ok()) return report(corpus.error());
+  if (const auto hook = test_hook_from_env()) arm_test_hook(eo, *corpus, *hook);
   install_interrupt_handlers();
   auto r = enhance::run_enhance(*corpus, eo);
   if (!r.ok()) return report(r.error());

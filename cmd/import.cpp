@@ -8,7 +8,9 @@
 
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
+#include "stylefill/base/label.hpp"
 #include "stylefill/corpus/importer.hpp"
+#include "stylefill/corpus/lock.hpp"
 
 namespace stylefill::cli {
 
@@ -54,9 +56,16 @@ int run_import(const ImportOptions& o) {
   if (!labeler.ok()) return report(labeler.error());
   auto files = corpus::collect_bvh_files(o.paths);
   if (!files.ok()) return report(files.error());
+  if (!o.neutral.empty())  // checked before the corpus file is created or opened
+    if (auto neutral = normalize_label(o.neutral, "neutral style", "--neutral"); !neutral.ok())
+      return report(neutral.error());
 
   auto db = corpus::Corpus::open(o.db, corpus::OpenMode::create);
   if (!db.ok()) return report(db.error());
+  // One writer at a time: an enhance (or another import) running on this corpus makes
+  // this import stop here, before it changes anything.
+  auto lock = corpus::WriterLock::acquire(o.db, "import");
+  if (!lock.ok()) return report(lock.error());
   const auto current = db->neutral_style();
   if (!current.ok()) return report(current.error());
   if (!o.neutral.empty() || !current->has_value()) {

@@ -20,6 +20,7 @@
 #include "stylefill/transfer/foot_plants.hpp"
 
 using namespace stylefill;
+using stylefill::test::CliRun;
 namespace fs = std::filesystem;
 
 namespace {
@@ -59,19 +60,17 @@ report::EncodedPositions encoded_of(const nlohmann::json& p) {
   return e;
 }
 
-// The procedural demo corpus through the CLI: synth, import (minus `drop` files),
-// and optionally enhance.
+// The procedural demo corpus (synth + import, see cli_support.hpp) without the
+// `drop` files, optionally enhanced.
 fs::path demo_corpus(const test::TempDir& dir, const std::vector<std::string>& drop, bool enhance) {
-  using test::shell_quote;
-  const fs::path bvh = dir.path / "bvh", db = dir.path / "corpus.db";
-  auto r = test::run_stylefill("synth " + shell_quote(bvh.string()));
-  REQUIRE_MESSAGE(r.code == 0, r.err);
-  for (const auto& f : drop) REQUIRE(fs::remove(bvh / f));
-  r = test::run_stylefill("import " + shell_quote(db.string()) + " " + shell_quote(bvh.string()) +
-                          " --name-template '{action}_{style}_{take}.bvh'");
+  const CliRun synth = test::run_cli({"synth", (dir.path / "bvh").string()}, dir.path / "synth");
+  REQUIRE_MESSAGE(synth.code == 0, synth.err);
+  for (const auto& f : drop) REQUIRE(fs::remove(dir.path / "bvh" / f));
+  const fs::path db = dir.path / "corpus.db";
+  CliRun r = test::run_cli(test::synth_import_args(db, dir.path / "bvh"), dir.path / "import");
   REQUIRE_MESSAGE(r.code == 0, r.err);
   if (enhance) {
-    r = test::run_stylefill("enhance " + shell_quote(db.string()) + " --quiet");
+    r = test::run_cli({"enhance", db.string(), "--quiet"}, dir.path / "enhance");
     REQUIRE_MESSAGE(r.code == 0, r.err);
   }
   return db;
@@ -316,18 +315,22 @@ TEST_CASE("report (procedural): grid statuses, comparisons, provenance, contacts
 }
 
 TEST_CASE("report cli: writes the page atomically, and bad options or eval folders are named") {
-  using test::shell_quote;
   const test::TempDir dir("report-cli");
   const fs::path db = demo_corpus(dir, {}, true);
   const fs::path out = dir.path / "r.html";
-  auto r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()));
+  const std::vector<std::string> report = {"report", db.string(), "-o", out.string()};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = report;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return test::run_cli(args, dir.path / "report");
+  };
+  CliRun r = with({});
   REQUIRE_MESSAGE(r.code == 0, r.err);
   CHECK(r.out.find("16 cells, 16 clips embedded") != std::string::npos);
   const std::string page = test::slurp(out);
   CHECK(page_data(page)["format"] == "stylefill-report");
 
-  r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()) +
-                          " --cells walk:nope");
+  r = with({"--cells", "walk:nope"});
   CHECK(r.code == 2);
   CHECK(r.err.find("unknown style 'nope'") != std::string::npos);
   CHECK(test::slurp(out) == page);  // a failed run leaves the old page
@@ -336,8 +339,7 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
   const fs::path ev = dir.path / "eval";
   fs::create_directories(ev);
   test::write_text(ev / "eval.json", "{\"summary\": [{\"method\": \"core\"}], ");
-  r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()) + " --eval " +
-                          shell_quote(ev.string()));
+  r = with({"--eval", ev.string()});
   CHECK(r.code == 1);
   CHECK(r.err.find((ev / "eval.json").string() + ": not valid JSON") != std::string::npos);
   test::write_text(ev / "eval.json", "{\"rows\": []}");
@@ -347,8 +349,7 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
   test::write_text(ev / "eval.json",
                    "{\"summary\": [{\"method\": \"core\", \"recognition\": 0.25}], \"table1\": {}, \"seconds\": 2}");
   test::write_text(ev / "recognition.svg", "<svg xmlns=\"http://www.w3.org/2000/svg\"><script>alert(1)</script></svg>");
-  r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()) + " --eval " +
-                          shell_quote(ev.string()));
+  r = with({"--eval", ev.string()});
   REQUIRE_MESSAGE(r.code == 0, r.err);
   const nlohmann::json with_eval = page_data(test::slurp(out));
   CHECK(with_eval["eval"]["summary"][0]["recognition"] == 0.25);
@@ -360,15 +361,14 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
   const std::string before = test::slurp(out);
   const std::string sql = "UPDATE provenance SET document = json_remove(document, '$.wasDerivedFrom.id') "
                           "WHERE clip_id = (SELECT max(clip_id) FROM provenance)";
-  REQUIRE(std::system(("sqlite3 " + shell_quote(db.string()) + " " + shell_quote(sql)).c_str()) == 0);
-  r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()));
+  REQUIRE(std::system(("sqlite3 " + test::shell_quote(db.string()) + " " + test::shell_quote(sql)).c_str()) == 0);
+  r = with({});
   CHECK(r.code == 1);
   CHECK_MESSAGE(r.err.find(": clip ") != std::string::npos, r.err);
   CHECK_MESSAGE(r.err.find("provenance /wasDerivedFrom/id: missing or not an integer") != std::string::npos, r.err);
   CHECK(test::slurp(out) == before);
 
-  r = test::run_stylefill("report " + shell_quote((dir.path / "none.db").string()) + " -o " +
-                          shell_quote((dir.path / "x.html").string()));
+  r = test::run_cli({"report", (dir.path / "none.db").string(), "-o", (dir.path / "x.html").string()}, dir.path / "none");
   CHECK(r.code == 1);
   CHECK_FALSE(fs::exists(dir.path / "x.html"));
 }
@@ -376,16 +376,16 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
 TEST_CASE("report (Bandai): the filled corpus's page embeds every clip and stays small") {
   const auto dir = test::bandai_dir();
   if (!dir) return;
-  using test::shell_quote;
   const test::TempDir tmp("report-bandai");
   const fs::path db = tmp.path / "corpus.db", out = tmp.path / "report.html";
-  auto r = test::run_stylefill("import " + shell_quote(db.string()) + " " + shell_quote(dir->string()) +
-                               " --name-template 'dataset-1_{action}_{style}_{take}.bvh' --neutral normal");
-  REQUIRE_MESSAGE(r.code == 0, r.err);
-  r = test::run_stylefill("enhance " + shell_quote(db.string()) + " --quiet");
-  REQUIRE_MESSAGE(r.code == 0, r.err);
-  r = test::run_stylefill("report " + shell_quote(db.string()) + " -o " + shell_quote(out.string()));
-  REQUIRE_MESSAGE(r.code == 0, r.err);
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"import", db.string(), dir->string(), "--name-template",
+                                 "dataset-1_{action}_{style}_{take}.bvh", "--neutral", "normal"},
+        {"enhance", db.string(), "--quiet"},
+        {"report", db.string(), "-o", out.string()}}) {
+    const CliRun r = test::run_cli(args, tmp.path / "log");
+    REQUIRE_MESSAGE(r.code == 0, args[0] << ": " << r.err);
+  }
   const std::string page = test::slurp(out);
   const nlohmann::json d = page_data(page);
   MESSAGE("Bandai report: " << page.size() << " bytes, " << d["clips"].size() << " clips");
