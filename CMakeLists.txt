@@ -10,8 +10,26 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(STYLEFILL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STYLEFILL_TSAN "Build with ThreadSanitizer (clang, LLVM libomp; run with Archer)" OFF)
+option(STYLEFILL_FUZZ "Build the library and the libFuzzer targets only (clang, ASan+UBSan)" OFF)
+option(STYLEFILL_BENCHES "Build the benchmark executables" ON)
 if(STYLEFILL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if((STYLEFILL_TSAN OR STYLEFILL_FUZZ) AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "STYLEFILL_TSAN and STYLEFILL_FUZZ need clang++ (configure with -DCMAKE_CXX_COMPILER=clang++)")
+endif()
+if(STYLEFILL_TSAN)
+  # clang's FindOpenMP flags are -fopenmp=libomp: LLVM's runtime, which Archer
+  # (OMP_TOOL_LIBRARIES=libarcher.so) teaches TSan about barriers and tasks.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+if(STYLEFILL_FUZZ)
+  # The library gets coverage instrumentation; only the fuzz targets link libFuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -53,6 +71,21 @@ target_compile_definitions(stylefill_lib PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::FFTW3 SQLite::SQLite3
   nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX OpenSSL::Crypto Threads::Threads)
 
+# Fuzz targets (tests/fuzz/fuzz_NAME.cpp). STYLEFILL_FUZZ builds them as libFuzzer
+# executables (scripts/fuzz.sh runs them); every other build links each with a small
+# main as replay_NAME, and ctest replays the seeds and tests/fuzz-regressions/NAME.
+file(GLOB FUZZ_SOURCES CONFIGURE_DEPENDS tests/fuzz/fuzz_*.cpp)
+if(STYLEFILL_FUZZ)
+  foreach(src ${FUZZ_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer -Wall -Wextra -Wpedantic)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(${name} PRIVATE stylefill_lib)
+  endforeach()
+  return()  # no CLI, tests or benchmarks in the fuzz build
+endif()
+
 file(GLOB CMD_SOURCES CONFIGURE_DEPENDS cmd/*.cpp)
 add_executable(stylefill ${CMD_SOURCES})
 target_compile_options(stylefill PRIVATE -Wall -Wextra -Wpedantic)
@@ -70,9 +103,23 @@ include(doctest)
 doctest_discover_tests(stylefill_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   PROPERTIES SKIP_REGULAR_EXPRESSION "\\[skipped\\]")
 
-file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS tests/bench/*.cpp)
-foreach(src ${BENCH_SOURCES})
+foreach(src ${FUZZ_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(bench_${name} ${src})
-  target_link_libraries(bench_${name} PRIVATE stylefill_lib)
+  string(REGEX REPLACE "^fuzz_" "" target ${name})
+  add_executable(replay_${target} ${src} tests/fuzz/replay_main.cpp)
+  target_compile_options(replay_${target} PRIVATE -Wall -Wextra -Wpedantic)
+  target_link_libraries(replay_${target} PRIVATE stylefill_lib)
+  add_test(NAME fuzz-replay-${target}
+    COMMAND replay_${target} ${CMAKE_SOURCE_DIR}/tests/fuzz/seeds/${target}
+            ${CMAKE_SOURCE_DIR}/tests/fuzz-regressions/${target})
+  set_tests_properties(fuzz-replay-${target} PROPERTIES LABELS fuzz)
 endforeach()
+
+if(STYLEFILL_BENCHES)
+  file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS tests/bench/*.cpp)
+  foreach(src ${BENCH_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(bench_${name} ${src})
+    target_link_libraries(bench_${name} PRIVATE stylefill_lib)
+  endforeach()
+endif()

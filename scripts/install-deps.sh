@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages stylefill needs to build and test. Idempotent:
 # packages already present are skipped, and apt-get runs only when one is missing.
+# --clang adds what scripts/fuzz.sh and make tsan need (clang, libFuzzer, LLVM libomp, Archer).
 set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config
@@ -8,6 +9,9 @@ PKGS=(
   nlohmann-json3-dev doctest-dev libcli11-dev libssl-dev
   python3 python3-jsonschema
 )
+if [ "${1:-}" = "--clang" ]; then
+  PKGS+=(clang libclang-rt-14-dev libomp-14-dev)
+fi
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,94 @@
+// Fuzz target: the BVH reader and what the corpus does with an accepted file.
+// Properties: a rejected file gets an error with a line (and a column for parse
+// errors); an accepted file writes back to text that reads to the same document
+// (bit-exact numbers) and is a fixed point of read+write; the builder accepts every
+// document the reader accepts and gives it back; decompose/compose run on it.
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <string_view>
+
+#include "fuzz_check.hpp"
+#include "stylefill/bvh/reader.hpp"
+#include "stylefill/bvh/writer.hpp"
+#include "stylefill/motion/builder.hpp"
+#include "stylefill/motion/motion.hpp"
+
+namespace {
+
+using namespace stylefill;
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+bool same_vec(const bvh::Vec3& a, const bvh::Vec3& b) {
+  return same_bits(a[0], b[0]) && same_bits(a[1], b[1]) && same_bits(a[2], b[2]);
+}
+
+// Equal in everything but the source name and the line numbers; "" when equal,
+// else what differs.
+std::string difference(const bvh::BvhDocument& a, const bvh::BvhDocument& b) {
+  if (a.joints.size() != b.joints.size())
+    return "joint count " + std::to_string(a.joints.size()) + " vs " + std::to_string(b.joints.size());
+  for (std::size_t i = 0; i < a.joints.size(); ++i) {
+    const bvh::BvhJoint& x = a.joints[i];
+    const bvh::BvhJoint& y = b.joints[i];
+    if (x.name != y.name) return "joint " + std::to_string(i) + " name '" + x.name + "' vs '" + y.name + "'";
+    if (x.parent != y.parent) return "joint " + std::to_string(i) + " parent";
+    if (!same_vec(x.offset, y.offset)) return "joint " + std::to_string(i) + " offset";
+    if (x.channels != y.channels) return "joint " + std::to_string(i) + " channels";
+    if (x.end_site.has_value() != y.end_site.has_value() || (x.end_site && !same_vec(*x.end_site, *y.end_site)))
+      return "joint " + std::to_string(i) + " End Site";
+  }
+  if (!same_bits(a.frame_time, b.frame_time)) return "frame time";
+  if (a.frame_count != b.frame_count) return "frame count";
+  if (a.frames.size() != b.frames.size()) return "frame data size";
+  for (std::size_t k = 0; k < a.frames.size(); ++k)
+    if (!same_bits(a.frames[k], b.frames[k])) return "frame value " + std::to_string(k);
+  return {};
+}
+
+void check_error(const Error& e, std::string_view text) {
+  const long lines = std::count(text.begin(), text.end(), '\n') + 1;
+  FUZZ_CHECK_MSG(e.file == "fuzz.bvh", e.to_string());
+  FUZZ_CHECK_MSG(!e.message.empty(), e.to_string());
+  FUZZ_CHECK_MSG(e.line >= 1 && e.line <= lines, e.to_string());
+  if (e.code == ErrorCode::parse) FUZZ_CHECK_MSG(e.column >= 1, e.to_string());
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  auto doc = bvh::read_bvh(text, "fuzz.bvh");
+  if (!doc.ok()) {
+    check_error(doc.error(), text);
+    return 0;
+  }
+
+  // Writer round trip: read(write(d)) == d, and write is then a fixed point.
+  const std::string written = bvh::write_bvh(*doc);
+  auto again = bvh::read_bvh(written, "rewritten.bvh");
+  FUZZ_CHECK_MSG(again.ok(), again.ok() ? std::string() : again.error().to_string() + "\n" + written);
+  const std::string diff = difference(*doc, *again);
+  FUZZ_CHECK_MSG(diff.empty(), diff + "\n" + written);
+  FUZZ_CHECK(bvh::write_bvh(*again) == written);
+
+  // The runtime tier takes every document the reader accepts, and gives it back.
+  auto anim = motion::build_animation(*doc);
+  FUZZ_CHECK_MSG(anim.ok(), anim.ok() ? std::string() : anim.error().to_string());
+  const std::string back = difference(motion::to_document(*anim), *doc);
+  FUZZ_CHECK_MSG(back.empty(), back);
+
+  // The spectral split of an imported clip (enhance does this to every captured clip):
+  // it may refuse a skeleton, but must not crash, and compose keeps the shape.
+  auto m = motion::decompose(*anim);
+  if (m.ok()) {
+    const motion::Animation out = motion::compose(*m);
+    FUZZ_CHECK(out.frame_count == anim->frame_count);
+    FUZZ_CHECK(out.values.size() == anim->values.size());
+  }
+  return 0;
+}

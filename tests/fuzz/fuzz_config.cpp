@@ -1,0 +1,72 @@
+// Fuzz target: the JSON loaders. The input is parsed once (nlohmann, no exceptions)
+// and every loader in kLoaders gets the document. Today that is the transfer config
+// (--config); a provenance reader becomes a second entry of kLoaders, so the corpus
+// and the regression files keep working for both.
+// Properties of the config loader: an accepted config is reflected exactly (every key
+// given has that value in to_json of the result, so nothing is silently clamped or
+// wrapped), and to_json of the result loads again to the same settings.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "fuzz_check.hpp"
+#include "stylefill/transfer/settings_json.hpp"
+
+namespace {
+
+using nlohmann::json;
+using namespace stylefill;
+
+// `given` as a loader should have stored it: numbers equal as doubles (3 and 3.0
+// are the same setting), arrays element by element, objects key by key (`stored`
+// may have more keys: the defaults).
+bool reflects(const json& given, const json& stored) {
+  if (given.is_number()) return stored.is_number() && given.get<double>() == stored.get<double>();
+  if (given.is_array()) {
+    if (!stored.is_array() || stored.size() != given.size()) return false;
+    for (std::size_t i = 0; i < given.size(); ++i)
+      if (!reflects(given[i], stored[i])) return false;
+    return true;
+  }
+  if (given.is_object()) {
+    if (!stored.is_object()) return false;
+    for (const auto& [key, value] : given.items())
+      if (!stored.contains(key) || !reflects(value, stored[key])) return false;
+    return true;
+  }
+  return given == stored;
+}
+
+void transfer_settings(const json& j) {
+  auto s = transfer::settings_from_json(j, "fuzz.json");
+  if (!s.ok()) {
+    FUZZ_CHECK(s.error().file == "fuzz.json" && !s.error().message.empty());
+    return;
+  }
+  const json stored = transfer::to_json(*s);
+  for (const auto& [key, value] : j.items())
+    if (key != "$schema") FUZZ_CHECK_MSG(reflects(value, stored.at(key)), key + ": " + value.dump() + " stored as " + stored.at(key).dump());
+  auto again = transfer::settings_from_json(stored, "stored.json");
+  FUZZ_CHECK_MSG(again.ok(), again.ok() ? std::string() : again.error().to_string());
+  FUZZ_CHECK_MSG(transfer::to_json(*again) == stored, stored.dump());
+}
+
+// Each loader checks its own properties on any JSON document.
+using Loader = void (*)(const json&);
+const Loader kLoaders[] = {
+    transfer_settings,  // --config
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return 0;
+  for (const Loader loader : kLoaders) loader(j);
+  return 0;
+}
