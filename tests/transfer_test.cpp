@@ -9,6 +9,7 @@
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/procedural.hpp"
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/settings_json.hpp"
 #include "stylefill/transfer/stylize.hpp"
 #include "support.hpp"
 
@@ -213,4 +214,21 @@ TEST_CASE("transfer: ground truth between actions (style given on walk only, sty
       CHECK(after < tol * before);
     }
   }
+}
+
+TEST_CASE("settings JSON: whole numbers out of range are refused, not wrapped into range (fuzz finding)") {
+  // 4294967299 = 2^32 + 3 used to become k_neighbours = 3.
+  for (const char* text : {R"({"k_neighbours": 4294967299})", R"({"up_axis": 4294967297})",
+                           R"({"feet": {"blend_frames": 4294967297}})", R"({"feet": {"min_contact_frames": -4294967295}})",
+                           R"({"k_neighbours": 18446744073709551615})", R"({"k_neighbours": 0})"}) {
+    auto s = settings_from_json(nlohmann::json::parse(text), "t.json");
+    REQUIRE_MESSAGE(!s.ok(), std::string(text));
+    CHECK(s.error().message.find("must be a whole number from") != std::string::npos);
+  }
+  auto ok = settings_from_json(nlohmann::json::parse(R"({"k_neighbours": 64, "up_axis": 2, "feet": {"blend_frames": 1000}})"), "t.json");
+  REQUIRE(ok.ok());
+  CHECK(ok->k_neighbours == 64);
+  CHECK(ok->motion.up_axis == 2);
+  CHECK(ok->feet.up_axis == 2);
+  CHECK(ok->feet.blend_frames == 1000);
 }

@@ -1,5 +1,6 @@
 #include "stylefill/transfer/settings_json.hpp"
 
+#include <cstdint>
 #include <set>
 
 #include "stylefill/base/fs.hpp"
@@ -19,6 +20,17 @@ Result<double> number(const json& j, const std::string& key, const std::string& 
   const double v = j.get<double>();
   if (!(v >= lo && v <= hi)) return bad(source, key, "must be between " + std::to_string(lo) + " and " + std::to_string(hi));
   return v;
+}
+
+// A JSON integer within [lo, hi]. Range-checked before narrowing: get<int>() would
+// wrap 4294967299 to 3 and accept it.
+Result<int> whole_number(const json& j, const std::string& key, const std::string& source, int lo, int hi) {
+  const std::string why = "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  if (!j.is_number_integer()) return bad(source, key, why);
+  const bool too_big = j.is_number_unsigned() ? j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
+                                              : j.get<std::int64_t>() > hi;
+  if (too_big || j.get<std::int64_t>() < lo) return bad(source, key, why);
+  return static_cast<int>(j.get<std::int64_t>());
 }
 
 template <class E>
@@ -75,19 +87,12 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
       s.window_seconds.push_back(sec);
     }
   }
-  if (j.contains("k_neighbours")) {
-    if (!j["k_neighbours"].is_number_integer()) return bad(source, "k_neighbours", "must be a whole number");
-    const int k = j["k_neighbours"].get<int>();
-    if (k < 1 || k > 64) return bad(source, "k_neighbours", "must be between 1 and 64");
-    s.k_neighbours = k;
-  }
+  if (j.contains("k_neighbours")) { SF_ASSIGN(s.k_neighbours, whole_number(j["k_neighbours"], "k_neighbours", source, 1, 64)); }
   if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
   if (j.contains("lambda_ab_scale")) { SF_ASSIGN(s.lambda_ab_scale, number(j["lambda_ab_scale"], "lambda_ab_scale", source, 1e-9, 1e6)); }
   if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
   if (j.contains("up_axis")) {
-    if (!j["up_axis"].is_number_integer() || j["up_axis"].get<int>() < 0 || j["up_axis"].get<int>() > 2)
-      return bad(source, "up_axis", "must be 0, 1 or 2");
-    s.motion.up_axis = j["up_axis"].get<int>();
+    SF_ASSIGN(s.motion.up_axis, whole_number(j["up_axis"], "up_axis", source, 0, 2));
     s.feet.up_axis = s.motion.up_axis;
   }
   if (j.contains("feet")) {
@@ -106,11 +111,12 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     }
     if (f.contains("height_threshold")) { SF_ASSIGN(s.feet.height_threshold, number(f["height_threshold"], "feet.height_threshold", source, 0, 1)); }
     if (f.contains("speed_threshold")) { SF_ASSIGN(s.feet.speed_threshold, number(f["speed_threshold"], "feet.speed_threshold", source, 0, 10)); }
-    for (const char* key : {"min_contact_frames", "blend_frames"})
-      if (f.contains(key) && (!f[key].is_number_integer() || f[key].get<int>() < 0 || f[key].get<int>() > 1000))
-        return bad(source, std::string("feet.") + key, "must be a whole number from 0 to 1000");
-    if (f.contains("min_contact_frames")) s.feet.min_contact_frames = f["min_contact_frames"].get<int>();
-    if (f.contains("blend_frames")) s.feet.blend_frames = f["blend_frames"].get<int>();
+    if (f.contains("min_contact_frames")) {
+      SF_ASSIGN(s.feet.min_contact_frames, whole_number(f["min_contact_frames"], "feet.min_contact_frames", source, 0, 1000));
+    }
+    if (f.contains("blend_frames")) {
+      SF_ASSIGN(s.feet.blend_frames, whole_number(f["blend_frames"], "feet.blend_frames", source, 0, 1000));
+    }
   }
   return s;
 }
