@@ -94,6 +94,9 @@ target_link_libraries(stylefill PRIVATE stylefill_lib CLI11::CLI11)
 enable_testing()
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
 add_executable(stylefill_tests ${TEST_SOURCES})
+# main.cpp compiles doctest's implementation; in a unity build (preset asan) another
+# file's doctest.h include would come first and leave it out.
+set_source_files_properties(tests/main.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(stylefill_tests PRIVATE stylefill_lib doctest::doctest)
 target_compile_definitions(stylefill_tests PRIVATE
   STYLEFILL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -10,13 +10,17 @@ DATA ?=
 TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
 NEUTRAL ?= normal
 
-.PHONY: all deps build test demo eval clean asan
+.PHONY: all deps deps-clang build test demo eval clean asan tsan
 
 all: build
 
 # Debian packages (apt-get, idempotent: a quick check when everything is present).
 deps:
 	@bash scripts/install-deps.sh
+
+# Plus clang, libFuzzer, LLVM libomp and Archer (make tsan, scripts/fuzz.sh).
+deps-clang:
+	@bash scripts/install-deps.sh --clang
 
 $(BUILD)/CMakeCache.txt: | deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
@@ -54,8 +58,24 @@ eval: build
 	cp $(BUILD)/eval/report/recognition.svg docs/eval/  # eval.json (2 MB) stays in $(BUILD)/eval/report
 	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md
 
-asan:
-	$(MAKE) test BUILD=build-asan CMAKE_FLAGS="-DSTYLEFILL_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo"
+# ASan + UBSan (GCC) build in build-asan/ (CMakePresets.json: -O1, assertions on, no benchmarks);
+# runs the tests, or those ASAN_CTEST selects (.ci/run: a subset, see the README).
+ASAN_CTEST ?=
+SAN_ENV = ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
+asan: deps
+	cmake --preset asan
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && $(SAN_ENV) ctest --output-on-failure -j $(JOBS) $(ASAN_CTEST)
+
+# ThreadSanitizer (clang, LLVM libomp with Archer for OpenMP barriers) in build-tsan/ (preset tsan);
+# runs the tests TSAN_TESTS selects (the enhance runner's by default).
+TSAN_TESTS ?= enhance
+ARCHER ?= $(firstword $(wildcard /usr/lib/llvm-*/lib/libarcher.so))
+tsan: deps-clang
+	cmake --preset tsan
+	cmake --build build-tsan -j $(JOBS)
+	cd build-tsan && OMP_TOOL_LIBRARIES=$(ARCHER) TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	  ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
 
 clean:
 	rm -rf $(BUILD)

@@ -2,8 +2,8 @@
 # Builds the libFuzzer targets (tests/fuzz/fuzz_*.cpp) with clang, ASan and UBSan in
 # build-fuzz/ and runs each for SECONDS, one after another, one process on one core.
 #   scripts/fuzz.sh SECONDS [TARGET...]     targets: bvh labels config (default: all)
-# The working corpus is build-fuzz/corpus/TARGET (kept between runs), seeded from
-# tests/fuzz/seeds/TARGET and tests/fuzz-regressions/TARGET. A crash, leak, timeout
+# The working corpus is build-fuzz/corpus/TARGET (kept between runs and minimised
+# after each), seeded from tests/fuzz/seeds/TARGET and tests/fuzz-regressions/TARGET. A crash, leak, timeout
 # or OOM is copied to tests/fuzz-regressions/TARGET/ (ctest replays that folder) and
 # the script exits 1. Needs clang and libclang-rt-14-dev (scripts/install-deps.sh --clang).
 set -euo pipefail
@@ -28,14 +28,13 @@ for t in "${targets[@]}"; do
   [ -f "tests/fuzz/fuzz_$t.cpp" ] || { echo "fuzz: no target '$t' (tests/fuzz/fuzz_$t.cpp)" >&2; exit 2; }
 done
 
-BUILD=${FUZZ_BUILD:-build-fuzz}
+BUILD=build-fuzz  # CMakePresets.json, preset fuzz
 if ! command -v clang++ > /dev/null || ! ls /usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a > /dev/null 2>&1; then
   echo "fuzz: needs clang++ and libFuzzer: run scripts/install-deps.sh --clang" >&2
   exit 1
 fi
 # -O1 -g without NDEBUG: the library's and Eigen's assertions stay on while fuzzing.
-cmake -S . -B "$BUILD" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DSTYLEFILL_FUZZ=ON > /dev/null
+cmake --preset fuzz > /dev/null
 cmake --build "$BUILD" -j "${JOBS:-1}" --target "${targets[@]/#/fuzz_}"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
@@ -61,7 +60,9 @@ for t in "${targets[@]}"; do
   last=$(grep -E '^#[0-9]+' "$log" | tail -1 || true)
   cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<< "$last")
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<< "$last")
-  line="$t: ${execs:-?} executions, ${rate:-?} exec/s, cov ${cov:-?}, ft ${ft:-?}, corpus $(ls "$corpus" | wc -l) files"
+  corp=$(sed -n 's/.* corp: \([0-9]*\/[0-9]*[a-zA-Z]*\).*/\1/p' <<< "$last")
+  line="$t: ${execs:-?} executions, ${rate:-?} exec/s, cov ${cov:-?}, ft ${ft:-?}, corp ${corp:-?}"
+  line="$line ($(ls "$corpus" | wc -l) files in $corpus)"
   new=()
   for a in "$artifacts"/crash-* "$artifacts"/leak-* "$artifacts"/timeout-* "$artifacts"/oom-*; do
     [ -e "$a" ] || continue
@@ -71,6 +72,13 @@ for t in "${targets[@]}"; do
       new+=("$regressions/$(basename "$a")")
     fi
   done
+  if [ "$rc" -eq 0 ]; then
+    # Keep the working corpus minimal: only the inputs that add coverage.
+    rm -rf "$corpus.min" && mkdir "$corpus.min"
+    "$BUILD/fuzz_$t" -merge=1 "$corpus.min" "$corpus" > "$BUILD/merge-$t.log" 2>&1 &&
+      rm -rf "$corpus" && mv "$corpus.min" "$corpus"
+    line="$line, minimised to $(ls "$corpus" | wc -l) files"
+  fi
   if [ "$rc" -ne 0 ] || [ ${#new[@]} -gt 0 ]; then
     found=1
     line="$line, FAILED (exit $rc)"
