@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages stylefill needs to build and test. Idempotent:
 # packages already present are skipped, and apt-get runs only when one is missing.
+# --clang adds what scripts/fuzz.sh and make tsan need (clang, libFuzzer, LLVM libomp, Archer).
 set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config
@@ -9,6 +10,9 @@ PKGS=(
   python3 python3-jsonschema zlib1g-dev
   chromium chromium-driver
 )
+if [ "${1:-}" = "--clang" ]; then
+  PKGS+=(clang libclang-rt-14-dev libomp-14-dev)
+fi
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
