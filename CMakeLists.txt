@@ -115,7 +115,8 @@ foreach(src ${FUZZ_SOURCES})
   add_test(NAME fuzz-replay-${target}
     COMMAND replay_${target} ${CMAKE_SOURCE_DIR}/tests/fuzz/seeds/${target}
             ${CMAKE_SOURCE_DIR}/tests/fuzz-regressions/${target})
-  set_tests_properties(fuzz-replay-${target} PROPERTIES LABELS fuzz)
+  # A regression that is a timeout fails here too (the seeds replay in well under a second).
+  set_tests_properties(fuzz-replay-${target} PROPERTIES LABELS fuzz TIMEOUT 30)
 endforeach()
 
 if(STYLEFILL_BENCHES)

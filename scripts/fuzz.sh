@@ -39,6 +39,7 @@ cmake --build "$BUILD" -j "${JOBS:-1}" --target "${targets[@]/#/fuzz_}"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export OMP_NUM_THREADS=1  # one core (the transfer's OpenMP regions would take all)
 found=0
 summary=()
 for t in "${targets[@]}"; do

@@ -2,20 +2,26 @@
 // Properties: a rejected file gets an error with a line (and a column for parse
 // errors); an accepted file writes back to text that reads to the same document
 // (bit-exact numbers) and is a fixed point of read+write; the builder accepts every
-// document the reader accepts and gives it back; decompose/compose run on it.
+// document the reader accepts and gives it back; decompose/compose run on it; and the
+// transfer pipeline (style database + stylize_clip, core and windowed) either refuses
+// the clip with an error that is not `internal` or returns a finite clip of its length.
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "fuzz_check.hpp"
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/bvh/writer.hpp"
 #include "stylefill/motion/builder.hpp"
 #include "stylefill/motion/motion.hpp"
+#include "stylefill/transfer/pipeline.hpp"
 
 namespace {
 
@@ -58,6 +64,39 @@ void check_error(const Error& e, std::string_view text) {
   if (e.code == ErrorCode::parse) FUZZ_CHECK_MSG(e.column >= 1, e.to_string());
 }
 
+// What enhance and `stylefill transfer` do with a captured clip: a style database with
+// the clip as both the neutral and the styled take of one action, then the per-clip
+// pipeline on it.
+void transfer_clip(const motion::Animation& anim) {
+  const motion::Animation* all[] = {&anim};
+  const motion::RotationReferencePtr reference = motion::rotation_reference(all);
+  for (const transfer::Method method : {transfer::Method::core, transfer::Method::windowed}) {
+    transfer::TransferSettings st;
+    st.method = method;
+    auto m = motion::decompose(anim, st.motion, reference);
+    if (!m.ok()) return;
+    const auto shared = std::make_shared<const motion::Motion>(std::move(m).value());
+    std::vector<transfer::LibraryClip> clips = {{1, "neutral", "a", "neutral", "", shared, "skeleton", "001"},
+                                                {2, "styled", "a", "style", "", shared, "skeleton", "002"}};
+    spectral::FftPlans plans;
+    auto db = transfer::StyleDb::build(std::move(clips), "neutral", "style", st, plans);
+    if (!db.ok()) {
+      FUZZ_CHECK_MSG(db.error().code != ErrorCode::internal, db.error().to_string());
+      continue;
+    }
+    plans.prepare(anim.frame_count);
+    transfer::Workspace ws(**db, plans, st);
+    auto r = transfer::stylize_clip(anim, **db, st, plans, ws);
+    if (!r.ok()) {
+      FUZZ_CHECK_MSG(r.error().code != ErrorCode::internal, r.error().to_string());
+      continue;
+    }
+    FUZZ_CHECK(r->animation.frame_count == anim.frame_count);
+    FUZZ_CHECK(r->animation.values.size() == anim.values.size());
+    for (double v : r->animation.values) FUZZ_CHECK(std::isfinite(v));
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -89,6 +128,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const motion::Animation out = motion::compose(*m);
     FUZZ_CHECK(out.frame_count == anim->frame_count);
     FUZZ_CHECK(out.values.size() == anim->values.size());
+    transfer_clip(*anim);
   }
   return 0;
 }
