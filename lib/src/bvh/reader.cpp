@@ -152,11 +152,26 @@ class Parser {
     return v;
   }
 
+  // A number that is motion data: an OFFSET or a channel value.
+  Result<double> value(const Token& t, std::string_view what) {
+    SF_ASSIGN(const double v, number(t, what));
+    if (std::abs(v) > limits_.max_abs_value)
+      return error_at(t, std::string(what) + " " + describe(t) + " is out of range (at most " +
+                             shortest(limits_.max_abs_value) + " in magnitude)");
+    return v;
+  }
+
+  static std::string shortest(double v) {
+    char buf[32];
+    const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
+    return std::string(buf, end);
+  }
+
   Result<Vec3> offset_values() {
     Vec3 v{};
     for (int k = 0; k < 3; ++k) {
       SF_ASSIGN(Token t, take());
-      SF_ASSIGN(v[k], number(t, "an OFFSET value"));
+      SF_ASSIGN(v[k], value(t, "an OFFSET value"));
     }
     return v;
   }
@@ -271,6 +286,10 @@ class Parser {
     SF_ASSIGN(Token ft_tok, take());
     SF_ASSIGN(double ft, number(ft_tok, "a frame time"));
     if (!(ft > 0)) return error_at(ft_tok, "Frame Time: must be positive, found " + describe(ft_tok));
+    if (ft < limits_.min_frame_time)
+      return error_at(ft_tok, "Frame Time: " + describe(ft_tok) + " is below " + shortest(limits_.min_frame_time) +
+                                  " seconds (more than " + shortest(1.0 / limits_.min_frame_time) +
+                                  " frames per second)");
     doc_.frame_time = ft;
 
     const int channels = doc_.channel_count();
@@ -308,7 +327,7 @@ class Parser {
           return error_at(t, "frame " + std::to_string(frame + 1) + " (line " + std::to_string(frame_line) +
                                  ") has " + std::to_string(c) + " values, expected " + std::to_string(channels));
         }
-        SF_ASSIGN(double v, number(t, "a channel value"));
+        SF_ASSIGN(double v, value(t, "a channel value"));
         doc_.frames.push_back(v);
       }
       prev_line = frame_line;

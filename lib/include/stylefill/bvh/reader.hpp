@@ -17,6 +17,12 @@ struct ReaderLimits {
   int max_joints = 4096;
   int max_depth = 256;            // nesting depth of ROOT/JOINT/End Site blocks
   std::size_t max_token_bytes = 256;  // names and numbers
+  // OFFSET and channel values within ±max_abs_value: larger numbers are not motion
+  // data, and their squares overflow the transfer's power sums to infinity.
+  double max_abs_value = 1e9;
+  // Frame Time at least this (10,000 frames per second): the transfer's windows are
+  // seconds long, so a higher rate would make every window millions of frames.
+  double min_frame_time = 1e-4;
 };
 
 // Parses BVH text. `source` names the input in error messages.
