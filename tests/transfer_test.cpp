@@ -232,3 +232,25 @@ TEST_CASE("settings JSON: whole numbers out of range are refused, not wrapped in
   CHECK(ok->feet.up_axis == 2);
   CHECK(ok->feet.blend_frames == 1000);
 }
+
+TEST_CASE("style database: core builds no window caches, and windows too long or too large are refused up front") {
+  const Animation walk = action("walk"), proud = styled(walk, "proud");
+  TransferSettings st;
+  spectral::FftPlans plans;
+  auto core = StyleDb::build({lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", proud)}, "neutral", "proud", st, plans);
+  REQUIRE_MESSAGE(core.ok(), core.error().to_string());
+  CHECK((*core)->scales().empty());
+  st.method = Method::windowed;
+  auto windowed = StyleDb::build({lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", proud)}, "neutral", "proud", st, plans);
+  REQUIRE_MESSAGE(windowed.ok(), windowed.error().to_string());
+  CHECK((*windowed)->scales().size() == 1);  // 17, 19, 21 frames at 120 fps are all 5 frames at 30 fps
+  // 10^4 s windows at 30 fps: 300,001 frames, a 150,001-bin spectrum per DOF and
+  // neutral window, tens of GiB; 10^6 s: longer than kMaxWindowFrames.
+  for (double seconds : {1e4, 1e6}) {
+    st.window_seconds = {seconds};
+    auto big = StyleDb::build({lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", proud)}, "neutral", "proud", st, plans);
+    REQUIRE(!big.ok());
+    CHECK(big.error().code == ErrorCode::validation);
+    CHECK_MESSAGE(big.error().message.find(seconds < 1e5 ? "MiB" : "longer than") != std::string::npos, big.error().message);
+  }
+}

@@ -100,7 +100,6 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       return make_error(ErrorCode::validation, "clip '" + c.name + "' has another frame rate; a style database needs one");
     plans.prepare(c.motion->frame_count);
   }
-  for (double sec : settings.window_seconds) plans.prepare(window_frames(sec, fps));
 
   // Whole-clip spectra and power.
   {
@@ -174,8 +173,14 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
 
   // Window caches per distinct window length: at 30 fps the paper's 17, 19 and 21
   // frames at 120 fps all round to 5 frames, which is then one scale of weight 1.
+  // Only the windowed methods read them; core stops here.
+  if (settings.method == Method::core) return std::shared_ptr<const StyleDb>(std::move(db));
   std::vector<std::pair<int, int>> lengths;  // (N, how many configured scales give it)
   for (double sec : settings.window_seconds) {
+    if (!(sec * fps <= kMaxWindowFrames))
+      return make_error(ErrorCode::validation, "a window of " + std::to_string(sec) + " s at " + std::to_string(fps) +
+                                                   " frames per second is longer than " +
+                                                   std::to_string(kMaxWindowFrames) + " frames");
     const int N = window_frames(sec, fps);
     auto it = std::find_if(lengths.begin(), lengths.end(), [N](const auto& l) { return l.first == N; });
     if (it == lengths.end())
@@ -183,6 +188,24 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     else
       ++it->second;
   }
+  // What the caches below will hold, checked before anything is allocated.
+  std::size_t windows = 0, bytes = 0;
+  int longest = 0;
+  for (const StylePair& p : db->pairs_) windows += static_cast<std::size_t>(signals[p.neutral].frames);
+  for (const auto& [N, count] : lengths) {
+    longest = std::max(longest, N);
+    const std::size_t per_window = static_cast<std::size_t>(D) * (3 * sizeof(float) * spectral::bin_count(N) +
+                                                                  2 * sizeof(float) + sizeof(double)) +
+                                   sizeof(double) + sizeof(std::pair<int, int>);
+    bytes += windows * per_window;
+  }
+  if (bytes > kMaxWindowCacheBytes)
+    return make_error(ErrorCode::validation,
+                      "the window caches would need " + std::to_string(bytes >> 20) + " MiB (" +
+                          std::to_string(windows) + " neutral windows, " + std::to_string(D) + " DOFs, windows of up to " +
+                          std::to_string(longest) + " frames), more than " +
+                          std::to_string(kMaxWindowCacheBytes >> 20) + " MiB: use shorter window_seconds");
+  for (const auto& [N, count] : lengths) plans.prepare(N);
   for (const auto& [N, count] : lengths) {
     ScaleIndex sc;
     sc.N = N;

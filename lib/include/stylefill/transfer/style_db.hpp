@@ -57,11 +57,18 @@ struct Neighbour {
   double distance2 = 0;
 };
 
+// What StyleDb::build may allocate for the windowed methods: windows of at most
+// kMaxWindowFrames frames, and window caches (three spectra per neutral window) of at
+// most kMaxWindowCacheBytes. Settings or clips beyond that are refused up front.
+inline constexpr int kMaxWindowFrames = 1 << 20;
+inline constexpr std::size_t kMaxWindowCacheBytes = std::size_t{4} << 30;
+
 class StyleDb {
  public:
   // Builds the database for `style`. `clips` may hold any styles and actions; those
-  // not usable are ignored. Prepares FFT plans for the window lengths (not thread
-  // safe: call outside parallel regions). Fails if no action has both S and neutral.
+  // not usable are ignored. Prepares FFT plans for the clip and window lengths (not
+  // thread safe: call outside parallel regions); window caches only for the windowed
+  // methods (core reads none). Fails if no action has both S and neutral.
   static Result<std::shared_ptr<const StyleDb>> build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
                                                       spectral::FftPlans& plans);
@@ -72,7 +79,7 @@ class StyleDb {
   const motion::RotationReferencePtr& reference() const { return reference_; }
   const std::vector<LibraryClip>& clips() const { return clips_; }
   const std::vector<StylePair>& pairs() const { return pairs_; }
-  const std::vector<ScaleIndex>& scales() const { return scales_; }
+  const std::vector<ScaleIndex>& scales() const { return scales_; }  // empty for core
   std::vector<std::string> actions() const;
 
   // Whole-clip skeletal power of `m` on the layout (Eq. 6, one value per DOF).
