@@ -10,7 +10,7 @@ DATA ?=
 TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
 NEUTRAL ?= normal
 
-.PHONY: all deps deps-clang build test demo eval clean asan tsan
+.PHONY: all deps deps-clang build test demo eval clean asan tsan screenshot
 
 all: build
 
@@ -46,6 +46,8 @@ endif
 	@echo "== coverage after"
 	$(BIN) coverage demo/corpus.db
 	$(BIN) export demo/corpus.db demo/export --force
+	$(BIN) report demo/corpus.db -o demo/report.html
+	@echo "== open demo/report.html in a browser"
 
 # Leave-one-cell-out evaluation on the Bandai-Namco data; rewrites docs/EVALUATION.md.
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
@@ -57,6 +59,11 @@ eval: build
 	cp $(BUILD)/eval/report/index.md docs/EVALUATION.md
 	cp $(BUILD)/eval/report/recognition.svg docs/eval/  # eval.json (2 MB) stays in $(BUILD)/eval/report
 	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md
+
+# The README's picture: the filled Bandai-Namco corpus's report in headless Chromium.
+screenshot: build
+	python3 tests/browser/report_e2e.py --stylefill $(BIN) --workdir $(BUILD)/screenshot \
+	  --bvh-dir $(EVAL_DATA) --cell kick:angry --screenshot docs/report.png
 
 # ASan + UBSan (GCC) build in build-asan/ (CMakePresets.json: -O1, assertions on, no benchmarks);
 # runs the tests, or those ASAN_CTEST selects (.ci/run: a subset, see the README).

@@ -1,7 +1,6 @@
 // Fuzz target: the JSON loaders. The input is parsed once (nlohmann, no exceptions)
-// and every loader in kLoaders gets the document. Today that is the transfer config
-// (--config); a provenance reader becomes a second entry of kLoaders, so the corpus
-// and the regression files keep working for both.
+// and every loader in kLoaders gets the document: the transfer config (--config) and
+// the provenance link reader, so the corpus and the regression files serve both.
 // Properties of the config loader: an accepted config is reflected exactly (every key
 // given has that value in to_json of the result, so nothing is silently clamped or
 // wrapped), and to_json of the result loads again to the same settings.
@@ -14,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fuzz_check.hpp"
+#include "stylefill/enhance/provenance.hpp"
 #include "stylefill/transfer/settings_json.hpp"
 
 namespace {
@@ -55,10 +55,30 @@ void transfer_settings(const json& j) {
   FUZZ_CHECK_MSG(transfer::to_json(*again) == stored, stored.dump());
 }
 
+// Properties of the provenance link reader (what the report follows): accepted links
+// are positive ids with shares in [0, 1], main_source is 0 or a used source_style clip,
+// and a refusal names the source and a JSON pointer.
+void provenance_links(const json& j) {
+  auto links = enhance::read_provenance_links(j, "fuzz: clip 1");
+  if (!links.ok()) {
+    FUZZ_CHECK(links.error().file == "fuzz: clip 1");
+    FUZZ_CHECK_MSG(links.error().message.rfind("provenance /", 0) == 0, links.error().message);
+    return;
+  }
+  FUZZ_CHECK(links->derived_from > 0);
+  bool main_found = links->main_source() == 0;
+  for (const auto& u : links->used) {
+    FUZZ_CHECK(u.id > 0 && u.share >= 0 && u.share <= 1);
+    if (u.id == links->main_source() && u.role == "source_style") main_found = true;
+  }
+  FUZZ_CHECK(main_found);
+}
+
 // Each loader checks its own properties on any JSON document.
 using Loader = void (*)(const json&);
 const Loader kLoaders[] = {
     transfer_settings,  // --config
+    provenance_links,   // provenance documents read back from a corpus (stylefill report)
 };
 
 }  // namespace
