@@ -2,7 +2,9 @@
 # runs every test, `make demo` fills a generated corpus (or DATA=dir of BVH files).
 BUILD ?= build
 JOBS ?= 2
-CMAKE_FLAGS ?=
+# Unity builds (batches of 8 sources) compile the Eigen/JSON/doctest-heavy tree in well
+# under half the time; the asan preset does the same.
+CMAKE_FLAGS ?= -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8
 
 BIN = $(BUILD)/stylefill
 # make demo DATA=dir imports real BVH files instead of the procedural corpus.
