@@ -51,13 +51,16 @@ endif
 	$(BIN) report demo/corpus.db -o demo/report.html
 	@echo "== open demo/report.html in a browser"
 
-# Leave-one-cell-out evaluation on the Bandai-Namco data; rewrites docs/EVALUATION.md.
+# The held-out evaluation on the Bandai-Namco data under every protocol; rewrites
+# docs/EVALUATION.md. core+sel=power+ac=eq5 is the paper's core (the default until the
+# honest evaluation); `core` is the shipped default (blend, amplitude ratio).
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
-EVAL_METHODS ?= identity,core,windowed,generalized,core+dc=magnitude,core+nofoot,core+sel=validated,windowed+win=2.0,generalized+win=2.0,windowed+win=1.0+pair=nearest
+EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+sel=blend+ac=eq5,core+sel=power+ac=ratio,core+ac=eq5_then_ratio,core+bw=0.5,core+bw=1.0,core+bw=1.5,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,windowed,generalized,windowed+win=2.0,generalized+win=2.0
+EVAL_PROTOCOLS ?= cell,action,family
 eval: build
 	rm -rf $(BUILD)/eval && mkdir -p $(BUILD)/eval docs/eval
 	$(BIN) import $(BUILD)/eval/corpus.db $(EVAL_DATA) --name-template '$(TEMPLATE)' --neutral $(NEUTRAL)
-	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/report --methods $(EVAL_METHODS) --restricted 1
+	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/report --methods $(EVAL_METHODS) --protocol $(EVAL_PROTOCOLS)
 	cp $(BUILD)/eval/report/index.md docs/EVALUATION.md
 	cp $(BUILD)/eval/report/recognition.svg docs/eval/  # eval.json (2 MB) stays in $(BUILD)/eval/report
 	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md

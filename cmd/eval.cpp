@@ -1,4 +1,5 @@
-// stylefill eval: leave-one-cell-out evaluation of the transfer methods on a corpus.
+// stylefill eval: held-out evaluation of the transfer methods on a corpus
+// (protocols cell, action, family; dev/test split; four judges).
 #include <iostream>
 #include <sstream>
 
@@ -11,8 +12,9 @@ namespace stylefill::cli {
 namespace {
 
 struct EvalOptions {
-  std::string db, report_dir, holdout = "all";
+  std::string db, report_dir, holdout = "all", families;
   std::vector<std::string> methods = {"identity", "core", "windowed", "generalized"};
+  std::vector<std::string> protocols = {"family"};
   std::vector<int> restricted;
   int threads = 0;
 };
@@ -21,17 +23,24 @@ int run_eval(const EvalOptions& o) {
   eval::EvalOptions eo;
   eo.threads = o.threads;
   eo.restricted_k = o.restricted;
+  eo.families = o.families;
   for (const auto& m : o.methods) {
     auto spec = eval::parse_method_spec(m);
     if (!spec.ok()) return report(spec.error());
     eo.methods.push_back(*spec);
+  }
+  eo.protocols.clear();
+  for (const auto& p : o.protocols) {
+    auto protocol = eval::parse_protocol(p);
+    if (!protocol.ok()) return report(protocol.error());
+    eo.protocols.push_back(*protocol);
   }
   if (o.holdout != "all") {
     std::stringstream ss(o.holdout);
     std::string cell;
     while (std::getline(ss, cell, ',')) {
       const auto colon = cell.find(':');
-      if (colon == std::string::npos)
+      if (colon == std::string::npos || colon == 0 || colon + 1 == cell.size())
         return report(make_error(ErrorCode::usage, "--holdout takes 'all' or ACTION:STYLE,... (got '" + cell + "')"));
       eo.cells.push_back({cell.substr(0, colon), cell.substr(colon + 1)});
     }
@@ -41,10 +50,21 @@ int run_eval(const EvalOptions& o) {
   auto rep = eval::run_eval(*corpus, eo);
   if (!rep.ok()) return report(rep.error());
   if (auto s = eval::write_report(*rep, o.report_dir); !s.ok()) return report(s.error());
-  std::cout << "method          recognition  real   identity  dist.ratio  NPSS   skate out\n";
-  for (const auto& s : eval::summarize(*rep))
-    std::printf("%-15s %9.1f%%  %5.1f%%  %6.1f%%  %9.3f  %5.3f  %8.4f\n", s.method.c_str(), 100 * s.recognition,
-                100 * s.recognition_real, 100 * s.recognition_identity, s.distance_ratio_median, s.npss, s.skate_output);
+  for (eval::Protocol p : eo.protocols) {
+    std::printf("protocol %-6s  recognition test  dev     real test  identity*  dist.ratio  skate out\n",
+                eval::to_string(p).c_str());
+    const auto test = eval::summarize(*rep, {p, eval::Split::test, 0, "ridge"});
+    const auto dev = eval::summarize(*rep, {p, eval::Split::dev, 0, "ridge"});
+    for (const auto& s : test) {
+      double d = 0;
+      for (const auto& x : dev)
+        if (x.method == s.method) d = x.recognition;
+      std::printf("  %-28s %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%  %9.3f  %8.4f\n", s.method.c_str(), 100 * s.recognition,
+                  100 * d, 100 * s.recognition_real, 100 * s.recognition_identity, s.distance_ratio_median,
+                  s.skate_output);
+    }
+  }
+  std::cout << "* identity is ~0 by construction (see the report)\n";
   std::cout << "report: " << o.report_dir << "/index.md (" << rep->seconds << " s)\n";
   return kExitOk;
 }
@@ -53,12 +73,17 @@ int run_eval(const EvalOptions& o) {
 
 void setup_eval(CLI::App& app) {
   auto o = std::make_shared<EvalOptions>();
-  CLI::App* sub = app.add_subcommand("eval", "Leave-one-cell-out evaluation: does a filled cell carry its style?");
+  CLI::App* sub = app.add_subcommand("eval", "Held-out evaluation: does a filled cell carry its style?");
   sub->add_option("db", o->db, "Corpus database")->required();
   sub->add_option("--report", o->report_dir, "Folder for eval.json, index.md and recognition.svg")->required();
-  sub->add_option("--holdout", o->holdout, "'all' or ACTION:STYLE,... cells to hold out");
+  sub->add_option("--protocol", o->protocols,
+                  "What is hidden together: cell, action or family (several: cell,action,family)")
+      ->delimiter(',');
+  sub->add_option("--families", o->families,
+                  "Family overrides, FAMILY=ACTION+ACTION;... (default: an action's name up to its first '-')");
+  sub->add_option("--holdout", o->holdout, "'all' or ACTION:STYLE,... cells to score");
   sub->add_option("--methods", o->methods,
-                  "Methods, e.g. identity,core,windowed,generalized,core+dc=magnitude,windowed+nofoot,windowed+win=1.0")
+                  "Methods, e.g. identity,default,core,core+sel=blend+amp,windowed+win=1.0 (modifiers: loo.hpp)")
       ->delimiter(',');
   sub->add_option("--restricted", o->restricted, "Also evaluate with only the k nearest source actions (e.g. 1,3)")
       ->delimiter(',');

@@ -2,6 +2,7 @@
 // and the leave-one-cell-out harness end to end on the procedural corpus.
 #include <doctest/doctest.h>
 
+#include <functional>
 #include <random>
 
 #include "stylefill/eval/classifier.hpp"
@@ -93,51 +94,206 @@ TEST_CASE("eval: the classifier is perfect on a separable set and its features i
   CHECK((fa - ft).norm() < 1e-6 * fa.norm());
 }
 
-TEST_CASE("eval: leave-one-cell-out on the procedural corpus writes a complete report") {
+namespace {
+
+// A procedural corpus: every action in neutral and in each procedural style (the same
+// take styled, so a style is exactly its operator). `perturb(action, style)` says which
+// clips get their channel values disturbed (the leakage test).
+void make_corpus(const fs::path& db, const std::vector<std::string>& actions,
+                 const std::function<bool(const std::string&, const std::string&)>& perturb = {}) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
+  REQUIRE(c.ok());
+  REQUIRE(c->set_neutral_style("neutral", false).ok());
+  std::vector<motion::Animation> anims;
+  std::vector<corpus::ClipLabels> labels;
+  for (const std::string& action : actions) {
+    anims.push_back(*motion::procedural_action(action, 3.0, 30, 1));
+    labels.push_back({action + "_neutral", action, "neutral", "001"});
+    for (const auto& st : motion::procedural_styles()) {
+      anims.push_back(*motion::apply_style(*motion::procedural_action(action, 3.0, 30, 1), st));
+      labels.push_back({action + "_" + st.name, action, st.name, "001"});
+    }
+  }
+  for (std::size_t i = 0; i < anims.size(); ++i)
+    if (perturb && perturb(labels[i].action, labels[i].style))
+      for (std::size_t k = 0; k < anims[i].values.size(); k += 7) anims[i].values[k] += 3.0;
+  std::vector<corpus::NewClip> clips;
+  for (std::size_t i = 0; i < anims.size(); ++i) clips.push_back({&anims[i], labels[i], corpus::Origin::captured, "", {}, {}});
+  REQUIRE(c->insert_clips(clips).ok());
+}
+
+eval::EvalReport evaluate(const fs::path& db, const std::vector<std::string>& methods, std::vector<eval::Protocol> protocols,
+                          const std::string& families = "") {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  eval::EvalOptions o;
+  for (const auto& m : methods) o.methods.push_back(*eval::parse_method_spec(m));
+  o.protocols = std::move(protocols);
+  o.families = families;
+  auto rep = eval::run_eval(*c, o);
+  REQUIRE_MESSAGE(rep.ok(), rep.error().to_string());
+  return std::move(rep).value();
+}
+}  // namespace
+
+TEST_CASE("eval protocol: families, the split rule and what each fold hides") {
+  CHECK(eval::default_family("walk-left") == "walk");
+  CHECK(eval::default_family("bow") == "bow");
+  const std::vector<std::string> actions = {"bow", "bye", "byebye", "walk", "walk-back"};
+  auto f = eval::make_families(actions, "");
+  REQUIRE(f.ok());
+  CHECK(f->at("walk-back") == "walk");
+  CHECK(f->at("byebye") == "byebye");
+  f = eval::make_families(actions, "greet=bye+byebye");
+  REQUIRE(f.ok());
+  CHECK(f->at("bye") == "greet");
+  CHECK(f->at("byebye") == "greet");
+  CHECK(!eval::make_families(actions, "greet=bye+nope").ok());
+  CHECK(!eval::make_families(actions, "a=bye;b=bye").ok());
+  CHECK(!eval::make_families(actions, "bye").ok());
+  // The split: balanced by cell count, a pure function of names and counts.
+  const std::map<std::string, int> counts = {{"bow", 14}, {"bye", 14}, {"byebye", 14}, {"dash", 14},
+                                             {"guide", 14}, {"run", 14}, {"walk", 56}};
+  const auto split = eval::assign_split(counts);
+  int dev = 0, test = 0;
+  for (const auto& [fam, s] : split) (s == eval::Split::dev ? dev : test) += counts.at(fam);
+  CHECK(dev == 70);
+  CHECK(test == 70);
+  CHECK(split.at("walk") == eval::Split::dev);  // the documented Bandai-1 split
+  CHECK(split.at("run") == eval::Split::dev);
+  CHECK(split.at("bow") == eval::Split::test);
+  CHECK(eval::assign_split(counts) == split);
+  // Folds.
+  const std::vector<std::pair<std::string, std::string>> cells = {
+      {"walk", "angry"}, {"walk", "old"}, {"walk-back", "angry"}, {"bow", "angry"}};
+  const eval::Families fam = *eval::make_families(actions, "");
+  const auto cell_folds = eval::make_folds(eval::Protocol::cell, cells, fam);
+  REQUIRE(cell_folds.size() == 4);
+  CHECK(cell_folds[0].hides("walk", "angry", "neutral"));
+  CHECK(!cell_folds[0].hides("walk", "old", "neutral"));
+  CHECK(cell_folds[0].judge_may_see("walk", "old", "neutral"));
+  const auto action_folds = eval::make_folds(eval::Protocol::action, cells, fam);
+  REQUIRE(action_folds.size() == 3);
+  CHECK(action_folds[0].cells.size() == 2);
+  CHECK(action_folds[0].hides("walk", "happy", "neutral"));  // unscored styles are hidden too
+  CHECK(!action_folds[0].hides("walk", "neutral", "neutral"));
+  CHECK(!action_folds[0].hides("walk-back", "angry", "neutral"));
+  CHECK(!action_folds[0].judge_may_see("walk", "neutral", "neutral"));
+  const auto family_folds = eval::make_folds(eval::Protocol::family, cells, fam);
+  REQUIRE(family_folds.size() == 2);
+  CHECK(family_folds[0].name == "walk");
+  CHECK(family_folds[0].cells.size() == 3);
+  CHECK(family_folds[0].hides("walk-back", "old", "neutral"));
+  CHECK(!family_folds[0].judge_may_see("walk-back", "neutral", "neutral"));
+  CHECK(family_folds[0].judge_may_see("bow", "angry", "neutral"));
+  CHECK(!eval::parse_protocol("leave-one-out").ok());
+}
+
+TEST_CASE("eval: held-out clips reach nothing (perturbing them changes no synthesized clip, judge or reference)") {
+  test::TempDir dir("eval-leak");
+  const std::vector<std::string> actions = {"walk", "march", "wave", "squat"};
+  // "march" goes with "walk": the family fold hides both actions' styled clips.
+  const std::string families = "gait=walk+march";
+  make_corpus(dir.path / "a.db", actions);
+  make_corpus(dir.path / "b.db", actions, [](const std::string& a, const std::string& s) {
+    return (a == "walk" || a == "march") && s != "neutral";
+  });
+  // Control: a perturbed visible clip (a source of the gait fold) must change its output.
+  make_corpus(dir.path / "c.db", actions, [](const std::string& a, const std::string& s) {
+    return a == "wave" && s != "neutral";
+  });
+  const std::vector<std::string> methods = {"core+nofoot", "windowed+win=1.0+nofoot"};
+  const auto a = evaluate(dir.path / "a.db", methods, {eval::Protocol::family}, families);
+  const auto b = evaluate(dir.path / "b.db", methods, {eval::Protocol::family}, families);
+  const auto c = evaluate(dir.path / "c.db", methods, {eval::Protocol::family}, families);
+  REQUIRE(a.rows.size() == b.rows.size());
+  REQUIRE(a.rows.size() == c.rows.size());
+  const auto gait = std::find_if(a.folds.begin(), a.folds.end(), [](const auto& f) { return f.name == "gait"; });
+  REQUIRE(gait != a.folds.end());
+  for (std::size_t i = 0; i < a.folds.size(); ++i) {
+    CAPTURE(a.folds[i].name);
+    if (a.folds[i].name != "gait") continue;
+    CHECK(a.folds[i].hidden_clips == 2 * static_cast<int>(motion::procedural_styles().size()));
+    CHECK(a.folds[i].judge_digest == b.folds[i].judge_digest);
+    CHECK(a.folds[i].reference_digest == b.folds[i].reference_digest);
+    CHECK(a.folds[i].judge_digest != c.folds[i].judge_digest);
+  }
+  int gait_rows = 0, real_changed = 0;
+  for (std::size_t i = 0; i < a.rows.size(); ++i) {
+    if (a.rows[i].fold != "gait") continue;
+    ++gait_rows;
+    CAPTURE(a.rows[i].action + ":" + a.rows[i].style + " " + a.rows[i].method);
+    CHECK(a.rows[i].synth_digest == b.rows[i].synth_digest);
+    CHECK(a.rows[i].synth_digest != c.rows[i].synth_digest);
+    // The hidden clips themselves did change: the measurement against them is free to move.
+    real_changed += a.rows[i].dtw_error != b.rows[i].dtw_error;
+  }
+  CHECK(gait_rows == 2 * static_cast<int>(motion::procedural_styles().size()) * 2);
+  CHECK(real_changed == gait_rows);
+}
+
+TEST_CASE("eval: the procedural corpus under every protocol writes a complete report") {
   test::TempDir dir("eval-proc");
   const auto db = dir.path / "c.db";
-  {
-    auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
-    REQUIRE(c.ok());
-    REQUIRE(c->set_neutral_style("neutral", false).ok());
-    std::vector<motion::Animation> anims;
-    std::vector<corpus::ClipLabels> labels;
-    for (const std::string action : {"walk", "march", "wave", "squat"}) {
-      anims.push_back(*motion::procedural_action(action, 3.0, 30, 1));
-      labels.push_back({action + "_neutral", action, "neutral", "001"});
-      for (const auto& st : motion::procedural_styles()) {
-        // The same take styled: the style is then exactly the operator, a known answer.
-        anims.push_back(*motion::apply_style(*motion::procedural_action(action, 3.0, 30, 1), st));
-        labels.push_back({action + "_" + st.name, action, st.name, "001"});
-      }
-    }
-    std::vector<corpus::NewClip> clips;
-    for (std::size_t i = 0; i < anims.size(); ++i) clips.push_back({&anims[i], labels[i], corpus::Origin::captured, "", {}, {}});
-    REQUIRE(c->insert_clips(clips).ok());
-  }
+  make_corpus(db, {"walk", "march", "wave", "squat"});
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
   REQUIRE(c.ok());
   eval::EvalOptions o;
   // Procedural feet slide by construction (sinusoids, no contacts), so foot cleanup would
   // rewrite the legs; the transfer itself is what this test measures.
-  for (const char* m : {"identity", "core+nofoot", "windowed+win=1.0+nofoot"}) o.methods.push_back(*eval::parse_method_spec(m));
+  // "core+sel=power+ac=eq5" is the paper's core (one pair, Eq. 5); "core" the default.
+  for (const char* m : {"identity", "core+sel=power+ac=eq5+nofoot", "windowed+win=1.0+nofoot", "core+nofoot"})
+    o.methods.push_back(*eval::parse_method_spec(m));
+  o.protocols = {eval::Protocol::cell, eval::Protocol::action, eval::Protocol::family};
   o.restricted_k = {1};
   auto rep = eval::run_eval(*c, o);
   REQUIRE_MESSAGE(rep.ok(), rep.error().to_string());
-  const auto sum = eval::summarize(*rep);
-  REQUIRE(sum.size() == 3);
-  CHECK(sum[0].cells == 12);  // 4 actions x 3 styles
-  CHECK(sum[0].recognition_identity == 0.0);
-  // Styles here are exact operators shared by all actions: real clips are recognised,
-  // and the transfer moves toward the real style.
-  CHECK(sum[0].recognition_real > 0.5);
-  CHECK(sum[1].recognition >= 0.5 * sum[0].recognition_real);
-  CHECK(sum[1].distance_ratio_median < 1.0);
-  CHECK(sum[1].root_deviation == 0.0);
-  CHECK(sum[1].bone_deviation < 1e-9);
-  CHECK(sum[1].non_finite == 0);
+  for (eval::Protocol p : o.protocols) {
+    CAPTURE(eval::to_string(p));
+    const auto sum = eval::summarize(*rep, {p, std::nullopt, 0, "ridge"});
+    REQUIRE(sum.size() == 4);
+    CHECK(sum[0].cells == 12);  // 4 actions x 3 styles
+    // Styles here are exact operators shared by all actions: real clips are recognised,
+    // and the transfer moves toward the real style, under every judge.
+    CHECK(sum[0].recognition_real > 0.5);
+    CHECK(sum[1].recognition >= 0.5 * sum[0].recognition_real);
+    CHECK(sum[1].recognition > sum[0].recognition);  // beats the identity baseline
+    CHECK(sum[1].distance_ratio_median < 1.0);
+    CHECK(sum[1].root_deviation == 0.0);
+    CHECK(sum[1].bone_deviation < 1e-9);
+    CHECK(sum[1].non_finite == 0);
+    // The default (blend, amplitude ratio) beats the identity under every judge below.
+    // On these exact per-action operators it is recognized less often than the paper's
+    // core (0.67-0.75 against 0.83) and lands farther from the real clips in feature space:
+    // it averages over actions and scales amplitudes (README, Evaluation).
+    CHECK(sum[3].root_deviation == 0.0);
+    CHECK(sum[3].non_finite == 0);
+    for (const auto& j : eval::judges()) {
+      CAPTURE(j.name);
+      const auto js = eval::summarize(*rep, {p, std::nullopt, 0, j.name});
+      REQUIRE(js.size() == 4);
+      // The paper's core only ties the identity under the dynamics judge here.
+      if (j.name == "ridge-dynamics") CHECK(js[1].recognition >= js[0].recognition);
+      else CHECK(js[1].recognition > js[0].recognition);
+      CHECK(js[3].recognition > js[0].recognition);
+    }
+  }
+  // Every cell is in exactly one split, and both splits are populated.
+  int dev = 0, test = 0;
+  for (const auto& r : rep->rows)
+    if (r.protocol == eval::Protocol::family && r.method == "identity" && r.restricted_k == 0)
+      (r.split == eval::Split::dev ? dev : test) += 1;
+  CHECK(dev + test == 12);
+  CHECK(dev > 0);
+  CHECK(test > 0);
   REQUIRE(eval::write_report(*rep, (dir.path / "report").string()).ok());
   for (const char* f : {"eval.json", "index.md", "recognition.svg"}) CHECK(fs::exists(dir.path / "report" / f));
+  const auto j = nlohmann::json::parse(test::slurp(dir.path / "report" / "eval.json"));
+  CHECK(j["rows"][0]["judges"]["knn"]["clips"].size() == static_cast<std::size_t>(j["rows"][0]["synth"].get<int>()));
+  CHECK(j["rows"][0].contains("hit"));
   CHECK(!eval::parse_method_spec("core+bogus").ok());
   CHECK(!eval::parse_method_spec("fancy").ok());
+  CHECK(!eval::parse_method_spec("windowed+k=4x").ok());
+  CHECK(!eval::parse_method_spec("core+bw=0.7.5").ok());
+  CHECK(eval::parse_method_spec("default")->settings.selection == transfer::SourceSelection::blend);
 }

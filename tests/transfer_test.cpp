@@ -9,7 +9,9 @@
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/procedural.hpp"
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/spectral/power.hpp"
 #include "stylefill/transfer/settings_json.hpp"
+#include "stylefill/transfer/style_delta.hpp"
 #include "stylefill/transfer/stylize.hpp"
 #include "support.hpp"
 
@@ -89,13 +91,23 @@ struct Engine {
 TEST_CASE("transfer: source equal to reference leaves the target unchanged (all methods)") {
   const Animation walk = action("walk");
   const Animation wave = action("wave", 3.3);
-  for (Method method : {Method::core, Method::windowed, Method::generalized}) {
+  struct Case {
+    Method method;
+    SourceSelection selection;
+  };
+  for (const Case c : {Case{Method::core, SourceSelection::validated}, Case{Method::core, SourceSelection::blend},
+                       Case{Method::core, SourceSelection::power}, Case{Method::windowed, SourceSelection::power},
+                       Case{Method::generalized, SourceSelection::power}}) {
+    const Method method = c.method;
     CAPTURE(to_string(method));
+    CAPTURE(to_string(c.selection));
     TransferSettings st;
     st.method = method;
     // "copy" is the neutral clip itself: R^s = R^r everywhere (two actions, so the
-    // validated source selection has something to cross-validate).
-    if (method == Method::core) st.selection = SourceSelection::validated;
+    // validated and blended source selections have something to work with). The
+    // amplitude ratio is then 1.
+    st.selection = c.selection;
+    if (method == Method::core) st.ac = AcPolicy::ratio;
     const Animation squat = action("squat");
     Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk), lib(3, "squat", "neutral", squat),
               lib(4, "squat", "copy", squat)},
@@ -253,4 +265,83 @@ TEST_CASE("style database: core builds no window caches, and windows too long or
     CHECK(big.error().code == ErrorCode::validation);
     CHECK_MESSAGE(big.error().message.find(seconds < 1e5 ? "MiB" : "longer than") != std::string::npos, big.error().message);
   }
+}
+
+TEST_CASE("style delta: blend weights follow the median distance, and the blend averages direction, keeps length") {
+  const std::vector<double> d = {1.0, 2.0, 3.0};
+  const auto w = blend_weights(d, 1.0);  // σ = median = 2
+  CHECK(w[0] == doctest::Approx(std::exp(-1.0 / 8)));
+  CHECK(w[1] == doctest::Approx(std::exp(-4.0 / 8)));
+  CHECK(w[2] == doctest::Approx(std::exp(-9.0 / 8)));
+  for (double x : blend_weights(std::vector<double>{0.0, 0.0}, 0.75)) CHECK(x == 1.0);  // σ = 0: all alike
+  // Two pairs whose posture changes are perpendicular, of lengths 3 and 1, equal
+  // weights: the blend points along the mean unit direction (1, 1)/√2 and has the mean
+  // length 2, where a plain mean would have length √10/2 ≈ 1.58.
+  StyleDelta a, b;
+  for (StyleDelta* x : {&a, &b}) {
+    x->bins = 2;
+    x->present = {1, 1, 0};
+    x->dR.assign(6, 0.0);
+    x->dmu.assign(3, 0.0);
+    x->ratio.assign(3, 1.0);
+  }
+  a.dmu = {3.0, 0.0, 0.0};
+  b.dmu = {0.0, 1.0, 0.0};
+  a.dR[1] = 2.0;
+  b.dR[1] = 4.0;
+  a.ratio[0] = 4.0;
+  b.ratio[0] = 1.0;
+  const std::vector<StyleDelta> both = {a, b};
+  const std::vector<double> eq = {1.0, 1.0};
+  const StyleDelta m = blend_deltas(both, eq);
+  CHECK(m.dmu[0] == doctest::Approx(std::sqrt(2.0)));
+  CHECK(m.dmu[1] == doctest::Approx(std::sqrt(2.0)));
+  CHECK(m.dmu[2] == 0.0);
+  CHECK(!m.present[2]);
+  CHECK(m.dR[1] == doctest::Approx(3.0));      // weighted mean of ΔR
+  CHECK(m.ratio[0] == doctest::Approx(2.0));   // geometric mean of 4 and 1
+  // One pair alone is returned as it is.
+  const StyleDelta one = blend_deltas(std::vector<StyleDelta>{a}, std::vector<double>{0.3});
+  CHECK(one.dmu == a.dmu);
+  CHECK(one.ratio[0] == doctest::Approx(4.0));
+}
+
+TEST_CASE("style delta: the amplitude ratio of a pair is the styled/neutral motion amplitude, and core applies it") {
+  // Styled = neutral with every rotation DOF's motion around its mean doubled: the ratio
+  // is 2 on moving DOFs; with Eq. 5's ΔR the AC change is then R + s·ΔR, scaled by 2.
+  const Animation walk = action("walk");
+  const auto n = motion_of(walk);
+  Motion big = *n;
+  for (int d = 0; d < big.dof_count(); ++d) {
+    auto v = big.dof(d);
+    double mean = 0;
+    for (double x : v) mean += x / v.size();
+    for (double& x : v) x = mean + 2.0 * (x - mean);
+  }
+  spectral::FftPlans plans;
+  plans.prepare(n->frame_count);
+  spectral::FftScratch scratch(plans.max_length());
+  const ClipSpectrum sn = clip_spectrum(*n, n->dofs, plans, scratch), sb = clip_spectrum(big, n->dofs, plans, scratch);
+  const StyleDelta delta = pair_delta(sb, sn, *n);
+  int moving = 0;
+  for (int d = 0; d < n->dof_count(); ++d) {
+    if (spectral::drms_power(sn.amplitudes(d), sn.n) < 1e-6) continue;
+    ++moving;
+    CHECK(delta.ratio[d] == doctest::Approx(2.0).epsilon(1e-9));
+    CHECK(delta.dmu[d] == doctest::Approx(0.0).scale(1.0));
+  }
+  CHECK(moving > 10);
+  // A target equal to the neutral clip: Eq. 5 gives R(1 + R/max R) on AC, the ratio
+  // doubles that; turning the ratio off must give a different, smaller motion.
+  TransferSettings on, off, ratio;
+  on.ac = AcPolicy::eq5_then_ratio;
+  off.ac = AcPolicy::eq5;
+  ratio.ac = AcPolicy::ratio;
+  Motion out_on = *n, out_off = *n, out_ratio = *n;
+  CoreTransferJob{n.get(), &delta, &on, &plans, &scratch, &out_on}.run();
+  CoreTransferJob{n.get(), &delta, &off, &plans, &scratch, &out_off}.run();
+  CoreTransferJob{n.get(), &delta, &ratio, &plans, &scratch, &out_ratio}.run();
+  CHECK(rms_diff(out_on, *n) > 1.5 * rms_diff(out_off, *n));
+  // The ratio alone reproduces the operator exactly: the styled clip itself.
+  CHECK(rms_diff(out_ratio, big) < 1e-9);
 }

@@ -13,6 +13,7 @@
 #include "stylefill/enhance/library.hpp"
 #include "stylefill/corpus/lock.hpp"
 #include "stylefill/enhance/provenance.hpp"
+#include "stylefill/enhance/synthesize.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/transfer/settings_json.hpp"
 
@@ -161,52 +162,39 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     std::vector<transfer::LibraryClip> clips;
     for (const auto& c : library)
       if (c.skeleton == key.second) clips.push_back(c);
-    spectral::FftPlans plans;
-    auto db = transfer::StyleDb::build(std::move(clips), plan.neutral, key.first, o.settings, plans);
-    if (!db.ok()) return fail(db.take_error());
-    for (const Item& it : items) plans.prepare(it.target->motion->frame_count);
-    std::vector<std::unique_ptr<transfer::Workspace>> workspaces;
-    for (int t = 0; t < threads; ++t)
-      workspaces.push_back(std::make_unique<transfer::Workspace>(**db, plans, o.settings));
+    std::vector<int> lengths;
+    for (const Item& it : items) lengths.push_back(it.target->motion->frame_count);
+    auto synth = StyleSynthesizer::build(std::move(clips), plan.neutral, key.first, o.settings, lengths, threads);
+    if (!synth.ok()) return fail(synth.take_error());
+    const StyleSynthesizer& synthesizer = **synth;
     report.t_style_db += lap();
 
-    // One chunk per style group (at most a few dozen clips); inside it the largest
-    // clips start first (longest-processing-time order) so threads finish together.
-    // Results are still written in plan order.
-    const int chunk = std::max<int>(1, static_cast<int>(items.size()));
-    for (std::size_t begin = 0; begin < items.size(); begin += chunk) {
-      if (o.interrupt && o.interrupt->load()) break;
-      const std::size_t end = std::min(items.size(), begin + chunk);
+    // One batch per style group (at most a few dozen clips); results are written in
+    // plan order.
+    if (o.interrupt && o.interrupt->load()) break;
+    {
+      const std::size_t begin = 0, end = items.size();
       std::vector<motion::Animation> targets;
       for (std::size_t i = begin; i < end; ++i) {
         auto a = corpus.load_animation(items[i].target->id);
         if (!a.ok()) return fail(a.take_error());
         targets.push_back(std::move(a).value());
       }
-      std::vector<std::optional<Result<transfer::ClipResult>>> results(end - begin);
       // Encoded and hashed by the workers, so the writer only talks to SQLite.
       std::vector<std::string> content_hashes(end - begin);
       std::vector<std::vector<unsigned char>> blobs(end - begin);
-      std::vector<int> order(end - begin);
-      for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-      std::stable_sort(order.begin(), order.end(),
-                       [&](int a, int b) { return targets[a].frame_count > targets[b].frame_count; });
-#pragma omp parallel for schedule(dynamic, 1)
-      for (int k = 0; k < static_cast<int>(order.size()); ++k) {
-        const int i = order[k];
-        results[i] = transfer::stylize_clip(targets[i], **db, o.settings, plans, *workspaces[omp_get_thread_num()]);
-        if (results[i]->ok()) {
-          const motion::Animation& a = (*results[i])->animation;
-          blobs[i] = corpus::encode_frames(a);
-          content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
-                                                   a.skeleton->channel_count(), blobs[i]);
-        }
-      }
+      std::vector<Result<transfer::ClipResult>> results =
+          synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
+            const motion::Animation& a = r.animation;
+            blobs[i] = corpus::encode_frames(a);
+            content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
+                                                     a.skeleton->channel_count(), blobs[i]);
+          });
       report.t_stylize += lap();
 
       for (std::size_t i = begin; i < end; ++i) {
         if (o.interrupt && o.interrupt->load()) break;
-        auto& res = *results[i - begin];
+        auto& res = results[i - begin];
         const Item& it = items[i];
         const PlanCell& cell = plan.cells[it.cell];
         const PlannedInput& in = cell.inputs[it.input];
@@ -225,7 +213,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         pin.frames = r.animation.frame_count;
         pin.fps = r.animation.fps();
         pin.target = it.target;
-        pin.db = db->get();
+        pin.db = &synthesizer.db();
         pin.result = &r;
         pin.settings = &o.settings;
         pin.corpus_digest = digest;

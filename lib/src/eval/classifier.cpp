@@ -47,11 +47,15 @@ Eigen::VectorXd StyleClassifier::standardize(const Eigen::VectorXd& x) const {
   return (x - mean_).cwiseProduct(inv_scale_);
 }
 
-std::string StyleClassifier::predict(const Eigen::VectorXd& x) const {
+Eigen::VectorXd StyleClassifier::scores(const Eigen::VectorXd& x) const {
   Eigen::VectorXd z(x.size() + 1);
   z.head(x.size()) = standardize(x);
   z[x.size()] = 1.0;
-  const Eigen::VectorXd score = W_.transpose() * z;
+  return W_.transpose() * z;
+}
+
+std::string StyleClassifier::predict(const Eigen::VectorXd& x) const {
+  const Eigen::VectorXd score = scores(x);
   Eigen::Index best = 0;
   for (Eigen::Index k = 1; k < score.size(); ++k)
     if (score[k] > score[best]) best = k;

@@ -84,3 +84,27 @@ Eigen::VectorXd clip_features(const motion::Animation& anim, int up) {
 }
 
 }  // namespace stylefill::eval
+
+namespace stylefill::eval {
+
+std::string to_string(FeatureGroup g) {
+  switch (g) {
+    case FeatureGroup::all: return "all";
+    case FeatureGroup::posture: return "posture";
+    case FeatureGroup::dynamics: return "dynamics";
+  }
+  return "?";
+}
+
+std::vector<int> feature_indices(FeatureGroup g, int J) {
+  std::vector<int> out;
+  auto posture = [&](int i) {
+    if (i >= 8 * J) return i == 8 * J || i >= 8 * J + 2;  // root height mean, extents
+    return i % 8 < 3;                                      // mean relative position
+  };
+  for (int i = 0; i < 8 * J + 5; ++i)
+    if (g == FeatureGroup::all || (g == FeatureGroup::posture) == posture(i)) out.push_back(i);
+  return out;
+}
+
+}  // namespace stylefill::eval

@@ -3,26 +3,28 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
+#include "stylefill/base/sha256.hpp"
 #include "stylefill/enhance/library.hpp"
-#include "stylefill/eval/classifier.hpp"
+#include "stylefill/enhance/synthesize.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/metrics.hpp"
 #include "stylefill/eval/table1.hpp"
 #include "stylefill/motion/fk.hpp"
-#include "stylefill/transfer/pipeline.hpp"
 #include "stylefill/transfer/settings_json.hpp"
 
 namespace stylefill::eval {
 
 namespace {
 
-std::vector<std::string> split(const std::string& s, char sep) {
+std::vector<std::string> split_on(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::stringstream ss(s);
   std::string item;
@@ -30,43 +32,334 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-struct ClipData {
-  const transfer::LibraryClip* lib = nullptr;
-  motion::Animation anim;
-  Eigen::VectorXd features;
+template <class T>
+Result<T> strict_number(const std::string& text, const std::string& what) {
+  T v{};
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size())
+    return make_error(ErrorCode::usage, what + ": '" + text + "' is not a number");
+  return v;
+}
+
+void hash_doubles(Sha256& h, std::span<const double> v) {
+  h.update(std::string_view(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double)));
+}
+
+// Everything a fold needs that does not depend on the fold.
+struct Shared {
+  const EvalOptions* options = nullptr;
+  std::string neutral, source;
+  const std::vector<enhance::CapturedClip>* captured = nullptr;
+  std::vector<Eigen::VectorXd> features;             // per captured clip
+  std::map<std::string, Eigen::VectorXd> neutral_mean;  // per action
+  std::map<std::string, std::string> family;
+  std::map<std::string, Split> split;
+  std::vector<int> ks;
+  motion::MotionSettings motion;
 };
+
+// The hidden clips' own numbers, which do not depend on the method.
+struct HiddenClip {
+  int index = -1;  // into captured
+  std::optional<motion::Motion> motion;  // decomposed with the fold's reference (NPSS)
+};
+
+struct FoldOutput {
+  FoldInfo info;
+  std::vector<CellResult> rows;
+  std::optional<Error> error;
+};
+
+// Stage "measure": one (cell, method) from its synthesized clips.
+CellResult measure(const Shared& sh, const Fold& fold, const std::vector<Judge>& judges,
+                   const std::pair<std::string, std::string>& cell, const MethodSpec& method, int k,
+                   const std::vector<int>& inputs, const std::vector<motion::Animation>& outputs,
+                   const std::vector<transfer::ClipMetrics>& metrics, const std::vector<HiddenClip>& hidden,
+                   const motion::RotationReferencePtr& reference) {
+  const auto& cap = *sh.captured;
+  const auto& [action, style] = cell;
+  const Eigen::VectorXd& origin = sh.neutral_mean.at(action);
+  CellResult r;
+  r.protocol = sh.options->protocols.front();
+  r.fold = fold.name;
+  r.family = sh.family.at(action);
+  r.split = sh.split.at(r.family);
+  r.action = action;
+  r.style = style;
+  r.method = method.name;
+  r.restricted_k = k;
+  std::vector<Eigen::VectorXd> out_features;
+  for (const auto& a : outputs) out_features.push_back(clip_features(a));
+  for (const Judge& j : judges) {
+    JudgeScore js;
+    js.judge = j.spec().name;
+    for (const auto& h : hidden) js.real_hit += j.judge(sh.features[h.index] - origin, style).predicted == style;
+    for (int i : inputs) js.identity_hit += j.judge(sh.features[i] - origin, style).predicted == style;
+    for (const auto& f : out_features) {
+      js.synth.push_back(j.judge(f - origin, style));
+      js.synth_hit += js.synth.back().predicted == style;
+    }
+    r.judges.push_back(std::move(js));
+  }
+  const JudgeScore& head = r.judges.front();
+  r.real = static_cast<int>(hidden.size());
+  r.identity = static_cast<int>(inputs.size());
+  r.synth = static_cast<int>(outputs.size());
+  r.real_hit = head.real_hit;
+  r.identity_hit = head.identity_hit;
+  r.synth_hit = head.synth_hit;
+  for (const auto& v : head.synth) r.predicted.push_back(v.predicted);
+
+  for (const auto& h : hidden) {
+    double jr = jerk(cap[h.index].animation);
+    r.jerk_real += jr / hidden.size();
+    transfer::TransferSettings st;
+    auto legs = transfer::find_legs(*cap[h.index].animation.skeleton, st.feet);
+    if (!legs.ok()) continue;
+    const auto c = transfer::detect_contacts(cap[h.index].animation, *legs, st.feet);
+    r.skate_real += transfer::foot_skate(cap[h.index].animation, c, motion::skeleton_height(cap[h.index].animation)) /
+                    hidden.size();
+  }
+  Sha256 digest;
+  const double nin = static_cast<double>(outputs.size());
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const motion::Animation& out = outputs[i];
+    const motion::Animation& in = cap[inputs[i]].animation;
+    hash_doubles(digest, out.values);
+    double ratio = 0, np = 0, de = 0, dp = 0;
+    auto mo = motion::decompose(out, sh.motion, reference);
+    for (const auto& h : hidden) {
+      const double dn = judges.front().distance(sh.features[inputs[i]], sh.features[h.index]);
+      const double ds = judges.front().distance(out_features[i], sh.features[h.index]);
+      ratio += (dn > 0 ? ds / dn : 1.0) / hidden.size();
+      if (mo.ok() && h.motion) np += npss(*mo, *h.motion) / hidden.size();
+      const JointError je = dtw_joint_error(out, cap[h.index].animation);
+      de += je.mean / hidden.size();
+      dp += je.percent_height / hidden.size();
+    }
+    r.distance_ratio += ratio / nin;
+    r.npss += np / nin;
+    r.dtw_error += de / nin;
+    r.dtw_percent += dp / nin;
+    double skate_in = metrics[i].skate_input, skate_out = metrics[i].skate_clean;
+    if (method.identity) {
+      // The identity's skate is the input's, measured with the same contacts.
+      transfer::TransferSettings st;
+      skate_in = skate_out = 0;
+      if (auto legs = transfer::find_legs(*in.skeleton, st.feet); legs.ok())
+        skate_in = skate_out =
+            transfer::foot_skate(in, transfer::detect_contacts(in, *legs, st.feet), motion::skeleton_height(in));
+    }
+    r.skate_input += skate_in / nin;
+    r.skate_output += skate_out / nin;
+    r.jerk_input += jerk(in) / nin;
+    r.jerk_output += jerk(out) / nin;
+    r.root_deviation = std::max(r.root_deviation, metrics[i].max_root_path_deviation);
+    r.bone_deviation = std::max(r.bone_deviation, bone_length_deviation(out, in));
+    r.non_finite += non_finite_count(out);
+  }
+  r.synth_digest = digest.hex();
+  return r;
+}
+
+// One fold, all stages. Runs on one thread (called inside the parallel loop).
+FoldOutput evaluate_fold(const Shared& sh, const Fold& fold) {
+  FoldOutput fo;
+  const auto& cap = *sh.captured;
+  const EvalOptions& o = *sh.options;
+  fo.info.protocol = o.protocols.front();
+  fo.info.name = fold.name;
+  fo.info.excluded_actions.assign(fold.excluded_actions.begin(), fold.excluded_actions.end());
+  auto hides = [&](const enhance::CapturedClip& c) { return fold.hides(c.record.action, c.record.style, sh.neutral); };
+
+  // split + train: the library and its rotation reference from visible clips only.
+  std::set<std::int64_t> hidden_ids;
+  for (const auto& c : cap)
+    if (hides(c)) hidden_ids.insert(c.record.id);
+  fo.info.hidden_clips = static_cast<int>(hidden_ids.size());
+  auto lib = enhance::build_library(cap, sh.motion, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
+  if (!lib.ok()) {
+    fo.error = lib.take_error();
+    return fo;
+  }
+  const std::vector<transfer::LibraryClip>& library = *lib;
+  fo.info.library_clips = static_cast<int>(library.size());
+  {
+    Sha256 h;
+    if (!library.empty() && library.front().motion->reference)
+      for (const auto& q : library.front().motion->reference->joint) hash_doubles(h, {q.coeffs().data(), 4});
+    fo.info.reference_digest = h.hex();
+  }
+  std::vector<Eigen::VectorXd> x;
+  std::vector<std::string> y;
+  Sha256 jd;
+  for (std::size_t i = 0; i < cap.size(); ++i) {
+    const auto& rec = cap[i].record;
+    if (!fold.judge_may_see(rec.action, rec.style, sh.neutral) || !sh.neutral_mean.count(rec.action)) continue;
+    if (rec.style == sh.neutral) continue;  // the judge names a style (see loo.hpp)
+    x.push_back(sh.features[i] - sh.neutral_mean.at(rec.action));
+    y.push_back(rec.style);
+    hash_doubles(jd, {x.back().data(), static_cast<std::size_t>(x.back().size())});
+    jd.update(rec.style + "\n");
+  }
+  fo.info.judge_clips = static_cast<int>(x.size());
+  fo.info.judge_digest = jd.hex();
+  const int joints = cap.front().animation.skeleton->joint_count();
+  std::vector<Judge> judges;
+  for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints));
+
+  std::map<std::int64_t, const transfer::LibraryClip*> by_id;
+  for (const auto& c : library) by_id[c.id] = &c;
+  std::map<std::int64_t, int> index_of;
+  for (std::size_t i = 0; i < cap.size(); ++i) index_of[cap[i].record.id] = static_cast<int>(i);
+
+  // synthesize + measure, per style of the fold (one database serves all its actions).
+  std::vector<std::string> styles;
+  for (const auto& [a, s] : fold.cells)
+    if (std::find(styles.begin(), styles.end(), s) == styles.end()) styles.push_back(s);
+  for (const std::string& style : styles) {
+    std::vector<std::pair<std::string, std::string>> cells;
+    for (const auto& c : fold.cells)
+      if (c.second == style) cells.push_back(c);
+    // Inputs per cell: the action's neutral clips (indices into captured).
+    std::map<std::string, std::vector<int>> inputs;
+    std::map<std::string, std::vector<HiddenClip>> hidden;
+    for (std::size_t i = 0; i < cap.size(); ++i) {
+      const auto& rec = cap[i].record;
+      for (const auto& [a, s] : cells) {
+        if (rec.action != a) continue;
+        if (rec.style == sh.neutral) inputs[a].push_back(static_cast<int>(i));
+        if (rec.style == s) hidden[a].push_back({static_cast<int>(i), std::nullopt});
+      }
+    }
+    for (int k : sh.ks) {
+      // With k > 0 every cell gets its own database of the k nearest source actions.
+      std::vector<std::vector<std::pair<std::string, std::string>>> groups;
+      if (k == 0) groups.push_back(cells);
+      else
+        for (const auto& c : cells) groups.push_back({c});
+      for (const auto& group : groups) {
+        std::vector<int> targets_idx;
+        for (const auto& [a, s] : group)
+          for (int i : inputs[a]) targets_idx.push_back(i);
+        const std::string topology = by_id.at(cap[targets_idx.front()].record.id)->skeleton;
+        std::vector<transfer::LibraryClip> clips;
+        for (const auto& c : library)
+          if (c.skeleton == topology) clips.push_back(c);
+        // The source ranking (Table 1) of each cell's first input, from a core database.
+        std::map<std::string, std::vector<std::string>> sources;
+        {
+          std::vector<int> lengths;
+          for (int i : targets_idx) lengths.push_back(cap[i].animation.frame_count);
+          auto ranker = enhance::StyleSynthesizer::build(clips, sh.neutral, style, {}, lengths, 1);
+          if (!ranker.ok()) {
+            fo.error = ranker.take_error();
+            return fo;
+          }
+          for (const auto& [a, s] : group)
+            for (const auto& [src, d] : (*ranker)->action_distances(*by_id.at(cap[inputs[a].front()].record.id)->motion))
+              sources[a].push_back(src);
+          for (const auto& [a, s] : group)
+            for (auto& h : hidden[a])
+              if (!h.motion) {
+                auto m = motion::decompose(cap[h.index].animation, sh.motion, (*ranker)->db().reference());
+                if (m.ok()) h.motion = std::move(*m);
+              }
+        }
+        if (k > 0) {
+          const std::string& a = group.front().first;
+          std::vector<std::string> keep(sources[a].begin(), sources[a].begin() + std::min<std::size_t>(k, sources[a].size()));
+          std::vector<transfer::LibraryClip> kept;
+          for (auto& c : clips)
+            if (c.action == a || std::find(keep.begin(), keep.end(), c.action) != keep.end()) kept.push_back(c);
+          clips = std::move(kept);
+          sources[a] = keep;
+        }
+        std::vector<motion::Animation> targets;
+        std::vector<int> lengths;
+        for (int i : targets_idx) {
+          targets.push_back(cap[i].animation);
+          lengths.push_back(cap[i].animation.frame_count);
+        }
+        for (const MethodSpec& method : o.methods) {
+          std::vector<motion::Animation> outputs;
+          std::vector<transfer::ClipMetrics> metrics;
+          if (method.identity) {
+            outputs = targets;
+            metrics.resize(targets.size());
+          } else {
+            auto synth = enhance::StyleSynthesizer::build(clips, sh.neutral, style, method.settings, lengths, 1);
+            if (!synth.ok()) {
+              fo.error = synth.take_error();
+              return fo;
+            }
+            for (auto& res : (*synth)->run(targets)) {
+              if (!res.ok()) {
+                fo.error = res.take_error();
+                return fo;
+              }
+              outputs.push_back(std::move(res->animation));
+              metrics.push_back(res->metrics);
+            }
+          }
+          std::size_t at = 0;
+          for (const auto& c : group) {
+            const std::vector<int>& in = inputs[c.first];
+            std::vector<motion::Animation> cell_out(std::make_move_iterator(outputs.begin() + at),
+                                                    std::make_move_iterator(outputs.begin() + at + in.size()));
+            std::vector<transfer::ClipMetrics> cell_metrics(metrics.begin() + at, metrics.begin() + at + in.size());
+            at += in.size();
+            CellResult r = measure(sh, fold, judges, c, method, k, in, cell_out, cell_metrics, hidden[c.first],
+                                   by_id.at(cap[in.front()].record.id)->motion->reference);
+            r.source_actions = sources[c.first];
+            fo.rows.push_back(std::move(r));
+          }
+        }
+      }
+    }
+  }
+  return fo;
+}
 
 }  // namespace
 
 Result<MethodSpec> parse_method_spec(const std::string& spec) {
   MethodSpec m;
   m.name = spec;
-  const auto parts = split(spec, '+');
+  const auto parts = split_on(spec, '+');
   if (parts.empty()) return make_error(ErrorCode::usage, "empty method");
   if (parts[0] == "identity") {
     m.identity = true;
     if (parts.size() > 1) return make_error(ErrorCode::usage, "identity takes no modifiers");
     return m;
   }
-  SF_ASSIGN(m.settings.method, transfer::parse_method(parts[0]));
+  if (parts[0] != "default") {
+    SF_ASSIGN(m.settings.method, transfer::parse_method(parts[0]));
+  }
   for (std::size_t i = 1; i < parts.size(); ++i) {
     const std::string& p = parts[i];
     const auto eq = p.find('=');
     const std::string key = p.substr(0, eq), value = eq == std::string::npos ? "" : p.substr(eq + 1);
+    const std::string what = "method '" + spec + "', " + key;
     nlohmann::json j;
     if (key == "nofoot") j["foot_cleanup"] = false;
     else if (key == "sall") j["s_over_ac"] = false;
+    else if (key == "ac") j["ac_policy"] = value;
     else if (key == "dc") j["dc_policy"] = value;
     else if (key == "pair") j["pairing"] = value;
     else if (key == "sel") j["selection"] = value;
     else if (key == "phase") j["phase_term"] = value;
-    else if (key == "k") j["k_neighbours"] = std::atoi(value.c_str());
+    else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
+    else if (key == "bw") { SF_ASSIGN(j["blend_width"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();
-      for (const auto& w : split(value, '/')) j["window_seconds"].push_back(std::atof(w.c_str()));
+      for (const auto& w : split_on(value, '/')) {
+        SF_ASSIGN(const double sec, strict_number<double>(w, what));
+        j["window_seconds"].push_back(sec);
+      }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, dc=, pair=, sel=, phase=, k=, win=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, phase=, k=, win=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }
@@ -75,223 +368,100 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
 
 Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (o.threads > 0) omp_set_num_threads(o.threads);
+  if (o.methods.empty()) return make_error(ErrorCode::usage, "no method to evaluate");
+  if (o.protocols.empty()) return make_error(ErrorCode::usage, "no protocol to evaluate");
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
   SF_ASSIGN(const std::string neutral, enhance::neutral_style_of(corpus));
-  SF_ASSIGN(const std::vector<transfer::LibraryClip> library, enhance::load_library(corpus, {}));
+  SF_ASSIGN(const std::vector<enhance::CapturedClip> captured, enhance::load_captured(corpus));
+  if (captured.empty()) return make_error(ErrorCode::not_found, "the corpus has no captured clips", corpus.path());
+  Shared sh;
+  sh.options = &o;
+  sh.neutral = neutral;
+  sh.source = corpus.path();
+  sh.captured = &captured;
+  for (const auto& m : o.methods)
+    if (!m.identity) sh.motion = m.settings.motion;
+  for (const auto& m : o.methods)
+    if (!m.identity && (m.settings.motion.up_axis != sh.motion.up_axis ||
+                        m.settings.motion.rotations != sh.motion.rotations))
+      return make_error(ErrorCode::usage, "the methods of one evaluation must share their DOF settings");
+  sh.features.resize(captured.size());
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+  for (int i = 0; i < static_cast<int>(captured.size()); ++i) sh.features[i] = clip_features(captured[i].animation);
+
   EvalReport rep;
   rep.neutral = neutral;
-  std::map<std::int64_t, ClipData> data;
   std::set<std::string> styles, actions;
-  for (const auto& c : library) {
-    styles.insert(c.style);
-    actions.insert(c.action);
-    ClipData d;
-    d.lib = &c;
-    SF_ASSIGN(d.anim, corpus.load_animation(c.id));
-    data[c.id] = std::move(d);
+  for (const auto& c : captured) {
+    styles.insert(c.record.style);
+    actions.insert(c.record.action);
   }
-  std::vector<ClipData*> all;
-  for (auto& [id, d] : data) all.push_back(&d);
-#pragma omp parallel for schedule(dynamic)
-  for (int i = 0; i < static_cast<int>(all.size()); ++i) all[i]->features = clip_features(all[i]->anim);
   rep.styles.assign(styles.begin(), styles.end());
   rep.actions.assign(actions.begin(), actions.end());
+  SF_ASSIGN(rep.families, make_families(rep.actions, o.families));
+  sh.family = rep.families;
 
-  // Per action: mean features of its neutral clips (the origin of style deltas).
-  std::map<std::string, Eigen::VectorXd> neutral_mean;
+  // The origin of style deltas: per action, the mean features of its neutral clips.
   std::map<std::string, int> neutral_count;
-  for (auto& [id, d] : data)
-    if (d.lib->style == neutral) {
-      auto& m = neutral_mean[d.lib->action];
-      m = m.size() ? Eigen::VectorXd(m + d.features) : d.features;
-      ++neutral_count[d.lib->action];
+  for (std::size_t i = 0; i < captured.size(); ++i)
+    if (captured[i].record.style == neutral) {
+      auto& m = sh.neutral_mean[captured[i].record.action];
+      m = m.size() ? Eigen::VectorXd(m + sh.features[i]) : sh.features[i];
+      ++neutral_count[captured[i].record.action];
     }
-  for (auto& [a, m] : neutral_mean) m /= neutral_count[a];
+  for (auto& [a, m] : sh.neutral_mean) m /= neutral_count[a];
 
-  // Cells to evaluate.
-  std::vector<std::pair<std::string, std::string>> cells = o.cells;
-  if (cells.empty())
-    for (const auto& a : rep.actions)
-      for (const auto& s : rep.styles) {
-        if (s == neutral || !neutral_mean.count(a)) continue;
-        bool has = false;
-        for (const auto& c : library) has |= c.action == a && c.style == s;
-        if (has) cells.push_back({a, s});
-      }
-  for (const auto& [a, s] : cells) {
-    bool has = false;
-    for (const auto& c : library) has |= c.action == a && c.style == s;
-    if (!has || !neutral_mean.count(a) || s == neutral)
-      return make_error(ErrorCode::usage, "cell " + a + ":" + s + " cannot be held out (it needs real clips, and '" +
+  // Evaluable cells: real clips, and neutral clips of the action to start from.
+  std::set<std::pair<std::string, std::string>> present;
+  for (const auto& c : captured) present.insert({c.record.action, c.record.style});
+  std::vector<std::pair<std::string, std::string>> evaluable;
+  for (const auto& [a, s] : present)
+    if (s != neutral && sh.neutral_mean.count(a)) evaluable.push_back({a, s});
+  std::map<std::string, int> per_family;
+  for (const auto& [a, s] : evaluable) ++per_family[rep.families.at(a)];
+  rep.split = assign_split(per_family);
+  sh.split = rep.split;
+  std::vector<std::pair<std::string, std::string>> cells = o.cells.empty() ? evaluable : o.cells;
+  for (const auto& c : cells)
+    if (std::find(evaluable.begin(), evaluable.end(), c) == evaluable.end())
+      return make_error(ErrorCode::usage, "cell " + c.first + ":" + c.second + " cannot be held out (it needs real clips, and '" +
                                               neutral + "' clips of its action)");
-  }
-  std::vector<int> ks = {0};
+  sh.ks = {0};
   for (int k : o.restricted_k)
-    if (k > 0) ks.push_back(k);
+    if (k > 0) sh.ks.push_back(k);
 
-  struct Task {
-    std::size_t cell;
-    int k;
-  };
-  std::vector<Task> tasks;
-  for (std::size_t c = 0; c < cells.size(); ++c)
-    for (int k : ks) tasks.push_back({c, k});
-  std::vector<std::vector<CellResult>> results(tasks.size());
-  std::vector<std::optional<Error>> errors(tasks.size());
-
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int ti = 0; ti < static_cast<int>(tasks.size()); ++ti) {
-    const auto& [action, style] = cells[tasks[ti].cell];
-    const int k = tasks[ti].k;
-    // Training set: every real clip with a neutral reference, minus the held-out cell.
-    std::vector<Eigen::VectorXd> x;
-    std::vector<std::string> y;
-    for (const auto& [id, d] : data) {
-      if (d.lib->action == action && d.lib->style == style) continue;
-      if (!neutral_mean.count(d.lib->action)) continue;
-      x.push_back(d.features - neutral_mean.at(d.lib->action));
-      y.push_back(d.lib->style);
-    }
-    const StyleClassifier clf = StyleClassifier::train(x, y);
-    std::vector<const ClipData*> hidden, inputs;
-    std::vector<transfer::LibraryClip> rest;
-    for (const auto& [id, d] : data) {
-      if (d.lib->action == action && d.lib->style == style) hidden.push_back(&d);
-      else rest.push_back(*d.lib);
-      if (d.lib->action == action && d.lib->style == neutral) inputs.push_back(&d);
-    }
-    // Restricted database: only the k source actions nearest in skeletal power.
-    std::vector<std::string> sources;
-    {
-      spectral::FftPlans plans;
-      transfer::TransferSettings st;
-      auto db = transfer::StyleDb::build(rest, neutral, style, st, plans);
-      if (!db.ok()) {
-        errors[ti] = db.take_error();
-        continue;
-      }
-      for (const auto* in : inputs) plans.prepare(in->lib->motion->frame_count);
-      spectral::FftScratch scratch(plans.max_length());
-      const auto dist = (*db)->action_distances((*db)->clip_power(*inputs.front()->lib->motion, plans, scratch));
-      for (const auto& [a, dd] : dist) sources.push_back(a);
-    }
-    if (k > 0) {
-      sources.resize(std::min<std::size_t>(sources.size(), k));
-      std::vector<transfer::LibraryClip> kept;
-      for (auto& c : rest)
-        if (c.action == action || std::find(sources.begin(), sources.end(), c.action) != sources.end())
-          kept.push_back(c);
-      rest = std::move(kept);
-    }
-    // The hidden clips' own numbers do not depend on the method: once per cell.
-    double jerk_real = 0, skate_real = 0;
-    for (const auto* h : hidden) {
-      jerk_real += jerk(h->anim) / hidden.size();
-      transfer::TransferSettings st;
-      auto legs = transfer::find_legs(*h->anim.skeleton, st.feet);
-      if (!legs.ok()) continue;
-      const auto c = transfer::detect_contacts(h->anim, *legs, st.feet);
-      skate_real += transfer::foot_skate(h->anim, c, motion::skeleton_height(h->anim)) / hidden.size();
-    }
-    for (const MethodSpec& method : o.methods) {
-      CellResult r;
-      r.jerk_real = jerk_real;
-      r.skate_real = skate_real;
-      r.action = action;
-      r.style = style;
-      r.method = method.name;
-      r.restricted_k = k;
-      r.source_actions = sources;
-      for (const auto* h : hidden) {
-        ++r.real;
-        r.real_hit += clf.predict(h->features - neutral_mean.at(action)) == style;
-      }
-      for (const auto* in : inputs) {
-        ++r.identity;
-        r.identity_hit += clf.predict(in->features - neutral_mean.at(action)) == style;
-      }
-      std::vector<motion::Animation> outputs;
-      std::vector<transfer::ClipMetrics> metrics;
-      if (method.identity) {
-        for (const auto* in : inputs) {
-          outputs.push_back(in->anim);
-          metrics.push_back({});
-        }
-      } else {
-        spectral::FftPlans plans;
-        auto db = transfer::StyleDb::build(rest, neutral, style, method.settings, plans);
-        if (!db.ok()) {
-          errors[ti] = db.take_error();
-          break;
-        }
-        for (const auto* in : inputs) plans.prepare(in->anim.frame_count);
-        transfer::Workspace ws(**db, plans, method.settings);
-        for (const auto* in : inputs) {
-          auto out = transfer::stylize_clip(in->anim, **db, method.settings, plans, ws);
-          if (!out.ok()) {
-            errors[ti] = out.take_error();
-            break;
-          }
-          outputs.push_back(std::move(out->animation));
-          metrics.push_back(out->metrics);
-        }
-        if (errors[ti]) break;
-      }
-      const double nin = static_cast<double>(inputs.size());
-      for (std::size_t i = 0; i < outputs.size(); ++i) {
-        const motion::Animation& out = outputs[i];
-        const Eigen::VectorXd f = clip_features(out);
-        const std::string pred = clf.predict(f - neutral_mean.at(action));
-        r.predicted.push_back(pred);
-        ++r.synth;
-        r.synth_hit += pred == style;
-        double ratio = 0, np = 0, de = 0, dp = 0;
-        auto mo = motion::decompose(out, {}, inputs[i]->lib->motion->reference);
-        for (const auto* h : hidden) {
-          const double dn = (clf.standardize(inputs[i]->features) - clf.standardize(h->features)).norm();
-          const double ds = (clf.standardize(f) - clf.standardize(h->features)).norm();
-          ratio += (dn > 0 ? ds / dn : 1.0) / hidden.size();
-          if (mo.ok()) np += npss(*mo, *h->lib->motion) / hidden.size();
-          const JointError je = dtw_joint_error(out, h->anim);
-          de += je.mean / hidden.size();
-          dp += je.percent_height / hidden.size();
-        }
-        r.distance_ratio += ratio / nin;
-        r.npss += np / nin;
-        r.dtw_error += de / nin;
-        r.dtw_percent += dp / nin;
-        r.skate_input += metrics[i].skate_input / nin;
-        r.skate_output += (method.identity ? metrics[i].skate_input : metrics[i].skate_clean) / nin;
-        r.jerk_input += jerk(inputs[i]->anim) / nin;
-        r.jerk_output += jerk(out) / nin;
-        r.root_deviation = std::max(r.root_deviation, metrics[i].max_root_path_deviation);
-        r.bone_deviation = std::max(r.bone_deviation, bone_length_deviation(out, inputs[i]->anim));
-        r.non_finite += non_finite_count(out);
-      }
-      if (method.identity) {
-        // The identity's skate is the input's: measure it with the same contacts.
-        transfer::TransferSettings st;
-        for (std::size_t i = 0; i < inputs.size(); ++i) {
-          auto legs = transfer::find_legs(*inputs[i]->anim.skeleton, st.feet);
-          if (!legs.ok()) continue;
-          const auto c = transfer::detect_contacts(inputs[i]->anim, *legs, st.feet);
-          const double s = transfer::foot_skate(inputs[i]->anim, c, motion::skeleton_height(inputs[i]->anim));
-          r.skate_input += s / nin;
-          r.skate_output += s / nin;
-        }
-      }
-      results[ti].push_back(std::move(r));
+  for (Protocol protocol : o.protocols) {
+    EvalOptions one = o;
+    one.protocols = {protocol};
+    Shared shp = sh;
+    shp.options = &one;
+    const std::vector<Fold> folds = make_folds(protocol, cells, rep.families);
+    // The largest folds first, so the threads finish together; results in fold order.
+    std::vector<int> order(folds.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return folds[a].cells.size() > folds[b].cells.size(); });
+    std::vector<FoldOutput> out(folds.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int k = 0; k < static_cast<int>(order.size()); ++k) out[order[k]] = evaluate_fold(shp, folds[order[k]]);
+    for (auto& f : out) {
+      if (f.error) return *f.error;
+      rep.folds.push_back(std::move(f.info));
+      for (auto& r : f.rows) rep.rows.push_back(std::move(r));
     }
   }
-  for (const auto& e : errors)
-    if (e) return *e;
-  for (auto& v : results)
-    for (auto& r : v) rep.rows.push_back(std::move(r));
-  rep.table1 = table1(library, neutral);
+  std::vector<transfer::LibraryClip> all_clips;
+  {
+    SF_ASSIGN(all_clips, enhance::build_library(captured, sh.motion, {}, corpus.path()));
+  }
+  rep.table1 = table1(all_clips, neutral);
   nlohmann::json methods = nlohmann::json::array();
   for (const auto& m : o.methods)
     methods.push_back({{"name", m.name}, {"settings", m.identity ? nlohmann::json() : transfer::to_json(m.settings)}});
-  rep.config = {{"methods", methods}, {"cells", cells.size()}, {"restricted_k", ks}, {"threads", omp_get_max_threads()}};
+  nlohmann::json protocols = nlohmann::json::array();
+  for (Protocol p : o.protocols) protocols.push_back(to_string(p));
+  rep.config = {{"methods", methods},     {"cells", cells.size()}, {"restricted_k", sh.ks},
+                {"threads", threads},     {"protocols", protocols}, {"families_spec", o.families}};
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

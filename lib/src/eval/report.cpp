@@ -1,6 +1,7 @@
 #include "stylefill/eval/report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <map>
@@ -23,22 +24,50 @@ std::string num(double v, int prec = 3) {
   s << std::setprecision(prec) << v;
   return s.str();
 }
+bool in_scope(const CellResult& r, const SummaryScope& sc) {
+  return r.protocol == sc.protocol && r.restricted_k == sc.restricted_k && (!sc.split || r.split == *sc.split);
+}
+const JudgeScore* score_of(const CellResult& r, const std::string& judge) {
+  for (const auto& j : r.judges)
+    if (j.judge == judge) return &j;
+  return nullptr;
+}
+std::vector<Protocol> protocols_of(const EvalReport& rep) {
+  std::vector<Protocol> out;
+  for (const auto& r : rep.rows)
+    if (std::find(out.begin(), out.end(), r.protocol) == out.end()) out.push_back(r.protocol);
+  return out;
+}
+std::vector<std::string> methods_of(const EvalReport& rep) {
+  std::vector<std::string> out;
+  for (const auto& r : rep.rows)
+    if (std::find(out.begin(), out.end(), r.method) == out.end()) out.push_back(r.method);
+  return out;
+}
+// Two-sided sign test: P(|W − L| at least this large) under p = 1/2.
+double sign_test(int won, int lost) {
+  const int n = won + lost, m = std::min(won, lost);
+  if (n == 0) return 1.0;
+  double tail = 0;
+  for (int i = 0; i <= m; ++i) tail += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) - n * std::log(2.0));
+  return std::min(1.0, 2 * tail);
+}
 }  // namespace
 
-std::vector<MethodSummary> summarize(const EvalReport& rep, int k) {
+std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& sc) {
   std::vector<MethodSummary> out;
-  std::vector<std::string> order;
-  for (const auto& r : rep.rows)
-    if (r.restricted_k == k && std::find(order.begin(), order.end(), r.method) == order.end()) order.push_back(r.method);
-  for (const auto& m : order) {
+  for (const auto& m : methods_of(rep)) {
     MethodSummary s;
     s.method = m;
     int synth = 0, hit = 0, real = 0, real_hit = 0, id = 0, id_hit = 0;
     std::vector<double> ratios;
     for (const auto& r : rep.rows) {
-      if (r.method != m || r.restricted_k != k) continue;
+      if (r.method != m || !in_scope(r, sc)) continue;
+      const JudgeScore* j = score_of(r, sc.judge);
+      if (!j) continue;
       ++s.cells;
-      synth += r.synth, hit += r.synth_hit, real += r.real, real_hit += r.real_hit, id += r.identity, id_hit += r.identity_hit;
+      synth += r.synth, hit += j->synth_hit, real += r.real, real_hit += j->real_hit, id += r.identity,
+          id_hit += j->identity_hit;
       ratios.push_back(r.distance_ratio);
       s.npss += r.npss, s.dtw_error += r.dtw_error, s.dtw_percent += r.dtw_percent;
       s.skate_input += r.skate_input, s.skate_output += r.skate_output, s.skate_real += r.skate_real;
@@ -61,79 +90,202 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, int k) {
   return out;
 }
 
+WinLoss compare(const EvalReport& rep, const SummaryScope& sc, const std::string& a, const std::string& b) {
+  std::map<std::pair<std::string, std::string>, double> rate_b;
+  for (const auto& r : rep.rows)
+    if (r.method == b && in_scope(r, sc))
+      if (const JudgeScore* j = score_of(r, sc.judge); j && r.synth) rate_b[{r.action, r.style}] = double(j->synth_hit) / r.synth;
+  WinLoss wl;
+  for (const auto& r : rep.rows) {
+    if (r.method != a || !in_scope(r, sc) || !r.synth) continue;
+    const JudgeScore* j = score_of(r, sc.judge);
+    const auto it = rate_b.find({r.action, r.style});
+    if (!j || it == rate_b.end()) continue;
+    const double ra = double(j->synth_hit) / r.synth;
+    wl.won += ra > it->second;
+    wl.lost += ra < it->second;
+  }
+  wl.p = sign_test(wl.won, wl.lost);
+  return wl;
+}
+
 nlohmann::json to_json(const EvalReport& rep) {
   nlohmann::json rows = nlohmann::json::array();
-  for (const auto& r : rep.rows)
-    rows.push_back({{"action", r.action}, {"style", r.style}, {"method", r.method}, {"restricted_k", r.restricted_k},
-                    {"synth", r.synth}, {"synth_hit", r.synth_hit}, {"real", r.real}, {"real_hit", r.real_hit},
+  for (const auto& r : rep.rows) {
+    nlohmann::json judges = nlohmann::json::object();
+    for (const auto& j : r.judges) {
+      nlohmann::json clips = nlohmann::json::array();
+      for (const auto& v : j.synth) clips.push_back({{"predicted", v.predicted}, {"hit", v.predicted == r.style}, {"margin", v.margin}});
+      judges[j.judge] = {{"synth_hit", j.synth_hit}, {"real_hit", j.real_hit}, {"identity_hit", j.identity_hit}, {"clips", clips}};
+    }
+    rows.push_back({{"protocol", to_string(r.protocol)}, {"split", to_string(r.split)}, {"fold", r.fold},
+                    {"family", r.family}, {"action", r.action}, {"style", r.style}, {"method", r.method},
+                    {"restricted_k", r.restricted_k}, {"synth", r.synth}, {"synth_hit", r.synth_hit},
+                    {"hit", r.synth > 0 && 2 * r.synth_hit >= r.synth}, {"real", r.real}, {"real_hit", r.real_hit},
                     {"identity", r.identity}, {"identity_hit", r.identity_hit}, {"predicted", r.predicted},
-                    {"distance_ratio", r.distance_ratio}, {"npss", r.npss}, {"dtw_error", r.dtw_error},
-                    {"dtw_percent_height", r.dtw_percent}, {"skate_input", r.skate_input},
+                    {"judges", judges}, {"distance_ratio", r.distance_ratio}, {"npss", r.npss},
+                    {"dtw_error", r.dtw_error}, {"dtw_percent_height", r.dtw_percent}, {"skate_input", r.skate_input},
                     {"skate_output", r.skate_output}, {"skate_real", r.skate_real}, {"jerk_input", r.jerk_input},
                     {"jerk_output", r.jerk_output}, {"jerk_real", r.jerk_real}, {"root_deviation", r.root_deviation},
                     {"bone_deviation", r.bone_deviation}, {"non_finite", r.non_finite},
-                    {"source_actions", r.source_actions}});
-  nlohmann::json summary = nlohmann::json::array();
+                    {"source_actions", r.source_actions}, {"synth_digest", r.synth_digest}});
+  }
+  // Summaries: the headline judge for every protocol, split and k ("summary", which
+  // the HTML report shows); every judge in "robustness".
+  nlohmann::json summary = nlohmann::json::array(), robustness = nlohmann::json::array();
   std::set<int> ks;
   for (const auto& r : rep.rows) ks.insert(r.restricted_k);
-  for (int k : ks)
-    for (const auto& s : summarize(rep, k))
-      summary.push_back({{"method", s.method}, {"restricted_k", k}, {"cells", s.cells}, {"recognition", s.recognition},
-                         {"recognition_real", s.recognition_real}, {"recognition_identity", s.recognition_identity},
-                         {"distance_ratio_median", s.distance_ratio_median}, {"npss", s.npss},
-                         {"dtw_error", s.dtw_error}, {"dtw_percent_height", s.dtw_percent},
-                         {"skate_input", s.skate_input}, {"skate_output", s.skate_output}, {"skate_real", s.skate_real},
-                         {"jerk_output", s.jerk_output}, {"jerk_real", s.jerk_real},
-                         {"root_deviation_max", s.root_deviation}, {"bone_deviation_max", s.bone_deviation},
-                         {"non_finite", s.non_finite}});
+  for (Protocol p : protocols_of(rep))
+    for (const std::optional<Split> split : {std::optional<Split>(Split::test), std::optional<Split>(Split::dev), std::optional<Split>()})
+      for (int k : ks)
+        for (const auto& judge : judges()) {
+          const SummaryScope sc{p, split, k, judge.name};
+          for (const auto& s : summarize(rep, sc)) {
+            nlohmann::json j = {{"protocol", to_string(p)}, {"split", split ? to_string(*split) : "all"},
+                                {"judge", judge.name}, {"method", s.method}, {"restricted_k", k}, {"cells", s.cells},
+                                {"recognition", s.recognition}, {"recognition_real", s.recognition_real},
+                                {"recognition_identity", s.recognition_identity},
+                                {"distance_ratio_median", s.distance_ratio_median}, {"npss", s.npss},
+                                {"dtw_error", s.dtw_error}, {"dtw_percent_height", s.dtw_percent},
+                                {"skate_input", s.skate_input}, {"skate_output", s.skate_output},
+                                {"skate_real", s.skate_real}, {"jerk_output", s.jerk_output}, {"jerk_real", s.jerk_real},
+                                {"root_deviation_max", s.root_deviation}, {"bone_deviation_max", s.bone_deviation},
+                                {"non_finite", s.non_finite}};
+            (judge.name == judges().front().name ? summary : robustness).push_back(std::move(j));
+          }
+        }
+  nlohmann::json folds = nlohmann::json::array();
+  for (const auto& f : rep.folds)
+    folds.push_back({{"protocol", to_string(f.protocol)}, {"name", f.name}, {"excluded_actions", f.excluded_actions},
+                     {"hidden_clips", f.hidden_clips}, {"library_clips", f.library_clips}, {"judge_clips", f.judge_clips},
+                     {"judge_digest", f.judge_digest}, {"reference_digest", f.reference_digest}});
+  nlohmann::json split = nlohmann::json::object();
+  for (const auto& [family, s] : rep.split) split[family] = to_string(s);
   return {{"tool", {{"name", kToolName}, {"version", kVersion}, {"git_commit", kGitCommit}}},
-          {"neutral", rep.neutral}, {"styles", rep.styles}, {"actions", rep.actions}, {"config", rep.config},
-          {"seconds", rep.seconds}, {"summary", summary}, {"rows", rows}, {"table1", rep.table1}};
+          {"neutral", rep.neutral}, {"styles", rep.styles}, {"actions", rep.actions}, {"families", rep.families},
+          {"split", split}, {"config", rep.config}, {"seconds", rep.seconds}, {"summary", summary},
+          {"robustness", robustness}, {"folds", folds}, {"rows", rows}, {"table1", rep.table1}};
 }
 
 std::string to_markdown(const EvalReport& rep) {
   std::ostringstream md;
-  const auto sum = summarize(rep, 0);
+  const auto protocols = protocols_of(rep);
+  const auto methods = methods_of(rep);
+  std::map<Split, std::vector<std::string>> families_of;
+  std::map<Split, int> cells_of;
+  for (const auto& [family, s] : rep.split) families_of[s].push_back(family);
+  if (!protocols.empty())
+    for (const auto& r : rep.rows)
+      if (r.protocol == protocols.front() && r.method == methods.front() && r.restricted_k == 0) ++cells_of[r.split];
+  auto join = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+    return s;
+  };
   md << "# stylefill evaluation\n\n"
-     << "Leave-one-cell-out on " << (sum.empty() ? 0 : sum.front().cells) << " cells (neutral style `" << rep.neutral
-     << "`), tool " << kVersion << " (" << kGitCommit << "), " << num(rep.seconds, 3) << " s.\n\n"
-     << "Each cell's real clips are hidden, the cell is synthesized from its action's neutral clips with the rest "
-        "of the corpus, and compared with the hidden clips. **Recognition**: a ridge classifier on time-domain "
-        "features (root-relative posture and its spread, joint speeds, extents, all / skeleton height), trained on "
-        "the real clips without the held-out cell, as differences to the same action's neutral clips; "
-        "*real* is its rate on the hidden clips (the ceiling), *identity* on the unmodified neutral input. "
-        "**Distance ratio**: d(synthesized, real) / d(neutral, real) in the standardized feature space (< 1: moved "
-        "toward the real style). **NPSS**: power-spectrum similarity to the real clip (1 = same). **DTW error**: "
-        "root-relative joint position error after DTW alignment. **Skate**: planted-foot speed, skeleton heights/s. "
-        "**Jerk**: heights/s³.\n\n";
-  md << "## Methods (full database)\n\n"
-     << "| method | recognition | real (ceiling) | identity | distance ratio (median) | NPSS | DTW error (cm / % height) | "
-        "skate in → out (real) | jerk out (real) | root dev | bone dev | NaN |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& s : sum)
-    md << "| " << s.method << " | " << pct(s.recognition) << " | " << pct(s.recognition_real) << " | "
-       << pct(s.recognition_identity) << " | " << num(s.distance_ratio_median) << " | " << num(s.npss) << " | "
-       << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input) << " → "
-       << num(s.skate_output) << " (" << num(s.skate_real) << ") | " << num(s.jerk_output) << " (" << num(s.jerk_real)
-       << ") | " << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | " << s.non_finite << " |\n";
-  std::set<int> ks;
-  for (const auto& r : rep.rows) ks.insert(r.restricted_k);
-  if (ks.size() > 1) {
-    md << "\n## Restricted databases (only the k source actions nearest in skeletal power)\n\n| method |";
-    for (int k : ks) md << " " << (k ? "k = " + std::to_string(k) : std::string("all")) << " |";
+     << "Tool " << kVersion << " (" << kGitCommit << "), neutral style `" << rep.neutral << "`, " << num(rep.seconds, 3)
+     << " s.\n\n"
+     << "**Protocols.** *cell*: each (action, style) cell is hidden alone. *action*: every styled clip of the action "
+        "is hidden (an action captured only in neutral, the real use). *family*: every styled clip of the action's "
+        "family is hidden (actions named alike up to the first `-` go together), the situation of a corpus's "
+        "missing cells that have no styled relative. Hidden clips reach nothing: not the synthesis, not the rotation "
+        "reference, not the judges' training or standardisation; in the action and family protocols the judges see "
+        "no clip of the hidden actions at all.\n\n"
+     << "**Split** (by family, fixed by a rule on names and cell counts, never on scores; see `eval/protocol.hpp`): "
+     << "dev = " << join(families_of[Split::dev]) << " (" << cells_of[Split::dev] << " cells); test = "
+     << join(families_of[Split::test]) << " (" << cells_of[Split::test] << " cells). Settings are chosen on dev; "
+        "the headline is test.\n\n"
+     << "**Judges.** Style classifiers trained on real clips only, on time-domain features (root-relative posture "
+        "and its spread, joint speeds, extents, all / skeleton height) taken as differences to the same action's "
+        "neutral clips. *ridge* (headline): one-vs-rest ridge on every feature. Robustness: *ridge-posture* (mean "
+        "posture features only), *ridge-dynamics* (spread and speed features only), *knn* (5 nearest neighbours, "
+        "every feature). *real* is a judge's rate on the hidden real clips (the ceiling). *identity* is the unmodified "
+        "neutral input: its features are at the neutral origin where every neutral training clip sits, so it is "
+        "~0 **by construction**, not a measured floor.\n\n"
+     << "**Other columns.** Distance ratio: d(synthesized, real) / d(neutral, real) in the headline judge's "
+        "standardized space (< 1: moved toward the real style). NPSS: power-spectrum similarity to the real clip. "
+        "DTW error: root-relative joint position error after DTW alignment. Skate: planted-foot speed, heights/s. "
+        "Jerk: heights/s³.\n";
+  for (Protocol p : protocols) {
+    md << "\n## Protocol " << to_string(p) << "\n\n"
+       << "| method | **test** | dev | real test / dev | identity (by construction) | distance ratio (test, median) | "
+          "NPSS | DTW error (cm / % height) | skate in → out (real) | jerk out (real) | root dev | bone dev | NaN |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    const auto test = summarize(rep, {p, Split::test, 0, "ridge"});
+    const auto dev = summarize(rep, {p, Split::dev, 0, "ridge"});
+    for (const auto& s : test) {
+      const auto d = std::find_if(dev.begin(), dev.end(), [&](const auto& x) { return x.method == s.method; });
+      md << "| " << s.method << " | **" << pct(s.recognition) << "** | " << (d != dev.end() ? pct(d->recognition) : "—")
+         << " | " << pct(s.recognition_real) << " / " << (d != dev.end() ? pct(d->recognition_real) : "—") << " | "
+         << pct(s.recognition_identity) << " | " << num(s.distance_ratio_median) << " | " << num(s.npss) << " | "
+         << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input) << " → "
+         << num(s.skate_output) << " (" << num(s.skate_real) << ") | " << num(s.jerk_output) << " ("
+         << num(s.jerk_real) << ") | " << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | "
+         << s.non_finite << " |\n";
+    }
+    // Robustness: every judge, both splits.
+    md << "\n### Robustness (" << to_string(p) << "): recognition per judge, test / dev\n\n| method |";
+    for (const auto& j : judges()) md << " " << j.name << " |";
     md << "\n|---|";
-    for (std::size_t i = 0; i < ks.size(); ++i) md << "---|";
+    for (std::size_t i = 0; i < judges().size(); ++i) md << "---|";
     md << "\n";
-    for (const auto& s0 : sum) {
-      md << "| " << s0.method << " |";
-      for (int k : ks)
-        for (const auto& s : summarize(rep, k))
-          if (s.method == s0.method) md << " " << pct(s.recognition) << " (real " << pct(s.recognition_real) << ") |";
+    for (const std::string& m : methods) {
+      md << "| " << m << " |";
+      for (const auto& j : judges()) {
+        std::string t = "—", d = "—";
+        for (const auto& s : summarize(rep, {p, Split::test, 0, j.name}))
+          if (s.method == m) t = pct(s.recognition);
+        for (const auto& s : summarize(rep, {p, Split::dev, 0, j.name}))
+          if (s.method == m) d = pct(s.recognition);
+        md << " " << t << " / " << d << " |";
+      }
       md << "\n";
     }
+    md << "| *real (ceiling)* |";
+    for (const auto& j : judges()) {
+      const auto t = summarize(rep, {p, Split::test, 0, j.name}), d = summarize(rep, {p, Split::dev, 0, j.name});
+      md << " " << (t.empty() ? "—" : pct(t.front().recognition_real)) << " / "
+         << (d.empty() ? "—" : pct(d.front().recognition_real)) << " |";
+    }
+    md << "\n";
+    // Cells won and lost against the first transfer method listed (the baseline).
+    const auto base = std::find_if(methods.begin(), methods.end(), [](const std::string& m) { return m != "identity"; });
+    if (base != methods.end() && methods.size() > 2) {
+      md << "\n### Cells won / lost against `" << *base << "` (" << to_string(p)
+         << ", headline judge; sign-test p)\n\n| method | test | dev |\n|---|---|---|\n";
+      for (const std::string& m : methods) {
+        if (m == *base || m == "identity") continue;
+        const WinLoss t = compare(rep, {p, Split::test, 0, "ridge"}, m, *base);
+        const WinLoss d = compare(rep, {p, Split::dev, 0, "ridge"}, m, *base);
+        md << "| " << m << " | " << t.won << " W / " << t.lost << " L (p = " << num(t.p, 2) << ") | " << d.won
+           << " W / " << d.lost << " L (p = " << num(d.p, 2) << ") |\n";
+      }
+    }
+    std::set<int> ks;
+    for (const auto& r : rep.rows)
+      if (r.protocol == p) ks.insert(r.restricted_k);
+    if (ks.size() > 1) {
+      md << "\n### Restricted databases (" << to_string(p)
+         << ", test): only the k source actions nearest in skeletal power\n\n| method |";
+      for (int k : ks) md << " " << (k ? "k = " + std::to_string(k) : std::string("all")) << " |";
+      md << "\n|---|";
+      for (std::size_t i = 0; i < ks.size(); ++i) md << "---|";
+      md << "\n";
+      for (const std::string& m : methods) {
+        md << "| " << m << " |";
+        for (int k : ks)
+          for (const auto& s : summarize(rep, {p, Split::test, k, "ridge"}))
+            if (s.method == m) md << " " << pct(s.recognition) << " (real " << pct(s.recognition_real) << ") |";
+        md << "\n";
+      }
+    }
   }
-  // Recognition per style.
-  md << "\n## Recognition per style\n\n![recognition per style](recognition.svg)\n\n| style | real |";
+  // Per style and the confusion matrix: the strictest protocol, test split.
+  const Protocol strict = std::find(protocols.begin(), protocols.end(), Protocol::family) != protocols.end()
+                              ? Protocol::family
+                              : (protocols.empty() ? Protocol::family : protocols.back());
+  const auto sum = summarize(rep, {strict, Split::test, 0, "ridge"});
+  md << "\n## Recognition per style (" << to_string(strict) << ", test)\n\n![recognition per style](recognition.svg)\n\n| style | real |";
   for (const auto& s : sum) md << " " << s.method << " |";
   md << "\n|---|---|";
   for (std::size_t i = 0; i < sum.size(); ++i) md << "---|";
@@ -143,7 +295,7 @@ std::string to_markdown(const EvalReport& rep) {
     int real = 0, real_hit = 0;
     std::map<std::string, std::pair<int, int>> per;
     for (const auto& r : rep.rows) {
-      if (r.style != style || r.restricted_k != 0) continue;
+      if (r.style != style || !in_scope(r, {strict, Split::test, 0, "ridge"})) continue;
       per[r.method].first += r.synth_hit;
       per[r.method].second += r.synth;
       if (r.method == sum.front().method) real += r.real, real_hit += r.real_hit;
@@ -153,12 +305,12 @@ std::string to_markdown(const EvalReport& rep) {
       md << " " << pct(per[s.method].second ? double(per[s.method].first) / per[s.method].second : 0) << " |";
     md << "\n";
   }
-  // Confusion matrix of the best non-identity method.
   const MethodSummary* best = nullptr;
   for (const auto& s : sum)
     if (s.method != "identity" && (!best || s.recognition > best->recognition)) best = &s;
   if (best) {
-    md << "\n## Confusion matrix: " << best->method << " (rows: target style, columns: recognized as)\n\n| |";
+    md << "\n## Confusion matrix: " << best->method << " (" << to_string(strict)
+       << ", test; rows: target style, columns: recognized as)\n\n| |";
     for (const auto& s : rep.styles) md << " " << s << " |";
     md << "\n|---|";
     for (std::size_t i = 0; i < rep.styles.size(); ++i) md << "---|";
@@ -168,14 +320,20 @@ std::string to_markdown(const EvalReport& rep) {
       std::map<std::string, int> c;
       int n = 0;
       for (const auto& r : rep.rows)
-        if (r.method == best->method && r.style == t && r.restricted_k == 0)
+        if (r.method == best->method && r.style == t && in_scope(r, {strict, Split::test, 0, "ridge"}))
           for (const auto& p : r.predicted) ++c[p], ++n;
       md << "| **" << t << "** |";
       for (const auto& s : rep.styles) md << " " << (c[s] ? pct(double(c[s]) / n) : std::string("·")) << " |";
       md << "\n";
     }
   }
-  // Table 1.
+  md << "\n## Folds\n\n| protocol | folds | hidden clips per fold (max) | judge training clips (min) |\n|---|---|---|---|\n";
+  for (Protocol p : protocols) {
+    int n = 0, hidden = 0, judge = 1 << 30;
+    for (const auto& f : rep.folds)
+      if (f.protocol == p) ++n, hidden = std::max(hidden, f.hidden_clips), judge = std::min(judge, f.judge_clips);
+    md << "| " << to_string(p) << " | " << n << " | " << hidden << " | " << judge << " |\n";
+  }
   if (rep.table1.contains("rows")) {
     md << "\n## Table 1: action classification by skeletal power (Eq. 6)\n\nColumns: the actions whose neutral clips "
           "form the database. Cell: top classified action and the share of the row's clips classified so.\n\n| action |";
@@ -193,7 +351,12 @@ std::string to_markdown(const EvalReport& rep) {
 }
 
 std::string recognition_svg(const EvalReport& rep) {
-  const auto sum = summarize(rep, 0);
+  const auto protocols = protocols_of(rep);
+  const Protocol strict = std::find(protocols.begin(), protocols.end(), Protocol::family) != protocols.end()
+                              ? Protocol::family
+                              : (protocols.empty() ? Protocol::family : protocols.back());
+  const SummaryScope scope{strict, Split::test, 0, "ridge"};
+  const auto sum = summarize(rep, scope);
   std::vector<std::string> styles;
   for (const auto& s : rep.styles)
     if (s != rep.neutral) styles.push_back(s);
@@ -201,19 +364,19 @@ std::string recognition_svg(const EvalReport& rep) {
   for (const auto& s : sum) series.push_back(s.method);
   const char* colors[] = {"#222222", "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
   const int group_w = 14 * static_cast<int>(series.size()) + 10, H = 220, left = 40, top = 20;
-  const int W = left + group_w * static_cast<int>(styles.size()) + 160;
+  const int W = left + group_w * static_cast<int>(styles.size()) + 220;
   std::ostringstream svg;
   svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H + 80
       << "' font-family='sans-serif' font-size='10'>\n";
   for (int g = 0; g <= 4; ++g) {
     const int y = top + H - g * H / 4;
-    svg << "<line x1='" << left << "' x2='" << W - 160 << "' y1='" << y << "' y2='" << y << "' stroke='#ddd'/>"
+    svg << "<line x1='" << left << "' x2='" << W - 220 << "' y1='" << y << "' y2='" << y << "' stroke='#ddd'/>"
         << "<text x='5' y='" << y + 3 << "'>" << g * 25 << "%</text>\n";
   }
   for (std::size_t si = 0; si < styles.size(); ++si) {
     std::map<std::string, std::pair<int, int>> per;
     for (const auto& r : rep.rows) {
-      if (r.style != styles[si] || r.restricted_k != 0) continue;
+      if (r.style != styles[si] || !in_scope(r, scope)) continue;
       per[r.method].first += r.synth_hit, per[r.method].second += r.synth;
       if (!sum.empty() && r.method == sum.front().method) per["real"].first += r.real_hit, per["real"].second += r.real;
     }
@@ -228,9 +391,10 @@ std::string recognition_svg(const EvalReport& rep) {
     svg << "<text transform='translate(" << x0 + group_w / 2 << "," << top + H + 10 << ") rotate(40)'>" << styles[si]
         << "</text>\n";
   }
+  svg << "<text x='" << W - 210 << "' y='" << top - 6 << "'>" << to_string(strict) << " protocol, test split</text>\n";
   for (std::size_t k = 0; k < series.size(); ++k)
-    svg << "<rect x='" << W - 150 << "' y='" << top + 14 * k << "' width='10' height='10' fill='" << colors[k % 9]
-        << "'/><text x='" << W - 135 << "' y='" << top + 14 * k + 9 << "'>" << series[k] << "</text>\n";
+    svg << "<rect x='" << W - 210 << "' y='" << top + 14 * k << "' width='10' height='10' fill='" << colors[k % 9]
+        << "'/><text x='" << W - 195 << "' y='" << top + 14 * k + 9 << "'>" << series[k] << "</text>\n";
   svg << "</svg>\n";
   return svg.str();
 }

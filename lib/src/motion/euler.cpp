@@ -6,7 +6,6 @@
 namespace stylefill::motion {
 
 namespace {
-constexpr double kDeg = 180.0 / std::numbers::pi;
 
 // +1 for an even permutation of (0, 1, 2), -1 for an odd one.
 double parity(const EulerOrder& o) { return ((o[1] - o[0] + 3) % 3 == 1) ? 1.0 : -1.0; }

@@ -11,7 +11,6 @@ namespace stylefill::motion {
 
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
 
 bool is_constant(std::span<const double> s, double eps) {
   const auto [lo, hi] = std::minmax_element(s.begin(), s.end());

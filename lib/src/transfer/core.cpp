@@ -8,6 +8,7 @@
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
 
@@ -99,19 +100,22 @@ void CoreTransferJob::run() const {
   const spectral::FftPlanPair* plan = plans->find(n);
   assert(plan);
   assert(output->frame_count == n && output->dof_count() == t.dof_count());
-  // Scratch spans for this DOF: target spectrum and the resampled differences. The
-  // job owns no heap memory; the small per-call vectors below are sized once per run.
-  std::vector<double> R(bins), A(bins), dR(bins), tmp_s(bins), tmp_r(bins);
+  assert(delta->bins == bins && static_cast<int>(delta->present.size()) == t.dof_count());
+  // The target spectrum of one DOF at a time (sized once per run).
+  std::vector<double> R(bins), A(bins), R0(bins);
   for (int d = 0; d < t.dof_count(); ++d) {
     spectral::analyze(*plan, *scratch, t.dof(d), R, A);
-    if (source->present[d] && reference->present[d]) {
-      spectral::resample_bins(source->amplitudes(d), source->n, tmp_s, n);
-      spectral::resample_bins(reference->amplitudes(d), reference->n, tmp_r, n);
-      for (int k = 0; k < bins; ++k) dR[k] = tmp_s[k] - tmp_r[k];
-      const double dmean = t.dofs[d].kind == DofKind::rotation
-                               ? motion::unwrap_near(source->mean[d] - reference->mean[d], 0.0)
-                               : source->mean[d] - reference->mean[d];
-      apply_eq5(R, A, dR, dmean, *settings);
+    if (delta->present[d]) {
+      if (settings->ac == AcPolicy::ratio) {
+        // The posture through the DC policy, the motion around it as a scale.
+        std::copy(R.begin(), R.end(), R0.begin());
+        apply_eq5(R, A, delta->dR_of(d), delta->dmu[d], *settings);
+        for (int k = 1; k < bins; ++k) R[k] = R0[k] * delta->ratio[d];
+      } else {
+        apply_eq5(R, A, delta->dR_of(d), delta->dmu[d], *settings);
+        if (settings->ac == AcPolicy::eq5_then_ratio)
+          for (int k = 1; k < bins; ++k) R[k] *= delta->ratio[d];
+      }
     }
     spectral::synthesize(*plan, *scratch, R, A, output->dof(d));
   }

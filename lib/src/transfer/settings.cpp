@@ -22,7 +22,23 @@ std::string to_string(DcPolicy p) {
 
 std::string to_string(PhaseTerm p) { return p == PhaseTerm::paper ? "paper" : "style_change"; }
 std::string to_string(Pairing p) { return p == Pairing::nearest ? "nearest" : "dtw"; }
-std::string to_string(SourceSelection s) { return s == SourceSelection::validated ? "validated" : "power"; }
+std::string to_string(SourceSelection s) {
+  switch (s) {
+    case SourceSelection::power: return "power";
+    case SourceSelection::validated: return "validated";
+    case SourceSelection::blend: return "blend";
+  }
+  return "?";
+}
+
+std::string to_string(AcPolicy p) {
+  switch (p) {
+    case AcPolicy::eq5: return "eq5";
+    case AcPolicy::eq5_then_ratio: return "eq5_then_ratio";
+    case AcPolicy::ratio: return "ratio";
+  }
+  return "?";
+}
 
 Result<Method> parse_method(const std::string& s) {
   if (s == "core") return Method::core;

@@ -49,7 +49,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "ac_policy", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -67,16 +67,23 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   }
   if (j.contains("selection")) {
     SF_ASSIGN(s.selection, enum_value<SourceSelection>(j["selection"], "selection", source,
-                                                       {{"power", SourceSelection::power}, {"validated", SourceSelection::validated}}));
+                                                       {{"power", SourceSelection::power},
+                                                        {"validated", SourceSelection::validated},
+                                                        {"blend", SourceSelection::blend}}));
   }
   if (j.contains("phase_term")) {
     SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
                                                   {{"style_change", PhaseTerm::style_change}, {"paper", PhaseTerm::paper}}));
   }
+  if (j.contains("ac_policy")) {
+    SF_ASSIGN(s.ac, enum_value<AcPolicy>(j["ac_policy"], "ac_policy", source,
+                                         {{"eq5", AcPolicy::eq5}, {"eq5_then_ratio", AcPolicy::eq5_then_ratio}, {"ratio", AcPolicy::ratio}}));
+  }
   for (const char* key : {"s_over_ac", "foot_cleanup", "power_include_dc"})
     if (j.contains(key) && !j[key].is_boolean()) return bad(source, key, "must be true or false");
   if (j.contains("s_over_ac")) s.s_over_ac = j["s_over_ac"].get<bool>();
   if (j.contains("foot_cleanup")) s.foot_cleanup = j["foot_cleanup"].get<bool>();
+  if (j.contains("blend_width")) { SF_ASSIGN(s.blend_width, number(j["blend_width"], "blend_width", source, 1e-3, 1e3)); }
   if (j.contains("power_include_dc")) s.power.include_dc = j["power_include_dc"].get<bool>();
   if (j.contains("window_seconds")) {
     const json& w = j["window_seconds"];
@@ -162,6 +169,8 @@ json to_json(const TransferSettings& s) {
       {"k_neighbours", s.k_neighbours},
       {"pairing", to_string(s.pairing)},
       {"selection", to_string(s.selection)},
+      {"blend_width", s.blend_width},
+      {"ac_policy", to_string(s.ac)},
       {"lambda_s", s.lambda_s},
       {"lambda_ab_scale", s.lambda_ab_scale},
       {"lambda_b_ratio", s.lambda_b_ratio},

@@ -12,6 +12,7 @@
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
 
@@ -150,8 +151,9 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
           const motion::Motion& target = *db->clips_[db->pairs_[c].neutral].motion;
           const ClipSpectrum src = clip_spectrum(*db->clips_[db->pairs_[b].styled].motion, target.dofs, plans, fft);
           const ClipSpectrum ref = clip_spectrum(*db->clips_[db->pairs_[b].neutral].motion, target.dofs, plans, fft);
+          const StyleDelta delta = pair_delta(src, ref, target);
           motion::Motion out = target;
-          CoreTransferJob{&target, &src, &ref, &st, &plans, &fft, &out}.run();
+          CoreTransferJob{&target, &delta, &st, &plans, &fft, &out}.run();
           const DofSignals real = dof_signals(*db->clips_[db->pairs_[c].styled].motion, target.dofs);
           double err = 0;
           for (int d = 0; d < out.dof_count(); ++d) {

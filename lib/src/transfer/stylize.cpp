@@ -1,25 +1,53 @@
 #include "stylefill/transfer/stylize.hpp"
 
 #include <cassert>
+#include <cmath>
+
+#include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
+
+namespace {
+
+// The delta of pair p on the target's DOFs (the database's spectra are on its layout).
+StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, const spectral::FftPlans& plans,
+                    Workspace& ws) {
+  const StylePair& pair = db.pairs()[p];
+  const ClipSpectrum src = clip_spectrum(*db.clips()[pair.styled].motion, target.dofs, plans, ws.fft);
+  const ClipSpectrum ref = clip_spectrum(*db.clips()[pair.neutral].motion, target.dofs, plans, ws.fft);
+  return pair_delta(src, ref, target);
+}
+
+}  // namespace
 
 StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                        const spectral::FftPlans& plans, Workspace& workspace) {
   StylizeOutcome out{target, {}};
   if (settings.method == Method::core) {
     const Eigen::VectorXd power = db.clip_power(target, plans, workspace.fft);
-    const auto ranked =
-        settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
-    assert(!ranked.empty());
-    const StylePair& p = db.pairs()[ranked.front().first];
-    // The clip spectra are on the database layout; map them onto the target's DOFs.
-    const ClipSpectrum src = clip_spectrum(*db.clips()[p.styled].motion, target.dofs, plans, workspace.fft);
-    const ClipSpectrum ref = clip_spectrum(*db.clips()[p.neutral].motion, target.dofs, plans, workspace.fft);
-    CoreTransferJob job{&target, &src, &ref, &settings, &plans, &workspace.fft, &out.motion};
-    job.run();
     out.usage.pair_share.assign(db.pairs().size(), 0.0);
-    out.usage.pair_share[ranked.front().first] = 1.0;
+    StyleDelta delta;
+    if (settings.selection == SourceSelection::blend) {
+      // Every pair, in database order, weighted by power similarity.
+      const auto ranked = db.rank_pairs(power);
+      std::vector<double> distance(db.pairs().size());
+      for (const auto& [p, d2] : ranked) distance[p] = std::sqrt(d2);
+      const std::vector<double> w = blend_weights(distance, settings.blend_width);
+      std::vector<StyleDelta> deltas;
+      deltas.reserve(db.pairs().size());
+      for (int p = 0; p < static_cast<int>(db.pairs().size()); ++p) deltas.push_back(delta_of(db, p, target, plans, workspace));
+      delta = blend_deltas(deltas, w);
+      double wsum = 0;
+      for (double x : w) wsum += x;
+      for (std::size_t p = 0; p < w.size(); ++p) out.usage.pair_share[p] = w[p] / wsum;
+    } else {
+      const auto ranked =
+          settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
+      assert(!ranked.empty());
+      delta = delta_of(db, ranked.front().first, target, plans, workspace);
+      out.usage.pair_share[ranked.front().first] = 1.0;
+    }
+    CoreTransferJob{&target, &delta, &settings, &plans, &workspace.fft, &out.motion}.run();
     return out;
   }
   WindowedTransferJob job{&target, &db, &settings, &workspace, &plans, &out.motion, &out.usage};

@@ -2,7 +2,10 @@
 // Loading a corpus's clips as a style library: the bridge from corpus/ (SQLite) to
 // transfer/ (StyleDb). Captured clips only: generated clips never teach a style.
 
+#include <cstdint>
+#include <functional>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -16,9 +19,25 @@ namespace stylefill::enhance {
 // differ (the output keeps the target's). This is that identity, as a hash.
 std::string topology_key(const motion::Skeleton& skeleton);
 
-// Every captured clip, decomposed into DOFs with `settings` around one rotation
-// reference per topology (the mean of its captured clips), in id order.
-// LibraryClip::skeleton is the topology key.
+// A captured clip as stored: its record and its channels.
+struct CapturedClip {
+  corpus::ClipRecord record;
+  motion::Animation animation;
+};
+
+// Every captured clip of the corpus, in id order.
+Result<std::vector<CapturedClip>> load_captured(const corpus::Corpus& corpus);
+
+// The clips `keep` accepts (all when empty), decomposed into DOFs with `settings`
+// around one rotation reference per topology: the mean of the kept clips only, so a
+// clip left out (an evaluation's held-out clip) influences nothing. In input order;
+// LibraryClip::skeleton is the topology key. `source` names the corpus in errors.
+Result<std::vector<transfer::LibraryClip>> build_library(std::span<const CapturedClip> clips,
+                                                         const motion::MotionSettings& settings,
+                                                         const std::function<bool(std::int64_t)>& keep,
+                                                         const std::string& source);
+
+// build_library of every captured clip of `corpus`.
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
                                                         const motion::MotionSettings& settings);
 

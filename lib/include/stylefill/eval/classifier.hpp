@@ -16,6 +16,8 @@ class StyleClassifier {
   static StyleClassifier train(const std::vector<Eigen::VectorXd>& x, const std::vector<std::string>& labels,
                                double ridge = 0.1);
   std::string predict(const Eigen::VectorXd& x) const;
+  // One score per class (classes() order); predict() is the arg max.
+  Eigen::VectorXd scores(const Eigen::VectorXd& x) const;
   // The standardisation learned from the training set (for distances in that space).
   Eigen::VectorXd standardize(const Eigen::VectorXd& x) const;
   const std::vector<std::string>& classes() const { return classes_; }

@@ -8,6 +8,7 @@
 // per-frame extent of the body along each axis.
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "stylefill/motion/animation.hpp"
@@ -24,5 +25,20 @@ RelativePositions root_relative_positions(const motion::Animation& anim, double 
 
 // The feature vector of a clip (see above). Length: 8·joints + 5.
 Eigen::VectorXd clip_features(const motion::Animation& anim, int up_axis = 1);
+
+}  // namespace stylefill::eval
+
+namespace stylefill::eval {
+
+// Which part of clip_features a judge reads (issue: robustness check).
+//  - all
+//  - posture:  per-joint mean relative position, mean root height, mean extent
+//  - dynamics: per-joint spread of the relative position, mean and spread of joint
+//              speed, spread of the root height
+enum class FeatureGroup { all, posture, dynamics };
+std::string to_string(FeatureGroup g);
+
+// The indices of clip_features (for `joints` joints) in group `g`, ascending.
+std::vector<int> feature_indices(FeatureGroup g, int joints);
 
 }  // namespace stylefill::eval

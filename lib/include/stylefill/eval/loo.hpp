@@ -1,14 +1,18 @@
 #pragma once
-// Leave-one-cell-out evaluation (paper §5.1): for each chosen cell (action a, style S)
-// that has real clips and whose action has neutral clips, hide the cell's real clips,
-// synthesize the cell from a's neutral clips with the rest of the corpus as enhance
-// would, and compare with the hidden clips. A style classifier trained on the real
-// clips *without* the held-out cell stands in for the paper's raters.
-//
-// Recognition features are differences to the same action's neutral clips (a style is
-// how a clip departs from neutral), so the identity baseline (the neutral input) is the
-// zero vector. The rotation reference is the mean of all captured clips, the hidden
-// ones included (a mean orientation, not style information; documented leak).
+// The held-out evaluation (paper §5.1, made honest): for each fold of a protocol
+// (eval/protocol.hpp) hide its clips, synthesize its cells from their actions' neutral
+// clips with what remains, exactly as `enhance` does (enhance::StyleSynthesizer), and
+// score the result against the hidden real clips with judges trained without them
+// (eval/judge.hpp). The stages, in order:
+//   split      which clips a fold hides, which the judge may see (Fold)
+//   train      the rotation reference and the judges, from visible clips only
+//   synthesize every method on the fold's inputs
+//   measure    recognition per judge, distances, foot skate, jerk, deviations
+// Recognition features are differences to the same action's neutral clips (a style
+// is how a clip departs from neutral). Every neutral training clip therefore sits at
+// or near the origin, labelled neutral, and the identity baseline (the unmodified
+// neutral input) is recognized as its target style ~never *by construction*: it is
+// reported, and labelled so, not claimed as a measured floor.
 
 #include <map>
 #include <nlohmann/json.hpp>
@@ -16,14 +20,17 @@
 #include <vector>
 
 #include "stylefill/corpus/corpus.hpp"
+#include "stylefill/eval/judge.hpp"
+#include "stylefill/eval/protocol.hpp"
 #include "stylefill/transfer/settings.hpp"
 
 namespace stylefill::eval {
 
 // A method under evaluation: "identity", "core", "windowed", "generalized", with
 // '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
-// bins), win=SECONDS[/SECONDS...], k=N, pair=dtw|nearest, sel=power|validated,
-// phase=paper|style_change.
+// bins), win=SECONDS[/SECONDS...], k=N, pair=dtw|nearest, sel=power|validated|blend,
+// bw=WIDTH (blend width), ac=eq5|eq5_then_ratio|ratio, phase=paper|style_change.
+// "default" is the shipped TransferSettings (what `enhance` runs without a config).
 struct MethodSpec {
   std::string name;
   bool identity = false;
@@ -34,30 +41,59 @@ Result<MethodSpec> parse_method_spec(const std::string& spec);
 struct EvalOptions {
   std::vector<std::pair<std::string, std::string>> cells;  // empty: every evaluable cell
   std::vector<MethodSpec> methods;
+  std::vector<Protocol> protocols = {Protocol::family};
+  std::string families;  // make_families spec; empty: the default rule
   int threads = 0;
   // Restricted databases (Fig. 6/7, Table 1): also evaluate with only the k source
   // actions nearest in skeletal power available, for each k here (0: none).
   std::vector<int> restricted_k;
 };
 
-// One (cell, method): counts and metric means over the cell's synthesized clips.
+// One judge's verdicts on one (cell, method).
+struct JudgeScore {
+  std::string judge;
+  int synth_hit = 0, real_hit = 0, identity_hit = 0;
+  std::vector<Verdict> synth;  // per synthesized clip
+};
+
+// One (protocol, cell, method): counts and metric means over the cell's synthesized
+// clips. synth_hit, real_hit, identity_hit and predicted are the headline judge's.
 struct CellResult {
+  Protocol protocol = Protocol::family;
+  Split split = Split::dev;
+  std::string fold, family;
   std::string action, style, method;
   int restricted_k = 0;  // 0: the whole corpus
   int synth = 0, synth_hit = 0, real = 0, real_hit = 0, identity = 0, identity_hit = 0;
   std::vector<std::string> predicted;  // per synthesized clip
-  double distance_ratio = 0;           // d(synth, real) / d(neutral, real), feature space
+  std::vector<JudgeScore> judges;      // eval::judges() order
+  double distance_ratio = 0;           // d(synth, real) / d(neutral, real), headline feature space
   double npss = 0, dtw_error = 0, dtw_percent = 0;
   double skate_input = 0, skate_output = 0, skate_real = 0;
   double jerk_input = 0, jerk_output = 0, jerk_real = 0;
   double root_deviation = 0, bone_deviation = 0;
   int non_finite = 0;
-  std::vector<std::string> source_actions;  // where the style came from
+  std::vector<std::string> source_actions;  // where the style came from, nearest first
+  std::string synth_digest;                 // SHA-256 of the synthesized clips' channel values
+};
+
+// What one fold hid and what its judge and synthesis were built from (for audits and
+// the leakage test: digests over the values, not just the ids).
+struct FoldInfo {
+  Protocol protocol = Protocol::family;
+  std::string name;
+  std::vector<std::string> excluded_actions;
+  int hidden_clips = 0, library_clips = 0, judge_clips = 0;
+  std::string judge_digest;      // SHA-256 of the judge's training features and labels
+  std::string reference_digest;  // SHA-256 of the rotation reference
 };
 
 struct EvalReport {
   std::string neutral;
   std::vector<std::string> styles, actions;
+  Families families;
+  std::map<std::string, Split> split;  // per family
+  std::vector<FoldInfo> folds;
   std::vector<CellResult> rows;
   nlohmann::json table1;  // skeletal-power action classification (paper Table 1)
   nlohmann::json config;

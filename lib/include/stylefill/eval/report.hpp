@@ -1,16 +1,25 @@
 #pragma once
 // Writing an evaluation: DIR/eval.json (every number, with the config and tool
 // version), DIR/index.md (the tables) and DIR/recognition.svg (recognition per style
-// and method, drawn directly as SVG).
+// and method, family protocol, test split, drawn directly as SVG).
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "stylefill/eval/loo.hpp"
 
 namespace stylefill::eval {
 
-// Per-method summary over the full-database rows (restricted_k = 0).
+// Which rows a summary covers. No split: dev and test together.
+struct SummaryScope {
+  Protocol protocol = Protocol::family;
+  std::optional<Split> split;
+  int restricted_k = 0;
+  std::string judge = "ridge";
+};
+
+// Per-method summary over the rows in scope, methods in first-seen order.
 struct MethodSummary {
   std::string method;
   int cells = 0;
@@ -20,7 +29,15 @@ struct MethodSummary {
   double root_deviation = 0, bone_deviation = 0;
   int non_finite = 0;
 };
-std::vector<MethodSummary> summarize(const EvalReport& report, int restricted_k = 0);
+std::vector<MethodSummary> summarize(const EvalReport& report, const SummaryScope& scope);
+
+// Cells where method `a` recognizes more (fewer) of its clips than `b`, in scope, and
+// the two-sided sign-test p of that count.
+struct WinLoss {
+  int won = 0, lost = 0;
+  double p = 1;
+};
+WinLoss compare(const EvalReport& report, const SummaryScope& scope, const std::string& a, const std::string& b);
 
 nlohmann::json to_json(const EvalReport& report);
 std::string to_markdown(const EvalReport& report);

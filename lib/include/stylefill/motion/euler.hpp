@@ -8,6 +8,10 @@
 
 namespace stylefill::motion {
 
+// Degrees per radian (BVH rotation channels are in degrees).
+inline constexpr double kDeg = 180.0 / 3.14159265358979323846;
+
+
 // Axis order, e.g. {2, 0, 1} for "Zrotation Xrotation Yrotation". Axes are distinct.
 using EulerOrder = std::array<int, 3>;
 

@@ -47,14 +47,16 @@ Eigen::VectorXd clip_power(const ClipSpectrum& spectrum, const spectral::PowerSe
 void apply_eq5(std::span<double> R, std::span<double> A, std::span<const double> dR, double dmean,
                const TransferSettings& settings);
 
-// A job: stylize every DOF of `target` with the difference source − reference.
+struct StyleDelta;
+
+// A job: stylize every DOF of `target` with a style difference (Eq. 5 per DOF; with
+// settings.ac the AC magnitudes are scaled by the delta's ratio after or instead of Eq. 5).
 // The output has the target's frame count, skeleton, root path and fixed channels.
 struct CoreTransferJob {
   const motion::Motion* target = nullptr;
-  const ClipSpectrum* source = nullptr;     // on target->dofs
-  const ClipSpectrum* reference = nullptr;  // on target->dofs
+  const StyleDelta* delta = nullptr;         // on target->dofs and its bins
   const TransferSettings* settings = nullptr;
-  const spectral::FftPlans* plans = nullptr;   // prepared for target, source, reference lengths
+  const spectral::FftPlans* plans = nullptr;   // prepared for the target's length
   spectral::FftScratch* scratch = nullptr;
   motion::Motion* output = nullptr;            // a copy of *target, overwritten DOF by DOF
   void run() const;

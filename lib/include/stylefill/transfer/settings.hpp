@@ -39,16 +39,26 @@ enum class Pairing {
   nearest,  // styled window nearest in skeletal power to the chosen reference window
 };
 
+// How the core method changes the motion around the posture (the AC bins).
+enum class AcPolicy {
+  eq5,            // R' = R + s·(R^s − R^r), Eq. 5 as printed
+  eq5_then_ratio, // Eq. 5, then × the amplitude ratio P^s/P^r per DOF: counts an amplitude
+                  // change twice (additively and as a scale); it overshoots known operators
+  ratio,          // R' = R · P^s/P^r per DOF: the style as a scale of each DOF's motion (default)
+};
+
 // How the core method picks the (neutral, styled) pair to learn the style from.
 enum class SourceSelection {
   power,      // the pair whose neutral clip is nearest in whole-clip skeletal power (Table 1)
   validated,  // the pair whose transfer best reproduces the style on the corpus's other
               // full actions, weighted toward actions near the target in skeletal power
+  blend,      // every pair, weighted by a Gaussian kernel on skeletal-power distance;
+              // the posture change is direction-averaged (transfer/style_delta.hpp)
 };
 
 struct TransferSettings {
-  // Default from the leave-one-cell-out evaluation on Bandai-Namco (docs/EVALUATION.md):
-  // core 22.1% recognition vs windowed 9.1–17.5% and generalized 11–20% (real: 52.6%).
+  // Default from the evaluation on Bandai-Namco (docs/EVALUATION.md): core well ahead
+  // of windowed and generalized under every protocol.
   Method method = Method::core;
   DcPolicy dc = DcPolicy::signed_mean;
   // s[ω] = R[ω] / max R (Eq. 5). With a large mean angle the DC bin is the maximum
@@ -59,7 +69,17 @@ struct TransferSettings {
   std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
   int k_neighbours = 1;            // reference windows blended per target window
   Pairing pairing = Pairing::dtw;
-  SourceSelection selection = SourceSelection::power;
+  // Default blend with width 0.75 (the width whose gain held best across the four judges
+  // on the family protocol's dev split; docs/EVALUATION.md reports the test split).
+  SourceSelection selection = SourceSelection::blend;
+  // SourceSelection::blend: kernel width σ as a multiple of the median power distance
+  // of the pairs to the target (small: only the nearest actions count; large: all alike).
+  double blend_width = 0.75;
+  // Core: the AC change (ratio: P^s/P^r, Eq. 6 power of styled over neutral, clamped to
+  // [1/4, 4]). Default ratio, with the blend: on the family protocol's dev split it beat
+  // the single nearest pair under all four judges, and unlike eq5_then_ratio it
+  // reproduces a known amplitude operator exactly (tests/transfer_test.cpp).
+  AcPolicy ac = AcPolicy::ratio;
   double lambda_s = 1.0;           // Eq. 8 smoothness weight (paper: 1)
   // λa = λb = lambda_ab_scale · mean(R)/(π/2) (paper's footnote: scale 1). With both
   // squared phase terms equal in weight only their ratio matters for the phases.
@@ -77,6 +97,7 @@ std::string to_string(DcPolicy p);
 std::string to_string(PhaseTerm p);
 std::string to_string(Pairing p);
 std::string to_string(SourceSelection s);
+std::string to_string(AcPolicy p);
 Result<Method> parse_method(const std::string& s);
 
 }  // namespace stylefill::transfer

@@ -1,0 +1,53 @@
+#pragma once
+// Synthesizing clips of one style: the one code path that `enhance` and `eval` share,
+// so that "evaluated exactly as enhance fills" holds by construction. A synthesizer
+// owns the style database, the FFT plans and one Workspace per thread, all made before
+// the parallel region; run() stylizes a batch of targets in parallel.
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "stylefill/transfer/pipeline.hpp"
+#include "stylefill/transfer/style_db.hpp"
+
+namespace stylefill::enhance {
+
+class StyleSynthesizer {
+ public:
+  // Builds the database for `style` from `clips` (one skeleton topology; any styles)
+  // and prepares plans for every length in `target_frames`. `threads` workspaces
+  // (omp_get_max_threads() when 0).
+  static Result<std::unique_ptr<StyleSynthesizer>> build(std::vector<transfer::LibraryClip> clips,
+                                                         const std::string& neutral, const std::string& style,
+                                                         const transfer::TransferSettings& settings,
+                                                         std::span<const int> target_frames, int threads = 0);
+
+  // Stylizes every target (the largest first, results in input order). `on_result`,
+  // if set, runs on the worker thread right after clip i is done (encode, hash).
+  // Targets must have lengths given to build(). Inside an enclosing parallel region
+  // the loop runs on the calling thread. One caller at a time (the workspaces are shared).
+  std::vector<Result<transfer::ClipResult>> run(
+      std::span<const motion::Animation> targets,
+      const std::function<void(int, const transfer::ClipResult&)>& on_result = {}) const;
+
+  // The database's actions by whole-clip skeletal-power distance to `target` (decomposed
+  // with db().reference(), its length given to build()), nearest first (Table 1).
+  std::vector<std::pair<std::string, double>> action_distances(const motion::Motion& target) const;
+
+  const transfer::StyleDb& db() const { return *db_; }
+  const std::shared_ptr<const transfer::StyleDb>& db_ptr() const { return db_; }
+  const transfer::TransferSettings& settings() const { return settings_; }
+
+ private:
+  StyleSynthesizer() = default;
+  std::shared_ptr<const transfer::StyleDb> db_;
+  transfer::TransferSettings settings_;
+  spectral::FftPlans plans_;
+  mutable std::vector<std::unique_ptr<transfer::Workspace>> workspaces_;
+};
+
+}  // namespace stylefill::enhance

@@ -1,0 +1,42 @@
+#pragma once
+// The style difference the core method (Eq. 5) applies to one target clip, on the
+// target's DOFs and frequency bins: ΔR = R^s − R^r resampled in Hz onto the target's
+// bins, the signed posture change Δμ = μ^s − μ^r, and the per-DOF ratio of the
+// styled to the neutral clip's motion amplitude (AC skeletal power, Eq. 6). It comes
+// from one (neutral, styled) pair, or is blended over every pair (SourceSelection::blend).
+
+#include <span>
+#include <vector>
+
+#include "stylefill/motion/motion.hpp"
+#include "stylefill/transfer/core.hpp"
+
+namespace stylefill::transfer {
+
+struct StyleDelta {
+  int bins = 0;                // the target's bin count, n/2 + 1
+  std::vector<char> present;   // per target DOF: both clips of the pair(s) have it
+  std::vector<double> dR;      // [dof][bin], ΔR (bin 0: |μ^s| − |μ^r|, read by DcPolicy::magnitude)
+  std::vector<double> dmu;     // [dof], Δμ (rotations: the shorter way round), deg or units
+  std::vector<double> ratio;   // [dof], AC amplitude ratio P^s / P^r, clamped to [1/4, 4]
+  std::span<const double> dR_of(int d) const {
+    return {dR.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)};
+  }
+};
+
+// The delta of one pair: `source` is the styled clip's spectrum and `reference` the
+// neutral one's, both on target.dofs (clip_spectrum with that layout).
+StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target);
+
+// Kernel weights of the blend: w_p = exp(−d_p² / (2σ²)) with σ = width · median(d),
+// where d are the pairs' skeletal-power distances to the target (not squared). All
+// weights are 1 when σ is 0. They are not normalised.
+std::vector<double> blend_weights(std::span<const double> distances, double width);
+
+// The direction-averaged blend: Δμ points along the weighted mean of the pairs' unit
+// posture changes Δμ_p/|Δμ_p| and has the weighted mean length Σw|Δμ_p|/Σw (a plain
+// mean shrinks the change where the pairs disagree); ΔR is the weighted mean and the
+// amplitude ratio the weighted geometric mean. A DOF is present if any pair has it.
+StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights);
+
+}  // namespace stylefill::transfer

@@ -1,0 +1,52 @@
+#include "stylefill/enhance/synthesize.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <numeric>
+
+namespace stylefill::enhance {
+
+Result<std::unique_ptr<StyleSynthesizer>> StyleSynthesizer::build(std::vector<transfer::LibraryClip> clips,
+                                                                  const std::string& neutral, const std::string& style,
+                                                                  const transfer::TransferSettings& settings,
+                                                                  std::span<const int> target_frames, int threads) {
+  std::unique_ptr<StyleSynthesizer> s(new StyleSynthesizer());
+  s->settings_ = settings;
+  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, s->plans_));
+  for (int n : target_frames) s->plans_.prepare(n);
+  const int n = threads > 0 ? threads : omp_get_max_threads();
+  for (int t = 0; t < n; ++t)
+    s->workspaces_.push_back(std::make_unique<transfer::Workspace>(*s->db_, s->plans_, s->settings_));
+  return s;
+}
+
+std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
+    std::span<const motion::Animation> targets,
+    const std::function<void(int, const transfer::ClipResult&)>& on_result) const {
+  const int n = static_cast<int>(targets.size());
+  std::vector<std::optional<Result<transfer::ClipResult>>> results(n);
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  // Longest-processing-time order, so threads finish together.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return targets[a].frame_count > targets[b].frame_count; });
+  const int threads = static_cast<int>(workspaces_.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (!omp_in_parallel())
+  for (int k = 0; k < n; ++k) {
+    const int i = order[k];
+    transfer::Workspace& ws = *workspaces_[omp_get_thread_num()];
+    results[i] = transfer::stylize_clip(targets[i], *db_, settings_, plans_, ws);
+    if (on_result && results[i]->ok()) on_result(i, **results[i]);
+  }
+  std::vector<Result<transfer::ClipResult>> out;
+  out.reserve(n);
+  for (auto& r : results) out.push_back(std::move(*r));
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> StyleSynthesizer::action_distances(const motion::Motion& target) const {
+  return db_->action_distances(db_->clip_power(target, plans_, workspaces_.front()->fft));
+}
+
+}  // namespace stylefill::enhance

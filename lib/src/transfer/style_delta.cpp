@@ -1,0 +1,105 @@
+#include "stylefill/transfer/style_delta.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+#include "stylefill/motion/euler.hpp"
+#include "stylefill/spectral/power.hpp"
+#include "stylefill/spectral/spectrum.hpp"
+
+namespace stylefill::transfer {
+
+namespace {
+constexpr double kMaxRatio = 4.0;
+}
+
+StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target) {
+  const int D = target.dof_count();
+  const int n = target.frame_count;
+  StyleDelta out;
+  out.bins = spectral::bin_count(n);
+  out.present.assign(D, 0);
+  out.dR.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
+  out.dmu.assign(D, 0.0);
+  out.ratio.assign(D, 1.0);
+  std::vector<double> s(out.bins), r(out.bins);
+  for (int d = 0; d < D; ++d) {
+    if (!source.present[d] || !reference.present[d]) continue;
+    out.present[d] = 1;
+    spectral::resample_bins(source.amplitudes(d), source.n, s, n);
+    spectral::resample_bins(reference.amplitudes(d), reference.n, r, n);
+    double* dR = out.dR.data() + static_cast<std::size_t>(d) * out.bins;
+    for (int k = 0; k < out.bins; ++k) dR[k] = s[k] - r[k];
+    out.dmu[d] = target.dofs[d].kind == motion::DofKind::rotation
+                     ? motion::unwrap_near(source.mean[d] - reference.mean[d], 0.0)
+                     : source.mean[d] - reference.mean[d];
+    const double ps = spectral::drms_power(source.amplitudes(d), source.n);
+    const double pr = spectral::drms_power(reference.amplitudes(d), reference.n);
+    if (pr > 1e-12 && ps > 1e-12) out.ratio[d] = std::clamp(ps / pr, 1.0 / kMaxRatio, kMaxRatio);
+  }
+  return out;
+}
+
+std::vector<double> blend_weights(std::span<const double> distances, double width) {
+  std::vector<double> w(distances.size(), 1.0);
+  if (distances.empty()) return w;
+  std::vector<double> sorted(distances.begin(), distances.end());
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t m = sorted.size();
+  const double median = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
+  const double sigma = width * median;
+  if (!(sigma > 0)) return w;
+  for (std::size_t p = 0; p < w.size(); ++p) w[p] = std::exp(-distances[p] * distances[p] / (2 * sigma * sigma));
+  return w;
+}
+
+StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights) {
+  assert(!deltas.empty() && deltas.size() == weights.size());
+  const int D = static_cast<int>(deltas.front().present.size()), bins = deltas.front().bins;
+  StyleDelta out;
+  out.bins = bins;
+  out.present.assign(D, 0);
+  out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
+  out.dmu.assign(D, 0.0);
+  out.ratio.assign(D, 1.0);
+  // Per-DOF weight sums (a pair lacking a DOF does not vote on it).
+  std::vector<double> wsum(D, 0.0), log_ratio(D, 0.0), dir(D, 0.0);
+  double length = 0, length_w = 0;
+  for (std::size_t p = 0; p < deltas.size(); ++p) {
+    const StyleDelta& x = deltas[p];
+    assert(x.bins == bins && static_cast<int>(x.present.size()) == D);
+    const double w = weights[p];
+    double norm2 = 0;
+    for (int d = 0; d < D; ++d)
+      if (x.present[d]) norm2 += x.dmu[d] * x.dmu[d];
+    const double norm = std::sqrt(norm2);
+    if (norm > 0) {
+      length += w * norm;
+      length_w += w;
+    }
+    for (int d = 0; d < D; ++d) {
+      if (!x.present[d]) continue;
+      out.present[d] = 1;
+      wsum[d] += w;
+      const double* src = x.dR.data() + static_cast<std::size_t>(d) * bins;
+      double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
+      for (int k = 0; k < bins; ++k) dst[k] += w * src[k];
+      log_ratio[d] += w * std::log(x.ratio[d]);
+      if (norm > 0) dir[d] += w * x.dmu[d] / norm;
+    }
+  }
+  double dir_norm2 = 0;
+  for (int d = 0; d < D; ++d) dir_norm2 += dir[d] * dir[d];
+  const double scale = dir_norm2 > 0 && length_w > 0 ? (length / length_w) / std::sqrt(dir_norm2) : 0.0;
+  for (int d = 0; d < D; ++d) {
+    if (!out.present[d] || !(wsum[d] > 0)) continue;
+    double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
+    for (int k = 0; k < bins; ++k) dst[k] /= wsum[d];
+    out.ratio[d] = std::exp(log_ratio[d] / wsum[d]);
+    out.dmu[d] = dir[d] * scale;
+  }
+  return out;
+}
+
+}  // namespace stylefill::transfer
