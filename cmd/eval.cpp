@@ -64,7 +64,7 @@ int run_eval(const EvalOptions& o) {
                   s.skate_output);
     }
   }
-  std::cout << "* identity is ~0 by construction (see the report)\n";
+  std::cout << "* identity (the neutral input) is measured: the judges name a style, never neutral, so it reads as chance\n";
   std::cout << "report: " << o.report_dir << "/index.md (" << rep->seconds << " s)\n";
   return kExitOk;
 }

@@ -199,16 +199,20 @@ std::string to_markdown(const EvalReport& rep) {
         "and its spread, joint speeds, extents, all / skeleton height) taken as differences to the same action's "
         "neutral clips. *ridge* (headline): one-vs-rest ridge on every feature. Robustness: *ridge-posture* (mean "
         "posture features only), *ridge-dynamics* (spread and speed features only), *knn* (5 nearest neighbours, "
-        "every feature). *real* is a judge's rate on the hidden real clips (the ceiling). *identity* is the unmodified "
-        "neutral input: its features are at the neutral origin where every neutral training clip sits, so it is "
-        "~0 **by construction**, not a measured floor.\n\n"
+        "every feature). The judges are trained on styled clips only and name a non-neutral style (with neutral "
+        "training clips, which all sit at the origin, the identity would be 0 by construction). *real* is a judge's "
+        "rate on the hidden real clips. *identity* is the unmodified neutral input, measured: it reads as the chance "
+        "level. Note that synthesized clips can score above *real*: the judges learn each style from the same "
+        "other-action clips the transfer takes it from, so a clip built from them resembles what the judge knows "
+        "better than the held-out performance does. Recognition says the style's direction was carried, not that "
+        "the clip equals the real one.\n\n"
      << "**Other columns.** Distance ratio: d(synthesized, real) / d(neutral, real) in the headline judge's "
         "standardized space (< 1: moved toward the real style). NPSS: power-spectrum similarity to the real clip. "
         "DTW error: root-relative joint position error after DTW alignment. Skate: planted-foot speed, heights/s. "
         "Jerk: heights/s³.\n";
   for (Protocol p : protocols) {
     md << "\n## Protocol " << to_string(p) << "\n\n"
-       << "| method | **test** | dev | real test / dev | identity (by construction) | distance ratio (test, median) | "
+       << "| method | **test** | dev | real test / dev | identity | distance ratio (test, median) | "
           "NPSS | DTW error (cm / % height) | skate in → out (real) | jerk out (real) | root dev | bone dev | NaN |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     const auto test = summarize(rep, {p, Split::test, 0, "ridge"});

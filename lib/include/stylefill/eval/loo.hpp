@@ -9,10 +9,11 @@
 //   synthesize every method on the fold's inputs
 //   measure    recognition per judge, distances, foot skate, jerk, deviations
 // Recognition features are differences to the same action's neutral clips (a style
-// is how a clip departs from neutral). Every neutral training clip therefore sits at
-// or near the origin, labelled neutral, and the identity baseline (the unmodified
-// neutral input) is recognized as its target style ~never *by construction*: it is
-// reported, and labelled so, not claimed as a measured floor.
+// is how a clip departs from neutral). The judges are trained on styled clips only and
+// name one of the non-neutral styles: with neutral training clips every one would sit
+// at the origin and the identity baseline (the unmodified neutral input, at the origin
+// too) would be recognized never, by construction. So identity is measured: it lands
+// on one style per action, the chance level (1/14 on Bandai-1).
 
 #include <map>
 #include <nlohmann/json.hpp>
