@@ -55,7 +55,7 @@ endif
 # docs/EVALUATION.md. core+sel=power+ac=eq5 is the paper's core (the default until the
 # honest evaluation); `core` is the shipped default (blend, amplitude ratio).
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
-EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+sel=blend+ac=eq5,core+sel=power+ac=ratio,core+ac=eq5_then_ratio,core+bw=0.5,core+bw=1.0,core+bw=1.5,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,windowed,generalized,windowed+win=2.0,generalized+win=2.0
+EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+rp=0,core+sel=blend+ac=eq5,core+sel=power+ac=ratio,core+ac=eq5_then_ratio+rp=0,core+bw=0.5,core+bw=1.0,core+bw=1.5,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,windowed,generalized,windowed+win=2.0,generalized+win=2.0
 EVAL_PROTOCOLS ?= cell,action,family
 eval: build
 	rm -rf $(BUILD)/eval && mkdir -p $(BUILD)/eval docs/eval

@@ -356,6 +356,21 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
   // The SVG is an image (data URL), so its script cannot run in the page.
   CHECK(with_eval["eval"]["recognition_svg"].get<std::string>().rfind("data:image/svg+xml;base64,", 0) == 0);
   CHECK(test::slurp(out).find("alert(1)") == std::string::npos);
+  // Per-cell verdicts go to the grid: the default method's rows of the whole corpus only.
+  test::write_text(ev / "eval.json", R"({"summary": [{"method": "core"}], "rows": [
+      {"protocol": "family", "split": "test", "action": "walk", "style": "old", "method": "identity", "restricted_k": 0, "synth": 1, "synth_hit": 0},
+      {"protocol": "family", "split": "test", "action": "walk", "style": "old", "method": "core", "restricted_k": 0, "synth": 2, "synth_hit": 1, "predicted": ["old", "sad"]},
+      {"protocol": "family", "split": "test", "action": "walk", "style": "old", "method": "core", "restricted_k": 1, "synth": 2, "synth_hit": 0}]})");
+  auto cells = report::eval_section(ev.string());
+  REQUIRE_MESSAGE(cells.ok(), cells.error().to_string());
+  CHECK((*cells)["method"] == "core");
+  REQUIRE((*cells)["cells"].size() == 1);
+  CHECK((*cells)["cells"][0]["synth_hit"] == 1);
+  CHECK((*cells)["cells"][0]["predicted"][1] == "sad");
+  test::write_text(ev / "eval.json", R"({"summary": [], "rows": [{"protocol": "family", "split": "test", "action": "walk", "style": 3, "method": "core"}]})");
+  auto bad_row = report::eval_section(ev.string());
+  REQUIRE_FALSE(bad_row.ok());
+  CHECK(bad_row.error().message.find("no \"style\" string") != std::string::npos);
 
   // A generated clip whose provenance lost its link: the report names the clip and the key.
   const std::string before = test::slurp(out);

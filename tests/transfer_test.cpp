@@ -331,6 +331,18 @@ TEST_CASE("style delta: the amplitude ratio of a pair is the styled/neutral moti
     CHECK(delta.dmu[d] == doctest::Approx(0.0).scale(1.0));
   }
   CHECK(moving > 10);
+  // With a prior, every ratio is pulled toward 1, the more the less the DOF moves.
+  const StyleDelta pulled = pair_delta(sb, sn, *n, 0.5);
+  int a = -1, b = -1;  // the least and the most moving DOF
+  for (int d = 0; d < n->dof_count(); ++d) {
+    const double p = spectral::drms_power(sn.amplitudes(d), sn.n);
+    if (p < 1e-6) continue;
+    CHECK(pulled.ratio[d] > 1.0);
+    CHECK(pulled.ratio[d] < 2.0);
+    if (a < 0 || p < spectral::drms_power(sn.amplitudes(a), sn.n)) a = d;
+    if (b < 0 || p > spectral::drms_power(sn.amplitudes(b), sn.n)) b = d;
+  }
+  CHECK(pulled.ratio[a] < pulled.ratio[b]);
   // A target equal to the neutral clip: Eq. 5 gives R(1 + R/max R) on AC, the ratio
   // doubles that; turning the ratio off must give a different, smaller motion.
   TransferSettings on, off, ratio;
@@ -342,6 +354,6 @@ TEST_CASE("style delta: the amplitude ratio of a pair is the styled/neutral moti
   CoreTransferJob{n.get(), &delta, &off, &plans, &scratch, &out_off}.run();
   CoreTransferJob{n.get(), &delta, &ratio, &plans, &scratch, &out_ratio}.run();
   CHECK(rms_diff(out_on, *n) > 1.5 * rms_diff(out_off, *n));
-  // The ratio alone reproduces the operator exactly: the styled clip itself.
+  // The ratio alone (without a prior) reproduces the operator exactly: the styled clip.
   CHECK(rms_diff(out_ratio, big) < 1e-9);
 }

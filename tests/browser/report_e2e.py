@@ -199,6 +199,18 @@ def main():
             if ev["hidden"] or ev["rows"] != len(data["eval"]["summary"]) or ev["width"] <= 0:
                 fail("evaluation section: %s, %d summary rows embedded" % (ev, len(data["eval"]["summary"])))
 
+        # Evaluation marks in the grid: one per evaluated cell of the strictest protocol,
+        # hit when at least half of its clips were recognized.
+        if not args.bvh_dir:
+            marks = wd.js("""const n = {};
+                document.querySelectorAll('td.cell[data-eval]').forEach(td => n[td.dataset.action + ':' + td.dataset.style] = td.dataset.eval);
+                return n;""")
+            prot = next(p for p in ("family", "action", "cell") if any(c["protocol"] == p for c in data["eval"]["cells"]))
+            want = {c["action"] + ":" + c["style"]: ("hit" if c["synth"] and 2 * c["synth_hit"] >= c["synth"] else "miss")
+                    for c in data["eval"]["cells"] if c["protocol"] == prot}
+            if not want or marks != want:
+                fail("grid eval marks %s, eval.json says %s" % (marks, want))
+
         # The grid: one cell per action x style, statuses as coverage implies.
         cells = wd.find("td.cell")
         want = len(cov["actions"]) * len(cov["styles"])

@@ -22,7 +22,36 @@ Result<nlohmann::json> eval_section(const std::string& dir) {
   for (const auto& row : j["summary"])
     if (!row.is_object() || !row.contains("method") || !row["method"].is_string())
       return make_error(ErrorCode::validation, "a \"summary\" entry has no \"method\" string", path);
+  // Per-cell verdicts of one method for the grid: the shipped default ("core" as `eval`
+  // names it) when it was evaluated, else the first transfer method; the whole corpus
+  // (restricted_k 0); every protocol; the headline judge.
+  nlohmann::json cells = nlohmann::json::array();
+  std::string method;
+  if (j.contains("rows")) {
+    if (!j["rows"].is_array()) return make_error(ErrorCode::validation, "\"rows\" is not an array", path);
+    for (const auto& row : j["rows"]) {
+      for (const char* key : {"protocol", "split", "action", "style", "method"})
+        if (!row.is_object() || !row.contains(key) || !row[key].is_string())
+          return make_error(ErrorCode::validation, std::string("a \"rows\" entry has no \"") + key + "\" string", path);
+      for (const char* key : {"restricted_k", "synth", "synth_hit"})
+        if (!row.contains(key) || !row[key].is_number_integer())
+          return make_error(ErrorCode::validation, std::string("a \"rows\" entry has no integer \"") + key + "\"", path);
+      const std::string m = row["method"].get<std::string>();
+      if (m == "core") method = m;
+      else if (method.empty() && m != "identity") method = m;
+    }
+    for (const auto& row : j["rows"]) {
+      if (row["method"] != method || row["restricted_k"] != 0) continue;
+      nlohmann::json predicted = row.value("predicted", nlohmann::json::array());
+      if (!predicted.is_array()) return make_error(ErrorCode::validation, "a \"rows\" entry's \"predicted\" is not a list", path);
+      cells.push_back({{"protocol", row["protocol"]}, {"split", row["split"]}, {"action", row["action"]},
+                       {"style", row["style"]}, {"synth", row["synth"]}, {"synth_hit", row["synth_hit"]},
+                       {"predicted", predicted}});
+    }
+  }
   nlohmann::json out = {{"tool", j.value("tool", nlohmann::json::object())},
+                        {"method", method},
+                        {"cells", cells},
                         {"neutral", j.value("neutral", "")},
                         {"seconds", j.value("seconds", 0.0)},
                         {"summary", j["summary"]},

@@ -49,7 +49,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "ac_policy", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "ac_policy", "ratio_prior", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -83,6 +83,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     if (j.contains(key) && !j[key].is_boolean()) return bad(source, key, "must be true or false");
   if (j.contains("s_over_ac")) s.s_over_ac = j["s_over_ac"].get<bool>();
   if (j.contains("foot_cleanup")) s.foot_cleanup = j["foot_cleanup"].get<bool>();
+  if (j.contains("ratio_prior")) { SF_ASSIGN(s.ratio_prior, number(j["ratio_prior"], "ratio_prior", source, 0, 1e3)); }
   if (j.contains("blend_width")) { SF_ASSIGN(s.blend_width, number(j["blend_width"], "blend_width", source, 1e-3, 1e3)); }
   if (j.contains("power_include_dc")) s.power.include_dc = j["power_include_dc"].get<bool>();
   if (j.contains("window_seconds")) {
@@ -171,6 +172,7 @@ json to_json(const TransferSettings& s) {
       {"selection", to_string(s.selection)},
       {"blend_width", s.blend_width},
       {"ac_policy", to_string(s.ac)},
+      {"ratio_prior", s.ratio_prior},
       {"lambda_s", s.lambda_s},
       {"lambda_ab_scale", s.lambda_ab_scale},
       {"lambda_b_ratio", s.lambda_b_ratio},

@@ -14,7 +14,8 @@ namespace {
 constexpr double kMaxRatio = 4.0;
 }
 
-StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target) {
+StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target,
+                      double ratio_prior) {
   const int D = target.dof_count();
   const int n = target.frame_count;
   StyleDelta out;
@@ -23,7 +24,18 @@ StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference,
   out.dR.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
   out.dmu.assign(D, 0.0);
   out.ratio.assign(D, 1.0);
-  std::vector<double> s(out.bins), r(out.bins);
+  std::vector<double> s(out.bins), r(out.bins), ps(D, 0.0), pr(D, 0.0), moving;
+  for (int d = 0; d < D; ++d) {
+    if (!source.present[d] || !reference.present[d]) continue;
+    ps[d] = spectral::drms_power(source.amplitudes(d), source.n);
+    pr[d] = spectral::drms_power(reference.amplitudes(d), reference.n);
+    if (pr[d] > 1e-12) moving.push_back(pr[d]);
+  }
+  double prior = 0;
+  if (ratio_prior > 0 && !moving.empty()) {
+    std::nth_element(moving.begin(), moving.begin() + moving.size() / 2, moving.end());
+    prior = ratio_prior * moving[moving.size() / 2];
+  }
   for (int d = 0; d < D; ++d) {
     if (!source.present[d] || !reference.present[d]) continue;
     out.present[d] = 1;
@@ -34,9 +46,8 @@ StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference,
     out.dmu[d] = target.dofs[d].kind == motion::DofKind::rotation
                      ? motion::unwrap_near(source.mean[d] - reference.mean[d], 0.0)
                      : source.mean[d] - reference.mean[d];
-    const double ps = spectral::drms_power(source.amplitudes(d), source.n);
-    const double pr = spectral::drms_power(reference.amplitudes(d), reference.n);
-    if (pr > 1e-12 && ps > 1e-12) out.ratio[d] = std::clamp(ps / pr, 1.0 / kMaxRatio, kMaxRatio);
+    if (pr[d] > 1e-12 && ps[d] > 1e-12)
+      out.ratio[d] = std::clamp((ps[d] + prior) / (pr[d] + prior), 1.0 / kMaxRatio, kMaxRatio);
   }
   return out;
 }

@@ -10,12 +10,12 @@ namespace stylefill::transfer {
 namespace {
 
 // The delta of pair p on the target's DOFs (the database's spectra are on its layout).
-StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, const spectral::FftPlans& plans,
-                    Workspace& ws) {
+StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, const TransferSettings& settings,
+                    const spectral::FftPlans& plans, Workspace& ws) {
   const StylePair& pair = db.pairs()[p];
   const ClipSpectrum src = clip_spectrum(*db.clips()[pair.styled].motion, target.dofs, plans, ws.fft);
   const ClipSpectrum ref = clip_spectrum(*db.clips()[pair.neutral].motion, target.dofs, plans, ws.fft);
-  return pair_delta(src, ref, target);
+  return pair_delta(src, ref, target, settings.ratio_prior);
 }
 
 }  // namespace
@@ -35,7 +35,7 @@ StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const Tr
       const std::vector<double> w = blend_weights(distance, settings.blend_width);
       std::vector<StyleDelta> deltas;
       deltas.reserve(db.pairs().size());
-      for (int p = 0; p < static_cast<int>(db.pairs().size()); ++p) deltas.push_back(delta_of(db, p, target, plans, workspace));
+      for (int p = 0; p < static_cast<int>(db.pairs().size()); ++p) deltas.push_back(delta_of(db, p, target, settings, plans, workspace));
       delta = blend_deltas(deltas, w);
       double wsum = 0;
       for (double x : w) wsum += x;
@@ -44,7 +44,7 @@ StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const Tr
       const auto ranked =
           settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
       assert(!ranked.empty());
-      delta = delta_of(db, ranked.front().first, target, plans, workspace);
+      delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
       out.usage.pair_share[ranked.front().first] = 1.0;
     }
     CoreTransferJob{&target, &delta, &settings, &plans, &workspace.fft, &out.motion}.run();

@@ -69,8 +69,8 @@ struct TransferSettings {
   std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
   int k_neighbours = 1;            // reference windows blended per target window
   Pairing pairing = Pairing::dtw;
-  // Default blend with width 0.75 (the width whose gain held best across the four judges
-  // on the family protocol's dev split; docs/EVALUATION.md reports the test split).
+  // Default blend, width 0.75 (chosen with ratio_prior below; docs/EVALUATION.md reports
+  // the test split).
   SourceSelection selection = SourceSelection::blend;
   // SourceSelection::blend: kernel width σ as a multiple of the median power distance
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
@@ -80,6 +80,11 @@ struct TransferSettings {
   // the single nearest pair under all four judges, and unlike eq5_then_ratio it
   // reproduces a known amplitude operator exactly (tests/transfer_test.cpp).
   AcPolicy ac = AcPolicy::ratio;
+  // κ of the amplitude ratio's prior (transfer/style_delta.hpp): 0 takes P^s/P^r as is.
+  // Default 0.5, and blend_width 0.75: among widths {0.5, 0.75, 1, 1.5, 2} and κ in
+  // {0, 0.1, 0.25, 0.5, 1, 2}, the best mean (over the action and family protocols' dev
+  // splits) of the smallest gain over the paper's core across the four judges.
+  double ratio_prior = 0.5;
   double lambda_s = 1.0;           // Eq. 8 smoothness weight (paper: 1)
   // λa = λb = lambda_ab_scale · mean(R)/(π/2) (paper's footnote: scale 1). With both
   // squared phase terms equal in weight only their ratio matters for the phases.

@@ -25,8 +25,12 @@ struct StyleDelta {
 };
 
 // The delta of one pair: `source` is the styled clip's spectrum and `reference` the
-// neutral one's, both on target.dofs (clip_spectrum with that layout).
-StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target);
+// neutral one's, both on target.dofs (clip_spectrum with that layout). The amplitude
+// ratio is (P^s + κm)/(P^r + κm) with m the median power of the reference's moving
+// DOFs and κ = `ratio_prior`: a DOF that barely moves in the pair says little about
+// how much the style scales motion, so its ratio is pulled toward 1.
+StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target,
+                      double ratio_prior = 0.0);
 
 // Kernel weights of the blend: w_p = exp(−d_p² / (2σ²)) with σ = width · median(d),
 // where d are the pairs' skeletal-power distances to the target (not squared). All

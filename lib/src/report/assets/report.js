@@ -68,11 +68,24 @@
     return c.captured + "+" + c.generated;
   }
 
+  // Evaluation verdicts per cell (data.eval.cells): the strictest protocol present.
+  const evalCells = new Map();
+  const evalProtocol = (() => {
+    const ps = new Set(((data.eval || {}).cells || []).map(v => v.protocol));
+    return ["family", "action", "cell"].find(p => ps.has(p)) || null;
+  })();
+  for (const v of ((data.eval || {}).cells || []))
+    if (v.protocol === evalProtocol) evalCells.set(v.action + "\u0000" + v.style, v);
+
   function cellTitle(c) {
     const base = c.action + " × " + c.style + ": ";
     if (c.status === "unfillable") return base + "unfillable: " + c.reason;
     if (c.status === "missing") return base + "missing (enhance can fill it)";
-    return base + c.captured + " captured, " + c.generated + " generated";
+    let t = base + c.captured + " captured, " + c.generated + " generated";
+    const v = evalCells.get(c.action + "\u0000" + c.style);
+    if (v) t += "; eval (" + v.protocol + ", " + v.split + "): " + data.eval.method + " recognized " + v.synth_hit +
+      "/" + v.synth + " as " + c.style + " (read as " + v.predicted.join(", ") + ")";
+    return t;
   }
 
   function drawGrid() {
@@ -84,11 +97,15 @@
       const row = el("tr", {}, el("th", { text: a }));
       for (const s of data.styles) {
         const c = cellsByKey.get(a + "\u0000" + s);
+        const v = evalCells.get(a + "\u0000" + s);
+        const verdict = v ? (2 * v.synth_hit >= v.synth && v.synth > 0 ? "hit" : "miss") : null;
         const td = el("td", {
-          class: "cell s-" + c.status, title: cellTitle(c), text: cellText(c),
+          class: "cell s-" + c.status + (verdict ? " eval-" + verdict : ""), title: cellTitle(c),
+          text: cellText(c) + (verdict ? (verdict === "hit" ? " ✓" : " ✗") : ""),
           "data-action": a, "data-style": s, "data-status": c.status,
           onclick: () => selectCell(a, s),
         });
+        if (verdict) td.dataset.eval = verdict;
         row.append(td);
       }
       body.append(row);
@@ -350,9 +367,11 @@
     if (!ev) return;
     $("evaluation").hidden = false;
     const body = $("eval-body");
-    body.append(el("p", { text: "Leave-one-cell-out evaluation by " + ((ev.tool || {}).version || "") +
-      " (" + ((ev.tool || {}).git_commit || "") + "), " + fmt(ev.seconds) + " s. Recognition: share of cells whose clips a classifier trained on the other real clips labels with the target style." }));
-    const cols = [["method", r => r.method], ["k", r => r.restricted_k], ["cells", r => r.cells],
+    body.append(el("p", { text: "Held-out evaluation by " + ((ev.tool || {}).version || "") +
+      " (" + ((ev.tool || {}).git_commit || "") + "), " + fmt(ev.seconds) + " s. Recognition: share of synthesized clips that the headline judge (ridge, trained without the hidden clips) labels with the target style. Choose settings on dev; read test. " +
+      (evalProtocol ? "Grid marks (✓ hit, ✗ miss): " + ev.method + ", " + evalProtocol + " protocol." : "") }));
+    const cols = [["protocol", r => r.protocol || ""], ["split", r => r.split || ""], ["method", r => r.method],
+      ["k", r => r.restricted_k], ["cells", r => r.cells],
       ["recognition", r => pct(r.recognition)], ["real (ceiling)", r => pct(r.recognition_real)],
       ["identity", r => pct(r.recognition_identity)], ["distance ratio", r => fmt(r.distance_ratio_median)],
       ["jerk out / real", r => fmt(r.jerk_output) + " / " + fmt(r.jerk_real)],
