@@ -9,10 +9,20 @@ namespace stylefill::transfer {
 
 namespace {
 
-// The delta of pair p on the target's DOFs (the database's spectra are on its layout).
+bool same_layout(const std::vector<motion::DofInfo>& a, const std::vector<motion::DofInfo>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t d = 0; d < a.size(); ++d)
+    if (a[d].kind != b[d].kind || a[d].joint != b[d].joint || a[d].channel != b[d].channel) return false;
+  return true;
+}
+
+// The delta of pair p on the target's DOFs. The database caches whole-clip spectra on
+// its layout; a target with another layout gets them recomputed on its own.
 StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, const TransferSettings& settings,
                     const spectral::FftPlans& plans, Workspace& ws) {
   const StylePair& pair = db.pairs()[p];
+  if (same_layout(target.dofs, db.layout()))
+    return pair_delta(db.clip_spectrum_of(pair.styled), db.clip_spectrum_of(pair.neutral), target, settings.ratio_prior);
   const ClipSpectrum src = clip_spectrum(*db.clips()[pair.styled].motion, target.dofs, plans, ws.fft);
   const ClipSpectrum ref = clip_spectrum(*db.clips()[pair.neutral].motion, target.dofs, plans, ws.fft);
   return pair_delta(src, ref, target, settings.ratio_prior);
