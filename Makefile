@@ -53,10 +53,13 @@ endif
 
 # The held-out evaluation on the Bandai-Namco data under every protocol; rewrites
 # docs/EVALUATION.md. core+sel=power+ac=eq5 is the paper's core (the default until the
-# honest evaluation); `core` is the shipped default (blend, amplitude ratio).
+# honest evaluation); `core` is the shipped default (the blend). Then the same with
+# disjoint judges into docs/EVALUATION-disjoint.md.
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
-EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+rp=0,core+sel=blend+ac=eq5,core+sel=power+ac=ratio,core+ac=eq5_then_ratio+rp=0,core+bw=0.5,core+bw=1.0,core+bw=1.5,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,windowed,generalized,windowed+win=2.0,generalized+win=2.0
+EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+bw=0.75,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+bw=0.5,core+bw=1.0,core+bw=3.0,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,windowed,generalized,windowed+win=2.0,generalized+win=2.0
 EVAL_PROTOCOLS ?= cell,action,family
+# Disjoint judges (styles from one half of the actions, judges trained on the other).
+EVAL_DISJOINT_METHODS ?= identity,core+sel=power+ac=eq5,core,core+bw=0.5,core+bw=0.75,core+bw=1.0,core+bw=2.0,core+bw=3.0,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+nofoot,windowed+win=2.0,generalized+win=2.0
 eval: build
 	rm -rf $(BUILD)/eval && mkdir -p $(BUILD)/eval docs/eval
 	$(BIN) import $(BUILD)/eval/corpus.db $(EVAL_DATA) --name-template '$(TEMPLATE)' --neutral $(NEUTRAL)
@@ -64,6 +67,10 @@ eval: build
 	cp $(BUILD)/eval/report/index.md docs/EVALUATION.md
 	cp $(BUILD)/eval/report/recognition.svg docs/eval/  # eval.json (2 MB) stays in $(BUILD)/eval/report
 	sed -i 's|(recognition.svg)|(eval/recognition.svg)|' docs/EVALUATION.md
+	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/disjoint --methods $(EVAL_DISJOINT_METHODS) --protocol action,family --disjoint-judges
+	cp $(BUILD)/eval/disjoint/index.md docs/EVALUATION-disjoint.md
+	cp $(BUILD)/eval/disjoint/recognition.svg docs/eval/recognition-disjoint.svg
+	sed -i 's|(recognition.svg)|(eval/recognition-disjoint.svg)|' docs/EVALUATION-disjoint.md
 
 # The README's picture: the filled Bandai-Namco corpus's report in headless Chromium.
 screenshot: build

@@ -17,6 +17,7 @@ struct EvalOptions {
   std::vector<std::string> protocols = {"family"};
   std::vector<int> restricted;
   int threads = 0;
+  bool disjoint_judges = false;
 };
 
 int run_eval(const EvalOptions& o) {
@@ -24,6 +25,7 @@ int run_eval(const EvalOptions& o) {
   eo.threads = o.threads;
   eo.restricted_k = o.restricted;
   eo.families = o.families;
+  eo.disjoint_judges = o.disjoint_judges;
   for (const auto& m : o.methods) {
     auto spec = eval::parse_method_spec(m);
     if (!spec.ok()) return report(spec.error());
@@ -88,6 +90,8 @@ void setup_eval(CLI::App& app) {
   sub->add_option("--restricted", o->restricted, "Also evaluate with only the k nearest source actions (e.g. 1,3)")
       ->delimiter(',');
   sub->add_option("--threads", o->threads, "Worker threads")->check(CLI::Range(1, 256));
+  sub->add_flag("--disjoint-judges", o->disjoint_judges,
+                "Split the visible actions in two halves: styles from one, judges trained on the other, then swapped");
   sub->callback([o] { set_exit_code(run_eval(*o)); });
 }
 

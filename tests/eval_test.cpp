@@ -262,10 +262,7 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
     CHECK(sum[1].root_deviation == 0.0);
     CHECK(sum[1].bone_deviation < 1e-9);
     CHECK(sum[1].non_finite == 0);
-    // The default (blend, amplitude ratio) beats the identity under every judge below.
-    // On these exact per-action operators it is recognized less often than the paper's
-    // core (0.67-0.75 against 0.83) and lands farther from the real clips in feature space:
-    // it averages over actions and scales amplitudes (README, Evaluation).
+    // The default (the blend) beats the identity under every judge below.
     CHECK(sum[3].root_deviation == 0.0);
     CHECK(sum[3].non_finite == 0);
     for (const auto& j : eval::judges()) {

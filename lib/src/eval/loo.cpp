@@ -56,6 +56,7 @@ struct Shared {
   std::map<std::string, Split> split;
   std::vector<int> ks;
   motion::MotionSettings motion;
+  std::map<std::string, int> half;  // judge_half per action
 };
 
 // The hidden clips' own numbers, which do not depend on the method.
@@ -71,7 +72,7 @@ struct FoldOutput {
 };
 
 // Stage "measure": one (cell, method) from its synthesized clips.
-CellResult measure(const Shared& sh, const Fold& fold, const std::vector<Judge>& judges,
+CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vector<Judge>& judges,
                    const std::pair<std::string, std::string>& cell, const MethodSpec& method, int k,
                    const std::vector<int>& inputs, const std::vector<motion::Animation>& outputs,
                    const std::vector<transfer::ClipMetrics>& metrics, const std::vector<HiddenClip>& hidden,
@@ -82,6 +83,7 @@ CellResult measure(const Shared& sh, const Fold& fold, const std::vector<Judge>&
   CellResult r;
   r.protocol = sh.options->protocols.front();
   r.fold = fold.name;
+  r.half = half;
   r.family = sh.family.at(action);
   r.split = sh.split.at(r.family);
   r.action = action;
@@ -163,20 +165,27 @@ CellResult measure(const Shared& sh, const Fold& fold, const std::vector<Judge>&
 }
 
 // One fold, all stages. Runs on one thread (called inside the parallel loop).
-FoldOutput evaluate_fold(const Shared& sh, const Fold& fold) {
+FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
   FoldOutput fo;
   const auto& cap = *sh.captured;
   const EvalOptions& o = *sh.options;
   fo.info.protocol = o.protocols.front();
   fo.info.name = fold.name;
+  fo.info.half = half;
+  // With disjoint judges: may a clip of this action teach the style (sources), or the judge?
+  auto source_ok = [&](const std::string& action) {
+    return half < 0 || fold.excluded_actions.count(action) || sh.half.at(action) == half;
+  };
+  auto judge_ok = [&](const std::string& action) { return half < 0 || sh.half.at(action) != half; };
   fo.info.excluded_actions.assign(fold.excluded_actions.begin(), fold.excluded_actions.end());
   auto hides = [&](const enhance::CapturedClip& c) { return fold.hides(c.record.action, c.record.style, sh.neutral); };
 
   // split + train: the library and its rotation reference from visible clips only.
   std::set<std::int64_t> hidden_ids;
   for (const auto& c : cap)
-    if (hides(c)) hidden_ids.insert(c.record.id);
-  fo.info.hidden_clips = static_cast<int>(hidden_ids.size());
+    if (hides(c) || (c.record.style != sh.neutral && !source_ok(c.record.action))) hidden_ids.insert(c.record.id);
+  fo.info.hidden_clips = 0;
+  for (const auto& c : cap) fo.info.hidden_clips += hides(c);
   auto lib = enhance::build_library(cap, sh.motion, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
   if (!lib.ok()) {
     fo.error = lib.take_error();
@@ -196,6 +205,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold) {
   for (std::size_t i = 0; i < cap.size(); ++i) {
     const auto& rec = cap[i].record;
     if (!fold.judge_may_see(rec.action, rec.style, sh.neutral) || !sh.neutral_mean.count(rec.action)) continue;
+    if (!judge_ok(rec.action)) continue;
     if (rec.style == sh.neutral) continue;  // the judge names a style (see loo.hpp)
     x.push_back(sh.features[i] - sh.neutral_mean.at(rec.action));
     y.push_back(rec.style);
@@ -309,7 +319,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold) {
                                                     std::make_move_iterator(outputs.begin() + at + in.size()));
             std::vector<transfer::ClipMetrics> cell_metrics(metrics.begin() + at, metrics.begin() + at + in.size());
             at += in.size();
-            CellResult r = measure(sh, fold, judges, c, method, k, in, cell_out, cell_metrics, hidden[c.first],
+            CellResult r = measure(sh, fold, half, judges, c, method, k, in, cell_out, cell_metrics, hidden[c.first],
                                    by_id.at(cap[in.front()].record.id)->motion->reference);
             r.source_actions = sources[c.first];
             fo.rows.push_back(std::move(r));
@@ -322,6 +332,15 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold) {
 }
 
 }  // namespace
+
+int judge_half(const std::string& action, const std::vector<std::string>& actions) {
+  std::vector<std::pair<std::string, std::string>> order;
+  for (const auto& a : actions) order.push_back({sha256_hex("stylefill-judge-v1:" + a), a});
+  std::sort(order.begin(), order.end());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    if (order[i].second == action) return static_cast<int>(i % 2);
+  return 0;
+}
 
 Result<MethodSpec> parse_method_spec(const std::string& spec) {
   MethodSpec m;
@@ -400,6 +419,7 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   rep.styles.assign(styles.begin(), styles.end());
   rep.actions.assign(actions.begin(), actions.end());
   SF_ASSIGN(rep.families, make_families(rep.actions, o.families));
+  for (const auto& a : rep.actions) sh.half[a] = judge_half(a, rep.actions);
   sh.family = rep.families;
 
   // The origin of style deltas: per action, the mean features of its neutral clips.
@@ -442,9 +462,13 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
     std::stable_sort(order.begin(), order.end(),
                      [&](int a, int b) { return folds[a].cells.size() > folds[b].cells.size(); });
-    std::vector<FoldOutput> out(folds.size());
+    const int halves = o.disjoint_judges ? 2 : 1;
+    std::vector<FoldOutput> out(folds.size() * halves);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-    for (int k = 0; k < static_cast<int>(order.size()); ++k) out[order[k]] = evaluate_fold(shp, folds[order[k]]);
+    for (int k = 0; k < static_cast<int>(order.size()) * halves; ++k) {
+      const int f = order[k / halves], h = k % halves;
+      out[static_cast<std::size_t>(f) * halves + h] = evaluate_fold(shp, folds[f], o.disjoint_judges ? h : -1);
+    }
     for (auto& f : out) {
       if (f.error) return *f.error;
       rep.folds.push_back(std::move(f.info));
@@ -462,7 +486,8 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   nlohmann::json protocols = nlohmann::json::array();
   for (Protocol p : o.protocols) protocols.push_back(to_string(p));
   rep.config = {{"methods", methods},     {"cells", cells.size()}, {"restricted_k", sh.ks},
-                {"threads", threads},     {"protocols", protocols}, {"families_spec", o.families}};
+                {"threads", threads},     {"protocols", protocols}, {"families_spec", o.families},
+                {"disjoint_judges", o.disjoint_judges}};
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

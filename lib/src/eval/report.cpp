@@ -91,19 +91,25 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& 
 }
 
 WinLoss compare(const EvalReport& rep, const SummaryScope& sc, const std::string& a, const std::string& b) {
-  std::map<std::pair<std::string, std::string>, double> rate_b;
-  for (const auto& r : rep.rows)
-    if (r.method == b && in_scope(r, sc))
-      if (const JudgeScore* j = score_of(r, sc.judge); j && r.synth) rate_b[{r.action, r.style}] = double(j->synth_hit) / r.synth;
+  // Per cell (both halves of disjoint judges together).
+  auto rates = [&](const std::string& m) {
+    std::map<std::pair<std::string, std::string>, std::pair<int, int>> out;
+    for (const auto& r : rep.rows)
+      if (r.method == m && in_scope(r, sc))
+        if (const JudgeScore* j = score_of(r, sc.judge)) {
+          out[{r.action, r.style}].first += j->synth_hit;
+          out[{r.action, r.style}].second += r.synth;
+        }
+    return out;
+  };
+  const auto ra_all = rates(a), rb_all = rates(b);
   WinLoss wl;
-  for (const auto& r : rep.rows) {
-    if (r.method != a || !in_scope(r, sc) || !r.synth) continue;
-    const JudgeScore* j = score_of(r, sc.judge);
-    const auto it = rate_b.find({r.action, r.style});
-    if (!j || it == rate_b.end()) continue;
-    const double ra = double(j->synth_hit) / r.synth;
-    wl.won += ra > it->second;
-    wl.lost += ra < it->second;
+  for (const auto& [cell, hits] : ra_all) {
+    const auto it = rb_all.find(cell);
+    if (it == rb_all.end() || !hits.second || !it->second.second) continue;
+    const double ra = double(hits.first) / hits.second, rb = double(it->second.first) / it->second.second;
+    wl.won += ra > rb;
+    wl.lost += ra < rb;
   }
   wl.p = sign_test(wl.won, wl.lost);
   return wl;
@@ -120,7 +126,7 @@ nlohmann::json to_json(const EvalReport& rep) {
     }
     rows.push_back({{"protocol", to_string(r.protocol)}, {"split", to_string(r.split)}, {"fold", r.fold},
                     {"family", r.family}, {"action", r.action}, {"style", r.style}, {"method", r.method},
-                    {"restricted_k", r.restricted_k}, {"synth", r.synth}, {"synth_hit", r.synth_hit},
+                    {"restricted_k", r.restricted_k}, {"half", r.half}, {"synth", r.synth}, {"synth_hit", r.synth_hit},
                     {"hit", r.synth > 0 && 2 * r.synth_hit >= r.synth}, {"real", r.real}, {"real_hit", r.real_hit},
                     {"identity", r.identity}, {"identity_hit", r.identity_hit}, {"predicted", r.predicted},
                     {"judges", judges}, {"distance_ratio", r.distance_ratio}, {"npss", r.npss},
@@ -156,7 +162,7 @@ nlohmann::json to_json(const EvalReport& rep) {
         }
   nlohmann::json folds = nlohmann::json::array();
   for (const auto& f : rep.folds)
-    folds.push_back({{"protocol", to_string(f.protocol)}, {"name", f.name}, {"excluded_actions", f.excluded_actions},
+    folds.push_back({{"protocol", to_string(f.protocol)}, {"name", f.name}, {"half", f.half}, {"excluded_actions", f.excluded_actions},
                      {"hidden_clips", f.hidden_clips}, {"library_clips", f.library_clips}, {"judge_clips", f.judge_clips},
                      {"judge_digest", f.judge_digest}, {"reference_digest", f.reference_digest}});
   nlohmann::json split = nlohmann::json::object();
@@ -206,6 +212,12 @@ std::string to_markdown(const EvalReport& rep) {
         "other-action clips the transfer takes it from, so a clip built from them resembles what the judge knows "
         "better than the held-out performance does. Recognition says the style's direction was carried, not that "
         "the clip equals the real one.\n\n"
+     << (rep.config.value("disjoint_judges", false)
+             ? "**Disjoint judges.** The visible actions are split in two halves by a rule on names "
+               "(`eval::judge_half`); every fold runs twice, with one half as the only style sources and judges "
+               "trained on the other half alone, then the other way round. No judge has seen a clip the style was "
+               "taken from. Counts below add both halves.\n\n"
+             : "")
      << "**Other columns.** Distance ratio: d(synthesized, real) / d(neutral, real) in the headline judge's "
         "standardized space (< 1: moved toward the real style). NPSS: power-spectrum similarity to the real clip. "
         "DTW error: root-relative joint position error after DTW alignment. Skate: planted-foot speed, heights/s. "

@@ -1,6 +1,7 @@
 #include "stylefill/report/eval_section.hpp"
 
 #include <filesystem>
+#include <map>
 
 #include "stylefill/base/base64.hpp"
 #include "stylefill/base/fs.hpp"
@@ -40,13 +41,26 @@ Result<nlohmann::json> eval_section(const std::string& dir) {
       if (m == "core") method = m;
       else if (method.empty() && m != "identity") method = m;
     }
+    // One entry per (protocol, cell): the halves of disjoint judges add up.
+    std::map<std::string, std::size_t> at;
     for (const auto& row : j["rows"]) {
       if (row["method"] != method || row["restricted_k"] != 0) continue;
       nlohmann::json predicted = row.value("predicted", nlohmann::json::array());
       if (!predicted.is_array()) return make_error(ErrorCode::validation, "a \"rows\" entry's \"predicted\" is not a list", path);
-      cells.push_back({{"protocol", row["protocol"]}, {"split", row["split"]}, {"action", row["action"]},
-                       {"style", row["style"]}, {"synth", row["synth"]}, {"synth_hit", row["synth_hit"]},
-                       {"predicted", predicted}});
+      const std::string key = row["protocol"].get<std::string>() + "\n" + row["action"].get<std::string>() + "\n" +
+                              row["style"].get<std::string>();
+      const auto it = at.find(key);
+      if (it == at.end()) {
+        at[key] = cells.size();
+        cells.push_back({{"protocol", row["protocol"]}, {"split", row["split"]}, {"action", row["action"]},
+                         {"style", row["style"]}, {"synth", row["synth"]}, {"synth_hit", row["synth_hit"]},
+                         {"predicted", predicted}});
+        continue;
+      }
+      nlohmann::json& c = cells[it->second];
+      c["synth"] = c["synth"].get<int>() + row["synth"].get<int>();
+      c["synth_hit"] = c["synth_hit"].get<int>() + row["synth_hit"].get<int>();
+      for (const auto& p : predicted) c["predicted"].push_back(p);
     }
   }
   nlohmann::json out = {{"tool", j.value("tool", nlohmann::json::object())},

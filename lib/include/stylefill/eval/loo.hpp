@@ -48,7 +48,17 @@ struct EvalOptions {
   // Restricted databases (Fig. 6/7, Table 1): also evaluate with only the k source
   // actions nearest in skeletal power available, for each k here (0: none).
   std::vector<int> restricted_k;
+  // Disjoint judges: the visible actions are split in two halves (judge_half below);
+  // each fold is evaluated twice, once with half 0 as the only style sources and a judge
+  // trained on half 1 alone, once the other way round. No judge has then seen a clip
+  // the style was taken from: recognition stops rewarding a copy of the judge's own
+  // training data. Weaker (half the sources, half the judge's training), but unbiased.
+  bool disjoint_judges = false;
 };
+
+// The half (0 or 1) of an action for EvalOptions::disjoint_judges: actions taken in the
+// order of SHA-256("stylefill-judge-v1:" + action) alternate. Names only, never scores.
+int judge_half(const std::string& action, const std::vector<std::string>& actions);
 
 // One judge's verdicts on one (cell, method).
 struct JudgeScore {
@@ -65,6 +75,7 @@ struct CellResult {
   std::string fold, family;
   std::string action, style, method;
   int restricted_k = 0;  // 0: the whole corpus
+  int half = -1;         // disjoint judges: which half were the sources (-1: not split)
   int synth = 0, synth_hit = 0, real = 0, real_hit = 0, identity = 0, identity_hit = 0;
   std::vector<std::string> predicted;  // per synthesized clip
   std::vector<JudgeScore> judges;      // eval::judges() order
@@ -83,6 +94,7 @@ struct CellResult {
 struct FoldInfo {
   Protocol protocol = Protocol::family;
   std::string name;
+  int half = -1;
   std::vector<std::string> excluded_actions;
   int hidden_clips = 0, library_clips = 0, judge_clips = 0;
   std::string judge_digest;      // SHA-256 of the judge's training features and labels

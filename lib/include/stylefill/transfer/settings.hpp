@@ -41,10 +41,10 @@ enum class Pairing {
 
 // How the core method changes the motion around the posture (the AC bins).
 enum class AcPolicy {
-  eq5,            // R' = R + s·(R^s − R^r), Eq. 5 as printed
+  eq5,            // R' = R + s·(R^s − R^r), Eq. 5 as printed (default)
   eq5_then_ratio, // Eq. 5, then × the amplitude ratio P^s/P^r per DOF: counts an amplitude
                   // change twice (additively and as a scale); it overshoots known operators
-  ratio,          // R' = R · P^s/P^r per DOF: the style as a scale of each DOF's motion (default)
+  ratio,          // R' = R · P^s/P^r per DOF: the style as a scale of each DOF's motion
 };
 
 // How the core method picks the (neutral, styled) pair to learn the style from.
@@ -69,21 +69,21 @@ struct TransferSettings {
   std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
   int k_neighbours = 1;            // reference windows blended per target window
   Pairing pairing = Pairing::dtw;
-  // Default blend, width 0.75 (chosen with ratio_prior below; docs/EVALUATION.md reports
-  // the test split).
+  // Default blend, width 1.5, with ac = eq5: chosen on the dev splits with disjoint
+  // judges (docs/EVALUATION-disjoint.md): the best mean, over the action and family
+  // protocols, of the smallest gain over the paper's core across the four judges, among
+  // widths {0.5, 0.75, 1, 1.5, 2, 3} and the AC policies below.
   SourceSelection selection = SourceSelection::blend;
   // SourceSelection::blend: kernel width σ as a multiple of the median power distance
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
-  double blend_width = 0.75;
+  double blend_width = 1.5;
   // Core: the AC change (ratio: P^s/P^r, Eq. 6 power of styled over neutral, clamped to
-  // [1/4, 4]). Default ratio, with the blend: on the family protocol's dev split it beat
-  // the single nearest pair under all four judges, and unlike eq5_then_ratio it
-  // reproduces a known amplitude operator exactly (tests/transfer_test.cpp).
-  AcPolicy ac = AcPolicy::ratio;
+  // [1/4, 4]). Default eq5. `ratio` scores higher with judges that share the sources'
+  // training clips, but not with disjoint judges, where it loses on dynamics: it fits the
+  // judge rather than carrying style (README, Evaluation).
+  AcPolicy ac = AcPolicy::eq5;
   // κ of the amplitude ratio's prior (transfer/style_delta.hpp): 0 takes P^s/P^r as is.
-  // Default 0.5, and blend_width 0.75: among widths {0.5, 0.75, 1, 1.5, 2} and κ in
-  // {0, 0.1, 0.25, 0.5, 1, 2}, the best mean (over the action and family protocols' dev
-  // splits) of the smallest gain over the paper's core across the four judges.
+  // 0.5 was best on dev for `ratio` with the shared judges.
   double ratio_prior = 0.5;
   double lambda_s = 1.0;           // Eq. 8 smoothness weight (paper: 1)
   // λa = λb = lambda_ab_scale · mean(R)/(π/2) (paper's footnote: scale 1). With both
