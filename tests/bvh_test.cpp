@@ -163,6 +163,26 @@ TEST_CASE("bvh: malformed inputs are errors with file, line, column and a reason
   }
 }
 
+TEST_CASE("bvh: text in memory shorter than a byte order mark is an error, not a hang") {
+  // fuzz_bvh found `t\0` (issue 13): skip_bom waited for a third byte that only a file
+  // could bring. tests/fuzz-regressions/bvh/timeout-short-text-t-nul replays it.
+  const std::vector<std::string> inputs = {std::string("t\0", 2), "t", "\n", "ab", "\xEF\xBB", "\xEF"};
+  for (const std::string& text : inputs) {
+    CAPTURE(text.size());
+    const Error e = parse_error(text);
+    CHECK(e.file == "bad.bvh");
+    CHECK(e.line == (text == "\n" ? 2 : 1));
+  }
+  // The same bytes from a file take the streaming path and say the same.
+  test::TempDir dir("bvh-short");
+  for (const std::string& text : inputs) {
+    test::write_text(dir.path / "short.bvh", text);
+    const auto from_file = read_bvh_file((dir.path / "short.bvh").string());
+    REQUIRE(!from_file.ok());
+    CHECK(from_file.error().message == parse_error(text).message);
+  }
+}
+
 TEST_CASE("bvh: deep nesting is refused without recursion") {
   std::string text = "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n";
   const int depth = 100000;

@@ -31,13 +31,14 @@ class Lexer {
   static constexpr std::size_t kWindowBytes = std::size_t{1} << 20;
 
   Lexer(std::string_view text, const std::string& source, const ReaderLimits& limits)
-      : text_(text), size_(text.size()), source_(source), limits_(limits) {}
+      : text_(text), size_(text.size()), source_(source), limits_(limits), eof_(true) {}
   Lexer(InputFile& file, const std::string& source, const ReaderLimits& limits)
       : size_(file.size()), source_(source), limits_(limits), file_(&file) {
     window_.reserve(kWindowBytes);
   }
 
-  // Steps over a UTF-8 byte order mark at the very start.
+  // Steps over a UTF-8 byte order mark at the very start. (Text in memory is all there
+  // is: eof_ is set from the start, so an input shorter than the mark ends the loop.)
   Status skip_bom() {
     while (text_.size() < 3 && !eof_) SF_TRY(fill_keep(pos_));
     if (text_.size() >= 3 && static_cast<unsigned char>(text_[0]) == 0xEF &&
