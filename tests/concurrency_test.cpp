@@ -63,6 +63,10 @@ TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and 
   for (const auto& c : manifest["clips"]) CHECK(fs::is_regular_file(dir.path / "out" / c["path"].get<std::string>()));
   const test::CliRun cov = test::run_cli({"coverage", db.string(), "--json"}, dir.path / "coverage");
   CHECK(cov.code == 0);
+  // A dry run writes nothing, so it takes no writer lock either: it runs beside the writer.
+  const test::CliRun dry = test::run_cli({"enhance", db.string(), "--dry-run", "--quiet"}, dir.path / "dry");
+  CHECK_MESSAGE(dry.code == 0, dry.err);
+  CHECK_MESSAGE(dry.out.rfind("dry run: ", 0) == 0, dry.out);
   CHECK(test::slurp(db) == before);  // none of them wrote
 
   first.resume();

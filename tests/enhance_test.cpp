@@ -222,6 +222,20 @@ TEST_CASE("enhance: a second enhance on the same corpus is refused while the fir
   CHECK(bg.wait() == 1);
   CHECK(test::slurp(dir.path / "second.err").find("another stylefill enhance is running") != std::string::npos);
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 0);
+  // A dry run writes nothing and takes no lock, so it is not refused.
+  const test::CliRun dry = test::run_cli({"enhance", db.string(), "--dry-run", "--quiet"}, dir.path / "dry");
+  CHECK_MESSAGE(dry.code == 0, dry.err);
+  CHECK_MESSAGE(dry.out.rfind("dry run: 6 cells would be filled", 0) == 0, dry.out);
+  CHECK(count_rows(db, "SELECT count(*) FROM jobs") == 0);
+  {
+    corpus::Corpus c = open_rw(db);
+    enhance::EnhanceOptions o;
+    o.dry_run = true;
+    const auto r = enhance::run_enhance(c, o);
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    CHECK(r->cells_planned == 6);
+    CHECK(r->job_id == 0);
+  }
 }
 
 TEST_CASE("enhance (procedural): SIGKILL at several points, then a rerun, ends as an uninterrupted run") {

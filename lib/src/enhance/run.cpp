@@ -86,8 +86,13 @@ Result<int> delete_generated(corpus::Corpus& corpus, const Plan& plan) {
 
 Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) {
   const auto t0 = Clock::now();
-  SF_ASSIGN(corpus::WriterLock lock, corpus::WriterLock::acquire(corpus.path(), "enhance"));
-  if (!o.dry_run) SF_TRY(close_stale_jobs(corpus));
+  // A dry run writes nothing, so it takes no writer lock (like plan) and runs beside a writer.
+  std::optional<corpus::WriterLock> lock;
+  if (!o.dry_run) {
+    SF_ASSIGN(corpus::WriterLock held, corpus::WriterLock::acquire(corpus.path(), "enhance"));
+    lock.emplace(std::move(held));
+    SF_TRY(close_stale_jobs(corpus));
+  }
   auto lap = [t = Clock::now()]() mutable {
     const auto now = Clock::now();
     const double s = std::chrono::duration<double>(now - t).count();
