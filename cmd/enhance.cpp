@@ -1,4 +1,5 @@
 // stylefill enhance: fill every missing cell of a corpus and write the clips back.
+#include <omp.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <unistd.h>
@@ -109,6 +110,9 @@ int run_enhance(const EnhanceOptions& o) {
   if (!o.config.empty()) eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
   eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
   eo.threads = o.threads;
+  // --threads is the process's choice: every OpenMP region of the run (library loading
+  // and style databases too, not only the synthesis) uses it.
+  if (o.threads > 0) omp_set_num_threads(o.threads);
   eo.dry_run = o.dry_run;
   eo.interrupt = &interrupt_flag();
   const bool tty = ::isatty(STDERR_FILENO);

@@ -2,6 +2,7 @@
 // reruns, idempotent, resumable after SIGKILL and SIGINT, locked against a second run,
 // provenance that validates and names real clips.
 #include <doctest/doctest.h>
+#include <omp.h>
 #include <sqlite3.h>
 
 #include <chrono>
@@ -168,8 +169,10 @@ TEST_CASE("enhance (procedural): fills every hole, same hashes for 1 and 2 threa
   fs::copy_file(a, b);
   const auto captured_before = hashes(a, corpus::Origin::captured);
 
+  const int omp_default = omp_get_max_threads();
   const auto ra = enhance_in_process(a, 1);
   const auto rb = enhance_in_process(b, 2);
+  CHECK(omp_get_max_threads() == omp_default);  // the library leaves the process's OpenMP default alone
   CHECK(ra.cells_planned == 6);  // kick and march x 3 styles
   CHECK(ra.cells_filled == 6);
   CHECK(ra.clips_written == 6);

@@ -108,8 +108,9 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   for (const auto& c : plan.cells) (c.unfillable.empty() ? report.cells_planned : report.cells_unfillable) += 1;
   if (o.dry_run || report.cells_planned == 0) return report;
 
-  if (o.threads > 0) omp_set_num_threads(o.threads);
-  const int threads = omp_get_max_threads();
+  // The worker count goes to the parallel regions as num_threads: a library does not
+  // change the process's OpenMP default (cmd/ may).
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
   SF_ASSIGN(report.job_id, start_job(corpus, o));
   auto fail = [&](Error e) -> Error {
     report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
