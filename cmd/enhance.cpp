@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <optional>
+#include <string_view>
 
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
@@ -51,7 +52,8 @@ void draw_progress(const enhance::Progress& p, bool tty) {
 //                      record after the last clip) commits, before any of it is durable;
 //   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
 //                      a test to act on a paused run and SIGCONT it.
-// Nothing else reads it; unset or malformed, it does nothing.
+// It is read only when STYLEFILL_TEST_MODE=1 is set too, so a stray variable cannot
+// kill a real run. Nothing else reads it; unset, unconfirmed or malformed, it does nothing.
 struct TestHook {
   int signal = 0;
   bool in_transaction = false;
@@ -59,6 +61,8 @@ struct TestHook {
 };
 
 std::optional<TestHook> test_hook_from_env() {
+  const char* mode = std::getenv("STYLEFILL_TEST_MODE");
+  if (!mode || std::string_view(mode) != "1") return std::nullopt;
   const char* env = std::getenv("STYLEFILL_TEST_HOOK");
   if (!env) return std::nullopt;
   const std::string s(env);

@@ -39,6 +39,12 @@ struct RunOptions {
   std::optional<uid_t> uid;                   // setgid/setuid to this id (root only)
 };
 
+// The environment that arms a test hook of the binary (README, Tests): the hook, and
+// STYLEFILL_TEST_MODE=1, without which the binary ignores it.
+inline std::vector<std::string> test_hook_env(const std::string& hook) {
+  return {"STYLEFILL_TEST_MODE=1", "STYLEFILL_TEST_HOOK=" + hook};
+}
+
 // The uid the permission tests run their children as: nobody when the tests run as
 // root (root ignores permission bits), else the current user.
 inline uid_t unprivileged_uid() { return ::geteuid() == 0 ? 65534 : ::geteuid(); }

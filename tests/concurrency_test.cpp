@@ -40,7 +40,7 @@ TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and 
   REQUIRE(expected.size() == 16);
 
   // The run pauses itself after its first clip: lock held, job running, 1 of 3 written.
-  test::Background first({"enhance", db.string(), "--quiet"}, dir.path / "first", {{"STYLEFILL_TEST_HOOK=stop-after-clip:1"}});
+  test::Background first({"enhance", db.string(), "--quiet"}, dir.path / "first", {test::test_hook_env("stop-after-clip:1")});
   REQUIRE(first.wait_stopped());
   const std::string before = test::slurp(db);
   CHECK(test::sql_count(db, "SELECT count(*) FROM clips") == 14);

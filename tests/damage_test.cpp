@@ -292,7 +292,7 @@ TEST_CASE("damage: a read-only corpus file and a read-only folder refuse writers
   const fs::path pending = writable / "pending.db";
   test::synth_corpus(writable, "pending.db");
   const test::CliRun killed = test::run_cli({"enhance", pending.string(), "--quiet"}, writable / "killed",
-                                            {{"STYLEFILL_TEST_HOOK=kill-after-clip:1"}});
+                                            {test::test_hook_env("kill-after-clip:1")});
   REQUIRE(killed.code == 128 + SIGKILL);
   REQUIRE(fs::file_size(writable / "pending.db-wal") > 0);
   fs::copy_file(pending, b);

@@ -241,6 +241,20 @@ TEST_CASE("enhance: a second enhance on the same corpus is refused while the fir
   }
 }
 
+TEST_CASE("enhance: the test hook does nothing unless STYLEFILL_TEST_MODE=1 confirms it") {
+  test::TempDir dir("enhance-hook");
+  const fs::path db = test::synth_corpus(dir.path);
+  const test::CliRun stray = test::run_cli({"enhance", db.string(), "--quiet"}, dir.path / "stray",
+                                           {{"STYLEFILL_TEST_HOOK=kill-after-clip:1", "STYLEFILL_TEST_MODE=yes"}});
+  CHECK_MESSAGE(stray.code == 0, stray.err);  // not killed: the hook was not confirmed
+  CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 3);
+  const fs::path db2 = test::synth_corpus(dir.path / "armed");
+  const test::CliRun killed = test::run_cli({"enhance", db2.string(), "--quiet"}, dir.path / "armed",
+                                            {test::test_hook_env("kill-after-clip:1")});
+  CHECK(killed.code == 128 + SIGKILL);
+  CHECK(count_rows(db2, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 1);
+}
+
 TEST_CASE("enhance (procedural): SIGKILL at several points, then a rerun, ends as an uninterrupted run") {
   test::TempDir dir("enhance-kill");
   const fs::path ref = dir.path / "ref.db";
@@ -353,8 +367,8 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     std::vector<std::string> env;
   };
   const Kill kills[] = {{"early", {}},
-                        {"mid-cell", {"STYLEFILL_TEST_HOOK=kill-in-clip:" + std::to_string(mid)}},
-                        {"late", {"STYLEFILL_TEST_HOOK=kill-after-clip:" + std::to_string(generated.size())}}};
+                        {"mid-cell", test::test_hook_env("kill-in-clip:" + std::to_string(mid))},
+                        {"late", test::test_hook_env("kill-after-clip:" + std::to_string(generated.size()))}};
   for (const Kill& kill : kills) {
     const std::string kill_name = kill.name;
     CAPTURE(kill_name);
