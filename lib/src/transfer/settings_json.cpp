@@ -49,7 +49,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "ac_policy", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "ac_policy", "lambda_s", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -96,7 +96,6 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   }
   if (j.contains("k_neighbours")) { SF_ASSIGN(s.k_neighbours, whole_number(j["k_neighbours"], "k_neighbours", source, 1, 64)); }
   if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
-  if (j.contains("lambda_ab_scale")) { SF_ASSIGN(s.lambda_ab_scale, number(j["lambda_ab_scale"], "lambda_ab_scale", source, 1e-9, 1e6)); }
   if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
   if (j.contains("up_axis")) {
     SF_ASSIGN(s.motion.up_axis, whole_number(j["up_axis"], "up_axis", source, 0, 2));
@@ -172,7 +171,6 @@ json to_json(const TransferSettings& s) {
       {"blend_width", s.blend_width},
       {"ac_policy", to_string(s.ac)},
       {"lambda_s", s.lambda_s},
-      {"lambda_ab_scale", s.lambda_ab_scale},
       {"lambda_b_ratio", s.lambda_b_ratio},
       {"phase_term", to_string(s.phase_term)},
       {"foot_cleanup", s.foot_cleanup},

@@ -81,9 +81,9 @@ struct TransferSettings {
   // reproduces a known amplitude operator exactly (tests/transfer_test.cpp).
   AcPolicy ac = AcPolicy::ratio;
   double lambda_s = 1.0;           // Eq. 8 smoothness weight (paper: 1)
-  // λa = λb = lambda_ab_scale · mean(R)/(π/2) (paper's footnote: scale 1). With both
-  // squared phase terms equal in weight only their ratio matters for the phases.
-  double lambda_ab_scale = 1.0;
+  // Eq. 8's phase weights enter only as their ratio: with both phase terms squared,
+  // scaling λa and λb together (the paper's footnote: λa = λb = mean(R)/(π/2)) leaves
+  // the phase solution unchanged, so there is no setting for their common scale.
   double lambda_b_ratio = 1.0;     // λb / λa
   PhaseTerm phase_term = PhaseTerm::style_change;
   bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
