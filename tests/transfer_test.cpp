@@ -3,6 +3,7 @@
 // phase solver reaches Eq. 8's minimum, and ground truth between procedural actions.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -13,6 +14,7 @@
 #include "stylefill/transfer/settings_json.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 #include "stylefill/transfer/stylize.hpp"
+#include "cli_support.hpp"
 #include "support.hpp"
 
 using namespace stylefill;
@@ -243,6 +245,35 @@ TEST_CASE("settings JSON: whole numbers out of range are refused, not wrapped in
   CHECK(ok->motion.up_axis == 2);
   CHECK(ok->feet.up_axis == 2);
   CHECK(ok->feet.blend_frames == 1000);
+}
+
+TEST_CASE("settings JSON: the schema and settings_from_json give the same verdict on every fuzz seed and regression config") {
+  // Drift between schemas/transfer-config.schema.json (python3-jsonschema) and the
+  // C++ loader: lambda_s without a maximum in the schema, 3.0 as a whole number, a
+  // non-string $schema and the removed lambda_ab_scale are regression files here.
+  std::vector<fs::path> files;
+  for (const char* dir : {STYLEFILL_SOURCE_DIR "/tests/fuzz/seeds/config", STYLEFILL_SOURCE_DIR "/tests/fuzz-regressions/config"})
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_regular_file()) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  REQUIRE(files.size() >= 10);
+  test::TempDir tmp("schema-verdict");
+  int accepted = 0;
+  for (const fs::path& f : files) {
+    CAPTURE(f.string());
+    const fs::path log = tmp.path / "validate.log";
+    const std::string cmd = "/usr/bin/python3 " + test::shell_quote(STYLEFILL_SOURCE_DIR "/scripts/validate-json.py") + " " +
+                            test::shell_quote(STYLEFILL_SOURCE_DIR "/schemas/transfer-config.schema.json") + " " +
+                            test::shell_quote(f.string()) + " > " + test::shell_quote(log.string()) + " 2>&1";
+    const int rc = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(rc));
+    const bool schema_ok = WEXITSTATUS(rc) == 0;
+    const auto cpp = settings_from_file(f.string());
+    CHECK_MESSAGE(schema_ok == cpp.ok(), "schema: " << test::slurp(log) << "C++: " << (cpp.ok() ? "accepted" : cpp.error().to_string()));
+    accepted += cpp.ok();
+  }
+  CHECK(accepted >= 3);  // both verdicts occur
+  CHECK(accepted < static_cast<int>(files.size()));
 }
 
 TEST_CASE("style database: core builds no window caches, and windows too long or too large are refused up front") {

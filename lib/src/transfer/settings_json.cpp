@@ -1,5 +1,6 @@
 #include "stylefill/transfer/settings_json.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <set>
 
@@ -23,9 +24,15 @@ Result<double> number(const json& j, const std::string& key, const std::string& 
 }
 
 // A JSON integer within [lo, hi]. Range-checked before narrowing: get<int>() would
-// wrap 4294967299 to 3 and accept it.
+// wrap 4294967299 to 3 and accept it. A number with a zero fraction (3.0) is a whole
+// number, as JSON Schema's "integer" says (the schema and this loader agree).
 Result<int> whole_number(const json& j, const std::string& key, const std::string& source, int lo, int hi) {
   const std::string why = "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  if (j.is_number_float()) {
+    const double v = j.get<double>();
+    if (!(v >= lo && v <= hi) || v != std::floor(v)) return bad(source, key, why);
+    return static_cast<int>(v);
+  }
   if (!j.is_number_integer()) return bad(source, key, why);
   const bool too_big = j.is_number_unsigned() ? j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
                                               : j.get<std::int64_t>() > hi;
@@ -54,6 +61,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
                                               "$schema"};
   for (const auto& [key, value] : j.items())
     if (!known.count(key)) return bad(source, key, "unknown key");
+  if (j.contains("$schema") && !j["$schema"].is_string()) return bad(source, "$schema", "must be a string");
   if (j.contains("method")) {
     SF_ASSIGN(s.method, enum_value<Method>(j["method"], "method", source,
                                            {{"core", Method::core}, {"windowed", Method::windowed}, {"generalized", Method::generalized}}));
