@@ -2,7 +2,6 @@
 // imported clip is called (and so which folders export writes).
 #include <doctest/doctest.h>
 
-#include <chrono>
 #include <fstream>
 #include <string>
 
@@ -115,15 +114,36 @@ TEST_CASE("corpus template: wildcards, literal-only and unusual templates") {
 }
 
 TEST_CASE("corpus template: long hostile names match in linear time") {
+  // Counted in the matcher's byte comparisons, not in seconds: with one-byte literals
+  // between the placeholders a linear scan makes at most about 2 per byte of the name
+  // (a backtracking matcher would make ~n^2 / 2 on these).
+  const auto steps = [](const std::string& tmpl, const std::string& name) {
+    auto t = NameTemplate::parse(tmpl);
+    REQUIRE(t.ok());
+    std::size_t n = 0;
+    (void)t->match(name, &n);
+    CAPTURE(name.size());
+    CHECK(n > 0);
+    CHECK(n <= 2 * name.size() + tmpl.size());
+    return n;
+  };
   const std::string name = std::string(200000, '_') + ".bvh";
   const std::string near = "dataset-1_" + std::string(200000, 'a') + "_" + std::string(200000, 'b') + ".bvh";
-  const auto t0 = std::chrono::steady_clock::now();
   CHECK(split(kBandai, name) == "none");
   CHECK(split(kBandai, near) == "none");  // no third separator
   CHECK(split("{a}_{b}_{c}_{d}_{e}.x", std::string(300000, 'a') + ".x") == "none");
   CHECK(split("{a}_{b}_{c}_{d}_{e}.x", std::string(300000, '_') + ".x").starts_with("a=_;b=_;c=_;d=_;e=__"));
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  CHECK(secs < 0.5);
+  steps(kBandai, name);
+  CHECK(steps(kBandai, near) >= 400000);  // it did scan the name
+  steps("{a}_{b}_{c}_{d}_{e}.x", std::string(300000, 'a') + ".x");
+  steps("{a}_{b}_{c}_{d}_{e}.x", std::string(300000, '_') + ".x");
+  // A longer literal costs at most its length per byte.
+  const std::string ab = std::string(100000, 'a') + "ab";
+  auto t = NameTemplate::parse("{x}aab{y}");
+  REQUIRE(t.ok());
+  std::size_t n = 0;
+  CHECK(!t->match(ab, &n));
+  CHECK(n <= 3 * ab.size());
 }
 
 TEST_CASE("corpus labeler: template rules and file-stem takes") {

@@ -8,6 +8,21 @@ namespace {
 bool is_name_char(char c) {
   return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
 }
+
+// First occurrence of the non-empty `lit` in `s` at or after `from` (npos if none),
+// adding the byte comparisons made to `steps`: at most (|s| - from) * |lit|.
+std::size_t find_counted(std::string_view s, std::string_view lit, std::size_t from, std::size_t& steps) {
+  for (std::size_t i = from; i + lit.size() <= s.size(); ++i) {
+    std::size_t j = 0;
+    while (j < lit.size()) {
+      ++steps;
+      if (s[i + j] != lit[j]) break;
+      ++j;
+    }
+    if (j == lit.size()) return i;
+  }
+  return std::string_view::npos;
+}
 }  // namespace
 
 Result<NameTemplate> NameTemplate::parse(std::string_view text) {
@@ -51,15 +66,20 @@ Result<NameTemplate> NameTemplate::parse(std::string_view text) {
   return t;
 }
 
-std::optional<std::vector<NameTemplate::Field>> NameTemplate::match(std::string_view name) const {
+std::optional<std::vector<NameTemplate::Field>> NameTemplate::match(std::string_view name, std::size_t* steps) const {
+  std::size_t counted = 0;
+  std::size_t& n = steps ? *steps : counted;
+  n = 0;
   std::size_t first = 0, last = pieces_.size();
   // Anchor the leading literal at the start and the trailing literal at the end.
   if (first < last && !pieces_[first].placeholder) {
+    n += std::min(name.size(), pieces_[first].text.size());
     if (!name.starts_with(pieces_[first].text)) return std::nullopt;
     name.remove_prefix(pieces_[first].text.size());
     ++first;
   }
   if (first < last && !pieces_[last - 1].placeholder) {
+    n += std::min(name.size(), pieces_[last - 1].text.size());
     if (!name.ends_with(pieces_[last - 1].text)) return std::nullopt;
     name.remove_suffix(pieces_[last - 1].text.size());
     --last;
@@ -75,7 +95,7 @@ std::optional<std::vector<NameTemplate::Field>> NameTemplate::match(std::string_
     std::size_t end = name.size();
     if (k + 1 < last) {
       const std::string& lit = pieces_[k + 1].text;
-      end = name.find(lit, pos + 1);  // pos + 1: the placeholder is not empty
+      end = find_counted(name, lit, pos + 1, n);  // pos + 1: the placeholder is not empty
       if (end == std::string_view::npos) return std::nullopt;
     }
     if (end <= pos) return std::nullopt;

@@ -28,7 +28,9 @@ class NameTemplate {
   // and its trailing literal a suffix of `name`; between them every placeholder takes
   // the shortest non-empty run up to the next occurrence of the literal that follows
   // it, and the last placeholder takes everything up to the trailing literal.
-  std::optional<std::vector<Field>> match(std::string_view name) const;
+  // `steps`, when given, receives the byte comparisons made (the linear-time promise
+  // is tested on it, not on a clock).
+  std::optional<std::vector<Field>> match(std::string_view name, std::size_t* steps = nullptr) const;
 
   // True when the template has a placeholder called `name`.
   bool has(std::string_view name) const;
