@@ -1,12 +1,11 @@
 // The stylefill binary end to end: import, coverage, export and inspect, their exit
 // codes (0 ok, 1 failure, 2 usage), messages on stderr and JSON on stdout.
 #include <doctest/doctest.h>
-#include <sys/wait.h>
 
-#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <regex>
 
+#include "cli_support.hpp"
 #include "corpus_support.hpp"
 
 using namespace stylefill;
@@ -14,32 +13,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int code = -1;
-  std::string out, err;
-};
+using Run = test::CliRun;
+using Args = std::vector<std::string>;
 
-std::string q(const fs::path& p) {
-  std::string s = "'";
-  for (char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return s + "'";
-}
-
-// Runs `stylefill ARGS` with stdin closed; stdout and stderr captured.
-Run run(const std::string& args) {
+// Runs `stylefill ARGS...` with stdin closed; stdout and stderr captured (test::run_cli).
+Run run(const Args& args) {
   static const test::TempDir io("cli-io");
-  const fs::path out = io.path / "stdout", err = io.path / "stderr";
-  const std::string cmd = q(STYLEFILL_BINARY) + " " + args + " >" + q(out) + " 2>" + q(err) + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  Run r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = test::slurp(out);
-  r.err = test::slurp(err);
-  return r;
+  return test::run_cli(args, io.path / "run");
 }
+
+std::string p(const fs::path& path) { return path.string(); }
 
 nlohmann::ordered_json coverage_json(const fs::path& db) {
-  const Run r = run("coverage " + q(db) + " --json");
+  const Run r = run({"coverage", p(db), "--json"});
   REQUIRE_MESSAGE(r.code == 0, r.err);
   auto j = nlohmann::ordered_json::parse(r.out, nullptr, false);
   REQUIRE(!j.is_discarded());
@@ -58,33 +44,32 @@ std::array<int, 3> summary(const Run& r) {
 }  // namespace
 
 TEST_CASE("corpus cli: --help of every subcommand, and usage errors exit 2") {
-  const Run help = run("--help");
+  const Run help = run({"--help"});
   CHECK(help.code == 0);
   for (const char* sub : {"import", "coverage", "export", "inspect"}) {
     CAPTURE(sub);
     CHECK(help.out.find(sub) != std::string::npos);
-    const Run h = run(std::string(sub) + " --help");
+    const Run h = run({sub, "--help"});
     CHECK(h.code == 0);
     CHECK(h.out.find("DB") != std::string::npos);
   }
-  CHECK(run("import --help").out.find("--name-template") != std::string::npos);
+  CHECK(run({"import", "--help"}).out.find("--name-template") != std::string::npos);
   test::TempDir dir("cli-usage");
   const fs::path db = dir.path / "c.db";
   test::write_text(dir.path / "l.csv", "path,action,style\n");
-  for (const std::string args :
-       {std::string(""), std::string("frobnicate"), std::string("import"), "import " + q(db),
-        "import " + q(db) + " " + q(dir.path / "missing"),
-        "import " + q(db) + " " + q(dir.path) + " --name-template '{action}_{style}' --labels " + q(dir.path / "l.csv"),
-        "import " + q(db) + " " + q(dir.path) + " --no-such-flag", std::string("coverage"), "export " + q(db),
-        "inspect " + q(db) + " notanumber"}) {
-    CAPTURE(args);
+  for (const Args& args : std::vector<Args>{
+           {}, {"frobnicate"}, {"import"}, {"import", p(db)}, {"import", p(db), p(dir.path / "missing")},
+           {"import", p(db), p(dir.path), "--name-template", "{action}_{style}", "--labels", p(dir.path / "l.csv")},
+           {"import", p(db), p(dir.path), "--no-such-flag"}, {"coverage"}, {"export", p(db)},
+           {"inspect", p(db), "notanumber"}}) {
+    CAPTURE(nlohmann::json(args).dump());
     const Run r = run(args);
     CHECK(r.code == 2);
     CHECK(!r.err.empty());
   }
   CHECK(!fs::exists(db));
   // A bad template is a usage error found after parsing.
-  const Run bad_tmpl = run("import " + q(db) + " " + q(dir.path) + " --name-template '{action}{style}'");
+  const Run bad_tmpl = run({"import", p(db), p(dir.path), "--name-template", "{action}{style}"});
   CHECK(bad_tmpl.code == 2);
   CHECK(bad_tmpl.err.find("two placeholders") != std::string::npos);
 }
@@ -92,9 +77,9 @@ TEST_CASE("corpus cli: --help of every subcommand, and usage errors exit 2") {
 TEST_CASE("corpus cli: coverage, export and inspect refuse a missing or foreign corpus without creating one") {
   test::TempDir dir("cli-missing");
   const fs::path db = dir.path / "none.db";
-  for (const std::string args : {"coverage " + q(db), "coverage " + q(db) + " --json",
-                                 "export " + q(db) + " " + q(dir.path / "out"), "inspect " + q(db) + " 1"}) {
-    CAPTURE(args);
+  for (const Args& args : std::vector<Args>{{"coverage", p(db)}, {"coverage", p(db), "--json"},
+                                            {"export", p(db), p(dir.path / "out")}, {"inspect", p(db), "1"}}) {
+    CAPTURE(nlohmann::json(args).dump());
     const Run r = run(args);
     CHECK(r.code == 1);
     CHECK(r.err.find(db.string() + ": corpus file does not exist") != std::string::npos);
@@ -104,10 +89,10 @@ TEST_CASE("corpus cli: coverage, export and inspect refuse a missing or foreign 
   CHECK(!fs::exists(dir.path / "out"));
   const fs::path garbage = dir.path / "garbage.db";
   test::write_text(garbage, std::string(2000, 'g'));
-  const Run r = run("coverage " + q(garbage));
+  const Run r = run({"coverage", p(garbage)});
   CHECK(r.code == 1);
   CHECK(r.err == "stylefill: " + garbage.string() + ": not a stylefill corpus: file is not a database\n");
-  const Run imp = run("import " + q(garbage) + " " + q(dir.path));
+  const Run imp = run({"import", p(garbage), p(dir.path)});
   CHECK(imp.code == 1);
   CHECK(test::slurp(garbage) == std::string(2000, 'g'));
 }
@@ -123,14 +108,14 @@ TEST_CASE("corpus cli: malformed files are named with their line and the good on
   test::write_text(in / "dataset-1_walk_happy_001.bvh", test::tiny_bvh());
 
   const fs::path strict_db = dir.path / "strict.db";
-  const Run strict = run("import " + q(strict_db) + " " + q(in) + " --strict");
+  const Run strict = run({"import", p(strict_db), p(in), "--strict"});
   CHECK(strict.code == 1);
   CHECK(summary(strict) == std::array<int, 3>{0, 0, static_cast<int>(bad.size())});
   CHECK(strict.err.find("--strict: nothing was imported") != std::string::npos);
   CHECK(coverage_json(strict_db)["cells"].empty());
 
   const fs::path db = dir.path / "c.db";
-  const Run r = run("import " + q(db) + " " + q(in));
+  const Run r = run({"import", p(db), p(in)});
   CHECK(r.code == 1);
   CHECK(summary(r) == std::array<int, 3>{1, 0, static_cast<int>(bad.size())});
   for (const fs::path& f : bad) {
@@ -148,7 +133,7 @@ TEST_CASE("corpus cli: malformed files are named with their line and the good on
   // Strict again, now with only good files: everything in one transaction.
   for (const fs::path& f : bad) fs::remove(f);
   test::write_text(in / "dataset-1_run_sad_001.bvh", test::tiny_bvh(3, 7.0));
-  const Run ok = run("import " + q(strict_db) + " " + q(in) + " --strict -v");
+  const Run ok = run({"import", p(strict_db), p(in), "--strict", "-v"});
   CHECK(ok.code == 0);
   CHECK(summary(ok) == std::array<int, 3>{2, 0, 0});
   CHECK(ok.out.find("imported as clip") != std::string::npos);
@@ -162,7 +147,7 @@ TEST_CASE("corpus cli: --labels CSV, and the neutral style is stored once") {
                    "path,action,style,take\n\"clips/first take.bvh\",walk,proud,1\nclips/second.bvh,Walk,Neutral,2\n");
   const fs::path db = dir.path / "c.db";
   // "first take" is no valid clip name: rejected by name, the other imported.
-  const Run r = run("import " + q(db) + " " + q(dir.path / "clips") + " --labels " + q(dir.path / "labels.csv"));
+  const Run r = run({"import", p(db), p(dir.path / "clips"), "--labels", p(dir.path / "labels.csv")});
   CHECK(r.code == 1);
   CHECK(r.err.find("first take.bvh: clip name 'first take'") != std::string::npos);
   CHECK(summary(r) == std::array<int, 3>{1, 0, 1});
@@ -172,18 +157,18 @@ TEST_CASE("corpus cli: --labels CSV, and the neutral style is stored once") {
 
   // A bad CSV row is reported with the CSV's name and line.
   test::write_text(dir.path / "bad.csv", "path,action,style\nclips/second.bvh,walk,\"proud\n");
-  const Run bad = run("import " + q(db) + " " + q(dir.path / "clips") + " --labels " + q(dir.path / "bad.csv"));
+  const Run bad = run({"import", p(db), p(dir.path / "clips"), "--labels", p(dir.path / "bad.csv")});
   CHECK(bad.code == 1);
   CHECK(bad.err.find((dir.path / "bad.csv").string() + ":2:") != std::string::npos);
 
   // Changing the neutral style needs --force.
-  const Run change = run("import " + q(db) + " " + q(dir.path / "clips" / "second.bvh") +
-                         " --labels " + q(dir.path / "labels.csv") + " --neutral normal");
+  const Run change = run({"import", p(db), p(dir.path / "clips" / "second.bvh"), "--labels", p(dir.path / "labels.csv"),
+                          "--neutral", "normal"});
   CHECK(change.code == 1);
   CHECK(change.err.find("--force") != std::string::npos);
   CHECK(coverage_json(db)["neutral"] == "neutral");
-  const Run forced = run("import " + q(db) + " " + q(dir.path / "clips" / "second.bvh") + " --labels " +
-                         q(dir.path / "labels.csv") + " --neutral normal --force");
+  const Run forced = run({"import", p(db), p(dir.path / "clips" / "second.bvh"), "--labels", p(dir.path / "labels.csv"),
+                          "--neutral", "normal", "--force"});
   CHECK(forced.code == 0);
   CHECK(summary(forced) == std::array<int, 3>{0, 1, 0});
   CHECK(coverage_json(db)["neutral"] == "normal");
@@ -194,7 +179,7 @@ TEST_CASE("corpus cli (Bandai): import, coverage --json, re-import, inspect, exp
   if (!data) return;
   test::TempDir dir("cli-bandai");
   const fs::path db = dir.path / "c.db";
-  const Run imp = run("import " + q(db) + " " + q(*data) + " --neutral normal");
+  const Run imp = run({"import", p(db), p(*data), "--neutral", "normal"});
   REQUIRE_MESSAGE(imp.code == 0, imp.err);
   CHECK(imp.out == "imported 174, skipped 0 (already present), rejected 0\n");
   CHECK(imp.err.empty());  // no progress bar: stderr is not a terminal
@@ -212,16 +197,16 @@ TEST_CASE("corpus cli (Bandai): import, coverage --json, re-import, inspect, exp
   for (const auto& c : cov["cells"]) clips += c["captured"].get<int>() + c["generated"].get<int>();
   CHECK(clips == 174);
   for (const auto& m : cov["missing"]) CHECK(m["style"] != "normal");
-  const Run table = run("coverage " + q(db));
+  const Run table = run({"coverage", p(db)});
   CHECK(table.code == 0);
   CHECK(table.out.find("84 missing") != std::string::npos);
   CHECK(table.out.find("normal*") != std::string::npos);
 
-  const Run again = run("import " + q(db) + " " + q(*data));
+  const Run again = run({"import", p(db), p(*data)});
   CHECK(again.code == 0);
   CHECK(again.out == "imported 0, skipped 174 (already present), rejected 0\n");
 
-  const Run ins = run("inspect " + q(db) + " 1 --json");
+  const Run ins = run({"inspect", p(db), "1", "--json"});
   REQUIRE_MESSAGE(ins.code == 0, ins.err);
   const auto clip = nlohmann::json::parse(ins.out);
   CHECK(clip["id"] == 1);
@@ -230,22 +215,22 @@ TEST_CASE("corpus cli (Bandai): import, coverage --json, re-import, inspect, exp
   CHECK(clip["fps"].get<double>() == doctest::Approx(30).epsilon(1e-4));
   CHECK(clip["origin"] == "captured");
   CHECK(clip["source_path"].get<std::string>().ends_with(clip["name"].get<std::string>() + ".bvh"));
-  const Run human = run("inspect " + q(db) + " 1");
+  const Run human = run({"inspect", p(db), "1"});
   CHECK(human.code == 0);
   CHECK(human.out.find("skeleton    ") != std::string::npos);
-  CHECK(run("inspect " + q(db) + " 100000").code == 1);
+  CHECK(run({"inspect", p(db), "100000"}).code == 1);
 
   const fs::path out = dir.path / "out";
-  const Run ex = run("export " + q(db) + " " + q(out));
+  const Run ex = run({"export", p(db), p(out)});
   REQUIRE_MESSAGE(ex.code == 0, ex.err);
   CHECK(ex.out.find("exported 174 clips") != std::string::npos);
-  const Run twice = run("export " + q(db) + " " + q(out));
+  const Run twice = run({"export", p(db), p(out)});
   CHECK(twice.code == 1);
   CHECK(twice.err.find("--force") != std::string::npos);
-  CHECK(run("export " + q(db) + " " + q(out) + " --force").code == 0);
+  CHECK(run({"export", p(db), p(out), "--force"}).code == 0);
 
   const fs::path db2 = dir.path / "back.db";
-  const Run back = run("import " + q(db2) + " " + q(out) + " --neutral normal");
+  const Run back = run({"import", p(db2), p(out), "--neutral", "normal"});
   CHECK(back.code == 0);
   CHECK(summary(back) == std::array<int, 3>{174, 0, 0});
   CHECK(coverage_json(db2) == cov);
