@@ -1,30 +1,51 @@
 #include "stylefill/base/sha256.hpp"
 
+#include <openssl/err.h>
 #include <openssl/evp.h>
 
-#include <cassert>
+#include <cstdio>
+#include <cstdlib>
 
 namespace stylefill {
 
-Sha256::Sha256() : ctx_(EVP_MD_CTX_new()) {
-  [[maybe_unused]] const int ok = EVP_DigestInit_ex(static_cast<EVP_MD_CTX*>(ctx_), EVP_sha256(), nullptr);
-  assert(ok == 1);
+namespace {
+
+// libcrypto's SHA-256 fails only when it cannot allocate (or is misused, which is a
+// bug): neither leaves a hash to return, and a wrong content hash would be stored and
+// compared as if it were right. So a failure ends the process with a clear message,
+// in release builds as in debug ones.
+void check(int ok, const char* call) {
+  if (ok == 1) return;
+  char why[256] = "no OpenSSL error queued";
+  if (const unsigned long e = ERR_get_error()) ERR_error_string_n(e, why, sizeof why);
+  std::fprintf(stderr, "stylefill: fatal: OpenSSL %s failed computing SHA-256 (%s); out of memory?\n", call, why);
+  std::abort();
 }
 
-Sha256::~Sha256() { EVP_MD_CTX_free(static_cast<EVP_MD_CTX*>(ctx_)); }
+EVP_MD_CTX* context(void* ctx) { return static_cast<EVP_MD_CTX*>(ctx); }
+
+}  // namespace
+
+Sha256::Sha256() : ctx_(EVP_MD_CTX_new()) {
+  check(ctx_ != nullptr, "EVP_MD_CTX_new");
+  check(EVP_DigestInit_ex(context(ctx_), EVP_sha256(), nullptr), "EVP_DigestInit_ex");
+}
+
+Sha256::~Sha256() { EVP_MD_CTX_free(context(ctx_)); }
 
 void Sha256::update(std::string_view bytes) {
-  EVP_DigestUpdate(static_cast<EVP_MD_CTX*>(ctx_), bytes.data(), bytes.size());
+  check(EVP_DigestUpdate(context(ctx_), bytes.data(), bytes.size()), "EVP_DigestUpdate");
 }
 
 void Sha256::update(std::span<const unsigned char> bytes) {
-  EVP_DigestUpdate(static_cast<EVP_MD_CTX*>(ctx_), bytes.data(), bytes.size());
+  check(EVP_DigestUpdate(context(ctx_), bytes.data(), bytes.size()), "EVP_DigestUpdate");
 }
 
 std::string Sha256::hex() {
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int len = 0;
-  EVP_DigestFinal_ex(static_cast<EVP_MD_CTX*>(ctx_), md, &len);
+  check(EVP_DigestFinal_ex(context(ctx_), md, &len), "EVP_DigestFinal_ex");
+  check(len == 32, "EVP_DigestFinal_ex (digest length)");
   static const char* digits = "0123456789abcdef";
   std::string out;
   out.reserve(len * 2);

@@ -18,6 +18,7 @@ class Sha256 {
   void update(std::string_view bytes);
   void update(std::span<const unsigned char> bytes);
   // The digest as 64 lower-case hex digits. The object cannot be updated afterwards.
+  // A libcrypto failure (out of memory) aborts with a message: there is no hash to return.
   std::string hex();
 
  private:
