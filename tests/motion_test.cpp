@@ -115,6 +115,29 @@ TEST_CASE("fk: a hand-built two-joint chain") {
   CHECK((p[1] - Eigen::Vector3d(5, 7, 7)).norm() < 1e-12);
 }
 
+TEST_CASE("skeleton: create checks depth-first order, not only parent before child") {
+  const auto make = [](std::vector<int> parents) {
+    std::vector<JointDesc> joints(parents.size());
+    for (std::size_t i = 0; i < parents.size(); ++i) {
+      joints[i].name = "j" + std::to_string(i);
+      joints[i].parent = parents[i];
+    }
+    return Skeleton::create(joints, "t.bvh");
+  };
+  // Depth-first: each parent is the previous joint or one of its ancestors.
+  for (const auto& ok : std::vector<std::vector<int>>{{-1}, {-1, 0, 1, 0, 3}, {-1, 0, 1, 2, 1, 0, 5, 5}}) {
+    const auto sk = make(ok);
+    CHECK_MESSAGE(sk.ok(), sk.error().to_string());
+  }
+  // Parent before child, but not depth-first: j4's parent j2 was closed by j3 (a child of j0).
+  const auto bad = make({-1, 0, 1, 0, 2});
+  REQUIRE(!bad.ok());
+  CHECK(bad.error().message == "joint 'j4' is not in depth-first order: its parent 'j2' was closed by a joint before it");
+  CHECK(!make({-1, 0, 0, 1}).ok());  // j3 under j1 after j2 (a sibling of j1)
+  CHECK(!make({-1, 1}).ok());        // parent after child
+  CHECK(!make({-1, -1}).ok());       // a second root
+}
+
 TEST_CASE("motion: CMU fixture round trip and a ±180 unwrap on its root") {
   const Animation anim = load(test::fixture("cmu_small.bvh").string());
   check_motion_round_trip(anim, "cmu_small.bvh");

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <unordered_set>
+#include <vector>
 
 namespace stylefill::motion {
 
@@ -11,12 +12,21 @@ Result<SkeletonPtr> Skeleton::create(std::vector<JointDesc> joints, const std::s
   if (joints[0].parent != -1) return fail("the first joint must be the root");
   std::unordered_set<std::string> names;
   auto sk = std::shared_ptr<Skeleton>(new Skeleton());
+  // Depth-first (pre-order) means each joint's parent is the joint before it or one of
+  // that joint's ancestors: the path from the root to the previous joint is a stack,
+  // and a joint's parent must be on it (the writer closes BVH blocks by this order).
+  std::vector<int> path;
   for (std::size_t i = 0; i < joints.size(); ++i) {
     const JointDesc& j = joints[i];
     if (j.name.empty()) return fail("joint " + std::to_string(i) + " has no name");
     if (!names.insert(j.name).second) return fail("duplicate joint name '" + j.name + "'");
     if (i > 0 && (j.parent < 0 || j.parent >= static_cast<int>(i)))
       return fail("joint '" + j.name + "' must come after its parent (depth-first order)");
+    while (!path.empty() && path.back() != j.parent) path.pop_back();
+    if (i > 0 && path.empty())
+      return fail("joint '" + j.name + "' is not in depth-first order: its parent '" + joints[j.parent].name +
+                  "' was closed by a joint before it");
+    path.push_back(static_cast<int>(i));
     std::array<int, 6> seen{};
     for (Channel c : j.channels)
       if (++seen[static_cast<int>(c)] > 1)

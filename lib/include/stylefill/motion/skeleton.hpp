@@ -29,7 +29,8 @@ struct JointDesc {
 
 class Skeleton {
  public:
-  // Validates (one root first, parent < child, unique non-empty names, no channel
+  // Validates (one root first; depth-first order: each joint's parent is the joint
+  // before it or one of that joint's ancestors; unique non-empty names; no channel
   // listed twice) and freezes the description. `source` names it in errors.
   static Result<std::shared_ptr<const Skeleton>> create(std::vector<JointDesc> joints,
                                                         const std::string& source = {});
