@@ -45,13 +45,6 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 
-# The git commit goes into provenance; "unknown" outside a checkout.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE STYLEFILL_GIT_COMMIT
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT STYLEFILL_GIT_COMMIT)
-  set(STYLEFILL_GIT_COMMIT "unknown")
-endif()
 
 # Schemas are embedded into the library so the binary needs no data files.
 set(GEN_DIR ${CMAKE_BINARY_DIR}/generated)
@@ -67,12 +60,21 @@ function(stylefill_embed dir header namespace)
 endfunction()
 stylefill_embed(${CMAKE_SOURCE_DIR}/schemas schemas.hpp stylefill::schemas)
 stylefill_embed(${CMAKE_SOURCE_DIR}/lib/src/report/assets report_assets.hpp stylefill::report_assets)
-configure_file(lib/version.hpp.in ${GEN_DIR}/stylefill/generated/version.hpp @ONLY)
+# The git commit goes into provenance, manifests and --version: stamped at every build
+# (not at configure time), with "-dirty" when the tree differs from the commit;
+# version.hpp changes, and its includers recompile, only when the stamp does.
+add_custom_target(stylefill_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DIN=${CMAKE_SOURCE_DIR}/lib/version.hpp.in
+          -DOUT=${GEN_DIR}/stylefill/generated/version.hpp -DPROJECT_VERSION=${PROJECT_VERSION}
+          -P ${CMAKE_SOURCE_DIR}/scripts/stamp-version.cmake
+  BYPRODUCTS ${GEN_DIR}/stylefill/generated/version.hpp
+  COMMENT "Stamping the git commit")
 
 file(GLOB_RECURSE LIB_SOURCES CONFIGURE_DEPENDS lib/src/*.cpp)
 add_library(stylefill_lib STATIC ${LIB_SOURCES} ${GEN_DIR}/stylefill/generated/schemas.hpp
   ${GEN_DIR}/stylefill/generated/report_assets.hpp)
 target_include_directories(stylefill_lib PUBLIC lib/include ${GEN_DIR})
+add_dependencies(stylefill_lib stylefill_version)
 target_compile_options(stylefill_lib PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(stylefill_lib PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::FFTW3 SQLite::SQLite3

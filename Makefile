@@ -57,7 +57,16 @@ endif
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
 EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+sel=blend+ac=eq5,core+sel=power+ac=ratio,core+ac=eq5_then_ratio,core+bw=0.5,core+bw=1.0,core+bw=1.5,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,windowed,generalized,windowed+win=2.0,generalized+win=2.0
 EVAL_PROTOCOLS ?= cell,action,family
+# docs/EVALUATION.md names the commit the binary was built from; from a tree that
+# differs from it (stamp "-dirty") it would name code that did not run, so make eval
+# refuses unless FORCE=1.
+FORCE ?=
 eval: build
+	@v="$$($(BIN) --version)"; case "$$v" in *-dirty*|*unknown*) \
+	  if [ "$(FORCE)" != 1 ]; then \
+	    echo "make eval: $(BIN) is $$v, built from a tree that differs from its commit;" \
+	         "docs/EVALUATION.md would name code that did not run. Commit first, or FORCE=1." >&2; exit 1; \
+	  fi; echo "make eval: FORCE=1, writing docs/EVALUATION.md from $$v" >&2;; esac
 	rm -rf $(BUILD)/eval && mkdir -p $(BUILD)/eval docs/eval
 	$(BIN) import $(BUILD)/eval/corpus.db $(EVAL_DATA) --name-template '$(TEMPLATE)' --neutral $(NEUTRAL)
 	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/report --methods $(EVAL_METHODS) --protocol $(EVAL_PROTOCOLS)
@@ -71,7 +80,7 @@ screenshot: build
 	  --bvh-dir $(EVAL_DATA) --cell kick:angry --screenshot docs/report.png
 
 # ASan + UBSan (GCC) build in build-asan/ (CMakePresets.json: -O1, assertions on, no benchmarks);
-# runs the tests, or those ASAN_CTEST selects (.ci/run: a subset, see the README).
+# runs the tests, or those ASAN_CTEST selects (.ci/run runs a subset, see the README).
 ASAN_CTEST ?=
 SAN_ENV = ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 asan: deps
