@@ -295,8 +295,13 @@ TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a 
   const int written = count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'");
   CHECK(written < 48);
   CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'interrupted'") == 1);
+  // A cell the interrupted run finished (8 takes) is no longer planned, so its clips are
+  // not "resumed": only those of partly written cells are (the interrupt may land on a
+  // cell boundary).
+  const int in_full_cells = 8 * count_rows(db, "SELECT count(*) FROM (SELECT 1 FROM clips WHERE origin = 'generated' "
+                                                "GROUP BY action, style HAVING count(*) = 8)");
   const auto r = enhance_in_process(db, 2);
-  CHECK(r.clips_resumed == written);
+  CHECK(r.clips_resumed == written - in_full_cells);
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 48);
 }
 
