@@ -1,4 +1,5 @@
 // stylefill enhance: fill every missing cell of a corpus and write the clips back.
+#include <omp.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <unistd.h>
@@ -7,6 +8,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <optional>
+#include <string_view>
 
 #include "commands.hpp"
 #include "stylefill/base/interrupt.hpp"
@@ -50,7 +52,8 @@ void draw_progress(const enhance::Progress& p, bool tty) {
 //                      record after the last clip) commits, before any of it is durable;
 //   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
 //                      a test to act on a paused run and SIGCONT it.
-// Nothing else reads it; unset or malformed, it does nothing.
+// It is read only when STYLEFILL_TEST_MODE=1 is set too, so a stray variable cannot
+// kill a real run. Nothing else reads it; unset, unconfirmed or malformed, it does nothing.
 struct TestHook {
   int signal = 0;
   bool in_transaction = false;
@@ -58,6 +61,8 @@ struct TestHook {
 };
 
 std::optional<TestHook> test_hook_from_env() {
+  const char* mode = std::getenv("STYLEFILL_TEST_MODE");
+  if (!mode || std::string_view(mode) != "1") return std::nullopt;
   const char* env = std::getenv("STYLEFILL_TEST_HOOK");
   if (!env) return std::nullopt;
   const std::string s(env);
@@ -109,6 +114,9 @@ int run_enhance(const EnhanceOptions& o) {
   if (!o.config.empty()) eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
   eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
   eo.threads = o.threads;
+  // --threads is the process's choice: every OpenMP region of the run (library loading
+  // and style databases too, not only the synthesis) uses it.
+  if (o.threads > 0) omp_set_num_threads(o.threads);
   eo.dry_run = o.dry_run;
   eo.interrupt = &interrupt_flag();
   const bool tty = ::isatty(STDERR_FILENO);

@@ -2,6 +2,7 @@
 // reruns, idempotent, resumable after SIGKILL and SIGINT, locked against a second run,
 // provenance that validates and names real clips.
 #include <doctest/doctest.h>
+#include <omp.h>
 #include <sqlite3.h>
 
 #include <chrono>
@@ -168,8 +169,10 @@ TEST_CASE("enhance (procedural): fills every hole, same hashes for 1 and 2 threa
   fs::copy_file(a, b);
   const auto captured_before = hashes(a, corpus::Origin::captured);
 
+  const int omp_default = omp_get_max_threads();
   const auto ra = enhance_in_process(a, 1);
   const auto rb = enhance_in_process(b, 2);
+  CHECK(omp_get_max_threads() == omp_default);  // the library leaves the process's OpenMP default alone
   CHECK(ra.cells_planned == 6);  // kick and march x 3 styles
   CHECK(ra.cells_filled == 6);
   CHECK(ra.clips_written == 6);
@@ -222,6 +225,34 @@ TEST_CASE("enhance: a second enhance on the same corpus is refused while the fir
   CHECK(bg.wait() == 1);
   CHECK(test::slurp(dir.path / "second.err").find("another stylefill enhance is running") != std::string::npos);
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 0);
+  // A dry run writes nothing and takes no lock, so it is not refused.
+  const test::CliRun dry = test::run_cli({"enhance", db.string(), "--dry-run", "--quiet"}, dir.path / "dry");
+  CHECK_MESSAGE(dry.code == 0, dry.err);
+  CHECK_MESSAGE(dry.out.rfind("dry run: 6 cells would be filled", 0) == 0, dry.out);
+  CHECK(count_rows(db, "SELECT count(*) FROM jobs") == 0);
+  {
+    corpus::Corpus c = open_rw(db);
+    enhance::EnhanceOptions o;
+    o.dry_run = true;
+    const auto r = enhance::run_enhance(c, o);
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    CHECK(r->cells_planned == 6);
+    CHECK(r->job_id == 0);
+  }
+}
+
+TEST_CASE("enhance: the test hook does nothing unless STYLEFILL_TEST_MODE=1 confirms it") {
+  test::TempDir dir("enhance-hook");
+  const fs::path db = test::synth_corpus(dir.path);
+  const test::CliRun stray = test::run_cli({"enhance", db.string(), "--quiet"}, dir.path / "stray",
+                                           {{"STYLEFILL_TEST_HOOK=kill-after-clip:1", "STYLEFILL_TEST_MODE=yes"}});
+  CHECK_MESSAGE(stray.code == 0, stray.err);  // not killed: the hook was not confirmed
+  CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 3);
+  const fs::path db2 = test::synth_corpus(dir.path / "armed");
+  const test::CliRun killed = test::run_cli({"enhance", db2.string(), "--quiet"}, dir.path / "armed",
+                                            {test::test_hook_env("kill-after-clip:1")});
+  CHECK(killed.code == 128 + SIGKILL);
+  CHECK(count_rows(db2, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 1);
 }
 
 TEST_CASE("enhance (procedural): SIGKILL at several points, then a rerun, ends as an uninterrupted run") {
@@ -264,8 +295,13 @@ TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a 
   const int written = count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'");
   CHECK(written < 48);
   CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'interrupted'") == 1);
+  // A cell the interrupted run finished (8 takes) is no longer planned, so its clips are
+  // not "resumed": only those of partly written cells are (the interrupt may land on a
+  // cell boundary).
+  const int in_full_cells = 8 * count_rows(db, "SELECT count(*) FROM (SELECT 1 FROM clips WHERE origin = 'generated' "
+                                                "GROUP BY action, style HAVING count(*) = 8)");
   const auto r = enhance_in_process(db, 2);
-  CHECK(r.clips_resumed == written);
+  CHECK(r.clips_resumed == written - in_full_cells);
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 48);
 }
 
@@ -336,8 +372,8 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     std::vector<std::string> env;
   };
   const Kill kills[] = {{"early", {}},
-                        {"mid-cell", {"STYLEFILL_TEST_HOOK=kill-in-clip:" + std::to_string(mid)}},
-                        {"late", {"STYLEFILL_TEST_HOOK=kill-after-clip:" + std::to_string(generated.size())}}};
+                        {"mid-cell", test::test_hook_env("kill-in-clip:" + std::to_string(mid))},
+                        {"late", test::test_hook_env("kill-after-clip:" + std::to_string(generated.size()))}};
   for (const Kill& kill : kills) {
     const std::string kill_name = kill.name;
     CAPTURE(kill_name);

@@ -1,5 +1,6 @@
 #include "stylefill/transfer/settings_json.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <set>
 
@@ -23,9 +24,15 @@ Result<double> number(const json& j, const std::string& key, const std::string& 
 }
 
 // A JSON integer within [lo, hi]. Range-checked before narrowing: get<int>() would
-// wrap 4294967299 to 3 and accept it.
+// wrap 4294967299 to 3 and accept it. A number with a zero fraction (3.0) is a whole
+// number, as JSON Schema's "integer" says (the schema and this loader agree).
 Result<int> whole_number(const json& j, const std::string& key, const std::string& source, int lo, int hi) {
   const std::string why = "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  if (j.is_number_float()) {
+    const double v = j.get<double>();
+    if (!(v >= lo && v <= hi) || v != std::floor(v)) return bad(source, key, why);
+    return static_cast<int>(v);
+  }
   if (!j.is_number_integer()) return bad(source, key, why);
   const bool too_big = j.is_number_unsigned() ? j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
                                               : j.get<std::int64_t>() > hi;
@@ -49,11 +56,12 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "ac_policy", "ratio_prior", "lambda_s", "lambda_ab_scale", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
     if (!known.count(key)) return bad(source, key, "unknown key");
+  if (j.contains("$schema") && !j["$schema"].is_string()) return bad(source, "$schema", "must be a string");
   if (j.contains("method")) {
     SF_ASSIGN(s.method, enum_value<Method>(j["method"], "method", source,
                                            {{"core", Method::core}, {"windowed", Method::windowed}, {"generalized", Method::generalized}}));
@@ -97,7 +105,6 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   }
   if (j.contains("k_neighbours")) { SF_ASSIGN(s.k_neighbours, whole_number(j["k_neighbours"], "k_neighbours", source, 1, 64)); }
   if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
-  if (j.contains("lambda_ab_scale")) { SF_ASSIGN(s.lambda_ab_scale, number(j["lambda_ab_scale"], "lambda_ab_scale", source, 1e-9, 1e6)); }
   if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
   if (j.contains("up_axis")) {
     SF_ASSIGN(s.motion.up_axis, whole_number(j["up_axis"], "up_axis", source, 0, 2));
@@ -174,7 +181,6 @@ json to_json(const TransferSettings& s) {
       {"ac_policy", to_string(s.ac)},
       {"ratio_prior", s.ratio_prior},
       {"lambda_s", s.lambda_s},
-      {"lambda_ab_scale", s.lambda_ab_scale},
       {"lambda_b_ratio", s.lambda_b_ratio},
       {"phase_term", to_string(s.phase_term)},
       {"foot_cleanup", s.foot_cleanup},
