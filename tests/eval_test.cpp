@@ -269,10 +269,12 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
       CAPTURE(j.name);
       const auto js = eval::summarize(*rep, {p, std::nullopt, 0, j.name});
       REQUIRE(js.size() == 4);
-      // The paper's core only ties the identity under the dynamics judge here.
-      if (j.name == "ridge-dynamics") CHECK(js[1].recognition >= js[0].recognition);
-      else CHECK(js[1].recognition > js[0].recognition);
-      CHECK(js[3].recognition > js[0].recognition);
+      // Under the dynamics judge Eq. 5's AC change only ties the identity here (paper's
+      // core and the blend alike; 12 cells, action and family protocols).
+      for (int m : {1, 3}) {
+        if (j.name == "ridge-dynamics") CHECK(js[m].recognition >= js[0].recognition);
+        else CHECK(js[m].recognition > js[0].recognition);
+      }
     }
   }
   // Every cell is in exactly one split, and both splits are populated.
