@@ -63,7 +63,19 @@ struct Shared {
 struct HiddenClip {
   int index = -1;  // into captured
   std::optional<motion::Motion> motion;  // decomposed with the fold's reference (NPSS)
+  double jerk = 0, skate = 0;            // method-independent, computed once per fold
 };
+
+// The hidden clip's own jerk and foot skate (heights/s), as the pipeline measures them.
+HiddenClip hidden_clip(const motion::Animation& a, int index) {
+  HiddenClip h;
+  h.index = index;
+  h.jerk = jerk(a);
+  transfer::TransferSettings st;
+  if (auto legs = transfer::find_legs(*a.skeleton, st.feet); legs.ok())
+    h.skate = transfer::foot_skate(a, transfer::detect_contacts(a, *legs, st.feet), motion::skeleton_height(a));
+  return h;
+}
 
 struct FoldOutput {
   FoldInfo info;
@@ -113,14 +125,8 @@ CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vect
   for (const auto& v : head.synth) r.predicted.push_back(v.predicted);
 
   for (const auto& h : hidden) {
-    double jr = jerk(cap[h.index].animation);
-    r.jerk_real += jr / hidden.size();
-    transfer::TransferSettings st;
-    auto legs = transfer::find_legs(*cap[h.index].animation.skeleton, st.feet);
-    if (!legs.ok()) continue;
-    const auto c = transfer::detect_contacts(cap[h.index].animation, *legs, st.feet);
-    r.skate_real += transfer::foot_skate(cap[h.index].animation, c, motion::skeleton_height(cap[h.index].animation)) /
-                    hidden.size();
+    r.jerk_real += h.jerk / hidden.size();
+    r.skate_real += h.skate / hidden.size();
   }
   Sha256 digest;
   const double nin = static_cast<double>(outputs.size());
@@ -239,7 +245,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
       for (const auto& [a, s] : cells) {
         if (rec.action != a) continue;
         if (rec.style == sh.neutral) inputs[a].push_back(static_cast<int>(i));
-        if (rec.style == s) hidden[a].push_back({static_cast<int>(i), std::nullopt});
+        if (rec.style == s) hidden[a].push_back(hidden_clip(cap[i].animation, static_cast<int>(i)));
       }
     }
     for (int k : sh.ks) {
