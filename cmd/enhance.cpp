@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "commands.hpp"
+#include "test_hook.hpp"
 #include "stylefill/base/interrupt.hpp"
 #include "stylefill/enhance/run.hpp"
 #include "stylefill/transfer/settings_json.hpp"
@@ -45,43 +46,26 @@ void draw_progress(const enhance::Progress& p, bool tty) {
   }
 }
 
-// Test hook for the crash and concurrency tests (tests/enhance_test.cpp,
-// tests/concurrency_test.cpp), read from the environment. STYLEFILL_TEST_HOOK=
+// Test hook (test_hook.hpp) for the crash and concurrency tests:
 //   kill-after-clip:N  SIGKILL right after this run's N-th clip is committed;
 //   kill-in-clip:N     SIGKILL while the next write transaction (clip N+1, or the job
 //                      record after the last clip) commits, before any of it is durable;
 //   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
 //                      a test to act on a paused run and SIGCONT it.
-// It is read only when STYLEFILL_TEST_MODE=1 is set too, so a stray variable cannot
-// kill a real run. Nothing else reads it; unset, unconfirmed or malformed, it does nothing.
 struct TestHook {
   int signal = 0;
   bool in_transaction = false;
   long long clips = 0;
 };
 
-std::optional<TestHook> test_hook_from_env() {
-  const char* mode = std::getenv("STYLEFILL_TEST_MODE");
-  if (!mode || std::string_view(mode) != "1") return std::nullopt;
-  const char* env = std::getenv("STYLEFILL_TEST_HOOK");
-  if (!env) return std::nullopt;
-  const std::string s(env);
-  struct Kind {
-    const char* prefix;
-    TestHook hook;
-  };
-  for (const Kind& k : {Kind{"kill-after-clip:", {SIGKILL, false, 0}}, Kind{"kill-in-clip:", {SIGKILL, true, 0}},
-                        Kind{"stop-after-clip:", {SIGSTOP, false, 0}}}) {
-    const std::string p(k.prefix);
-    if (s.rfind(p, 0) != 0 || s.size() == p.size()) continue;
-    char* end = nullptr;
-    const long long n = std::strtoll(s.c_str() + p.size(), &end, 10);
-    if (*end != '\0' || n < 0) return std::nullopt;
-    TestHook h = k.hook;
-    h.clips = n;
-    return h;
-  }
-  return std::nullopt;
+std::optional<TestHook> enhance_test_hook() {
+  const auto spec = test_hook_from_env({"kill-after-clip", "kill-in-clip", "stop-after-clip"});
+  if (!spec) return std::nullopt;
+  TestHook h;
+  h.signal = spec->kind == "stop-after-clip" ? SIGSTOP : SIGKILL;
+  h.in_transaction = spec->kind == "kill-in-clip";
+  h.clips = spec->count;
+  return h;
 }
 
 extern "C" int kill_in_commit(void*) {
@@ -124,7 +108,7 @@ int run_enhance(const EnhanceOptions& o) {
 
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
   if (!corpus.ok()) return report(corpus.error());
-  if (const auto hook = test_hook_from_env()) arm_test_hook(eo, *corpus, *hook);
+  if (const auto hook = enhance_test_hook()) arm_test_hook(eo, *corpus, *hook);
   install_interrupt_handlers();
   auto r = enhance::run_enhance(*corpus, eo);
   if (!r.ok()) return report(r.error());

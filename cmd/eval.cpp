@@ -1,9 +1,9 @@
 // stylefill eval: held-out evaluation of the transfer methods on a corpus
 // (protocols cell, action, family; dev/test split; four judges).
 #include <iostream>
-#include <sstream>
 
 #include "commands.hpp"
+#include "stylefill/base/label.hpp"
 #include "stylefill/eval/loo.hpp"
 #include "stylefill/eval/report.hpp"
 
@@ -38,14 +38,9 @@ int run_eval(const EvalOptions& o) {
     eo.protocols.push_back(*protocol);
   }
   if (o.holdout != "all") {
-    std::stringstream ss(o.holdout);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) {
-      const auto colon = cell.find(':');
-      if (colon == std::string::npos || colon == 0 || colon + 1 == cell.size())
-        return report(make_error(ErrorCode::usage, "--holdout takes 'all' or ACTION:STYLE,... (got '" + cell + "')"));
-      eo.cells.push_back({cell.substr(0, colon), cell.substr(colon + 1)});
-    }
+    auto cells = parse_cell_list(o.holdout, "--holdout");
+    if (!cells.ok()) return report(cells.error());
+    for (auto& [action, style] : *cells) eo.cells.push_back({std::move(action), std::move(style)});
   }
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
   if (!corpus.ok()) return report(corpus.error());

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "stylefill/base/label.hpp"
 #include "stylefill/base/fs.hpp"
 #include "stylefill/report/html.hpp"
 #include "stylefill/report/model.hpp"
@@ -22,16 +23,16 @@ struct ReportOptions {
 };
 
 int run_report(const ReportOptions& o) {
-  auto db = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
-  if (!db.ok()) return report(db.error());
   report::ReportOptions ro;
   ro.eval_dir = o.eval_dir;
   ro.max_fps = o.max_fps;
   if (!o.cells.empty()) {
-    auto cells = report::parse_cells(o.cells);
+    auto cells = parse_cell_list(o.cells, "--cells");
     if (!cells.ok()) return report(cells.error());
     ro.cells = *cells;
   }
+  auto db = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
+  if (!db.ok()) return report(db.error());
   auto data = report::build_report(*db, ro);
   if (!data.ok()) return report(data.error());
   const std::string page = report::render_html(*data);

@@ -61,7 +61,9 @@ TEST_CASE("corpus cli: --help of every subcommand, and usage errors exit 2") {
            {}, {"frobnicate"}, {"import"}, {"import", p(db)}, {"import", p(db), p(dir.path / "missing")},
            {"import", p(db), p(dir.path), "--name-template", "{action}_{style}", "--labels", p(dir.path / "l.csv")},
            {"import", p(db), p(dir.path), "--no-such-flag"}, {"coverage"}, {"export", p(db)},
-           {"inspect", p(db), "notanumber"}}) {
+           {"inspect", p(db), "notanumber"}, {"eval", p(db), "--report", p(dir.path / "r"), "--holdout", "walk:a b"},
+           {"eval", p(db), "--report", p(dir.path / "r"), "--holdout", "walk"},
+           {"report", p(db), "-o", p(dir.path / "r.html"), "--cells", "walk:angry,"}}) {
     CAPTURE(nlohmann::json(args).dump());
     const Run r = run(args);
     CHECK(r.code == 2);

@@ -324,14 +324,11 @@ void check_after_full_disk(const fs::path& db, const fs::path& before, const std
 
 // An export that failed for lack of space left no manifest and no temporary file, and
 // every clip file in it is complete (the same bytes as in an export with room).
-void check_failed_export(const fs::path& out, const fs::path& good) {
-  CHECK(!fs::exists(out / "manifest.json"));
-  if (!fs::exists(out)) return;
-  for (const auto& e : fs::recursive_directory_iterator(out)) {
-    CAPTURE(e.path().string());
-    CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
-    if (e.is_regular_file()) CHECK(test::slurp(e.path()) == test::slurp(good / fs::relative(e.path(), out)));
-  }
+// A failed export into a new folder never creates it, and leaves no staging folder.
+void check_failed_export(const fs::path& out) {
+  CHECK(!fs::exists(out));
+  for (const auto& e : fs::directory_iterator(out.parent_path()))
+    CHECK(e.path().filename().string().find(".stylefill-export-") == std::string::npos);
 }
 
 // A tmpfs of `bytes` mounted on `dir` for the test's lifetime (root with CAP_SYS_ADMIN
@@ -394,8 +391,8 @@ TEST_CASE("damage: a file-size limit (RLIMIT_FSIZE) fails enhance, import and ex
   const test::CliRun ex = test::run_cli({"export", fx.db.string(), out.string()}, fx.dir.path / "export", {{}, 33 * 1024, std::nullopt});
   CHECK(ex.code == 1);
   CHECK_MESSAGE(ex.err.find("write failed: File too large") != std::string::npos, ex.err);
-  CHECK(ex.err.find("no manifest.json was written") != std::string::npos);
-  check_failed_export(out, good);
+  CHECK(ex.err.find(out.string() + " was left as it was") != std::string::npos);
+  check_failed_export(out);
 }
 
 TEST_CASE("damage: a full disk (a small tmpfs) fails enhance, import and export with the reason, keeps what was committed whole, and a rerun completes") {
@@ -437,12 +434,11 @@ TEST_CASE("damage: a full disk (a small tmpfs) fails enhance, import and export 
   fs::remove(idb);
 
   // export with room for a file or two.
-  const fs::path good = fx.dir.path / "good-out", out = disk.dir / "out";
-  REQUIRE(test::run_cli({"export", fx.db.string(), good.string()}, fx.dir.path / "good").code == 0);
+  const fs::path out = disk.dir / "out";
   disk.leave_free(150 * 1024);
   const test::CliRun ex = test::run_cli({"export", fx.db.string(), out.string()}, fx.dir.path / "export");
   CHECK(ex.code == 1);
   CHECK_MESSAGE(ex.err.find("No space left on device") != std::string::npos, ex.err);
-  CHECK(ex.err.find("no manifest.json was written") != std::string::npos);
-  check_failed_export(out, good);
+  CHECK(ex.err.find(out.string() + " was left as it was") != std::string::npos);
+  check_failed_export(out);
 }

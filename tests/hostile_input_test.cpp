@@ -155,27 +155,27 @@ TEST_CASE("hostile input (cli): export never follows a link in OUTDIR out of it"
     CHECK(tree(elsewhere) == std::vector<std::string>{"victim"});
     CHECK(test::slurp(elsewhere / "victim") == "precious\n");
   };
-  // An {action} folder and a {style} folder that are links.
+  // A folder with links in it that is not an export: --force refuses to replace it.
   fs::create_directories(out / "walk");
   fs::create_directory_symlink(elsewhere, out / "kick");
   fs::create_directory_symlink(elsewhere, out / "walk" / "angry");
-  const test::CliRun linked = test::run_cli({"export", db.string(), out.string(), "--force"}, dir.path / "export");
-  CHECK(linked.code == 1);
-  CHECK(std::regex_search(linked.err, std::regex("^stylefill: " + out.string() + "/(kick|walk/angry): is a symbolic link; links are not followed; "
-                                                 "the export in " + out.string() + " is incomplete \\(no manifest.json was written\\)\n$")));
-  CHECK(!fs::exists(out / "manifest.json"));
+  const test::CliRun mine = test::run_cli({"export", db.string(), out.string(), "--force"}, dir.path / "export");
+  CHECK(mine.code == 1);
+  CHECK(mine.err == "stylefill: " + out.string() + ": folder is not empty and is not a finished stylefill export (no "
+                    "stylefill manifest.json), so force will not replace it; remove it or export into a new folder\n");
   outside_untouched();
-  // A manifest and a clip file that are links are replaced, not written through.
-  fs::remove(out / "kick");
-  fs::remove(out / "walk" / "angry");
-  fs::create_directories(out / "walk" / "angry");
-  fs::create_symlink(elsewhere / "victim", out / "walk" / "angry" / "walk_angry_001.bvh");
-  fs::create_symlink(elsewhere / "victim", out / "manifest.json");
+  // An earlier export with links planted in it: replaced whole, no link followed.
+  fs::remove_all(out);
+  REQUIRE(test::run_cli({"export", db.string(), out.string()}, dir.path / "export").code == 0);
+  fs::create_directory_symlink(elsewhere, out / "planted");
+  fs::remove_all(out / "walk" / "angry");
+  fs::create_directory_symlink(elsewhere, out / "walk" / "angry");
   const test::CliRun ok = test::run_cli({"export", db.string(), out.string(), "--force"}, dir.path / "export");
   CHECK_MESSAGE(ok.code == 0, ok.err);
   outside_untouched();
-  CHECK(fs::is_regular_file(fs::symlink_status(out / "manifest.json")));
+  CHECK(fs::is_directory(fs::symlink_status(out / "walk" / "angry")));
   CHECK(fs::is_regular_file(fs::symlink_status(out / "walk" / "angry" / "walk_angry_001.bvh")));
+  CHECK(!fs::exists(fs::symlink_status(out / "planted")));
   // OUTDIR itself a link: refused.
   fs::create_directory_symlink(elsewhere, dir.path / "link");
   const test::CliRun to_link = test::run_cli({"export", db.string(), (dir.path / "link").string(), "--force"}, dir.path / "export");

@@ -9,12 +9,14 @@
 
 #include "cli_support.hpp"
 #include "corpus_support.hpp"
+#include "stylefill/base/label.hpp"
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/procedural.hpp"
 #include "stylefill/report/eval_section.hpp"
 #include "stylefill/report/html.hpp"
+#include "stylefill/base/label.hpp"
 #include "stylefill/report/model.hpp"
 #include "stylefill/report/positions.hpp"
 #include "stylefill/transfer/foot_plants.hpp"
@@ -185,14 +187,16 @@ TEST_CASE("provenance links: read strictly, each damage named by its JSON pointe
   }
 }
 
-TEST_CASE("report cells option: ACTION:STYLE items are labels, anything else is a usage error") {
-  auto ok = report::parse_cells("Walk:angry,kick:old");
+TEST_CASE("cell lists (report --cells, eval --holdout): ACTION:STYLE items are labels, anything else is a usage error") {
+  auto ok = parse_cell_list("Walk:angry,kick:old", "--cells");
   REQUIRE(ok.ok());
   REQUIRE(ok->size() == 2);
   CHECK((*ok)[0] == std::pair<std::string, std::string>{"walk", "angry"});
   for (const char* bad : {"", "walk", "walk:angry,", ":angry", "walk:", "walk:../x", "walk:a b"}) {
-    auto r = report::parse_cells(bad);
-    CHECK_MESSAGE(!r.ok(), bad);
+    auto r = parse_cell_list(bad, "--holdout");
+    REQUIRE_MESSAGE(!r.ok(), bad);
+    CHECK(r.error().code == ErrorCode::usage);
+    CHECK(r.error().to_string().find("--holdout") != std::string::npos);
   }
 }
 

@@ -1,6 +1,8 @@
 #include "stylefill/base/fs.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -8,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 
 namespace stylefill {
@@ -201,6 +204,88 @@ Status Dir::remove_file(const std::string& name) const {
   if (k == Kind::folder) return make_error(ErrorCode::io, "is a folder, not a file", child(name));
   if (::unlinkat(fd_, name.c_str(), 0) != 0 && errno != ENOENT)
     return make_error(ErrorCode::io, errno_text("cannot remove it", errno), child(name));
+  return {};
+}
+
+Status Dir::write_new_file(const std::string& name, std::string_view data) const {
+  const int fd = ::openat(fd_, name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) return make_error(ErrorCode::io, errno_text("cannot create file", errno), child(name));
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string msg = errno_text("write failed", errno);
+      ::close(fd);
+      return make_error(ErrorCode::io, msg, child(name));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0) return make_error(ErrorCode::io, errno_text("close failed", errno), child(name));
+  return {};
+}
+
+Status Dir::sync_filesystem() const {
+  if (::syncfs(fd_) != 0) return make_error(ErrorCode::io, errno_text("syncfs failed", errno), path_);
+  return {};
+}
+
+Result<std::vector<std::string>> Dir::list() const {
+  // fdopendir takes the descriptor it is given: list through a duplicate.
+  const int fd = ::openat(fd_, ".", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return make_error(ErrorCode::io, errno_text("cannot list folder", errno), path_);
+  DIR* d = ::fdopendir(fd);
+  if (!d) {
+    const int err = errno;
+    ::close(fd);
+    return make_error(ErrorCode::io, errno_text("cannot list folder", err), path_);
+  }
+  std::vector<std::string> names;
+  errno = 0;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string_view n(e->d_name);
+    if (n != "." && n != "..") names.emplace_back(n);
+    errno = 0;
+  }
+  const int err = errno;
+  ::closedir(d);
+  if (err != 0) return make_error(ErrorCode::io, errno_text("cannot list folder", err), path_);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+Status Dir::remove_tree(const std::string& name) const {
+  SF_ASSIGN(const Kind k, kind(name));
+  if (k == Kind::missing) return {};
+  if (k == Kind::folder) {
+    SF_ASSIGN(const Dir sub, subdir(name, /*create=*/false));
+    SF_ASSIGN(const std::vector<std::string> names, sub.list());
+    for (const std::string& n : names) SF_TRY(sub.remove_tree(n));
+    if (::unlinkat(fd_, name.c_str(), AT_REMOVEDIR) != 0 && errno != ENOENT)
+      return make_error(ErrorCode::io, errno_text("cannot remove folder", errno), child(name));
+    return {};
+  }
+  if (::unlinkat(fd_, name.c_str(), 0) != 0 && errno != ENOENT)
+    return make_error(ErrorCode::io, errno_text("cannot remove it", errno), child(name));
+  return {};
+}
+
+Status Dir::rename(const std::string& from, const std::string& to, Rename mode) const {
+  const unsigned flags = mode == Rename::exchange ? RENAME_EXCHANGE : RENAME_NOREPLACE;
+  if (::renameat2(fd_, from.c_str(), fd_, to.c_str(), flags) != 0) {
+    const int err = errno;
+    if (err == EEXIST) return make_error(ErrorCode::conflict, "exists already", child(to));
+    if (err == EINVAL || err == ENOSYS)
+      return make_error(ErrorCode::io,
+                        errno_text(mode == Rename::exchange ? "this filesystem cannot swap folders atomically "
+                                                              "(renameat2 RENAME_EXCHANGE)"
+                                                            : "this filesystem cannot rename without replacing "
+                                                              "(renameat2 RENAME_NOREPLACE)",
+                                   err),
+                        child(to));
+    return make_error(ErrorCode::io, errno_text("rename failed", err), child(to));
+  }
+  if (::fsync(fd_) != 0) return make_error(ErrorCode::io, errno_text("fsync of the folder failed", errno), path_);
   return {};
 }
 

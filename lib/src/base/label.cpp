@@ -1,5 +1,7 @@
 #include "stylefill/base/label.hpp"
 
+#include <algorithm>
+
 namespace stylefill {
 
 namespace {
@@ -66,6 +68,30 @@ Result<std::string> normalize_label(std::string_view raw, std::string_view kind,
 Status validate_clip_name(std::string_view name, const std::string& source, int line) {
   return check_shape(name, name, "clip name", kMaxClipNameLength, is_alnum, "._-",
                      "clip names may only contain A-Z, a-z, 0-9, '.', '_' and '-'", source, line);
+}
+
+Result<std::vector<std::pair<std::string, std::string>>> parse_cell_list(std::string_view text,
+                                                                         const std::string& option) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string_view item = text.substr(start, comma - start);
+    const std::size_t colon = item.find(':');
+    if (item.empty() || colon == std::string_view::npos)
+      return make_error(ErrorCode::usage, option + ": '" + printable(item) + "' is not ACTION:STYLE");
+    auto action = normalize_label(item.substr(0, colon), "action", option);
+    auto style = action.ok() ? normalize_label(item.substr(colon + 1), "style", option) : Result<std::string>("");
+    for (auto* r : {&action, &style})
+      if (!r->ok()) {
+        Error e = r->take_error();
+        e.code = ErrorCode::usage;
+        return e;
+      }
+    out.emplace_back(std::move(*action), std::move(*style));
+    start = comma + 1;
+  }
+  return out;
 }
 
 }  // namespace stylefill

@@ -1,6 +1,10 @@
 #include "stylefill/corpus/export.hpp"
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -32,25 +36,72 @@ Status check_path_labels(const ClipRecord& r, const std::string& db) {
   return validate_clip_name(r.name, where);
 }
 
-// OUTDIR, created when missing, open without following a link at its last component.
-// A non-empty OUTDIR needs force; then its old manifest goes first, since it would
-// make a half-written export look complete.
-Result<Dir> prepare_outdir(const fs::path& out, bool force) {
+// Where the export lands: OUTDIR's parent (created when missing, followed as given)
+// and OUTDIR's own name in it, never a symbolic link. A non-empty OUTDIR is replaced
+// only with force, and only when it is a finished stylefill export (its manifest.json
+// says so): force must never delete a folder the user keeps other things in.
+struct Target {
+  Dir parent;
+  std::string name;
+  bool exists = false;
+};
+
+Result<Target> inspect_outdir(const fs::path& out, bool force) {
+  fs::path abs = out.lexically_normal();
+  if (abs.filename().empty()) abs = abs.parent_path();  // "out/" names "out"
+  const std::string name = abs.filename().string();
+  if (name.empty() || name == "." || name == "..")
+    return io_error(out, "give the export folder by name (not '.', '..' or '/')");
+  const fs::path parent = abs.has_parent_path() ? abs.parent_path() : fs::path(".");
   std::error_code ec;
-  const fs::file_status st = fs::symlink_status(out, ec);
-  if (fs::is_symlink(st)) return io_error(out, "is a symbolic link; give the real folder to export into");
-  if (!fs::exists(st)) {
-    fs::create_directories(out, ec);
-    if (ec) return io_error(out, "cannot create folder: " + ec.message());
+  if (!fs::exists(parent, ec)) {
+    fs::create_directories(parent, ec);
+    if (ec) return io_error(parent, "cannot create folder: " + ec.message());
   }
-  SF_ASSIGN(Dir dir, Dir::open(out.string(), /*follow_last=*/false));
-  const bool empty = fs::is_empty(out, ec);
-  if (ec) return io_error(out, "cannot list folder: " + ec.message());
-  if (!empty && !force)
-    return make_error(ErrorCode::conflict, "folder is not empty (force writes into it)", out.string());
-  const Status removed = dir.remove_file("manifest.json");
-  if (!removed.ok()) return io_error(out / "manifest.json", "cannot remove the old manifest: " + removed.error().message);
-  return dir;
+  SF_ASSIGN(Dir parent_dir, Dir::open(parent.string(), /*follow_last=*/true));
+  SF_ASSIGN(const Dir::Kind kind, parent_dir.kind(name));
+  if (kind == Dir::Kind::link) return io_error(out, "is a symbolic link; give the real folder to export into");
+  if (kind != Dir::Kind::missing && kind != Dir::Kind::folder) return io_error(out, "exists and is not a folder");
+  Target t{std::move(parent_dir), name, kind == Dir::Kind::folder};
+  if (!t.exists) return t;
+  SF_ASSIGN(const Dir old, t.parent.subdir(name, /*create=*/false));
+  SF_ASSIGN(const std::vector<std::string> names, old.list());
+  if (names.empty()) return t;
+  if (!force) return make_error(ErrorCode::conflict, "folder is not empty (force replaces an earlier export)", out.string());
+  SF_ASSIGN(const Dir::Kind mk, old.kind("manifest.json"));
+  bool is_export = false;
+  if (mk == Dir::Kind::file) {
+    auto text = read_file(old.child("manifest.json"), std::size_t{1} << 30);
+    if (text.ok()) {
+      const nlohmann::json m = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+      is_export = m.is_object() && m.value("format", std::string()) == "stylefill-export";
+    }
+  }
+  if (!is_export)
+    return make_error(ErrorCode::conflict,
+                      "folder is not empty and is not a finished stylefill export (no stylefill manifest.json), so "
+                      "force will not replace it; remove it or export into a new folder",
+                      out.string());
+  return t;
+}
+
+// The staging folder beside OUTDIR: ".NAME.stylefill-export-PID". Ones left by a
+// process that no longer runs (a killed export) are removed before a new one starts.
+constexpr std::string_view kStagingTag = ".stylefill-export-";
+
+std::string staging_prefix(const std::string& name) { return "." + name + std::string(kStagingTag); }
+
+Status remove_stale_staging(const Dir& parent, const std::string& name) {
+  SF_ASSIGN(const std::vector<std::string> names, parent.list());
+  const std::string prefix = staging_prefix(name);
+  for (const std::string& n : names) {
+    if (n.rfind(prefix, 0) != 0) continue;
+    const std::string digits = n.substr(prefix.size());
+    if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(digits));
+    if (pid == ::getpid() || (::kill(pid, 0) != 0 && errno == ESRCH)) SF_TRY(parent.remove_tree(n));
+  }
+  return {};
 }
 
 nlohmann::ordered_json manifest_entry(const ClipRecord& r, const std::string& rel,
@@ -88,9 +139,11 @@ std::string corpus_digest(std::span<const ClipRecord> clips) {
   return h.hex();
 }
 
-Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options) {
-  const fs::path out(outdir);
-  SF_ASSIGN(const Dir out_dir, prepare_outdir(out, options.force));
+namespace {
+
+// Writes every clip and the manifest into `staging`; nothing there is visible as OUTDIR yet.
+Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, const std::string& outdir,
+                                  const ExportOptions& options) {
   // One snapshot for the clip list, every clip and the manifest.
   SF_ASSIGN(const sql::ReadTransaction snapshot, sql::ReadTransaction::begin(corpus.database()));
   ClipFilter filter;
@@ -99,30 +152,17 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
   SF_ASSIGN(const std::optional<std::string> neutral, corpus.neutral_style());
 
   int written = 0;
-  auto incomplete = [&](Error e) {
-    e.message += "; the export in " + outdir + " is incomplete (no manifest.json was written)";
-    return e;
-  };
   nlohmann::ordered_json clips = nlohmann::ordered_json::array();
   for (const ClipRecord& r : records) {
-    if (options.cancel && options.cancel->load())
-      return incomplete(make_error(ErrorCode::interrupted, "export interrupted", outdir));
-    if (Status st = check_path_labels(r, corpus.path()); !st.ok()) return incomplete(st.take_error());
-    // Each level is opened relative to the one above, never through a link.
-    auto action_dir = out_dir.subdir(r.action, /*create=*/true);
-    if (!action_dir.ok()) return incomplete(action_dir.take_error());
-    auto style_dir = action_dir->subdir(r.style, /*create=*/true);
-    if (!style_dir.ok()) return incomplete(style_dir.take_error());
+    if (options.cancel && options.cancel->load()) return make_error(ErrorCode::interrupted, "export interrupted", outdir);
+    SF_TRY(check_path_labels(r, corpus.path()));
+    SF_ASSIGN(const Dir action_dir, staging.subdir(r.action, /*create=*/true));
+    SF_ASSIGN(const Dir style_dir, action_dir.subdir(r.style, /*create=*/true));
     const std::string rel = r.action + "/" + r.style + "/" + r.name + ".bvh";
-    auto anim = corpus.load_animation(r.id);
-    if (!anim.ok()) return incomplete(anim.take_error());
-    // A link at the file's name is replaced by the new file, never followed.
-    if (Status st = style_dir->write_file_atomic(r.name + ".bvh", bvh::write_bvh(motion::to_document(*anim)));
-        !st.ok())
-      return incomplete(st.take_error());
-    auto provenance = corpus.provenance(r.id);
-    if (!provenance.ok()) return incomplete(provenance.take_error());
-    clips.push_back(manifest_entry(r, rel, *provenance));
+    SF_ASSIGN(const motion::Animation anim, corpus.load_animation(r.id));
+    SF_TRY(style_dir.write_new_file(r.name + ".bvh", bvh::write_bvh(motion::to_document(anim))));
+    SF_ASSIGN(const std::optional<nlohmann::json> provenance, corpus.provenance(r.id));
+    clips.push_back(manifest_entry(r, rel, provenance));
     ++written;
     if (options.progress) options.progress(written, static_cast<int>(records.size()));
   }
@@ -142,11 +182,42 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
   m["corpus_digest"] = rep.digest;
   m["clip_count"] = rep.clips;
   m["clips"] = std::move(clips);
-  rep.manifest_path = (out / "manifest.json").string();
-  if (Status st = out_dir.write_file_atomic(
-          "manifest.json", m.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
-      !st.ok())
-    return incomplete(st.take_error());
+  SF_TRY(staging.write_new_file("manifest.json",
+                                m.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n"));
+  return rep;
+}
+
+}  // namespace
+
+Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options) {
+  const fs::path out(outdir);
+  SF_ASSIGN(const Target target, inspect_outdir(out, options.force));
+  SF_TRY(remove_stale_staging(target.parent, target.name));
+  const std::string staging_name = staging_prefix(target.name) + std::to_string(::getpid());
+  SF_ASSIGN(const Dir staging, target.parent.subdir(staging_name, /*create=*/true));
+  // Any failure from here on removes the staging folder; OUTDIR was never touched.
+  auto unchanged = [&](Error e) {
+    const Status cleaned = target.parent.remove_tree(staging_name);
+    e.message += "; " + outdir + " was left as it was";
+    if (!cleaned.ok()) e.message += " (the staging folder " + staging.path() + " could not be removed: " +
+                                    cleaned.error().message + ")";
+    return e;
+  };
+  auto rep = write_export(corpus, staging, outdir, options);
+  if (!rep.ok()) return unchanged(rep.take_error());
+  if (Status st = staging.sync_filesystem(); !st.ok()) return unchanged(st.take_error());
+  if (options.cancel && options.cancel->load())
+    return unchanged(make_error(ErrorCode::interrupted, "export interrupted", outdir));
+  // The one step that makes the new export visible: a rename into a free name, or an
+  // atomic swap with the old export, which then goes.
+  const auto mode = target.exists ? Dir::Rename::exchange : Dir::Rename::no_replace;
+  if (Status st = target.parent.rename(staging_name, target.name, mode); !st.ok()) return unchanged(st.take_error());
+  if (target.exists) {
+    if (Status st = target.parent.remove_tree(staging_name); !st.ok())
+      rep->warnings.push_back("the previous export, moved to " + staging.path() +
+                              ", could not be removed: " + st.error().message);
+  }
+  rep->manifest_path = (out / "manifest.json").string();
   return rep;
 }
 

@@ -113,23 +113,6 @@ Result<nlohmann::json> clip_view(const corpus::Corpus& corpus, const corpus::Cli
 
 }  // namespace
 
-Result<std::vector<Cell>> parse_cells(const std::string& text) {
-  std::vector<Cell> out;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', start), text.size());
-    const std::string item = text.substr(start, comma - start);
-    const std::size_t colon = item.find(':');
-    if (item.empty() || colon == std::string::npos)
-      return make_error(ErrorCode::usage, "--cells: '" + printable(item) + "' is not ACTION:STYLE");
-    SF_ASSIGN(std::string action, normalize_label(item.substr(0, colon), "action", "--cells"));
-    SF_ASSIGN(std::string style, normalize_label(item.substr(colon + 1), "style", "--cells"));
-    out.emplace_back(std::move(action), std::move(style));
-    start = comma + 1;
-  }
-  return out;
-}
-
 Result<nlohmann::json> build_report(const corpus::Corpus& corpus, const ReportOptions& options) {
   if (!(options.max_fps > 0) || !std::isfinite(options.max_fps))
     return make_error(ErrorCode::usage, "--max-fps must be a positive number");

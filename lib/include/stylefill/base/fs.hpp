@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "stylefill/base/result.hpp"
 
@@ -69,6 +70,22 @@ class Dir {
   Status write_file_atomic(const std::string& name, std::string_view data) const;
   // Removes the file or link `name` if it exists (never a folder).
   Status remove_file(const std::string& name) const;
+  // Creates the file `name`, which must not exist yet (O_EXCL, no link followed), and
+  // writes `data`, without fsync: for a staging folder that nobody sees until it is
+  // renamed into place after sync_filesystem().
+  Status write_new_file(const std::string& name, std::string_view data) const;
+  // Flushes everything written on this folder's filesystem to disk (syncfs(2)).
+  Status sync_filesystem() const;
+  // The names in this folder, sorted, without "." and "..".
+  Result<std::vector<std::string>> list() const;
+  // Removes `name` whatever it is: a file, a link (never followed) or a whole folder
+  // tree, every level opened with O_NOFOLLOW. A missing `name` is not an error.
+  Status remove_tree(const std::string& name) const;
+  // Renames `from` to `to` inside this folder, then fsyncs the folder. no_replace fails
+  // with a conflict when `to` exists; exchange swaps two existing entries atomically
+  // (renameat2 RENAME_EXCHANGE: a reader sees the old `to` or the new one, never neither).
+  enum class Rename { no_replace, exchange };
+  Status rename(const std::string& from, const std::string& to, Rename mode) const;
 
  private:
   Dir(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}

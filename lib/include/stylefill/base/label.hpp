@@ -5,6 +5,8 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "stylefill/base/result.hpp"
 
@@ -23,6 +25,13 @@ Result<std::string> normalize_label(std::string_view raw, std::string_view kind,
 // Checks a clip name (the export file stem) against [A-Za-z0-9][A-Za-z0-9._-]*, at most
 // kMaxClipNameLength characters. Case is kept.
 Status validate_clip_name(std::string_view name, const std::string& source, int line = 0);
+
+// Parses a list of cells, "walk:angry,kick:old", into (action, style) pairs, for the
+// options that take one (`report --cells`, `eval --holdout`; `option` names it in the
+// error). Labels are normalized as import does; an empty item, a missing ':' or a bad
+// label is a usage error.
+Result<std::vector<std::pair<std::string, std::string>>> parse_cell_list(std::string_view text,
+                                                                         const std::string& option);
 
 // `text` made safe to quote in a message: control and non-ASCII bytes as \xNN, and
 // cut to `max_chars` with "..." appended.

@@ -1,13 +1,16 @@
 #pragma once
 // Exporting a corpus as plain files: OUTDIR/{action}/{style}/{name}.bvh for every
-// clip and OUTDIR/manifest.json, written last, so an export without a manifest is
-// an incomplete one. Writes only inside OUTDIR: labels are re-validated (they become
-// folder names), and no symbolic link is followed below OUTDIR.
+// clip and OUTDIR/manifest.json. The export is written into a staging folder beside
+// OUTDIR (".NAME.stylefill-export-PID") and renamed into place in one step, so OUTDIR
+// is always either what it was before or the complete new export, even after a crash
+// or SIGKILL. Labels are re-validated (they become folder names), and no symbolic link
+// is followed below OUTDIR's parent.
 
 #include <atomic>
 #include <functional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "stylefill/corpus/corpus.hpp"
 
@@ -15,8 +18,8 @@ namespace stylefill::corpus {
 
 struct ExportOptions {
   bool generated_only = false;  // only clips with origin 'generated'
-  bool force = false;           // write into an existing non-empty OUTDIR (replacing files)
-  const std::atomic<bool>* cancel = nullptr;  // checked between clips; no manifest when it fires
+  bool force = false;  // replace a non-empty OUTDIR that holds a finished stylefill export, as a whole
+  const std::atomic<bool>* cancel = nullptr;  // checked between clips; OUTDIR is left as it was
   std::function<void(int done, int total)> progress;  // after each clip file is written
 };
 
@@ -24,14 +27,16 @@ struct ExportReport {
   int clips = 0;              // BVH files written
   std::string manifest_path;  // OUTDIR/manifest.json
   std::string digest;         // corpus_digest of the exported clips
+  std::vector<std::string> warnings;  // the export is complete, but e.g. the old one could not be removed
 };
 
-// Exports `corpus` into `outdir` (created if missing). Refuses an OUTDIR that is a
-// symbolic link or not a folder, and a non-empty one unless `force`; with force an
-// old manifest.json is removed before the first clip is written. Everything is read
-// in one read transaction, so an export taken while `enhance` or `import` writes is
-// the corpus as it was at one moment. An error once writing has begun says that the
-// export is incomplete (it has no manifest).
+// Exports `corpus` as `outdir` (its parent is created if missing). Refuses an OUTDIR
+// that is a symbolic link or not a folder, and a non-empty one unless `force` and it
+// holds a finished stylefill export (a manifest.json with format "stylefill-export"),
+// which is then replaced whole: files of the old export not in the new one go. Staging
+// folders of killed exports are removed first. Everything is read in one read
+// transaction, so an export taken while `enhance` or `import` writes is the corpus as
+// it was at one moment. On any error OUTDIR is unchanged and the message says so.
 Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options = {});
 
 // SHA-256 (hex) of "stylefill-corpus-digest-v1\n" followed, for each clip in order of

@@ -15,15 +15,11 @@ namespace stylefill::report {
 
 struct ReportOptions {
   // Cells whose clips are embedded, with each generated clip's neutral input and
-  // style example. Empty: every clip of the corpus.
+  // style example (parse_cell_list in base/label.hpp). Empty: every clip of the corpus.
   std::vector<std::pair<std::string, std::string>> cells;
   std::string eval_dir;  // a `stylefill eval --report` folder to include; "" for none
   double max_fps = 30;   // display rate: clips above it keep every k-th frame (> 0)
 };
-
-// Parses "walk:angry,kick:old" into (action, style) pairs. Labels are normalized
-// like import does; an empty item or a missing ':' is a usage error.
-Result<std::vector<std::pair<std::string, std::string>>> parse_cells(const std::string& text);
 
 // Cell status in the grid, from the clips it holds and the enhancement plan:
 // captured (at least one captured clip), generated (generated clips only),
