@@ -18,6 +18,7 @@ struct ExportOptions {
   std::string outdir;
   bool generated_only = false;
   bool force = false;
+  bool portable = false;
 };
 
 int run_export(const ExportOptions& o) {
@@ -27,6 +28,7 @@ int run_export(const ExportOptions& o) {
   corpus::ExportOptions eo;
   eo.generated_only = o.generated_only;
   eo.force = o.force;
+  eo.portable = o.portable;
   eo.cancel = &interrupt_flag();
   // Test hook (test_hook.hpp): kill-after-file:N sends SIGKILL right after the N-th
   // clip file is written into the staging folder (N = the clip count: before the
@@ -59,6 +61,9 @@ void setup_export(CLI::App& app) {
   sub->add_option("DB", opts->db, "Corpus file (must exist)")->required();
   sub->add_option("OUTDIR", opts->outdir, "Folder to write into (created if missing)")->required();
   sub->add_flag("--generated-only", opts->generated_only, "Export only generated clips");
+  sub->add_flag("--portable", opts->portable,
+                 "Fold constant position channels into OFFSETs so three.js, Blender and others read the same "
+                 "skeleton (README, Reading the export elsewhere)");
   sub->add_flag("--force", opts->force, "Replace an earlier stylefill export in OUTDIR as a whole (refused for other folders)");
   sub->callback([opts] { set_exit_code(run_export(*opts)); });
 }

@@ -150,6 +150,12 @@ TEST_CASE("bvh: malformed inputs are errors with file, line, column and a reason
       {"bad channel count", replace(t, "CHANNELS 3 Z", "CHANNELS 7 Z"), 9, "channel count"},
       {"missing OFFSET", replace(t, "    OFFSET 0 -10 0\n    CHANNELS", "    CHANNELS"), 0, "OFFSET"},
       {"not a BVH at all", "hello world\n", 1, "expected 'HIERARCHY'"},
+      // Joint names that three.js would bind wrongly (README, Reading the export elsewhere).
+      {"space in a joint name", replace(t, "JOINT Leg", "JOINT Left Leg"), 6, "'Left Leg' contains whitespace"},
+      {"':' in a joint name", replace(t, "ROOT Hips", "ROOT rig:Hips"), 2, "'rig:Hips' contains ':'"},
+      {"'.' in a joint name", replace(t, "JOINT Leg", "JOINT Leg.L"), 6, "contains '.'"},
+      {"'/' in a joint name", replace(t, "JOINT Leg", "JOINT legs/Leg"), 6, "contains '/'"},
+      {"'[' in a joint name", replace(t, "JOINT Leg", "JOINT Leg[0]"), 6, "contains '['"},
   };
   for (const Case& c : cases) {
     CAPTURE(c.what);
@@ -323,4 +329,23 @@ TEST_CASE("bvh: files are read in pieces to the same result as text in memory, B
   test::write_text(dir.path / "empty.bvh", "");
   CHECK(read_bvh_file((dir.path / "empty.bvh").string()).error().to_string() ==
         (dir.path / "empty.bvh").string() + ":1:1: file is empty");
+}
+
+TEST_CASE("bvh: duplicate joint names and unbindable names in documents built in code are refused by validate()") {
+  const Error dup = parse_error(replace(kTiny, "JOINT Leg", "JOINT Hips"));
+  CHECK(dup.message.find("duplicate joint name 'Hips'") != std::string::npos);
+  CHECK(dup.line == 6);
+  bvh::BvhDocument doc = bvh::read_bvh(std::string_view(kTiny), "tiny.bvh").value();
+  REQUIRE(doc.validate().ok());
+  for (const char* bad : {"a:b", "a b", "a.b", "a/b", "a[1]", "a\\b", "a\x7f"}) {
+    CAPTURE(bad);
+    doc.joints[1].name = bad;
+    const Status st = doc.validate();
+    REQUIRE(!st.ok());
+    CHECK(st.error().message.find("rename the joint") != std::string::npos);
+  }
+  doc.joints[1].name = std::string(129, 'a');
+  CHECK(!doc.validate().ok());
+  doc.joints[1].name = "Leg_L-2";
+  CHECK(doc.validate().ok());
 }

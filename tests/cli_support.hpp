@@ -231,4 +231,21 @@ inline fs::path extra_clip(const fs::path& dir) {
   return clip;
 }
 
+// DIR/bandai.db: the 174 real Bandai-Namco clips imported (neutral style "normal") and
+// filled by `enhance` with the default settings (126 generated clips in 84 cells).
+// nullopt, after bandai_dir()'s skip message, when the data is absent.
+inline std::optional<fs::path> filled_bandai_corpus(const fs::path& dir) {
+  const auto data = bandai_dir();
+  if (!data) return std::nullopt;
+  const fs::path db = dir / "bandai.db";
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"import", db.string(), data->string(), "--name-template",
+                                 "dataset-1_{action}_{style}_{take}.bvh", "--neutral", "normal"},
+        {"enhance", db.string(), "--quiet"}}) {
+    const CliRun r = run_cli(args, dir / "bandai-log");
+    REQUIRE_MESSAGE(r.code == 0, args[0] << ": " << r.err);
+  }
+  return db;
+}
+
 }  // namespace stylefill::test

@@ -393,18 +393,12 @@ TEST_CASE("report cli: writes the page atomically, and bad options or eval folde
 }
 
 TEST_CASE("report (Bandai): the filled corpus's page embeds every clip and stays small") {
-  const auto dir = test::bandai_dir();
-  if (!dir) return;
   const test::TempDir tmp("report-bandai");
-  const fs::path db = tmp.path / "corpus.db", out = tmp.path / "report.html";
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"import", db.string(), dir->string(), "--name-template",
-                                 "dataset-1_{action}_{style}_{take}.bvh", "--neutral", "normal"},
-        {"enhance", db.string(), "--quiet"},
-        {"report", db.string(), "-o", out.string()}}) {
-    const CliRun r = test::run_cli(args, tmp.path / "log");
-    REQUIRE_MESSAGE(r.code == 0, args[0] << ": " << r.err);
-  }
+  const auto db = test::filled_bandai_corpus(tmp.path);
+  if (!db) return;
+  const fs::path out = tmp.path / "report.html";
+  const CliRun r = test::run_cli({"report", db->string(), "-o", out.string()}, tmp.path / "log");
+  REQUIRE_MESSAGE(r.code == 0, r.err);
   const std::string page = test::slurp(out);
   const nlohmann::json d = page_data(page);
   MESSAGE("Bandai report: " << page.size() << " bytes, " << d["clips"].size() << " clips");

@@ -1,7 +1,8 @@
 // Fuzz target: the BVH reader and what the corpus does with an accepted file.
 // Properties: a rejected file gets an error with a line (and a column for parse
 // errors); an accepted file writes back to text that reads to the same document
-// (bit-exact numbers) and is a fixed point of read+write; the builder accepts every
+// (bit-exact numbers) and is a fixed point of read+write; its portable form
+// (bvh/portable.hpp) is valid, idempotent and keeps every joint's world position; the builder accepts every
 // document the reader accepts and gives it back; decompose/compose run on it; and the
 // transfer pipeline (style database + stylize_clip, core and windowed) either refuses
 // the clip with an error that is not `internal` or returns a finite clip of its length.
@@ -17,9 +18,11 @@
 #include <vector>
 
 #include "fuzz_check.hpp"
+#include "stylefill/bvh/portable.hpp"
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/bvh/writer.hpp"
 #include "stylefill/motion/builder.hpp"
+#include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/motion.hpp"
 #include "stylefill/transfer/pipeline.hpp"
 
@@ -120,6 +123,27 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK_MSG(anim.ok(), anim.ok() ? std::string() : anim.error().to_string());
   const std::string back = difference(motion::to_document(*anim), *doc);
   FUZZ_CHECK_MSG(back.empty(), back);
+
+  // The portable export form: valid, portable, a fixed point, and the same world
+  // positions under our FK and under an additive reader's (up to the 1e-10 relative
+  // slack that lets a position channel count as constant).
+  const bvh::BvhDocument portable = bvh::make_portable(*doc);
+  FUZZ_CHECK_MSG(portable.validate().ok(), portable.validate().ok() ? std::string() : portable.validate().error().to_string());
+  FUZZ_CHECK(bvh::is_portable(portable));
+  FUZZ_CHECK(bvh::write_bvh(bvh::make_portable(portable)) == bvh::write_bvh(portable));
+  auto panim = motion::build_animation(portable);
+  FUZZ_CHECK_MSG(panim.ok(), panim.ok() ? std::string() : panim.error().to_string());
+  {
+    double scale = 1;
+    for (const auto& j : doc->joints)
+      for (double v : j.offset) scale = std::max(scale, std::fabs(v));
+    for (double v : doc->frames) scale = std::max(scale, std::fabs(v));
+    const double tol = 1e-9 * scale * static_cast<double>(doc->joints.size());
+    const auto want = motion::world_positions(*anim), got = motion::world_positions(*panim);
+    FUZZ_CHECK(want.size() == got.size());
+    for (std::size_t i = 0; i < want.size(); ++i)
+      if (want[i].allFinite()) FUZZ_CHECK_MSG((want[i] - got[i]).norm() <= tol, "portable moved a joint");
+  }
 
   // The spectral split of an imported clip (enhance does this to every captured clip):
   // it may refuse a skeleton, but must not crash, and compose keeps the shape.

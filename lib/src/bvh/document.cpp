@@ -1,5 +1,7 @@
 #include "stylefill/bvh/document.hpp"
 
+#include "stylefill/base/label.hpp"
+
 #include <array>
 #include <cmath>
 #include <unordered_set>
@@ -25,6 +27,26 @@ int BvhDocument::channel_count() const {
   return n;
 }
 
+// Why `name` would break a reader that binds animation tracks by name (three.js treats
+// ': . / [ ] \' as property-path syntax; whitespace splits the name), or "" when it is fine.
+std::string joint_name_problem(std::string_view name) {
+  if (name.size() > 128) return "is longer than 128 characters";
+  for (const char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u <= 0x20 || u >= 0x7f)
+      return u == ' ' || u == '\t' ? "contains whitespace" : "contains a byte outside printable ASCII";
+    if (std::string_view(":./[]\\").find(c) != std::string_view::npos)
+      return std::string("contains '") + c + "'";
+  }
+  return "";
+}
+
+std::string joint_name_message(std::string_view name, const std::string& why) {
+  return "joint name '" + printable(name) + "' " + why +
+         "; joint names may not hold whitespace or any of ': . / [ ] \\' (readers such as three.js bind tracks "
+         "by name and read these as path syntax); rename the joint, e.g. with '_'";
+}
+
 Status BvhDocument::validate() const {
   auto fail = [&](const std::string& msg, int line = 0) {
     return Status(make_error(ErrorCode::validation, msg, source, line));
@@ -37,6 +59,8 @@ Status BvhDocument::validate() const {
     if (i > 0 && (j.parent < 0 || j.parent >= static_cast<int>(i)))
       return fail("joint '" + j.name + "' must have a parent declared before it", j.line);
     if (j.name.empty()) return fail("joint without a name", j.line);
+    if (const std::string why = joint_name_problem(j.name); !why.empty())
+      return fail(joint_name_message(j.name, why), j.line);
     if (!names.insert(j.name).second) return fail("duplicate joint name '" + j.name + "'", j.line);
     if (j.channels.size() > 6) return fail("joint '" + j.name + "' has more than 6 channels", j.line);
     std::array<int, 6> seen{};

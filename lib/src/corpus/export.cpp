@@ -11,6 +11,7 @@
 #include "stylefill/base/fs.hpp"
 #include "stylefill/base/label.hpp"
 #include "stylefill/base/sha256.hpp"
+#include "stylefill/bvh/portable.hpp"
 #include "stylefill/bvh/writer.hpp"
 #include "stylefill/corpus/sqlite.hpp"
 #include "stylefill/generated/version.hpp"
@@ -160,9 +161,15 @@ Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, cons
     SF_ASSIGN(const Dir style_dir, action_dir.subdir(r.style, /*create=*/true));
     const std::string rel = r.action + "/" + r.style + "/" + r.name + ".bvh";
     SF_ASSIGN(const motion::Animation anim, corpus.load_animation(r.id));
-    SF_TRY(style_dir.write_new_file(r.name + ".bvh", bvh::write_bvh(motion::to_document(anim))));
+    bvh::BvhDocument doc = motion::to_document(anim);
+    doc.source = corpus.path() + " clip " + std::to_string(r.id);
+    // Every number written is finite and every joint name is one that readers bind.
+    SF_TRY(doc.validate());
+    if (options.portable) doc = bvh::make_portable(doc);
+    SF_TRY(style_dir.write_new_file(r.name + ".bvh", bvh::write_bvh(doc)));
     SF_ASSIGN(const std::optional<nlohmann::json> provenance, corpus.provenance(r.id));
     clips.push_back(manifest_entry(r, rel, provenance));
+    clips.back()["form"] = options.portable ? "portable" : "stored";
     ++written;
     if (options.progress) options.progress(written, static_cast<int>(records.size()));
   }
@@ -179,6 +186,7 @@ Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, cons
   m["corpus"] = corpus.path();
   m["neutral_style"] = neutral.value_or(std::string(kDefaultNeutralStyle));
   m["generated_only"] = options.generated_only;
+  m["form"] = options.portable ? "portable" : "stored";
   m["corpus_digest"] = rep.digest;
   m["clip_count"] = rep.clips;
   m["clips"] = std::move(clips);

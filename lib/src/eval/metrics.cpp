@@ -62,7 +62,7 @@ JointError dtw_joint_error(const motion::Animation& a, const motion::Animation& 
   const double H = motion::skeleton_height(real);
   const int J = real.skeleton->joint_count();
   const auto pa = root_relative_positions(a, 1.0).p, pr = root_relative_positions(real, 1.0).p;
-  auto flat = [J](const std::vector<Eigen::Vector3d>& p) {
+  auto flat = [](const std::vector<Eigen::Vector3d>& p) {
     std::vector<double> out(p.size() * 3);
     for (std::size_t i = 0; i < p.size(); ++i)
       for (int k = 0; k < 3; ++k) out[3 * i + k] = p[i][k];

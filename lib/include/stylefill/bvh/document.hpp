@@ -37,9 +37,17 @@ struct BvhDocument {
 
   int channel_count() const;
   // Checks the structural invariants the reader guarantees, for documents built
-  // in code: parents precede children, one root, unique names, frame data size,
+  // in code: parents precede children, one root, unique names without whitespace or
+  // any of ': . / [ ] \\' (three.js binds tracks by name), frame data size,
   // finite values, positive frame time, at most 3 of each channel kind per joint.
   Status validate() const;
 };
+
+// Why a joint name would break a reader that binds animation tracks by name (three.js
+// reads ': . / [ ] \\' as property-path syntax, and a space cuts the name short), e.g.
+// "contains ':'"; "" when the name is fine. Names are at most 128 printable ASCII bytes.
+std::string joint_name_problem(std::string_view name);
+// The error message for a name with that problem, saying what to do.
+std::string joint_name_message(std::string_view name, const std::string& why);
 
 }  // namespace stylefill::bvh
