@@ -80,6 +80,9 @@ eval: build
 	cp $(BUILD)/eval/disjoint/index.md docs/EVALUATION-disjoint.md
 	cp $(BUILD)/eval/disjoint/recognition.svg docs/eval/recognition-disjoint.svg
 	sed -i 's|(recognition.svg)|(eval/recognition-disjoint.svg)|' docs/EVALUATION-disjoint.md
+	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/downstream --downstream --protocol family
+	cp $(BUILD)/eval/downstream/downstream.svg docs/eval/
+	{ echo; sed 's|^#|##|; s|(downstream.svg)|(eval/downstream.svg)|' $(BUILD)/eval/downstream/downstream.md; } >> docs/EVALUATION.md
 
 # The README's picture: the filled Bandai-Namco corpus's report in headless Chromium.
 screenshot: build

@@ -1,9 +1,11 @@
 // stylefill eval: held-out evaluation of the transfer methods on a corpus
 // (protocols cell, action, family; dev/test split; four judges).
+#include <cstdio>
 #include <iostream>
 
 #include "commands.hpp"
 #include "stylefill/base/label.hpp"
+#include "stylefill/eval/downstream.hpp"
 #include "stylefill/eval/loo.hpp"
 #include "stylefill/eval/report.hpp"
 
@@ -18,9 +20,47 @@ struct EvalOptions {
   std::vector<int> restricted;
   int threads = 0;
   bool disjoint_judges = false;
+  bool downstream = false;
 };
 
+// --downstream: the Fig. 7 experiment (eval/downstream.hpp) instead of the method table.
+int run_downstream(const EvalOptions& o) {
+  if (o.protocols.size() != 1)
+    return report(make_error(ErrorCode::usage, "--downstream takes one --protocol (cell, action or family)"));
+  if (o.disjoint_judges || !o.restricted.empty())
+    return report(make_error(ErrorCode::usage, "--downstream does not take --disjoint-judges or --restricted"));
+  eval::DownstreamOptions d;
+  auto protocol = eval::parse_protocol(o.protocols.front());
+  if (!protocol.ok()) return report(protocol.error());
+  d.protocol = *protocol;
+  d.families = o.families;
+  d.threads = o.threads;
+  if (o.holdout != "all") {
+    auto cells = parse_cell_list(o.holdout, "--holdout");
+    if (!cells.ok()) return report(cells.error());
+    d.cells = *cells;
+  }
+  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
+  if (!corpus.ok()) return report(corpus.error());
+  auto rep = eval::run_downstream(*corpus, d);
+  if (!rep.ok()) return report(rep.error());
+  if (auto s = eval::write_downstream_report(*rep, o.report_dir); !s.ok()) return report(s.error());
+  const nlohmann::json j = eval::to_json(*rep);
+  for (const char* split : {"test", "dev"}) {
+    const auto& all = j["summary"][split]["all"];
+    if (all["cells"] == 0) continue;
+    std::printf("%-4s %3d cells, %3d real clips  classifier (ridge) limited %5.1f%%  enhanced %5.1f%%  full %5.1f%%\n",
+                split, all["cells"].get<int>(), all["real_clips"].get<int>(),
+                100 * all["classifier"]["ridge"]["limited"].get<double>(),
+                100 * all["classifier"]["ridge"]["enhanced"].get<double>(),
+                100 * all["classifier"]["ridge"]["full"].get<double>());
+  }
+  std::cout << "report: " << o.report_dir << "/downstream.md (" << rep->seconds << " s)\n";
+  return kExitOk;
+}
+
 int run_eval(const EvalOptions& o) {
+  if (o.downstream) return run_downstream(o);
   eval::EvalOptions eo;
   eo.threads = o.threads;
   eo.restricted_k = o.restricted;
@@ -87,6 +127,9 @@ void setup_eval(CLI::App& app) {
   sub->add_option("--threads", o->threads, "Worker threads")->check(CLI::Range(1, 256));
   sub->add_flag("--disjoint-judges", o->disjoint_judges,
                 "Split the visible actions in two halves: styles from one, judges trained on the other, then swapped");
+  sub->add_flag("--downstream", o->downstream,
+                "Fig. 7: train a style classifier and a same-action transfer on the limited, enhanced and full "
+                "corpus and score them on the held-out real clips (writes downstream.json/.md/.svg)");
   sub->callback([o] { set_exit_code(run_eval(*o)); });
 }
 

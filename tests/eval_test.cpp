@@ -12,6 +12,7 @@
 #include "stylefill/eval/report.hpp"
 #include "stylefill/motion/procedural.hpp"
 #include "stylefill/corpus/corpus.hpp"
+#include "eval_support.hpp"
 #include "support.hpp"
 
 using namespace stylefill;
@@ -96,32 +97,6 @@ TEST_CASE("eval: the classifier is perfect on a separable set and its features i
 
 namespace {
 
-// A procedural corpus: every action in neutral and in each procedural style (the same
-// take styled, so a style is exactly its operator). `perturb(action, style)` says which
-// clips get their channel values disturbed (the leakage test).
-void make_corpus(const fs::path& db, const std::vector<std::string>& actions,
-                 const std::function<bool(const std::string&, const std::string&)>& perturb = {}) {
-  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
-  REQUIRE(c.ok());
-  REQUIRE(c->set_neutral_style("neutral", false).ok());
-  std::vector<motion::Animation> anims;
-  std::vector<corpus::ClipLabels> labels;
-  for (const std::string& action : actions) {
-    anims.push_back(*motion::procedural_action(action, 3.0, 30, 1));
-    labels.push_back({action + "_neutral", action, "neutral", "001"});
-    for (const auto& st : motion::procedural_styles()) {
-      anims.push_back(*motion::apply_style(*motion::procedural_action(action, 3.0, 30, 1), st));
-      labels.push_back({action + "_" + st.name, action, st.name, "001"});
-    }
-  }
-  for (std::size_t i = 0; i < anims.size(); ++i)
-    if (perturb && perturb(labels[i].action, labels[i].style))
-      for (std::size_t k = 0; k < anims[i].values.size(); k += 7) anims[i].values[k] += 3.0;
-  std::vector<corpus::NewClip> clips;
-  for (std::size_t i = 0; i < anims.size(); ++i) clips.push_back({&anims[i], labels[i], corpus::Origin::captured, "", {}, {}});
-  REQUIRE(c->insert_clips(clips).ok());
-}
-
 eval::EvalReport evaluate(const fs::path& db, const std::vector<std::string>& methods, std::vector<eval::Protocol> protocols,
                           const std::string& families = "") {
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
@@ -194,12 +169,12 @@ TEST_CASE("eval: held-out clips reach nothing (perturbing them changes no synthe
   const std::vector<std::string> actions = {"walk", "march", "wave", "squat"};
   // "march" goes with "walk": the family fold hides both actions' styled clips.
   const std::string families = "gait=walk+march";
-  make_corpus(dir.path / "a.db", actions);
-  make_corpus(dir.path / "b.db", actions, [](const std::string& a, const std::string& s) {
+  test::make_eval_corpus(dir.path / "a.db", actions);
+  test::make_eval_corpus(dir.path / "b.db", actions, [](const std::string& a, const std::string& s) {
     return (a == "walk" || a == "march") && s != "neutral";
   });
   // Control: a perturbed visible clip (a source of the gait fold) must change its output.
-  make_corpus(dir.path / "c.db", actions, [](const std::string& a, const std::string& s) {
+  test::make_eval_corpus(dir.path / "c.db", actions, [](const std::string& a, const std::string& s) {
     return a == "wave" && s != "neutral";
   });
   const std::vector<std::string> methods = {"core+nofoot", "windowed+win=1.0+nofoot"};
@@ -235,7 +210,7 @@ TEST_CASE("eval: held-out clips reach nothing (perturbing them changes no synthe
 TEST_CASE("eval: the procedural corpus under every protocol writes a complete report") {
   test::TempDir dir("eval-proc");
   const auto db = dir.path / "c.db";
-  make_corpus(db, {"walk", "march", "wave", "squat"});
+  test::make_eval_corpus(db, {"walk", "march", "wave", "squat"});
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
   REQUIRE(c.ok());
   eval::EvalOptions o;

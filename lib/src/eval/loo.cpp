@@ -16,6 +16,7 @@
 #include "stylefill/enhance/synthesize.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/metrics.hpp"
+#include "stylefill/eval/setup.hpp"
 #include "stylefill/eval/table1.hpp"
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/transfer/settings_json.hpp"
@@ -397,9 +398,9 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   if (o.methods.empty()) return make_error(ErrorCode::usage, "no method to evaluate");
   if (o.protocols.empty()) return make_error(ErrorCode::usage, "no protocol to evaluate");
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
-  SF_ASSIGN(const std::string neutral, enhance::neutral_style_of(corpus));
-  SF_ASSIGN(const std::vector<enhance::CapturedClip> captured, enhance::load_captured(corpus));
-  if (captured.empty()) return make_error(ErrorCode::not_found, "the corpus has no captured clips", corpus.path());
+  SF_ASSIGN(const EvalCorpus ec, load_eval_corpus(corpus, o.families, threads));
+  const std::string& neutral = ec.neutral;
+  const std::vector<enhance::CapturedClip>& captured = ec.captured;
   Shared sh;
   sh.options = &o;
   sh.neutral = neutral;
@@ -411,42 +412,18 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
     if (!m.identity && (m.settings.motion.up_axis != sh.motion.up_axis ||
                         m.settings.motion.rotations != sh.motion.rotations))
       return make_error(ErrorCode::usage, "the methods of one evaluation must share their DOF settings");
-  sh.features.resize(captured.size());
-#pragma omp parallel for schedule(dynamic) num_threads(threads)
-  for (int i = 0; i < static_cast<int>(captured.size()); ++i) sh.features[i] = clip_features(captured[i].animation);
+  sh.features = ec.features;
+  sh.neutral_mean = ec.neutral_mean;
 
   EvalReport rep;
   rep.neutral = neutral;
-  std::set<std::string> styles, actions;
-  for (const auto& c : captured) {
-    styles.insert(c.record.style);
-    actions.insert(c.record.action);
-  }
-  rep.styles.assign(styles.begin(), styles.end());
-  rep.actions.assign(actions.begin(), actions.end());
-  SF_ASSIGN(rep.families, make_families(rep.actions, o.families));
+  rep.styles = ec.styles;
+  rep.actions = ec.actions;
+  rep.families = ec.families;
   for (const auto& a : rep.actions) sh.half[a] = judge_half(a, rep.actions);
   sh.family = rep.families;
-
-  // The origin of style deltas: per action, the mean features of its neutral clips.
-  std::map<std::string, int> neutral_count;
-  for (std::size_t i = 0; i < captured.size(); ++i)
-    if (captured[i].record.style == neutral) {
-      auto& m = sh.neutral_mean[captured[i].record.action];
-      m = m.size() ? Eigen::VectorXd(m + sh.features[i]) : sh.features[i];
-      ++neutral_count[captured[i].record.action];
-    }
-  for (auto& [a, m] : sh.neutral_mean) m /= neutral_count[a];
-
-  // Evaluable cells: real clips, and neutral clips of the action to start from.
-  std::set<std::pair<std::string, std::string>> present;
-  for (const auto& c : captured) present.insert({c.record.action, c.record.style});
-  std::vector<std::pair<std::string, std::string>> evaluable;
-  for (const auto& [a, s] : present)
-    if (s != neutral && sh.neutral_mean.count(a)) evaluable.push_back({a, s});
-  std::map<std::string, int> per_family;
-  for (const auto& [a, s] : evaluable) ++per_family[rep.families.at(a)];
-  rep.split = assign_split(per_family);
+  const std::vector<std::pair<std::string, std::string>>& evaluable = ec.evaluable;
+  rep.split = ec.split;
   sh.split = rep.split;
   std::vector<std::pair<std::string, std::string>> cells = o.cells.empty() ? evaluable : o.cells;
   for (const auto& c : cells)

@@ -9,16 +9,13 @@
 #include <sstream>
 
 #include "stylefill/base/fs.hpp"
+#include "stylefill/eval/bar_chart.hpp"
 #include "stylefill/generated/version.hpp"
 
 namespace stylefill::eval {
 
 namespace {
-std::string pct(double v) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(1) << 100.0 * v << "%";
-  return s.str();
-}
+std::string pct(double v) { return percent_text(v); }
 std::string num(double v, int prec = 3) {
   std::ostringstream s;
   s << std::setprecision(prec) << v;
@@ -44,15 +41,15 @@ std::vector<std::string> methods_of(const EvalReport& rep) {
     if (std::find(out.begin(), out.end(), r.method) == out.end()) out.push_back(r.method);
   return out;
 }
-// Two-sided sign test: P(|W − L| at least this large) under p = 1/2.
-double sign_test(int won, int lost) {
+}  // namespace
+
+double sign_test_p(int won, int lost) {
   const int n = won + lost, m = std::min(won, lost);
   if (n == 0) return 1.0;
   double tail = 0;
   for (int i = 0; i <= m; ++i) tail += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) - n * std::log(2.0));
   return std::min(1.0, 2 * tail);
 }
-}  // namespace
 
 std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& sc) {
   std::vector<MethodSummary> out;
@@ -111,7 +108,7 @@ WinLoss compare(const EvalReport& rep, const SummaryScope& sc, const std::string
     wl.won += ra > rb;
     wl.lost += ra < rb;
   }
-  wl.p = sign_test(wl.won, wl.lost);
+  wl.p = sign_test_p(wl.won, wl.lost);
   return wl;
 }
 
@@ -376,43 +373,23 @@ std::string recognition_svg(const EvalReport& rep) {
   std::vector<std::string> styles;
   for (const auto& s : rep.styles)
     if (s != rep.neutral) styles.push_back(s);
-  std::vector<std::string> series = {"real"};
-  for (const auto& s : sum) series.push_back(s.method);
-  const char* colors[] = {"#222222", "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
-  const int group_w = 14 * static_cast<int>(series.size()) + 10, H = 220, left = 40, top = 20;
-  const int W = left + group_w * static_cast<int>(styles.size()) + 220;
-  std::ostringstream svg;
-  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H + 80
-      << "' font-family='sans-serif' font-size='10'>\n";
-  for (int g = 0; g <= 4; ++g) {
-    const int y = top + H - g * H / 4;
-    svg << "<line x1='" << left << "' x2='" << W - 220 << "' y1='" << y << "' y2='" << y << "' stroke='#ddd'/>"
-        << "<text x='5' y='" << y + 3 << "'>" << g * 25 << "%</text>\n";
-  }
-  for (std::size_t si = 0; si < styles.size(); ++si) {
+  BarChart chart;
+  chart.title = to_string(strict) + " protocol, test split";
+  chart.groups = styles;
+  chart.series = {"real"};
+  for (const auto& s : sum) chart.series.push_back(s.method);
+  for (const auto& style : styles) {
     std::map<std::string, std::pair<int, int>> per;
     for (const auto& r : rep.rows) {
-      if (r.style != styles[si] || !in_scope(r, scope)) continue;
+      if (r.style != style || !in_scope(r, scope)) continue;
       per[r.method].first += r.synth_hit, per[r.method].second += r.synth;
       if (!sum.empty() && r.method == sum.front().method) per["real"].first += r.real_hit, per["real"].second += r.real;
     }
-    const int x0 = left + static_cast<int>(si) * group_w;
-    for (std::size_t k = 0; k < series.size(); ++k) {
-      const auto [h, n] = per[series[k]];
-      const double v = n ? double(h) / n : 0;
-      const int bh = static_cast<int>(v * H);
-      svg << "<rect x='" << x0 + 14 * k << "' y='" << top + H - bh << "' width='12' height='" << bh << "' fill='"
-          << colors[k % 9] << "'/>\n";
-    }
-    svg << "<text transform='translate(" << x0 + group_w / 2 << "," << top + H + 10 << ") rotate(40)'>" << styles[si]
-        << "</text>\n";
+    std::vector<double> v;
+    for (const auto& name : chart.series) v.push_back(per[name].second ? double(per[name].first) / per[name].second : 0.0);
+    chart.values.push_back(std::move(v));
   }
-  svg << "<text x='" << W - 210 << "' y='" << top - 6 << "'>" << to_string(strict) << " protocol, test split</text>\n";
-  for (std::size_t k = 0; k < series.size(); ++k)
-    svg << "<rect x='" << W - 210 << "' y='" << top + 14 * k << "' width='10' height='10' fill='" << colors[k % 9]
-        << "'/><text x='" << W - 195 << "' y='" << top + 14 * k + 9 << "'>" << series[k] << "</text>\n";
-  svg << "</svg>\n";
-  return svg.str();
+  return bar_chart_svg(chart);
 }
 
 Status write_report(const EvalReport& rep, const std::string& dir) {

@@ -39,6 +39,9 @@ struct WinLoss {
 };
 WinLoss compare(const EvalReport& report, const SummaryScope& scope, const std::string& a, const std::string& b);
 
+// Two-sided sign test: P(|W − L| at least this large) under p = 1/2 (1 when W = L = 0).
+double sign_test_p(int won, int lost);
+
 nlohmann::json to_json(const EvalReport& report);
 std::string to_markdown(const EvalReport& report);
 std::string recognition_svg(const EvalReport& report);

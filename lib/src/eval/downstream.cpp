@@ -1,0 +1,303 @@
+#include "stylefill/eval/downstream.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+#include <set>
+
+#include "stylefill/enhance/library.hpp"
+#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/eval/features.hpp"
+#include "stylefill/eval/judge.hpp"
+#include "stylefill/eval/metrics.hpp"
+#include "stylefill/eval/setup.hpp"
+#include "stylefill/transfer/settings_json.hpp"
+
+namespace stylefill::eval {
+
+namespace {
+
+// The downstream classifiers: the evaluation's headline judge and its second family.
+std::vector<JudgeSpec> downstream_judges() {
+  std::vector<JudgeSpec> out;
+  for (const auto& j : judges())
+    if (j.name == "ridge" || j.name == "knn") out.push_back(j);
+  return out;
+}
+
+struct FoldResult {
+  DownstreamFold fold;
+  std::vector<DownstreamCell> cells;
+  std::optional<Error> error;
+};
+
+// A filled clip: which captured neutral clip it was made from, and its features.
+struct Filled {
+  int input = -1;  // index into captured
+  motion::Animation animation;
+  Eigen::VectorXd features;
+};
+
+class FoldRunner {
+ public:
+  FoldRunner(const EvalCorpus& ec, const DownstreamOptions& o, const Fold& fold) : ec_(ec), o_(o), fold_(fold) {}
+
+  FoldResult run() {
+    FoldResult fr;
+    fr.fold.name = fold_.name;
+    fr.fold.excluded_actions.assign(fold_.excluded_actions.begin(), fold_.excluded_actions.end());
+    if (auto st = run_into(fr); !st.ok()) fr.error = st.take_error();
+    return fr;
+  }
+
+ private:
+  bool hidden(int i) const {
+    const auto& r = ec_.captured[i].record;
+    return fold_.hides(r.action, r.style, ec_.neutral);
+  }
+  bool styled(int i) const {
+    const auto& r = ec_.captured[i].record;
+    return r.style != ec_.neutral && ec_.neutral_mean.count(r.action);
+  }
+  const corpus::ClipRecord& rec(int i) const { return ec_.captured[i].record; }
+
+  // Judges trained on captured clips `ids` (by index) plus filled clips.
+  std::vector<Judge> train(const std::vector<int>& idx, const std::vector<std::pair<const Filled*, std::string>>& filled,
+                           TrainingSet* record) const {
+    std::vector<Eigen::VectorXd> x;
+    std::vector<std::string> y;
+    for (int i : idx) {
+      x.push_back(ec_.delta(ec_.features[i], rec(i).action));
+      y.push_back(rec(i).style);
+      record->captured_ids.push_back(rec(i).id);
+    }
+    for (const auto& [f, style] : filled) {
+      x.push_back(ec_.delta(f->features, rec(f->input).action));
+      y.push_back(style);
+    }
+    record->filled = static_cast<int>(filled.size());
+    std::vector<Judge> out;
+    const int joints = ec_.captured.front().animation.skeleton->joint_count();
+    for (const auto& spec : downstream_judges()) out.push_back(Judge::train(spec, x, y, joints));
+    return out;
+  }
+
+  // Eq. 5 core transfer of captured clip `input` with `library` as the only examples
+  // (one action): the same-action form of the transfer.
+  Result<motion::Animation> same_action_transfer(std::vector<transfer::LibraryClip> library, const std::string& style,
+                                                 int input) const {
+    const int len = ec_.captured[input].animation.frame_count;
+    SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(std::move(library), ec_.neutral, style, o_.settings,
+                                                           std::span<const int>(&len, 1), 1));
+    const std::vector<motion::Animation> targets = {ec_.captured[input].animation};
+    auto res = synth->run(targets);
+    if (!res.front().ok()) return res.front().take_error();
+    return std::move(res.front()->animation);
+  }
+
+  Status run_into(FoldResult& fr) {
+    const int n = static_cast<int>(ec_.captured.size());
+    // The limited corpus: every clip the fold does not hide. The fill's library is it.
+    SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
+              enhance::build_library(ec_.captured, o_.settings.motion,
+                                     [&](std::int64_t id) {
+                                       for (int i = 0; i < n; ++i)
+                                         if (rec(i).id == id) return !hidden(i);
+                                       return false;
+                                     },
+                                     ec_.source));
+    for (const auto& c : library) fr.fold.library_ids.push_back(c.id);
+    std::map<std::int64_t, const transfer::LibraryClip*> lib_of;
+    for (const auto& c : library) lib_of[c.id] = &c;
+    const motion::RotationReferencePtr reference = library.front().motion->reference;
+
+    // enhanced: the fold's cells filled from the limited corpus, per style.
+    std::map<std::pair<std::string, std::string>, std::vector<Filled>> filled;
+    std::map<std::string, std::vector<int>> neutral_of;  // action -> captured indices
+    for (int i = 0; i < n; ++i)
+      if (rec(i).style == ec_.neutral) neutral_of[rec(i).action].push_back(i);
+    std::vector<std::string> styles;
+    for (const auto& [a, s] : fold_.cells)
+      if (std::find(styles.begin(), styles.end(), s) == styles.end()) styles.push_back(s);
+    for (const std::string& style : styles) {
+      std::vector<int> inputs;
+      std::vector<std::string> actions;
+      for (const auto& [a, s] : fold_.cells)
+        if (s == style)
+          for (int i : neutral_of[a]) {
+            inputs.push_back(i);
+            actions.push_back(a);
+          }
+      const std::string topology = lib_of.at(rec(inputs.front()).id)->skeleton;
+      std::vector<transfer::LibraryClip> clips;
+      for (const auto& c : library)
+        if (c.skeleton == topology) clips.push_back(c);
+      std::vector<int> lengths;
+      std::vector<motion::Animation> targets;
+      for (int i : inputs) {
+        lengths.push_back(ec_.captured[i].animation.frame_count);
+        targets.push_back(ec_.captured[i].animation);
+      }
+      SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(clips, ec_.neutral, style, o_.settings, lengths, 1));
+      auto results = synth->run(targets);
+      for (std::size_t k = 0; k < results.size(); ++k) {
+        if (!results[k].ok()) return results[k].take_error();
+        Filled f;
+        f.input = inputs[k];
+        f.animation = std::move(results[k]->animation);
+        f.features = clip_features(f.animation);
+        filled[{actions[k], style}].push_back(std::move(f));
+      }
+    }
+
+    // The classifiers of limited and enhanced (full is trained per scored clip).
+    std::vector<int> visible_styled, hidden_styled;
+    for (int i = 0; i < n; ++i)
+      if (styled(i)) (hidden(i) ? hidden_styled : visible_styled).push_back(i);
+    std::vector<std::pair<const Filled*, std::string>> filled_list;
+    for (const auto& [cell, fs] : filled)
+      for (const auto& f : fs) filled_list.push_back({&f, cell.second});
+    const std::vector<Judge> limited = train(visible_styled, {}, &fr.fold.limited);
+    const std::vector<Judge> enhanced = train(visible_styled, filled_list, &fr.fold.enhanced);
+
+    for (const auto& cell : fold_.cells) {
+      const auto& [action, style] = cell;
+      DownstreamCell dc;
+      dc.fold = fold_.name;
+      dc.family = ec_.families.at(action);
+      dc.split = ec_.split.at(dc.family);
+      dc.action = action;
+      dc.style = style;
+      std::vector<int> reals;
+      for (int i : hidden_styled)
+        if (rec(i).action == action && rec(i).style == style) reals.push_back(i);
+      dc.real = static_cast<int>(reals.size());
+      for (const auto& j : downstream_judges()) dc.classifier_hits[j.name] = {0, 0, 0};
+
+      for (int c : reals) {
+        const Eigen::VectorXd x = ec_.delta(ec_.features[c], action);
+        std::vector<int> all_but_c;
+        for (int i = 0; i < n; ++i)
+          if (styled(i) && i != c) all_but_c.push_back(i);
+        const std::vector<Judge> full = train(all_but_c, {}, &fr.fold.full[rec(c).id]);
+        for (std::size_t j = 0; j < limited.size(); ++j) {
+          auto& hits = dc.classifier_hits[limited[j].spec().name];
+          hits[0] += limited[j].judge(x, style).predicted == style;
+          hits[1] += enhanced[j].judge(x, style).predicted == style;
+          hits[2] += full[j].judge(x, style).predicted == style;
+        }
+      }
+
+      // The same-action transfer, per neutral input of the action.
+      const std::vector<Filled>& fills = filled[cell];
+      auto score = [&](int v, const motion::Animation& out) {
+        const Eigen::VectorXd fx = ec_.delta(clip_features(out), action);
+        const bool hit = limited.front().judge(fx, style).predicted == style;
+        for (int c : reals) {
+          const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
+          dc.transfer_pairs[v] += 1;
+          dc.transfer_hits[v] += hit;
+          dc.transfer_error[v] += e.mean;
+          dc.transfer_percent[v] += e.percent_height;
+        }
+      };
+      for (const Filled& own : fills) {
+        const int input = own.input;
+        // limited: the fill's own output for this input.
+        score(0, own.animation);
+        // enhanced: the filled clip of another neutral take as the source, if any.
+        const Filled* src = &own;
+        for (const Filled& f : fills)
+          if (f.input != input) src = &f;
+        if (src == &own) dc.copy_back = true;
+        {
+          SF_ASSIGN(motion::Motion m, motion::decompose(src->animation, o_.settings.motion, reference));
+          transfer::LibraryClip s = *lib_of.at(rec(src->input).id);
+          s.id = -1;
+          s.name = s.name + "--" + style;
+          s.style = style;
+          s.take = s.take + "-gen";
+          s.motion = std::make_shared<const motion::Motion>(std::move(m));
+          SF_ASSIGN(const motion::Animation out,
+                    same_action_transfer({*lib_of.at(rec(src->input).id), std::move(s)}, style, input));
+          score(1, out);
+        }
+        // full: another real take of the cell as the source, for each real clip scored.
+        for (int c : reals) {
+          std::vector<transfer::LibraryClip> ex;
+          for (int i : neutral_of[action]) ex.push_back(*lib_of.at(rec(i).id));
+          bool any = false;
+          for (int other : reals)
+            if (other != c) {
+              SF_ASSIGN(motion::Motion m, motion::decompose(ec_.captured[other].animation, o_.settings.motion, reference));
+              transfer::LibraryClip s = *lib_of.at(rec(input).id);
+              s.id = rec(other).id;
+              s.name = rec(other).name;
+              s.style = style;
+              s.take = rec(other).take;
+              s.hash = rec(other).hash;
+              s.motion = std::make_shared<const motion::Motion>(std::move(m));
+              ex.push_back(std::move(s));
+              any = true;
+            }
+          if (!any) continue;
+          SF_ASSIGN(const motion::Animation out, same_action_transfer(std::move(ex), style, input));
+          const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
+          const bool hit = limited.front().judge(ec_.delta(clip_features(out), action), style).predicted == style;
+          dc.transfer_pairs[2] += 1;
+          dc.transfer_hits[2] += hit;
+          dc.transfer_error[2] += e.mean;
+          dc.transfer_percent[2] += e.percent_height;
+        }
+      }
+      for (int v = 0; v < 3; ++v)
+        if (dc.transfer_pairs[v] > 0) {
+          dc.transfer_error[v] /= dc.transfer_pairs[v];
+          dc.transfer_percent[v] /= dc.transfer_pairs[v];
+        }
+      fr.cells.push_back(std::move(dc));
+    }
+    return {};
+  }
+
+  const EvalCorpus& ec_;
+  const DownstreamOptions& o_;
+  const Fold& fold_;
+};
+
+}  // namespace
+
+Result<DownstreamReport> run_downstream(const corpus::Corpus& corpus, const DownstreamOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+  SF_ASSIGN(const EvalCorpus ec, load_eval_corpus(corpus, o.families, threads));
+  std::vector<std::pair<std::string, std::string>> cells = o.cells.empty() ? ec.evaluable : o.cells;
+  for (const auto& c : cells)
+    if (std::find(ec.evaluable.begin(), ec.evaluable.end(), c) == ec.evaluable.end())
+      return make_error(ErrorCode::usage, "cell " + c.first + ":" + c.second + " cannot be held out (it needs real clips, and '" +
+                                              ec.neutral + "' clips of its action)");
+  const std::vector<Fold> folds = make_folds(o.protocol, cells, ec.families);
+  std::vector<FoldResult> out(folds.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int f = 0; f < static_cast<int>(folds.size()); ++f) out[f] = FoldRunner(ec, o, folds[f]).run();
+  DownstreamReport rep;
+  rep.neutral = ec.neutral;
+  rep.protocol = o.protocol;
+  rep.families = ec.families;
+  rep.split = ec.split;
+  for (auto& f : out) {
+    if (f.error) return *f.error;
+    rep.folds.push_back(std::move(f.fold));
+    for (auto& c : f.cells) rep.cells.push_back(std::move(c));
+  }
+  nlohmann::json judges_used = nlohmann::json::array();
+  for (const auto& j : downstream_judges()) judges_used.push_back(j.name);
+  rep.config = {{"protocol", to_string(o.protocol)}, {"families_spec", o.families}, {"cells", cells.size()},
+                {"fill_settings", transfer::to_json(o.settings)}, {"judges", judges_used}, {"threads", threads}};
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+}  // namespace stylefill::eval
