@@ -84,7 +84,7 @@ struct Engine {
   Motion run(const Motion& target) {
     plans.prepare(target.frame_count);
     ws = std::make_unique<Workspace>(*db, plans, st);  // scratch sized for the new plan
-    return stylize(target, *db, st, plans, *ws).motion;
+    return stylize(target, *db, st, plans, *ws).value().motion;
   }
 };
 
@@ -296,6 +296,63 @@ TEST_CASE("style database: core builds no window caches, and windows too long or
     CHECK(big.error().code == ErrorCode::validation);
     CHECK_MESSAGE(big.error().message.find(seconds < 1e5 ? "MiB" : "longer than") != std::string::npos, big.error().message);
   }
+}
+
+TEST_CASE("transfer jobs validate: a database built for other settings, or a target of another shape, is refused by name") {
+  const Animation walk = action("walk"), proud = styled(walk, "proud");
+  const std::vector<LibraryClip> clips = {lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", proud)};
+  spectral::FftPlans plans;
+  const TransferSettings core_st;
+  auto core = StyleDb::build(clips, "neutral", "proud", core_st, plans);
+  REQUIRE(core.ok());
+  const auto target = motion_of(action("wave", 3.3));
+  plans.prepare(target->frame_count);
+  auto refused = [&](const StyleDb& db, const TransferSettings& st, const char* says) {
+    CAPTURE(says);
+    Workspace ws(db, plans, st);
+    const auto r = stylize(*target, db, st, plans, ws);
+    REQUIRE(!r.ok());
+    CHECK(r.error().code == ErrorCode::validation);
+    CHECK_MESSAGE(r.error().message.find(says) != std::string::npos, r.error().message);
+  };
+  // A windowed transfer on a core database (no window index): it used to write zeros.
+  TransferSettings win = core_st;
+  win.method = Method::windowed;
+  refused(**core, win, "was built with method core (no window index), but the transfer asks for windowed");
+  win.method = Method::generalized;
+  refused(**core, win, "asks for generalized");
+  // Validated selection on a database without its cross-validation: it used to fall
+  // back to the power ranking while provenance said validated.
+  TransferSettings val = core_st;
+  val.selection = SourceSelection::validated;
+  refused(**core, val, "selection blend (no cross-validation), but the transfer asks for validated");
+  // Windows and pairing other than the database's.
+  auto windowed = StyleDb::build(clips, "neutral", "proud", [] { TransferSettings s; s.method = Method::windowed; return s; }(), plans);
+  REQUIRE(windowed.ok());
+  TransferSettings other = (*windowed)->built_with();
+  other.window_seconds = {1.0};
+  refused(**windowed, other, "was built with windows of");
+  other = (*windowed)->built_with();
+  other.pairing = Pairing::nearest;
+  refused(**windowed, other, "was built with pairing dtw");
+  TransferSettings power = core_st;
+  power.power.include_dc = true;
+  refused(**core, power, "power include_dc");
+  // The job itself: a target that shares no DOF with the database, an output of
+  // another shape.
+  const TransferSettings ok = (*windowed)->built_with();
+  Workspace ws(**windowed, plans, ok);
+  motion::Motion none = *target;
+  for (auto& d : none.dofs) d.joint += 1000;  // keys no layout has
+  motion::Motion out = none;
+  const Status bad = WindowedTransferJob{&none, windowed->get(), &ok, &ws, &plans, &out, nullptr}.validate();
+  REQUIRE(!bad.ok());
+  CHECK(bad.error().message.find("share none with the style database for 'proud'") != std::string::npos);
+  motion::Motion short_out = *target;
+  short_out.frame_count -= 1;
+  CHECK(!WindowedTransferJob{target.get(), windowed->get(), &ok, &ws, &plans, &short_out, nullptr}.validate().ok());
+  motion::Motion good_out = *target;
+  CHECK(WindowedTransferJob{target.get(), windowed->get(), &ok, &ws, &plans, &good_out, nullptr}.validate().ok());
 }
 
 TEST_CASE("style delta: blend weights follow the median distance, and the blend averages direction, keeps length") {

@@ -162,6 +162,9 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     }
   }
 
+  // Each neutral clip is stylized once per style: its DOFs (the library's), world
+  // positions, contacts and skate are prepared once, on first use, and reused.
+  std::map<std::int64_t, transfer::PreparedTarget> prepared;
   for (const auto& key : group_order) {
     const std::vector<Item>& items = groups[key];
     lap();
@@ -180,12 +183,26 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     if (o.interrupt && o.interrupt->load()) break;
     {
       const std::size_t begin = 0, end = items.size();
-      std::vector<motion::Animation> targets;
+      std::vector<const transfer::LibraryClip*> fresh;
+      std::vector<std::shared_ptr<const motion::Animation>> loaded;
       for (std::size_t i = begin; i < end; ++i) {
-        auto a = corpus.load_animation(items[i].target->id);
+        const transfer::LibraryClip* t = items[i].target;
+        if (prepared.count(t->id) || std::find(fresh.begin(), fresh.end(), t) != fresh.end()) continue;
+        auto a = corpus.load_animation(t->id);  // SQLite: on this thread
         if (!a.ok()) return fail(a.take_error());
-        targets.push_back(std::move(a).value());
+        fresh.push_back(t);
+        loaded.push_back(std::make_shared<const motion::Animation>(std::move(a).value()));
       }
+      std::vector<std::optional<Result<transfer::PreparedTarget>>> made(fresh.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+      for (int k = 0; k < static_cast<int>(fresh.size()); ++k)
+        made[k] = transfer::prepare_target(loaded[k], o.settings, fresh[k]->motion->reference, fresh[k]->motion);
+      for (std::size_t k = 0; k < fresh.size(); ++k) {
+        if (!made[k]->ok()) return fail(made[k]->take_error());
+        prepared.emplace(fresh[k]->id, std::move(**made[k]));
+      }
+      std::vector<const transfer::PreparedTarget*> targets;
+      for (std::size_t i = begin; i < end; ++i) targets.push_back(&prepared.at(items[i].target->id));
       // Encoded and hashed by the workers, so the writer only talks to SQLite.
       std::vector<std::string> content_hashes(end - begin);
       std::vector<std::vector<unsigned char>> blobs(end - begin);

@@ -14,7 +14,16 @@ double distance2(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a
 }  // namespace
 
 Eigen::Matrix3d axis_rotation(int axis, double deg) {
-  return Eigen::AngleAxisd(deg / kDeg, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+  // The elementary rotation, written out (AngleAxis::toRotationMatrix does the general
+  // axis's arithmetic for it, in the FK's innermost loop).
+  const double a = deg / kDeg, c = std::cos(a), s = std::sin(a);
+  Eigen::Matrix3d R;
+  switch (axis) {
+    case 0: R << 1, 0, 0, 0, c, -s, 0, s, c; break;
+    case 1: R << c, 0, s, 0, 1, 0, -s, 0, c; break;
+    default: R << c, -s, 0, s, c, 0, 0, 0, 1; break;
+  }
+  return R;
 }
 
 Eigen::Matrix3d euler_to_matrix(const EulerOrder& order, const Eigen::Vector3d& angles_deg) {

@@ -9,13 +9,17 @@ namespace stylefill::motion {
 
 Eigen::Matrix3d local_rotation(const Animation& anim, int joint, int frame) {
   const Skeleton& sk = *anim.skeleton;
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d R;
+  bool first = true;  // the first rotation is R itself: no product with the identity
   const int begin = sk.channel_begin(joint);
   const auto chans = sk.channels(joint);
   for (std::size_t k = 0; k < chans.size(); ++k)
-    if (bvh::is_rotation(chans[k]))
-      R = R * axis_rotation(bvh::channel_axis(chans[k]), anim.at(begin + static_cast<int>(k), frame));
-  return R;
+    if (bvh::is_rotation(chans[k])) {
+      const Eigen::Matrix3d Rk = axis_rotation(bvh::channel_axis(chans[k]), anim.at(begin + static_cast<int>(k), frame));
+      R = first ? Rk : Eigen::Matrix3d(R * Rk);
+      first = false;
+    }
+  return first ? Eigen::Matrix3d::Identity() : R;
 }
 
 Eigen::Vector3d local_translation(const Animation& anim, int joint, int frame) {
@@ -61,6 +65,30 @@ void FkJob::run() const {
         rot[j] = rot[p] * Rl;
         pos[j] = rot[p] * tl + pos[p];
       }
+    }
+  }
+}
+
+std::vector<int> ancestor_chain(const Skeleton& sk, int joint) {
+  std::vector<int> chain;
+  for (int j = joint; j >= 0; j = sk.parent(j)) chain.push_back(j);
+  std::reverse(chain.begin(), chain.end());
+  return chain;
+}
+
+void chain_transforms(const Animation& anim, int frame, std::span<const int> chain,
+                      std::span<Eigen::Vector3d> positions, std::span<Eigen::Matrix3d> rotations) {
+  const Skeleton& sk = *anim.skeleton;
+  for (int j : chain) {
+    const Eigen::Matrix3d Rl = local_rotation(anim, j, frame);
+    const Eigen::Vector3d tl = local_translation(anim, j, frame);
+    const int p = sk.parent(j);
+    if (p < 0) {
+      rotations[j] = Rl;
+      positions[j] = tl;
+    } else {
+      rotations[j] = rotations[p] * Rl;
+      positions[j] = rotations[p] * tl + positions[p];
     }
   }
 }

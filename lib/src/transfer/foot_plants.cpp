@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cassert>
 #include <cctype>
 #include <cmath>
 
@@ -101,11 +102,14 @@ Result<std::vector<Leg>> find_legs(const Skeleton& sk, const FootSettings& setti
   return legs;
 }
 
-Contacts detect_contacts(const Animation& anim, const std::vector<Leg>& legs, const FootSettings& st) {
+Contacts detect_contacts(const Animation& anim, const std::vector<Leg>& legs, const FootSettings& st,
+                         std::span<const Eigen::Vector3d> positions) {
   Contacts c;
   c.legs = legs;
   const int F = anim.frame_count, J = anim.skeleton->joint_count(), up = st.up_axis;
-  const auto pos = motion::world_positions(anim);
+  const std::vector<Eigen::Vector3d> own = positions.empty() ? motion::world_positions(anim) : std::vector<Eigen::Vector3d>{};
+  const std::span<const Eigen::Vector3d> pos = positions.empty() ? std::span<const Eigen::Vector3d>(own) : positions;
+  assert(pos.size() == static_cast<std::size_t>(F) * J);
   const double H = motion::skeleton_height(anim);
   for (const Leg& leg : legs) {
     std::vector<char> planted(F, 0);
@@ -131,9 +135,12 @@ Contacts detect_contacts(const Animation& anim, const std::vector<Leg>& legs, co
   return c;
 }
 
-double foot_skate(const Animation& anim, const Contacts& c, double height, int up) {
+double foot_skate(const Animation& anim, const Contacts& c, double height, int up,
+                  std::span<const Eigen::Vector3d> positions) {
   const int F = anim.frame_count, J = anim.skeleton->joint_count();
-  const auto pos = motion::world_positions(anim);
+  const std::vector<Eigen::Vector3d> own = positions.empty() ? motion::world_positions(anim) : std::vector<Eigen::Vector3d>{};
+  const std::span<const Eigen::Vector3d> pos = positions.empty() ? std::span<const Eigen::Vector3d>(own) : positions;
+  assert(pos.size() == static_cast<std::size_t>(F) * J);
   double sum = 0;
   int n = 0;
   for (std::size_t l = 0; l < c.legs.size(); ++l)
@@ -147,12 +154,25 @@ double foot_skate(const Animation& anim, const Contacts& c, double height, int u
   return n && height > 0 ? sum / n / height : 0.0;
 }
 
-int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& st) {
+int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& st,
+                        std::span<const Eigen::Vector3d> positions) {
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count, J = sk.joint_count(), up = st.up_axis;
   int skipped = 0;
   std::vector<Eigen::Vector3d> pos(J);
   std::vector<Eigen::Matrix3d> rot(J);
+  // World positions before any leg is cleaned; a leg's foot keeps them while no earlier
+  // cleaned leg's hip is its ancestor (legs are disjoint chains in a humanoid).
+  std::vector<Eigen::Vector3d> initial;
+  if (positions.empty()) initial = motion::world_positions(anim);
+  const std::span<const Eigen::Vector3d> start = positions.empty() ? std::span<const Eigen::Vector3d>(initial) : positions;
+  assert(start.size() == static_cast<std::size_t>(F) * J);
+  std::vector<int> cleaned_hips;
+  auto below = [&](int joint, int ancestor) {
+    for (int j = joint; j >= 0; j = sk.parent(j))
+      if (j == ancestor) return true;
+    return false;
+  };
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
     motion::EulerOrder o;
@@ -162,10 +182,16 @@ int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& 
       ++skipped;
       continue;
     }
+    const std::vector<int> chain = motion::ancestor_chain(sk, leg.foot);  // hip and knee are on it
     const auto segs = segments(c.planted[l]);
     if (segs.empty()) continue;
     // Lock positions: the stylized foot's mean over the contact, at the input's height.
-    const auto before = motion::world_positions(anim);
+    bool moved = false;
+    for (int h : cleaned_hips) moved |= below(leg.foot, h);
+    std::vector<Eigen::Vector3d> recomputed;
+    if (moved) recomputed = motion::world_positions(anim);
+    const std::span<const Eigen::Vector3d> before = moved ? std::span<const Eigen::Vector3d>(recomputed) : start;
+    cleaned_hips.push_back(leg.hip);
     std::vector<Eigen::Vector3d> lock;
     for (auto [s, e] : segs) {
       Eigen::Vector3d m = Eigen::Vector3d::Zero();
@@ -191,8 +217,7 @@ int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& 
         }
       }
       if (seg < 0) continue;
-      motion::FkJob job{&anim, f, 1, pos, rot};
-      job.run();
+      motion::chain_transforms(anim, f, chain, pos, rot);
       const Eigen::Vector3d H = pos[leg.hip], K = pos[leg.knee], A = pos[leg.foot];
       const Eigen::Vector3d T = A + w * (lock[seg] - A);
       const double l1 = (K - H).norm(), l2 = (A - K).norm();

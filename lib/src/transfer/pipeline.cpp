@@ -1,15 +1,38 @@
 #include "stylefill/transfer/pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "stylefill/motion/fk.hpp"
 
 namespace stylefill::transfer {
 
-Result<ClipResult> stylize_clip(const motion::Animation& target, const StyleDb& db, const TransferSettings& settings,
+Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> target, const TransferSettings& settings,
+                                      const motion::RotationReferencePtr& reference,
+                                      std::shared_ptr<const motion::Motion> decomposed) {
+  PreparedTarget t;
+  if (!decomposed) {
+    SF_ASSIGN(motion::Motion m, motion::decompose(*target, settings.motion, reference));
+    decomposed = std::make_shared<const motion::Motion>(std::move(m));
+  }
+  t.motion = std::move(decomposed);
+  SF_ASSIGN(t.legs, find_legs(*target->skeleton, settings.feet));
+  t.positions = motion::world_positions(*target);
+  t.contacts = detect_contacts(*target, t.legs, settings.feet, t.positions);
+  t.height = motion::skeleton_height(*target);
+  t.skate = foot_skate(*target, t.contacts, t.height, settings.feet.up_axis, t.positions);
+  t.animation = std::move(target);
+  return t;
+}
+
+Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, const TransferSettings& settings,
                                 const spectral::FftPlans& plans, Workspace& workspace) {
-  SF_ASSIGN(motion::Motion m, motion::decompose(target, settings.motion, db.reference()));
-  StylizeOutcome out = stylize(m, db, settings, plans, workspace);
+  const motion::Animation& target = *t.animation;
+  const motion::Motion& m = *t.motion;
+  if (m.reference != db.reference())
+    return make_error(ErrorCode::internal, "the target was decomposed around another rotation reference than the "
+                                           "style database for '" + db.style() + "'");
+  SF_ASSIGN(StylizeOutcome out, stylize(m, db, settings, plans, workspace));
   ClipResult r;
   r.usage = std::move(out.usage);
   double change = 0;
@@ -20,23 +43,40 @@ Result<ClipResult> stylize_clip(const motion::Animation& target, const StyleDb& 
       return make_error(ErrorCode::internal, "the transfer produced a non-finite value (please report this clip)");
   r.animation = motion::compose(out.motion);
 
-  SF_ASSIGN(const std::vector<Leg> legs, find_legs(*target.skeleton, settings.feet));
-  const Contacts contacts = detect_contacts(target, legs, settings.feet);
-  const double H = motion::skeleton_height(target);
-  r.metrics.legs = static_cast<int>(legs.size());
-  r.metrics.contact_frames = contacts.frames_planted();
-  r.metrics.skate_input = foot_skate(target, contacts, H, settings.feet.up_axis);
-  r.metrics.skate_raw = foot_skate(r.animation, contacts, H, settings.feet.up_axis);
-  if (settings.foot_cleanup) r.metrics.legs_skipped = remove_foot_sliding(r.animation, contacts, settings.feet);
-  r.metrics.skate_clean = foot_skate(r.animation, contacts, H, settings.feet.up_axis);
+  // One FK per state of the output (raw, cleaned); the input's is prepared.
+  const int up = settings.feet.up_axis;
+  r.metrics.legs = static_cast<int>(t.legs.size());
+  r.metrics.contact_frames = t.contacts.frames_planted();
+  r.metrics.skate_input = t.skate;
+  std::vector<Eigen::Vector3d> pos_out = motion::world_positions(r.animation);
+  r.metrics.skate_raw = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
+  if (settings.foot_cleanup) {
+    r.metrics.legs_skipped = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
+    pos_out = motion::world_positions(r.animation);
+    r.metrics.skate_clean = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
+  } else {
+    r.metrics.skate_clean = r.metrics.skate_raw;
+  }
 
-  // The root path must not move (the engine never sees it); check, do not assume.
-  SF_ASSIGN(const motion::Motion back, motion::decompose(r.animation, settings.motion, db.reference()));
-  for (std::size_t f = 0; f < back.path_a.size() && f < m.path_a.size(); ++f)
-    r.metrics.max_root_path_deviation =
-        std::max({r.metrics.max_root_path_deviation, std::abs(back.path_a[f] - m.path_a[f]),
-                  std::abs(back.path_b[f] - m.path_b[f])});
+  // The root path must not move (the engine never sees it); check, do not assume: the
+  // motion root's ground-plane position, input against output.
+  if (m.root_joint >= 0 && m.root_has_translation) {
+    const int J = target.skeleton->joint_count(), a = (m.settings.up_axis + 1) % 3, b = (m.settings.up_axis + 2) % 3;
+    for (int f = 0; f < target.frame_count; ++f) {
+      const Eigen::Vector3d& p = t.positions[static_cast<std::size_t>(f) * J + m.root_joint];
+      const Eigen::Vector3d& q = pos_out[static_cast<std::size_t>(f) * J + m.root_joint];
+      r.metrics.max_root_path_deviation =
+          std::max({r.metrics.max_root_path_deviation, std::abs(q[a] - p[a]), std::abs(q[b] - p[b])});
+    }
+  }
   return r;
+}
+
+Result<ClipResult> stylize_clip(const motion::Animation& target, const StyleDb& db, const TransferSettings& settings,
+                                const spectral::FftPlans& plans, Workspace& workspace) {
+  SF_ASSIGN(const PreparedTarget t,
+            prepare_target(std::make_shared<const motion::Animation>(target), settings, db.reference()));
+  return stylize_clip(t, db, settings, plans, workspace);
 }
 
 }  // namespace stylefill::transfer

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -54,6 +55,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   db->style_ = style;
   db->neutral_ = neutral;
   db->power_ = settings.power;
+  db->built_ = settings;
   // Keep the clips of actions that have both styles, in a deterministic order.
   std::map<std::string, std::pair<bool, bool>> has;
   for (const auto& c : clips) {
@@ -110,10 +112,14 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       db->clip_power_.push_back(transfer::clip_power(db->spectra_.back(), settings.power));
     }
   }
+  // Per-frame signals and DTW paths only for what reads them: the window caches, and
+  // their DTW pairing. The core method reads whole-clip spectra only.
+  const bool windowed = settings.method != Method::core;
   std::vector<DofSignals> signals;
-  for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
+  if (windowed)
+    for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
 
-  // Pairs and their DTW alignment.
+  // Pairs, and their DTW alignment when the windows are paired by it.
   for (int n = 0; n < static_cast<int>(db->clips_.size()); ++n) {
     if (db->clips_[n].style != neutral) continue;
     for (int s = 0; s < static_cast<int>(db->clips_.size()); ++s) {
@@ -125,8 +131,9 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       db->pairs_.push_back(std::move(p));
     }
   }
+  const int dtw_pairs = windowed && settings.pairing == Pairing::dtw ? static_cast<int>(db->pairs_.size()) : 0;
 #pragma omp parallel for schedule(dynamic)
-  for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
+  for (int k = 0; k < dtw_pairs; ++k) {
     StylePair& p = db->pairs_[k];
     std::vector<int> common;
     for (int d = 0; d < D; ++d)
@@ -250,7 +257,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
           analyze_window(ns, i, plan, fft, ref);
           window_power(ref, settings.power, pw);
           for (int d = 0; d < D; ++d) sc.features(w, d) = pw[d];
-          int j = p.match[i];
+          int j = settings.pairing == Pairing::dtw ? p.match[i] : 0;  // nearest: found below
           if (settings.pairing == Pairing::nearest) {
             double best = std::numeric_limits<double>::infinity();
             for (int jj = 0; jj < ss.frames; ++jj) {
@@ -300,8 +307,41 @@ std::vector<std::pair<int, double>> StyleDb::rank_pairs(const Eigen::VectorXd& p
   return out;
 }
 
+Status StyleDb::check_settings(const TransferSettings& job) const {
+  auto mismatch = [&](const std::string& what, const std::string& built, const std::string& asked) {
+    return Status(make_error(ErrorCode::validation,
+                             "the style database for '" + style_ + "' was built with " + what + " " + built +
+                                 ", but the transfer asks for " + asked + "; build it with the transfer's settings"));
+  };
+  auto seconds = [](const std::vector<double>& w) {
+    std::string out;
+    for (double x : w) {
+      if (!out.empty()) out += '/';
+      out += std::to_string(x);
+    }
+    return out.empty() ? std::string("none") : out;
+  };
+  if (job.method != Method::core) {
+    if (scales_.empty())
+      return mismatch("method", to_string(built_.method) + " (no window index)", to_string(job.method));
+    if (job.window_seconds != built_.window_seconds)
+      return mismatch("windows of", seconds(built_.window_seconds) + " s", seconds(job.window_seconds) + " s");
+    if (job.pairing != built_.pairing) return mismatch("pairing", to_string(built_.pairing), to_string(job.pairing));
+  }
+  if (job.method == Method::core && job.selection == SourceSelection::validated) {
+    if (validation_.rows() != static_cast<Eigen::Index>(pairs_.size()) || built_.selection != SourceSelection::validated)
+      return mismatch("selection", to_string(built_.selection) + " (no cross-validation)", "validated");
+    if (job.dc != built_.dc || job.s_over_ac != built_.s_over_ac || job.ac != built_.ac)
+      return mismatch("the Eq. 5 settings of its cross-validation (dc, s_over_ac, ac)", "of another transfer", "others");
+  }
+  if (job.power.include_dc != built_.power.include_dc)
+    return mismatch("power include_dc", built_.power.include_dc ? "true" : "false", job.power.include_dc ? "true" : "false");
+  return {};
+}
+
 std::vector<std::pair<int, double>> StyleDb::rank_pairs_validated(const Eigen::VectorXd& power) const {
-  if (validation_.rows() != static_cast<Eigen::Index>(pairs_.size())) return rank_pairs(power);
+  // check_settings refuses a validated transfer on a database without the cross-validation.
+  assert(validation_.rows() == static_cast<Eigen::Index>(pairs_.size()));
   const int P = static_cast<int>(pairs_.size());
   std::vector<double> dist(P);
   double mean_d = 0;

@@ -30,8 +30,9 @@ StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, cons
 
 }  // namespace
 
-StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
-                       const spectral::FftPlans& plans, Workspace& workspace) {
+Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
+                               const spectral::FftPlans& plans, Workspace& workspace) {
+  SF_TRY(db.check_settings(settings));
   StylizeOutcome out{target, {}};
   if (settings.method == Method::core) {
     const Eigen::VectorXd power = db.clip_power(target, plans, workspace.fft);
@@ -61,6 +62,7 @@ StylizeOutcome stylize(const motion::Motion& target, const StyleDb& db, const Tr
     return out;
   }
   WindowedTransferJob job{&target, &db, &settings, &workspace, &plans, &out.motion, &out.usage};
+  SF_TRY(job.validate());
   job.run();
   return out;
 }

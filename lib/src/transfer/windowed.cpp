@@ -22,7 +22,35 @@ Workspace::Workspace(const StyleDb& db, const spectral::FftPlans& plans, const T
   for (const ScaleIndex& sc : db.scales()) windows.emplace_back(sc.N, static_cast<int>(db.layout().size()));
 }
 
+Status WindowedTransferJob::validate() const {
+  if (!target || !db || !settings || !workspace || !plans || !output)
+    return make_error(ErrorCode::internal, "windowed transfer job: a pointer is not set");
+  if (settings->method == Method::core)
+    return make_error(ErrorCode::validation, "the windowed transfer job was given settings for method core");
+  SF_TRY(db->check_settings(*settings));
+  // Layouts may differ (a DOF one clip animates and another holds still): DOFs are
+  // matched by key, and the target must share at least one with the database.
+  int shared = 0;
+  for (const motion::DofInfo& d : target->dofs)
+    for (const motion::DofInfo& l : db->layout()) shared += same_key(d, l);
+  if (shared == 0)
+    return make_error(ErrorCode::validation, "the target's " + std::to_string(target->dof_count()) +
+                                                 " DOFs share none with the style database for '" + db->style() +
+                                                 "' (" + std::to_string(db->layout().size()) + " DOFs)");
+  if (target->frame_count < 1) return make_error(ErrorCode::validation, "the target has no frames");
+  if (output->dof_count() != target->dof_count() || output->frame_count != target->frame_count)
+    return make_error(ErrorCode::internal, "windowed transfer job: the output is not shaped like the target");
+  for (const ScaleIndex& sc : db->scales())
+    if (!plans->find(sc.N))
+      return make_error(ErrorCode::internal, "windowed transfer job: no FFT plan for " + std::to_string(sc.N) +
+                                                 "-frame windows (prepare the plans with the database)");
+  if (workspace->windows.size() < db->scales().size())
+    return make_error(ErrorCode::internal, "windowed transfer job: the workspace was made for another database");
+  return {};
+}
+
 void WindowedTransferJob::run() const {
+  assert(validate().ok());
   const StyleDb& sdb = *db;
   const TransferSettings& st = *settings;
   Workspace& ws = *workspace;

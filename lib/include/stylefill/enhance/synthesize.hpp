@@ -33,6 +33,11 @@ class StyleSynthesizer {
   std::vector<Result<transfer::ClipResult>> run(
       std::span<const motion::Animation> targets,
       const std::function<void(int, const transfer::ClipResult&)>& on_result = {}) const;
+  // The same for targets prepared once (transfer::prepare_target with db().reference()),
+  // for a fill that stylizes each neutral clip in many styles.
+  std::vector<Result<transfer::ClipResult>> run(
+      std::span<const transfer::PreparedTarget* const> targets,
+      const std::function<void(int, const transfer::ClipResult&)>& on_result = {}) const;
 
   // The database's actions by whole-clip skeletal-power distance to `target` (decomposed
   // with db().reference(), its length given to build()), nearest first (Table 1).

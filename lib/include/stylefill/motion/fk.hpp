@@ -26,6 +26,15 @@ struct FkJob {
   void run() const;
 };
 
+// `joint` and its ancestors, root first: the joints whose transforms place it.
+std::vector<int> ancestor_chain(const Skeleton& skeleton, int joint);
+
+// FkJob's world rotation and position at one frame for the joints of `chain` only
+// (ancestor_chain of a limb's end), the same numbers FkJob computes for them; other
+// entries of `positions` and `rotations` (joint_count each) are left as they were.
+void chain_transforms(const Animation& anim, int frame, std::span<const int> chain,
+                      std::span<Eigen::Vector3d> positions, std::span<Eigen::Matrix3d> rotations);
+
 // World positions of all frames, frame-major (frame * joint_count + joint).
 std::vector<Eigen::Vector3d> world_positions(const Animation& anim);
 

@@ -6,6 +6,7 @@
 // speed of a planted foot joint, in skeleton heights per second.
 
 #include <Eigen/Core>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -41,15 +42,23 @@ struct Contacts {
   int frames_planted() const;
 };
 
-Contacts detect_contacts(const motion::Animation& anim, const std::vector<Leg>& legs, const FootSettings& settings);
+// The functions below take the clip's world positions (motion::world_positions,
+// frame-major) when the caller has them, so that one FK serves every stage of the
+// per-clip pipeline; empty, they compute them.
+
+Contacts detect_contacts(const motion::Animation& anim, const std::vector<Leg>& legs, const FootSettings& settings,
+                         std::span<const Eigen::Vector3d> positions = {});
 
 // Mean horizontal speed of the planted feet, in skeleton heights per second (0 if no
 // contact). `height` is motion::skeleton_height of the clip.
-double foot_skate(const motion::Animation& anim, const Contacts& contacts, double height, int up_axis = 1);
+double foot_skate(const motion::Animation& anim, const Contacts& contacts, double height, int up_axis = 1,
+                  std::span<const Eigen::Vector3d> positions = {});
 
 // Pins each planted foot of `anim` at the mean of its positions over the contact
 // (height from the input), solving hip/knee by two-bone IK; legs whose hip or knee lack
-// three rotation channels are left alone and counted in the return value.
-int remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings);
+// three rotation channels are left alone and counted in the return value. `positions`
+// are anim's before the cleanup; a leg inside another leg's chain gets them recomputed.
+int remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings,
+                        std::span<const Eigen::Vector3d> positions = {});
 
 }  // namespace stylefill::transfer

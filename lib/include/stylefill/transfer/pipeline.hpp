@@ -2,7 +2,11 @@
 // The whole per-clip pipeline that `transfer` and `enhance` share: split the target
 // into DOFs, stylize, rebuild channels, clean foot sliding, and measure what happened.
 
+#include <memory>
+#include <vector>
+
 #include "stylefill/motion/animation.hpp"
+#include "stylefill/transfer/foot_plants.hpp"
 #include "stylefill/transfer/stylize.hpp"
 
 namespace stylefill::transfer {
@@ -22,7 +26,32 @@ struct ClipResult {
   ClipMetrics metrics;
 };
 
-// Stylizes `target` with `db`. Plans for the target's length must be prepared.
+// What the pipeline needs of a target that does not depend on the style: its DOFs
+// (decomposed with the style databases' rotation reference), its world positions,
+// legs, foot contacts and skate. A fill stylizes each neutral clip once per style:
+// prepare it once and reuse it for every style.
+struct PreparedTarget {
+  std::shared_ptr<const motion::Animation> animation;
+  std::shared_ptr<const motion::Motion> motion;
+  std::vector<Eigen::Vector3d> positions;  // motion::world_positions of the animation
+  std::vector<Leg> legs;
+  Contacts contacts;
+  double height = 0;  // motion::skeleton_height
+  double skate = 0;   // foot_skate of the input
+};
+
+// Prepares `target`. `decomposed`, when given, must be the target decomposed with
+// `settings.motion` and `reference` (a library clip's motion); else it is computed.
+Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> target, const TransferSettings& settings,
+                                      const motion::RotationReferencePtr& reference,
+                                      std::shared_ptr<const motion::Motion> decomposed = nullptr);
+
+// Stylizes a prepared target with `db`. Plans for the target's length must be
+// prepared. A target decomposed around another rotation reference than db's is refused.
+Result<ClipResult> stylize_clip(const PreparedTarget& target, const StyleDb& db, const TransferSettings& settings,
+                                const spectral::FftPlans& plans, Workspace& workspace);
+
+// prepare_target, then stylize_clip: for a target stylized once.
 Result<ClipResult> stylize_clip(const motion::Animation& target, const StyleDb& db, const TransferSettings& settings,
                                 const spectral::FftPlans& plans, Workspace& workspace);
 

@@ -35,7 +35,7 @@ struct StylePair {
   int neutral = -1;        // index into StyleDb::clips()
   int styled = -1;
   std::string action;
-  std::vector<int> match;  // neutral frame -> styled frame (DTW), for Pairing::dtw
+  std::vector<int> match;  // neutral frame -> styled frame (DTW); built only for windowed methods with Pairing::dtw
 };
 
 // Per scale: one row per neutral window.
@@ -81,6 +81,13 @@ class StyleDb {
   const std::vector<StylePair>& pairs() const { return pairs_; }
   const std::vector<ScaleIndex>& scales() const { return scales_; }  // empty for core
   std::vector<std::string> actions() const;
+  // The settings the database was built with (what provenance records as used).
+  const TransferSettings& built_with() const { return built_; }
+  // Whether a transfer with `job` may read this database: a windowed method needs a
+  // window index built with its windows and pairing, validated selection needs the
+  // cross-validation built with its Eq. 5 settings, and the power measure must agree.
+  // The error names the setting, what the database holds and what the job asks for.
+  Status check_settings(const TransferSettings& job) const;
 
   // Whole-clip skeletal power of `m` on the layout (Eq. 6, one value per DOF).
   Eigen::VectorXd clip_power(const motion::Motion& m, const spectral::FftPlans& plans,
@@ -115,6 +122,7 @@ class StyleDb {
   Eigen::MatrixXd validation_;  // [source pair][validation pair] error, when selection = validated
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;
+  TransferSettings built_;
 };
 
 }  // namespace stylefill::transfer

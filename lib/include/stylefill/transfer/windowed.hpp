@@ -45,7 +45,13 @@ struct WindowedTransferJob {
   const spectral::FftPlans* plans = nullptr;
   motion::Motion* output = nullptr;  // a copy of *target; its DOFs are overwritten
   TransferUsage* usage = nullptr;    // may be null
-  void run() const;
+  // Checks the job before run(), as ozz's Validate(): every pointer set, settings of a
+  // windowed method that the database was built for (StyleDb::check_settings: a core
+  // database has no window index), a target of at least one frame that shares DOFs
+  // with the database's layout, an output of the target's shape, plans for every window
+  // length, and a workspace for every scale. The error names the mismatch.
+  Status validate() const;
+  void run() const;  // validate() must have passed
 };
 
 }  // namespace stylefill::transfer
