@@ -182,10 +182,10 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     // plan order.
     if (o.interrupt && o.interrupt->load()) break;
     {
-      const std::size_t begin = 0, end = items.size();
+      const std::size_t n = items.size();
       std::vector<const transfer::LibraryClip*> fresh;
       std::vector<std::shared_ptr<const motion::Animation>> loaded;
-      for (std::size_t i = begin; i < end; ++i) {
+      for (std::size_t i = 0; i < n; ++i) {
         const transfer::LibraryClip* t = items[i].target;
         if (prepared.count(t->id) || std::find(fresh.begin(), fresh.end(), t) != fresh.end()) continue;
         auto a = corpus.load_animation(t->id);  // SQLite: on this thread
@@ -202,10 +202,10 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         prepared.emplace(fresh[k]->id, std::move(**made[k]));
       }
       std::vector<const transfer::PreparedTarget*> targets;
-      for (std::size_t i = begin; i < end; ++i) targets.push_back(&prepared.at(items[i].target->id));
+      for (std::size_t i = 0; i < n; ++i) targets.push_back(&prepared.at(items[i].target->id));
       // Encoded and hashed by the workers, so the writer only talks to SQLite.
-      std::vector<std::string> content_hashes(end - begin);
-      std::vector<std::vector<unsigned char>> blobs(end - begin);
+      std::vector<std::string> content_hashes(n);
+      std::vector<std::vector<unsigned char>> blobs(n);
       std::vector<Result<transfer::ClipResult>> results =
           synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
             const motion::Animation& a = r.animation;
@@ -215,9 +215,9 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
           });
       report.t_stylize += lap();
 
-      for (std::size_t i = begin; i < end; ++i) {
+      for (std::size_t i = 0; i < n; ++i) {
         if (o.interrupt && o.interrupt->load()) break;
-        auto& res = results[i - begin];
+        auto& res = results[i];
         const Item& it = items[i];
         const PlanCell& cell = plan.cells[it.cell];
         const PlannedInput& in = cell.inputs[it.input];
@@ -232,7 +232,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         pin.action = cell.action;
         pin.style = cell.style;
         pin.take = generated_take(in.take);
-        pin.content_hash = content_hashes[i - begin];
+        pin.content_hash = content_hashes[i];
         pin.frames = r.animation.frame_count;
         pin.fps = r.animation.fps();
         pin.target = it.target;
@@ -249,8 +249,8 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         nc.origin = corpus::Origin::generated;
         nc.provenance = provenance_document(pin);
         nc.job_id = report.job_id;
-        nc.frames_blob = &blobs[i - begin];
-        nc.content_hash = content_hashes[i - begin];
+        nc.frames_blob = &blobs[i];
+        nc.content_hash = content_hashes[i];
         auto out = corpus.insert_clip(nc);
         if (!out.ok()) return fail(out.take_error());
         if (out->duplicate)
