@@ -41,8 +41,8 @@ void check_same_document(const BvhDocument& a, const BvhDocument& b) {
 }
 
 // Parses text that must fail; returns the error.
-Error parse_error(const std::string& text) {
-  auto r = read_bvh(text, "bad.bvh");
+Error parse_error(const std::string& text, const ReaderLimits& limits = {}) {
+  auto r = read_bvh(text, "bad.bvh", limits);
   REQUIRE_MESSAGE(!r.ok(), "expected an error for:\n" << text.substr(0, 200));
   return r.error();
 }
@@ -150,12 +150,6 @@ TEST_CASE("bvh: malformed inputs are errors with file, line, column and a reason
       {"bad channel count", replace(t, "CHANNELS 3 Z", "CHANNELS 7 Z"), 9, "channel count"},
       {"missing OFFSET", replace(t, "    OFFSET 0 -10 0\n    CHANNELS", "    CHANNELS"), 0, "OFFSET"},
       {"not a BVH at all", "hello world\n", 1, "expected 'HIERARCHY'"},
-      // Joint names that three.js would bind wrongly (README, Reading the export elsewhere).
-      {"space in a joint name", replace(t, "JOINT Leg", "JOINT Left Leg"), 6, "'Left Leg' contains whitespace"},
-      {"':' in a joint name", replace(t, "ROOT Hips", "ROOT rig:Hips"), 2, "'rig:Hips' contains ':'"},
-      {"'.' in a joint name", replace(t, "JOINT Leg", "JOINT Leg.L"), 6, "contains '.'"},
-      {"'/' in a joint name", replace(t, "JOINT Leg", "JOINT legs/Leg"), 6, "contains '/'"},
-      {"'[' in a joint name", replace(t, "JOINT Leg", "JOINT Leg[0]"), 6, "contains '['"},
   };
   for (const Case& c : cases) {
     CAPTURE(c.what);
@@ -331,21 +325,39 @@ TEST_CASE("bvh: files are read in pieces to the same result as text in memory, B
         (dir.path / "empty.bvh").string() + ":1:1: file is empty");
 }
 
-TEST_CASE("bvh: duplicate joint names and unbindable names in documents built in code are refused by validate()") {
+TEST_CASE("bvh: joint names three.js would bind wrongly are refused with line and column where import asks, read elsewhere") {
+  struct Case {
+    std::string text;
+    int line;
+    const char* says;
+  };
+  const std::string t = kTiny;
+  ReaderLimits strict;
+  strict.bindable_joint_names = true;
+  for (const Case& c : std::vector<Case>{
+           {replace(t, "JOINT Leg", "JOINT Left Leg"), 6, "'Left Leg' contains whitespace"},
+           {replace(t, "ROOT Hips", "ROOT rig:Hips"), 2, "'rig:Hips' contains ':'"},
+           {replace(t, "JOINT Leg", "JOINT Leg.L"), 6, "contains '.'"},
+           {replace(t, "JOINT Leg", "JOINT legs/Leg"), 6, "contains '/'"},
+           {replace(t, "JOINT Leg", "JOINT Leg[0]"), 6, "contains '['"},
+           {replace(t, "JOINT Leg", "JOINT " + std::string(129, 'a')), 6, "longer than 128"}}) {
+    CAPTURE(c.says);
+    const Error e = parse_error(c.text, strict);
+    CHECK(e.line == c.line);
+    CHECK(e.column > 0);
+    CHECK_MESSAGE(e.message.find(c.says) != std::string::npos, e.to_string());
+    CHECK(e.message.find("rename the joint") != std::string::npos);
+    // A stored corpus is read without the rule: clips imported before it stay readable.
+    CHECK(read_bvh(c.text, "stored.bvh").ok());
+  }
+  CHECK(read_bvh(replace(t, "JOINT Leg", "JOINT Leg_L-2"), "ok.bvh", strict).ok());
+  CHECK(joint_name_problem("a\x7f") != "");
+  CHECK(joint_name_problem("a\\b") != "");
+  CHECK(joint_name_problem("Hips") == "");
+}
+
+TEST_CASE("bvh: duplicate joint names are refused") {
   const Error dup = parse_error(replace(kTiny, "JOINT Leg", "JOINT Hips"));
   CHECK(dup.message.find("duplicate joint name 'Hips'") != std::string::npos);
   CHECK(dup.line == 6);
-  bvh::BvhDocument doc = bvh::read_bvh(std::string_view(kTiny), "tiny.bvh").value();
-  REQUIRE(doc.validate().ok());
-  for (const char* bad : {"a:b", "a b", "a.b", "a/b", "a[1]", "a\\b", "a\x7f"}) {
-    CAPTURE(bad);
-    doc.joints[1].name = bad;
-    const Status st = doc.validate();
-    REQUIRE(!st.ok());
-    CHECK(st.error().message.find("rename the joint") != std::string::npos);
-  }
-  doc.joints[1].name = std::string(129, 'a');
-  CHECK(!doc.validate().ok());
-  doc.joints[1].name = "Leg_L-2";
-  CHECK(doc.validate().ok());
 }

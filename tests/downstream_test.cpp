@@ -21,7 +21,8 @@ std::set<std::int64_t> styled_ids_of(const fs::path& db, const std::vector<std::
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
   REQUIRE(c.ok());
   std::set<std::int64_t> out;
-  for (const auto& r : c->list_clips().value())
+  const std::vector<corpus::ClipRecord> clips = c->list_clips().value();  // not a temporary's member
+  for (const auto& r : clips)
     if (r.style != neutral && std::find(actions.begin(), actions.end(), r.action) != actions.end()) out.insert(r.id);
   return out;
 }

@@ -185,6 +185,25 @@ TEST_CASE("export: an error or an interrupt midway leaves OUTDIR as it was and n
   CHECK(bad.error().message.find("do not match the content hash") != std::string::npos);
   CHECK(snapshot(out) == old);
   CHECK(staging_left(tmp.path).empty());
+  // An empty OUTDIR that gets a file while the export is written: the file is the
+  // user's, so the new export is not swapped in, and the file stays.
+  {
+    test::TempDir t2("export-race");
+    const motion::Animation a2 = test::tiny_animation(3, 0.0), g2 = test::tiny_animation(3, 1.0);
+    Corpus c2 = two_clip_corpus(t2.path / "c.db", a2, g2);
+    const fs::path empty = t2.path / "empty";
+    fs::create_directories(empty);
+    ExportOptions race;
+    race.progress = [&](int done, int) {
+      if (done == 1) test::write_text(empty / "notes.txt", "mine\n");
+    };
+    const auto raced = export_corpus(c2, empty.string(), race);
+    REQUIRE(!raced.ok());
+    CHECK(raced.error().code == ErrorCode::conflict);
+    CHECK(raced.error().message.find("got files while the export was written") != std::string::npos);
+    CHECK(snapshot(empty) == std::map<std::string, std::string>{{"notes.txt", "mine\n"}});
+    CHECK(staging_left(t2.path).empty());
+  }
   // The same into a new folder: it is never created.
   CHECK(!export_corpus(c, (tmp.path / "new").string()).ok());
   CHECK(!fs::exists(tmp.path / "new"));

@@ -285,7 +285,8 @@ TEST_CASE("export --portable (Bandai): every frame of the 174 captured and 126 g
   const auto clips = back->list_clips().value();
   CHECK(clips.size() == 300);
   std::map<std::string, std::int64_t> by_cell;  // action/style/take -> id in the filled corpus
-  for (const auto& r : corpus->list_clips().value()) by_cell[r.action + "/" + r.style + "/" + r.take] = r.id;
+  const std::vector<corpus::ClipRecord> originals = corpus->list_clips().value();
+  for (const auto& r : originals) by_cell[r.action + "/" + r.style + "/" + r.take] = r.id;
   for (const auto& r : clips) {
     const std::string key = r.action + "/" + r.style + "/" + r.take;
     CAPTURE(key);

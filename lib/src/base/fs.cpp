@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <sys/file.h>
 #include <stdio.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -285,7 +286,63 @@ Status Dir::rename(const std::string& from, const std::string& to, Rename mode) 
                         child(to));
     return make_error(ErrorCode::io, errno_text("rename failed", err), child(to));
   }
+  return {};
+}
+
+Status Dir::sync() const {
   if (::fsync(fd_) != 0) return make_error(ErrorCode::io, errno_text("fsync of the folder failed", errno), path_);
+  return {};
+}
+
+Result<Dir> Dir::make_new_subdir(const std::string& name) const {
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
+    return make_error(ErrorCode::internal, "not a single folder name", child(name));
+  if (::mkdirat(fd_, name.c_str(), 0755) != 0) {
+    if (errno == EEXIST) return make_error(ErrorCode::conflict, "exists already", child(name));
+    return make_error(ErrorCode::io, errno_text("cannot create folder", errno), child(name));
+  }
+  return subdir(name, /*create=*/false);
+}
+
+Result<bool> Dir::try_lock() const {
+  if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return true;
+  if (errno == EWOULDBLOCK) return false;
+  return make_error(ErrorCode::io, errno_text("cannot lock folder", errno), path_);
+}
+
+Result<Dir::Identity> Dir::identity(const std::string& name) const {
+  struct stat st {};
+  if (::fstatat(fd_, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0)
+    return make_error(ErrorCode::io, errno_text("cannot look at it", errno), child(name));
+  return Identity{static_cast<unsigned long long>(st.st_dev), static_cast<unsigned long long>(st.st_ino),
+                  static_cast<unsigned>(st.st_mode)};
+}
+
+Result<std::string> Dir::read_file(const std::string& name, std::size_t max_bytes) const {
+  const int fd = ::openat(fd_, name.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return make_error(ErrorCode::io, errno_text("cannot open file", errno), child(name));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || static_cast<std::size_t>(st.st_size) > max_bytes) {
+    ::close(fd);
+    return make_error(ErrorCode::io, "is not a regular file of at most " + std::to_string(max_bytes) + " bytes",
+                      child(name));
+  }
+  std::string text(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t got = ::read(fd, text.data() + done, text.size() - done);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;
+    done += static_cast<std::size_t>(got);
+  }
+  ::close(fd);
+  text.resize(done);
+  return text;
+}
+
+Status Dir::set_mode(unsigned mode) const {
+  if (::fchmod(fd_, static_cast<mode_t>(mode & 07777)) != 0)
+    return make_error(ErrorCode::io, errno_text("chmod failed", errno), path_);
   return {};
 }
 

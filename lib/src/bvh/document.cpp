@@ -59,8 +59,6 @@ Status BvhDocument::validate() const {
     if (i > 0 && (j.parent < 0 || j.parent >= static_cast<int>(i)))
       return fail("joint '" + j.name + "' must have a parent declared before it", j.line);
     if (j.name.empty()) return fail("joint without a name", j.line);
-    if (const std::string why = joint_name_problem(j.name); !why.empty())
-      return fail(joint_name_message(j.name, why), j.line);
     if (!names.insert(j.name).second) return fail("duplicate joint name '" + j.name + "'", j.line);
     if (j.channels.size() > 6) return fail("joint '" + j.name + "' has more than 6 channels", j.line);
     std::array<int, 6> seen{};

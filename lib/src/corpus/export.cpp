@@ -1,10 +1,11 @@
 #include "stylefill/corpus/export.hpp"
 
-#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -37,23 +38,27 @@ Status check_path_labels(const ClipRecord& r, const std::string& db) {
   return validate_clip_name(r.name, where);
 }
 
-// Where the export lands: OUTDIR's parent (created when missing, followed as given)
-// and OUTDIR's own name in it, never a symbolic link. A non-empty OUTDIR is replaced
-// only with force, and only when it is a finished stylefill export (its manifest.json
-// says so): force must never delete a folder the user keeps other things in.
+// Where the export lands: OUTDIR's parent (created when missing, followed as given,
+// `..` included, as the kernel resolves it) and OUTDIR's own name in it, never a
+// symbolic link. A non-empty OUTDIR is replaced only with force, and only when it is a
+// finished stylefill export (its manifest.json says so): force must never delete a
+// folder the user keeps other things in. What was found is recorded, so that the swap
+// can tell whether OUTDIR changed while the export was written.
 struct Target {
   Dir parent;
   std::string name;
-  bool exists = false;
+  bool exists = false, empty = false;
+  Dir::Identity identity;  // of OUTDIR when it exists
 };
 
-Result<Target> inspect_outdir(const fs::path& out, bool force) {
-  fs::path abs = out.lexically_normal();
-  if (abs.filename().empty()) abs = abs.parent_path();  // "out/" names "out"
-  const std::string name = abs.filename().string();
-  if (name.empty() || name == "." || name == "..")
-    return io_error(out, "give the export folder by name (not '.', '..' or '/')");
-  const fs::path parent = abs.has_parent_path() ? abs.parent_path() : fs::path(".");
+Result<Target> inspect_outdir(const std::string& outdir, bool force) {
+  std::string text = outdir;
+  while (text.size() > 1 && text.back() == '/') text.pop_back();
+  const fs::path out(text);
+  const std::string name = out.filename().string();
+  if (name.empty() || name == "." || name == ".." || text == "/")
+    return io_error(outdir, "give the export folder by name (not '.', '..' or '/')");
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::exists(parent, ec)) {
     fs::create_directories(parent, ec);
@@ -61,33 +66,36 @@ Result<Target> inspect_outdir(const fs::path& out, bool force) {
   }
   SF_ASSIGN(Dir parent_dir, Dir::open(parent.string(), /*follow_last=*/true));
   SF_ASSIGN(const Dir::Kind kind, parent_dir.kind(name));
-  if (kind == Dir::Kind::link) return io_error(out, "is a symbolic link; give the real folder to export into");
-  if (kind != Dir::Kind::missing && kind != Dir::Kind::folder) return io_error(out, "exists and is not a folder");
-  Target t{std::move(parent_dir), name, kind == Dir::Kind::folder};
+  if (kind == Dir::Kind::link) return io_error(outdir, "is a symbolic link; give the real folder to export into");
+  if (kind != Dir::Kind::missing && kind != Dir::Kind::folder) return io_error(outdir, "exists and is not a folder");
+  Target t{std::move(parent_dir), name, kind == Dir::Kind::folder, false, {}};
   if (!t.exists) return t;
+  SF_ASSIGN(t.identity, t.parent.identity(name));
+  SF_ASSIGN(const Dir::Identity here, t.parent.identity("."));
+  if (here.device != t.identity.device)
+    return io_error(outdir, "is a mount point (another filesystem than its parent's); the export is written beside "
+                            "it and renamed into place, so export into a folder inside it");
   SF_ASSIGN(const Dir old, t.parent.subdir(name, /*create=*/false));
   SF_ASSIGN(const std::vector<std::string> names, old.list());
-  if (names.empty()) return t;
-  if (!force) return make_error(ErrorCode::conflict, "folder is not empty (force replaces an earlier export)", out.string());
-  SF_ASSIGN(const Dir::Kind mk, old.kind("manifest.json"));
+  t.empty = names.empty();
+  if (t.empty) return t;
+  if (!force) return make_error(ErrorCode::conflict, "folder is not empty (force replaces an earlier export)", outdir);
   bool is_export = false;
-  if (mk == Dir::Kind::file) {
-    auto text = read_file(old.child("manifest.json"), std::size_t{1} << 30);
-    if (text.ok()) {
-      const nlohmann::json m = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
-      is_export = m.is_object() && m.value("format", std::string()) == "stylefill-export";
-    }
+  if (auto text_m = old.read_file("manifest.json", std::size_t{1} << 30); text_m.ok()) {
+    const nlohmann::json m = nlohmann::json::parse(*text_m, nullptr, /*allow_exceptions=*/false);
+    is_export = m.is_object() && m.value("format", std::string()) == "stylefill-export";
   }
   if (!is_export)
     return make_error(ErrorCode::conflict,
                       "folder is not empty and is not a finished stylefill export (no stylefill manifest.json), so "
                       "force will not replace it; remove it or export into a new folder",
-                      out.string());
+                      outdir);
   return t;
 }
 
-// The staging folder beside OUTDIR: ".NAME.stylefill-export-PID". Ones left by a
-// process that no longer runs (a killed export) are removed before a new one starts.
+// Staging folders beside OUTDIR: ".NAME.stylefill-export-PID-RANDOM", each flocked by
+// the export writing it for as long as it runs. One nobody holds is a killed export's,
+// and is removed before a new export starts.
 constexpr std::string_view kStagingTag = ".stylefill-export-";
 
 std::string staging_prefix(const std::string& name) { return "." + name + std::string(kStagingTag); }
@@ -97,12 +105,32 @@ Status remove_stale_staging(const Dir& parent, const std::string& name) {
   const std::string prefix = staging_prefix(name);
   for (const std::string& n : names) {
     if (n.rfind(prefix, 0) != 0) continue;
-    const std::string digits = n.substr(prefix.size());
-    if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
-    const pid_t pid = static_cast<pid_t>(std::stol(digits));
-    if (pid == ::getpid() || (::kill(pid, 0) != 0 && errno == ESRCH)) SF_TRY(parent.remove_tree(n));
+    auto dir = parent.subdir(n, /*create=*/false);
+    if (!dir.ok()) continue;  // not a folder: not ours
+    SF_ASSIGN(const bool free, dir->try_lock());
+    if (free) SF_TRY(parent.remove_tree(n));
   }
   return {};
+}
+
+// A new, locked staging folder.
+Result<std::pair<std::string, Dir>> make_staging(const Dir& parent, const std::string& name) {
+  static std::atomic<unsigned> counter{0};
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const unsigned long long salt =
+        static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+        (static_cast<unsigned long long>(counter.fetch_add(1)) << 48);
+    const std::string n = staging_prefix(name) + std::to_string(::getpid()) + "-" + sha256_hex(std::to_string(salt)).substr(0, 8);
+    auto dir = parent.make_new_subdir(n);
+    if (!dir.ok()) {
+      if (dir.error().code == ErrorCode::conflict) continue;
+      return dir.take_error();
+    }
+    SF_ASSIGN(const bool locked, dir->try_lock());
+    if (!locked) return make_error(ErrorCode::internal, "a new staging folder is locked by someone else", dir->path());
+    return std::pair<std::string, Dir>(n, std::move(dir).value());
+  }
+  return make_error(ErrorCode::io, "cannot create a staging folder: every name is taken", parent.child(name));
 }
 
 nlohmann::ordered_json manifest_entry(const ClipRecord& r, const std::string& rel,
@@ -165,6 +193,13 @@ Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, cons
     doc.source = corpus.path() + " clip " + std::to_string(r.id);
     // Every number written is finite and every joint name is one that readers bind.
     SF_TRY(doc.validate());
+    // The portable form is for readers that bind tracks by name: a stored clip imported
+    // before import refused such names cannot be written in it.
+    if (options.portable)
+      for (const bvh::BvhJoint& j : doc.joints)
+        if (const std::string why = bvh::joint_name_problem(j.name); !why.empty())
+          return make_error(ErrorCode::validation, "cannot write the portable form: " + bvh::joint_name_message(j.name, why),
+                            doc.source);
     if (options.portable) doc = bvh::make_portable(doc);
     SF_TRY(style_dir.write_new_file(r.name + ".bvh", bvh::write_bvh(doc)));
     SF_ASSIGN(const std::optional<nlohmann::json> provenance, corpus.provenance(r.id));
@@ -199,10 +234,11 @@ Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, cons
 
 Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outdir, const ExportOptions& options) {
   const fs::path out(outdir);
-  SF_ASSIGN(const Target target, inspect_outdir(out, options.force));
+  SF_ASSIGN(const Target target, inspect_outdir(outdir, options.force));
   SF_TRY(remove_stale_staging(target.parent, target.name));
-  const std::string staging_name = staging_prefix(target.name) + std::to_string(::getpid());
-  SF_ASSIGN(const Dir staging, target.parent.subdir(staging_name, /*create=*/true));
+  SF_ASSIGN(auto made, make_staging(target.parent, target.name));
+  const std::string staging_name = std::move(made.first);
+  const Dir staging = std::move(made.second);
   // Any failure from here on removes the staging folder; OUTDIR was never touched.
   auto unchanged = [&](Error e) {
     const Status cleaned = target.parent.remove_tree(staging_name);
@@ -211,6 +247,8 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
                                     cleaned.error().message + ")";
     return e;
   };
+  if (target.exists)  // the replacement keeps the folder's permission bits
+    if (Status st = staging.set_mode(target.identity.mode); !st.ok()) return unchanged(st.take_error());
   auto rep = write_export(corpus, staging, outdir, options);
   if (!rep.ok()) return unchanged(rep.take_error());
   if (Status st = staging.sync_filesystem(); !st.ok()) return unchanged(st.take_error());
@@ -220,6 +258,30 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
   // atomic swap with the old export, which then goes.
   const auto mode = target.exists ? Dir::Rename::exchange : Dir::Rename::no_replace;
   if (Status st = target.parent.rename(staging_name, target.name, mode); !st.ok()) return unchanged(st.take_error());
+  if (target.exists) {
+    // What came out must be the folder inspected, and as empty as it was (a file put
+    // into an empty OUTDIR during the export is the user's): else swap back and stop.
+    std::string changed;
+    auto was = target.parent.identity(staging_name);
+    if (!was.ok() || !(*was == target.identity)) changed = "was replaced by another folder";
+    if (changed.empty() && target.empty) {
+      auto old = target.parent.subdir(staging_name, /*create=*/false);
+      auto names = old.ok() ? old->list() : Result<std::vector<std::string>>(old.take_error());
+      if (!names.ok() || !names->empty()) changed = "got files while the export was written";
+    }
+    if (!changed.empty()) {
+      if (Status back = target.parent.rename(staging_name, target.name, Dir::Rename::exchange); !back.ok())
+        return make_error(ErrorCode::io, outdir + " " + changed + ", and swapping it back failed (" +
+                                             back.error().message + "); the new export is in " + outdir +
+                                             " and the previous content in " + staging.path(),
+                          outdir);
+      return unchanged(make_error(ErrorCode::conflict, "the folder " + changed + "; the new export was not put in place",
+                                  outdir));
+    }
+  }
+  // The new export is in place from here on: problems are warnings, never "unchanged".
+  if (Status st = target.parent.sync(); !st.ok())
+    rep->warnings.push_back("the export is in place but may not be durable yet: " + st.error().message);
   if (target.exists) {
     if (Status st = target.parent.remove_tree(staging_name); !st.ok())
       rep->warnings.push_back("the previous export, moved to " + staging.path() +

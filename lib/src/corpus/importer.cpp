@@ -148,7 +148,9 @@ Result<std::vector<std::string>> collect_bvh_files(const std::vector<std::string
 Result<ParsedClip> read_clip(const std::string& file, const Labeler& labeler) {
   ParsedClip p;
   SF_ASSIGN(p.labels, labeler.label(file));
-  SF_ASSIGN(const bvh::BvhDocument doc, bvh::read_bvh_file(file));
+  bvh::ReaderLimits limits;
+  limits.bindable_joint_names = true;  // nothing enters the corpus that three.js could not play
+  SF_ASSIGN(const bvh::BvhDocument doc, bvh::read_bvh_file(file, limits));
   SF_ASSIGN(p.animation, motion::build_animation(doc));
   return p;
 }

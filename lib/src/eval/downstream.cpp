@@ -111,7 +111,6 @@ class FoldRunner {
     for (const auto& c : library) fr.fold.library_ids.push_back(c.id);
     std::map<std::int64_t, const transfer::LibraryClip*> lib_of;
     for (const auto& c : library) lib_of[c.id] = &c;
-    const motion::RotationReferencePtr reference = library.front().motion->reference;
 
     // enhanced: the fold's cells filled from the limited corpus, per style.
     std::map<std::pair<std::string, std::string>, std::vector<Filled>> filled;
@@ -121,16 +120,25 @@ class FoldRunner {
     std::vector<std::string> styles;
     for (const auto& [a, s] : fold_.cells)
       if (std::find(styles.begin(), styles.end(), s) == styles.end()) styles.push_back(s);
-    for (const std::string& style : styles) {
+    // Per style and skeleton, as enhance groups its work.
+    std::vector<std::pair<std::string, std::string>> groups;  // (style, topology)
+    for (const std::string& style : styles)
+      for (const auto& [a, s] : fold_.cells)
+        if (s == style)
+          for (int i : neutral_of[a]) {
+            const std::pair<std::string, std::string> g{style, lib_of.at(rec(i).id)->skeleton};
+            if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+          }
+    for (const auto& [style, topology] : groups) {
       std::vector<int> inputs;
       std::vector<std::string> actions;
       for (const auto& [a, s] : fold_.cells)
         if (s == style)
-          for (int i : neutral_of[a]) {
-            inputs.push_back(i);
-            actions.push_back(a);
-          }
-      const std::string topology = lib_of.at(rec(inputs.front()).id)->skeleton;
+          for (int i : neutral_of[a])
+            if (lib_of.at(rec(i).id)->skeleton == topology) {
+              inputs.push_back(i);
+              actions.push_back(a);
+            }
       std::vector<transfer::LibraryClip> clips;
       for (const auto& c : library)
         if (c.skeleton == topology) clips.push_back(c);
@@ -156,6 +164,9 @@ class FoldRunner {
     std::vector<int> visible_styled, hidden_styled;
     for (int i = 0; i < n; ++i)
       if (styled(i)) (hidden(i) ? hidden_styled : visible_styled).push_back(i);
+    if (visible_styled.empty())
+      return make_error(ErrorCode::usage, "fold '" + fold_.name + "' hides every styled clip of the corpus: the limited "
+                                          "corpus has nothing to train a classifier on (use a protocol that hides less)");
     std::vector<std::pair<const Filled*, std::string>> filled_list;
     for (const auto& [cell, fs] : filled)
       for (const auto& f : fs) filled_list.push_back({&f, cell.second});
@@ -213,7 +224,8 @@ class FoldRunner {
           if (f.input != input) src = &f;
         if (src == &own) dc.copy_back = true;
         {
-          SF_ASSIGN(motion::Motion m, motion::decompose(src->animation, o_.settings.motion, reference));
+          SF_ASSIGN(motion::Motion m, motion::decompose(src->animation, o_.settings.motion,
+                                                        lib_of.at(rec(src->input).id)->motion->reference));
           transfer::LibraryClip s = *lib_of.at(rec(src->input).id);
           s.id = -1;
           s.name = s.name + "--" + style;
@@ -231,7 +243,8 @@ class FoldRunner {
           bool any = false;
           for (int other : reals)
             if (other != c) {
-              SF_ASSIGN(motion::Motion m, motion::decompose(ec_.captured[other].animation, o_.settings.motion, reference));
+              SF_ASSIGN(motion::Motion m, motion::decompose(ec_.captured[other].animation, o_.settings.motion,
+                                                            lib_of.at(rec(input).id)->motion->reference));
               transfer::LibraryClip s = *lib_of.at(rec(input).id);
               s.id = rec(other).id;
               s.name = rec(other).name;

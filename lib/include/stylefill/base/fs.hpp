@@ -81,11 +81,31 @@ class Dir {
   // Removes `name` whatever it is: a file, a link (never followed) or a whole folder
   // tree, every level opened with O_NOFOLLOW. A missing `name` is not an error.
   Status remove_tree(const std::string& name) const;
-  // Renames `from` to `to` inside this folder, then fsyncs the folder. no_replace fails
-  // with a conflict when `to` exists; exchange swaps two existing entries atomically
-  // (renameat2 RENAME_EXCHANGE: a reader sees the old `to` or the new one, never neither).
+  // Renames `from` to `to` inside this folder. no_replace fails with a conflict when
+  // `to` exists; exchange swaps two existing entries atomically (renameat2
+  // RENAME_EXCHANGE: a reader sees the old `to` or the new one, never neither). The
+  // rename is durable only after sync().
   enum class Rename { no_replace, exchange };
   Status rename(const std::string& from, const std::string& to, Rename mode) const;
+  // fsync of this folder (makes renames and creations in it durable).
+  Status sync() const;
+  // Creates the folder `name`, which must not exist (a conflict if it does), and opens it.
+  Result<Dir> make_new_subdir(const std::string& name) const;
+  // Takes an exclusive flock on this folder without waiting: false when another open
+  // file description holds it. Held until this Dir is destroyed.
+  Result<bool> try_lock() const;
+  // The device and inode of `name` (not following a link), to tell later whether the
+  // entry there is still the same one.
+  struct Identity {
+    unsigned long long device = 0, inode = 0;
+    unsigned mode = 0;
+    bool operator==(const Identity& o) const { return device == o.device && inode == o.inode; }
+  };
+  Result<Identity> identity(const std::string& name) const;
+  // Reads the regular file `name` (a link there is refused, never followed), up to `max_bytes`.
+  Result<std::string> read_file(const std::string& name, std::size_t max_bytes) const;
+  // chmod of this folder itself.
+  Status set_mode(unsigned mode) const;
 
  private:
   Dir(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}

@@ -37,8 +37,7 @@ struct BvhDocument {
 
   int channel_count() const;
   // Checks the structural invariants the reader guarantees, for documents built
-  // in code: parents precede children, one root, unique names without whitespace or
-  // any of ': . / [ ] \\' (three.js binds tracks by name), frame data size,
+  // in code: parents precede children, one root, unique non-empty names, frame data size,
   // finite values, positive frame time, at most 3 of each channel kind per joint.
   Status validate() const;
 };
