@@ -174,7 +174,10 @@ class FoldRunner {
     const std::vector<Judge> enhanced = train(visible_styled, filled_list, &fr.fold.enhanced);
 
     for (const auto& cell : fold_.cells) {
-      const auto& [action, style] = cell;
+      // Named references, not a structured binding: the lambdas below capture them
+      // (clang before 16 cannot capture a binding).
+      const std::string& action = cell.first;
+      const std::string& style = cell.second;
       DownstreamCell dc;
       dc.fold = fold_.name;
       dc.family = ec_.families.at(action);
