@@ -32,6 +32,25 @@ Eigen::Vector3d local_translation(const Animation& anim, int joint, int frame) {
   return t;
 }
 
+namespace {
+
+// One joint's world transform from its parent's (already computed) at `frame`: the
+// step FkJob and chain_transforms share, so both give the same numbers.
+void joint_step(const Animation& anim, int j, int frame, Eigen::Vector3d* pos, Eigen::Matrix3d* rot) {
+  const Eigen::Matrix3d Rl = local_rotation(anim, j, frame);
+  const Eigen::Vector3d tl = local_translation(anim, j, frame);
+  const int p = anim.skeleton->parent(j);
+  if (p < 0) {
+    rot[j] = Rl;
+    pos[j] = tl;
+  } else {
+    rot[j] = rot[p] * Rl;
+    pos[j] = rot[p] * tl + pos[p];
+  }
+}
+
+}  // namespace
+
 void FkJob::run() const {
   const Skeleton& sk = *animation->skeleton;
   const int J = sk.joint_count();
@@ -54,18 +73,7 @@ void FkJob::run() const {
       heap_buf.resize(J);
       rot = heap_buf.data();
     }
-    for (int j = 0; j < J; ++j) {
-      const Eigen::Matrix3d Rl = local_rotation(*animation, j, frame);
-      const Eigen::Vector3d tl = local_translation(*animation, j, frame);
-      const int p = sk.parent(j);
-      if (p < 0) {
-        rot[j] = Rl;
-        pos[j] = tl;
-      } else {
-        rot[j] = rot[p] * Rl;
-        pos[j] = rot[p] * tl + pos[p];
-      }
-    }
+    for (int j = 0; j < J; ++j) joint_step(*animation, j, frame, pos, rot);
   }
 }
 
@@ -78,19 +86,7 @@ std::vector<int> ancestor_chain(const Skeleton& sk, int joint) {
 
 void chain_transforms(const Animation& anim, int frame, std::span<const int> chain,
                       std::span<Eigen::Vector3d> positions, std::span<Eigen::Matrix3d> rotations) {
-  const Skeleton& sk = *anim.skeleton;
-  for (int j : chain) {
-    const Eigen::Matrix3d Rl = local_rotation(anim, j, frame);
-    const Eigen::Vector3d tl = local_translation(anim, j, frame);
-    const int p = sk.parent(j);
-    if (p < 0) {
-      rotations[j] = Rl;
-      positions[j] = tl;
-    } else {
-      rotations[j] = rotations[p] * Rl;
-      positions[j] = rotations[p] * tl + positions[p];
-    }
-  }
+  for (int j : chain) joint_step(anim, j, frame, positions.data(), rotations.data());
 }
 
 std::vector<Eigen::Vector3d> world_positions(const Animation& anim) {
