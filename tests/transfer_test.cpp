@@ -394,6 +394,68 @@ TEST_CASE("style delta: blend weights follow the median distance, and the blend 
   CHECK(one.ratio[0] == doctest::Approx(4.0));
 }
 
+TEST_CASE("style delta: a per-part blend weighs and direction-averages each body part alone") {
+  // DOFs 0, 1 are part 0 and DOFs 2, 3 part 1. Pair a moves part 0 along DOF 0 (length
+  // 3) and part 1 along DOF 2 (length 2); pair b along DOF 1 (length 1) and DOF 3 (4).
+  StyleDelta a, b;
+  for (StyleDelta* x : {&a, &b}) {
+    x->bins = 1;
+    x->present = {1, 1, 1, 1};
+    x->dR.assign(4, 0.0);
+    x->dmu.assign(4, 0.0);
+    x->ratio.assign(4, 1.0);
+  }
+  a.dmu = {3.0, 0.0, 2.0, 0.0};
+  b.dmu = {0.0, 1.0, 0.0, 4.0};
+  a.dR = {1.0, 1.0, 1.0, 1.0};
+  b.dR = {3.0, 3.0, 3.0, 3.0};
+  const std::vector<StyleDelta> both = {a, b};
+  const std::vector<int> part = {0, 0, 1, 1};
+  // Part 0: equal weights; part 1: pair b alone.
+  const StyleDelta m = blend_deltas(both, std::vector<double>{1.0, 1.0, 0.0, 1.0}, part, 2);
+  CHECK(m.dmu[0] == doctest::Approx(std::sqrt(2.0)));  // mean direction (1,1)/√2, mean length 2
+  CHECK(m.dmu[1] == doctest::Approx(std::sqrt(2.0)));
+  CHECK(m.dmu[2] == doctest::Approx(0.0));             // b's change, as it is
+  CHECK(m.dmu[3] == doctest::Approx(4.0));
+  CHECK(m.dR[0] == doctest::Approx(2.0));
+  CHECK(m.dR[3] == doctest::Approx(3.0));
+  // The whole-body blend normalises over all four DOFs: another result.
+  const StyleDelta whole = blend_deltas(both, std::vector<double>{1.0, 1.0});
+  CHECK(whole.dmu[3] != doctest::Approx(m.dmu[3]));
+  // One part holding every DOF is the whole-body blend, bit for bit.
+  const StyleDelta one = blend_deltas(both, std::vector<double>{1.0, 1.0}, std::vector<int>{0, 0, 0, 0}, 1);
+  CHECK(one.dmu == whole.dmu);
+  CHECK(one.dR == whole.dR);
+}
+
+TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and records its setting") {
+  // Style given on four actions whose parts move unlike each other (wave: arms; squat: legs).
+  std::vector<LibraryClip> clips;
+  std::int64_t id = 1;
+  for (const char* name : {"walk", "march", "wave", "squat"}) {
+    const Animation a = action(name);
+    clips.push_back(lib(id++, name, "neutral", a));
+    clips.push_back(lib(id++, name, "proud", styled(a, "proud")));
+  }
+  TransferSettings limbs;
+  limbs.blend_parts = BlendParts::limbs;
+  Engine whole_engine(clips, "proud", TransferSettings{}), limbs_engine(clips, "proud", limbs);
+  const auto target = motion_of(action("kick"));
+  const Motion a = whole_engine.run(*target), b = limbs_engine.run(*target), c = limbs_engine.run(*target);
+  CHECK(b.values == c.values);
+  CHECK(max_dof_diff(a, b) > 1e-3);
+  const auto usage = stylize(*target, *limbs_engine.db, limbs, limbs_engine.plans, *limbs_engine.ws);
+  REQUIRE(usage.ok());
+  double share = 0;
+  for (double x : usage.value().usage.pair_share) share += x;
+  CHECK(share == doctest::Approx(1.0));
+  CHECK(to_json(limbs)["blend_parts"] == "limbs");
+  const auto back = settings_from_json(to_json(limbs), "t");
+  REQUIRE(back.ok());
+  CHECK(back.value().blend_parts == BlendParts::limbs);
+  CHECK(!settings_from_json(nlohmann::json{{"blend_parts", "arms"}}, "t").ok());
+}
+
 TEST_CASE("style delta: the amplitude ratio of a pair is the styled/neutral motion amplitude, and core applies it") {
   // Styled = neutral with every rotation DOF's motion around its mean doubled: the ratio
   // is 2 on moving DOFs; with Eq. 5's ΔR the AC change is then R + s·ΔR, scaled by 2.

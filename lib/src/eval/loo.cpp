@@ -375,6 +375,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "pair") j["pairing"] = value;
     else if (key == "sel") j["selection"] = value;
     else if (key == "phase") j["phase_term"] = value;
+    else if (key == "parts") j["blend_parts"] = value;
     else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
     else if (key == "rp") { SF_ASSIGN(j["ratio_prior"], strict_number<double>(value, what)); }
     else if (key == "bw") { SF_ASSIGN(j["blend_width"], strict_number<double>(value, what)); }
@@ -386,7 +387,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, rp=, phase=, k=, win=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, rp=, phase=, k=, win=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

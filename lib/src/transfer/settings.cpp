@@ -40,6 +40,14 @@ std::string to_string(AcPolicy p) {
   return "?";
 }
 
+std::string to_string(BlendParts p) {
+  switch (p) {
+    case BlendParts::whole: return "whole";
+    case BlendParts::limbs: return "limbs";
+  }
+  return "?";
+}
+
 Result<Method> parse_method(const std::string& s) {
   if (s == "core") return Method::core;
   if (s == "windowed") return Method::windowed;

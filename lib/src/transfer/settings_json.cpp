@@ -56,7 +56,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "blend_parts", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -78,6 +78,10 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
                                                        {{"power", SourceSelection::power},
                                                         {"validated", SourceSelection::validated},
                                                         {"blend", SourceSelection::blend}}));
+  }
+  if (j.contains("blend_parts")) {
+    SF_ASSIGN(s.blend_parts, enum_value<BlendParts>(j["blend_parts"], "blend_parts", source,
+                                                    {{"whole", BlendParts::whole}, {"limbs", BlendParts::limbs}}));
   }
   if (j.contains("phase_term")) {
     SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
@@ -178,6 +182,7 @@ json to_json(const TransferSettings& s) {
       {"pairing", to_string(s.pairing)},
       {"selection", to_string(s.selection)},
       {"blend_width", s.blend_width},
+      {"blend_parts", to_string(s.blend_parts)},
       {"ac_policy", to_string(s.ac)},
       {"ratio_prior", s.ratio_prior},
       {"lambda_s", s.lambda_s},

@@ -65,50 +65,58 @@ std::vector<double> blend_weights(std::span<const double> distances, double widt
   return w;
 }
 
-StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights) {
-  assert(!deltas.empty() && deltas.size() == weights.size());
+StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
+                        std::span<const int> dof_part, int parts) {
+  assert(!deltas.empty() && parts >= 1 && weights.size() == deltas.size() * static_cast<std::size_t>(parts));
   const int D = static_cast<int>(deltas.front().present.size()), bins = deltas.front().bins;
+  const std::size_t P = deltas.size();
+  assert(dof_part.empty() || static_cast<int>(dof_part.size()) == D);
+  auto part_of = [&](int d) { return dof_part.empty() ? 0 : dof_part[d]; };
   StyleDelta out;
   out.bins = bins;
   out.present.assign(D, 0);
   out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
   out.dmu.assign(D, 0.0);
   out.ratio.assign(D, 1.0);
-  // Per-DOF weight sums (a pair lacking a DOF does not vote on it).
+  // Per-DOF weight sums (a pair lacking a DOF does not vote on it); per-part lengths.
   std::vector<double> wsum(D, 0.0), log_ratio(D, 0.0), dir(D, 0.0);
-  double length = 0, length_w = 0;
-  for (std::size_t p = 0; p < deltas.size(); ++p) {
+  std::vector<double> length(parts, 0.0), length_w(parts, 0.0), norm(parts);
+  for (std::size_t p = 0; p < P; ++p) {
     const StyleDelta& x = deltas[p];
     assert(x.bins == bins && static_cast<int>(x.present.size()) == D);
-    const double w = weights[p];
-    double norm2 = 0;
+    std::fill(norm.begin(), norm.end(), 0.0);
     for (int d = 0; d < D; ++d)
-      if (x.present[d]) norm2 += x.dmu[d] * x.dmu[d];
-    const double norm = std::sqrt(norm2);
-    if (norm > 0) {
-      length += w * norm;
-      length_w += w;
+      if (x.present[d]) norm[part_of(d)] += x.dmu[d] * x.dmu[d];
+    for (int g = 0; g < parts; ++g) {
+      norm[g] = std::sqrt(norm[g]);
+      if (norm[g] > 0) {
+        length[g] += weights[g * P + p] * norm[g];
+        length_w[g] += weights[g * P + p];
+      }
     }
     for (int d = 0; d < D; ++d) {
       if (!x.present[d]) continue;
+      const int g = part_of(d);
+      const double w = weights[g * P + p];
       out.present[d] = 1;
       wsum[d] += w;
       const double* src = x.dR.data() + static_cast<std::size_t>(d) * bins;
       double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
       for (int k = 0; k < bins; ++k) dst[k] += w * src[k];
       log_ratio[d] += w * std::log(x.ratio[d]);
-      if (norm > 0) dir[d] += w * x.dmu[d] / norm;
+      if (norm[g] > 0) dir[d] += w * x.dmu[d] / norm[g];
     }
   }
-  double dir_norm2 = 0;
-  for (int d = 0; d < D; ++d) dir_norm2 += dir[d] * dir[d];
-  const double scale = dir_norm2 > 0 && length_w > 0 ? (length / length_w) / std::sqrt(dir_norm2) : 0.0;
+  std::vector<double> dir_norm2(parts, 0.0), scale(parts, 0.0);
+  for (int d = 0; d < D; ++d) dir_norm2[part_of(d)] += dir[d] * dir[d];
+  for (int g = 0; g < parts; ++g)
+    if (dir_norm2[g] > 0 && length_w[g] > 0) scale[g] = (length[g] / length_w[g]) / std::sqrt(dir_norm2[g]);
   for (int d = 0; d < D; ++d) {
     if (!out.present[d] || !(wsum[d] > 0)) continue;
     double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
     for (int k = 0; k < bins; ++k) dst[k] /= wsum[d];
     out.ratio[d] = std::exp(log_ratio[d] / wsum[d]);
-    out.dmu[d] = dir[d] * scale;
+    out.dmu[d] = dir[d] * scale[part_of(d)];
   }
   return out;
 }

@@ -1,8 +1,10 @@
 #include "stylefill/transfer/stylize.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
+#include "stylefill/motion/body_parts.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
@@ -39,18 +41,39 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
     out.usage.pair_share.assign(db.pairs().size(), 0.0);
     StyleDelta delta;
     if (settings.selection == SourceSelection::blend) {
-      // Every pair, in database order, weighted by power similarity.
-      const auto ranked = db.rank_pairs(power);
-      std::vector<double> distance(db.pairs().size());
-      for (const auto& [p, d2] : ranked) distance[p] = std::sqrt(d2);
-      const std::vector<double> w = blend_weights(distance, settings.blend_width);
+      // Every pair, in database order, weighted by power similarity: over the whole
+      // clip, or per body part over that part's DOFs.
+      const int P = static_cast<int>(db.pairs().size());
+      // Parts of the target's DOFs (the blend) and of the database's (the distances).
+      std::vector<int> dof_part, layout_part;
+      int parts = 1;
+      if (settings.blend_parts == BlendParts::limbs) {
+        const std::vector<int> joint_part = motion::body_parts(*target.skeleton);
+        for (const motion::DofInfo& d : target.dofs) dof_part.push_back(joint_part[d.joint]);
+        for (const motion::DofInfo& d : db.layout()) layout_part.push_back(joint_part[d.joint]);
+        parts = 1 + *std::max_element(joint_part.begin(), joint_part.end());
+      }
+      std::vector<double> w, distance(P);
+      for (int g = 0; g < parts; ++g) {
+        for (int p = 0; p < P; ++p) {
+          const Eigen::VectorXd& pn = db.clip_power_of(db.pairs()[p].neutral);
+          double d2 = 0;
+          if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
+          for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
+            if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
+          distance[p] = std::sqrt(d2);
+        }
+        const std::vector<double> wg = blend_weights(distance, settings.blend_width);
+        w.insert(w.end(), wg.begin(), wg.end());
+      }
       std::vector<StyleDelta> deltas;
       deltas.reserve(db.pairs().size());
-      for (int p = 0; p < static_cast<int>(db.pairs().size()); ++p) deltas.push_back(delta_of(db, p, target, settings, plans, workspace));
-      delta = blend_deltas(deltas, w);
+      for (int p = 0; p < P; ++p) deltas.push_back(delta_of(db, p, target, settings, plans, workspace));
+      delta = blend_deltas(deltas, w, dof_part, parts);
       double wsum = 0;
       for (double x : w) wsum += x;
-      for (std::size_t p = 0; p < w.size(); ++p) out.usage.pair_share[p] = w[p] / wsum;
+      // A pair's share: its weight summed over the parts.
+      for (std::size_t i = 0; i < w.size(); ++i) out.usage.pair_share[i % P] += w[i] / wsum;
     } else {
       const auto ranked =
           settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);

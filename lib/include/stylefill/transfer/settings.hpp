@@ -56,6 +56,13 @@ enum class SourceSelection {
               // the posture change is direction-averaged (transfer/style_delta.hpp)
 };
 
+// SourceSelection::blend: what one kernel weight covers.
+enum class BlendParts {
+  whole,  // one weight per pair from the whole-clip skeletal power distance (default)
+  limbs,  // per body part (motion/body_parts.hpp): each part's weights from the power
+          // distance of that part's DOFs, its posture change direction-averaged alone
+};
+
 struct TransferSettings {
   // Default from the evaluation on Bandai-Namco (docs/EVALUATION.md): core well ahead
   // of windowed and generalized under every protocol.
@@ -77,6 +84,7 @@ struct TransferSettings {
   // SourceSelection::blend: kernel width σ as a multiple of the median power distance
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
   double blend_width = 1.5;
+  BlendParts blend_parts = BlendParts::whole;
   // Core: the AC change (ratio: P^s/P^r, Eq. 6 power of styled over neutral, clamped to
   // [1/4, 4]). Default eq5. `ratio` scores higher with judges that share the sources'
   // training clips, but not with disjoint judges, where it loses on dynamics: it fits the
@@ -103,6 +111,7 @@ std::string to_string(PhaseTerm p);
 std::string to_string(Pairing p);
 std::string to_string(SourceSelection s);
 std::string to_string(AcPolicy p);
+std::string to_string(BlendParts p);
 Result<Method> parse_method(const std::string& s);
 
 }  // namespace stylefill::transfer

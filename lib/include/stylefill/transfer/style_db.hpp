@@ -110,6 +110,8 @@ class StyleDb {
 
   // Whole-clip spectra of a clip on the layout (for the core method).
   const ClipSpectrum& clip_spectrum_of(int clip) const { return spectra_[clip]; }
+  // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
+  const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
 
  private:
   std::string style_, neutral_;

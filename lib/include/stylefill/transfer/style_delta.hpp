@@ -41,6 +41,10 @@ std::vector<double> blend_weights(std::span<const double> distances, double widt
 // posture changes Δμ_p/|Δμ_p| and has the weighted mean length Σw|Δμ_p|/Σw (a plain
 // mean shrinks the change where the pairs disagree); ΔR is the weighted mean and the
 // amplitude ratio the weighted geometric mean. A DOF is present if any pair has it.
-StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights);
+// With body parts (`dof_part[d]` in [0, parts)), each part is blended on its own:
+// `weights` is [part][pair], and directions and lengths are taken per part. With no
+// `dof_part`, every DOF is part 0 and `weights` holds one weight per pair.
+StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
+                        std::span<const int> dof_part = {}, int parts = 1);
 
 }  // namespace stylefill::transfer
