@@ -428,6 +428,54 @@ TEST_CASE("style delta: a per-part blend weighs and direction-averages each body
   CHECK(one.dR == whole.dR);
 }
 
+TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwise blend of pair_delta") {
+  // Two actions with two neutral and two styled takes each: 8 pairs over 8 clips, of
+  // different lengths, two body parts with their own weights.
+  spectral::FftPlans plans;
+  std::vector<Animation> anims;
+  for (const char* name : {"walk", "wave"})
+    for (int take : {1, 2}) {
+      anims.push_back(action(name, 3.0 + take, 30.0, take));
+      anims.push_back(styled(action(name, 3.5 + take, 30.0, take + 2), "tired"));
+    }
+  std::vector<std::shared_ptr<const Motion>> motions;
+  for (const auto& a : anims) {
+    motions.push_back(motion_of(a));
+    plans.prepare(motions.back()->frame_count);
+  }
+  const auto target = motion_of(action("march", 4.2));
+  plans.prepare(target->frame_count);
+  spectral::FftScratch scratch(plans.max_length());
+  std::vector<ClipSpectrum> spectra;
+  for (const auto& m : motions) spectra.push_back(clip_spectrum(*m, target->dofs, plans, scratch));
+  std::vector<const ClipSpectrum*> ptrs;
+  for (const auto& cs : spectra) ptrs.push_back(&cs);
+  // Clips 0..3 are walk (neutral 0, 2; styled 1, 3), 4..7 wave (neutral 4, 6; styled 5, 7).
+  std::vector<std::array<int, 2>> pairs;
+  for (int base : {0, 4})
+    for (int n : {base, base + 2})
+      for (int st : {base + 1, base + 3}) pairs.push_back({st, n});
+  std::vector<int> part(target->dof_count());
+  for (int d = 0; d < target->dof_count(); ++d) part[d] = d % 2;
+  std::vector<double> w;
+  for (std::size_t i = 0; i < 2 * pairs.size(); ++i) w.push_back(0.2 + 0.1 * static_cast<double>(i % 7));
+  std::vector<StyleDelta> each;
+  for (const auto& [st, n] : pairs) each.push_back(pair_delta(spectra[st], spectra[n], *target, 0.5));
+  const StyleDelta slow = blend_deltas(each, w, part, 2);
+  const StyleDelta fast = blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5);
+  REQUIRE(fast.bins == slow.bins);
+  CHECK(fast.present == slow.present);
+  CHECK(fast.dmu == slow.dmu);      // the same code path
+  CHECK(fast.ratio == slow.ratio);
+  double worst = 0, scale = 0;
+  for (std::size_t i = 0; i < slow.dR.size(); ++i) {
+    worst = std::max(worst, std::abs(fast.dR[i] - slow.dR[i]));
+    scale = std::max(scale, std::abs(slow.dR[i]));
+  }
+  CHECK(scale > 1e-3);  // the test has something to compare
+  CHECK(worst <= 1e-12 * scale);
+}
+
 TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and records its setting") {
   // Style given on four actions whose parts move unlike each other (wave: arms; squat: legs).
   std::vector<LibraryClip> clips;

@@ -165,6 +165,8 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   // Each neutral clip is stylized once per style: its DOFs (the library's), world
   // positions, contacts and skate are prepared once, on first use, and reused.
   std::map<std::int64_t, transfer::PreparedTarget> prepared;
+  // One set of FFT plans for every style group: each clip length is planned once.
+  const auto plans = std::make_shared<spectral::FftPlans>();
   for (const auto& key : group_order) {
     const std::vector<Item>& items = groups[key];
     lap();
@@ -173,7 +175,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
       if (c.skeleton == key.second) clips.push_back(c);
     std::vector<int> lengths;
     for (const Item& it : items) lengths.push_back(it.target->motion->frame_count);
-    auto synth = StyleSynthesizer::build(std::move(clips), plan.neutral, key.first, o.settings, lengths, threads);
+    auto synth = StyleSynthesizer::build(std::move(clips), plan.neutral, key.first, o.settings, lengths, threads, plans);
     if (!synth.ok()) return fail(synth.take_error());
     const StyleSynthesizer& synthesizer = **synth;
     report.t_style_db += lap();

@@ -11,14 +11,16 @@ namespace stylefill::enhance {
 Result<std::unique_ptr<StyleSynthesizer>> StyleSynthesizer::build(std::vector<transfer::LibraryClip> clips,
                                                                   const std::string& neutral, const std::string& style,
                                                                   const transfer::TransferSettings& settings,
-                                                                  std::span<const int> target_frames, int threads) {
+                                                                  std::span<const int> target_frames, int threads,
+                                                                  std::shared_ptr<spectral::FftPlans> plans) {
   std::unique_ptr<StyleSynthesizer> s(new StyleSynthesizer());
   s->settings_ = settings;
-  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, s->plans_));
-  for (int n : target_frames) s->plans_.prepare(n);
+  s->plans_ = plans ? std::move(plans) : std::make_shared<spectral::FftPlans>();
+  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_));
+  for (int n : target_frames) s->plans_->prepare(n);
   const int n = threads > 0 ? threads : omp_get_max_threads();
   for (int t = 0; t < n; ++t)
-    s->workspaces_.push_back(std::make_unique<transfer::Workspace>(*s->db_, s->plans_, s->settings_));
+    s->workspaces_.push_back(std::make_unique<transfer::Workspace>(*s->db_, *s->plans_, s->settings_));
   return s;
 }
 
@@ -55,7 +57,7 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   return run_batch(
       static_cast<int>(targets.size()), static_cast<int>(workspaces_.size()),
       [&](int i) { return targets[i]->animation->frame_count; },
-      [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(*targets[i], *db_, settings_, plans_, ws); },
+      [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(*targets[i], *db_, settings_, *plans_, ws); },
       on_result, workspaces_);
 }
 
@@ -65,12 +67,12 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   return run_batch(
       static_cast<int>(targets.size()), static_cast<int>(workspaces_.size()),
       [&](int i) { return targets[i].frame_count; },
-      [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(targets[i], *db_, settings_, plans_, ws); },
+      [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(targets[i], *db_, settings_, *plans_, ws); },
       on_result, workspaces_);
 }
 
 std::vector<std::pair<std::string, double>> StyleSynthesizer::action_distances(const motion::Motion& target) const {
-  return db_->action_distances(db_->clip_power(target, plans_, workspaces_.front()->fft));
+  return db_->action_distances(db_->clip_power(target, *plans_, workspaces_.front()->fft));
 }
 
 }  // namespace stylefill::enhance

@@ -14,23 +14,26 @@ namespace {
 constexpr double kMaxRatio = 4.0;
 }
 
-StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target,
-                      double ratio_prior) {
+std::vector<double> dof_powers(const ClipSpectrum& cs) {
+  std::vector<double> p(cs.present.size(), 0.0);
+  for (std::size_t d = 0; d < p.size(); ++d)
+    if (cs.present[d]) p[d] = spectral::drms_power(cs.amplitudes(static_cast<int>(d)), cs.n);
+  return p;
+}
+
+StyleDelta pair_delta(const ClipSpectrum& source, std::span<const double> ps, const ClipSpectrum& reference,
+                      std::span<const double> pr, const motion::Motion& target, double ratio_prior, bool with_dR) {
   const int D = target.dof_count();
   const int n = target.frame_count;
   StyleDelta out;
-  out.bins = spectral::bin_count(n);
+  out.bins = with_dR ? spectral::bin_count(n) : 0;
   out.present.assign(D, 0);
   out.dR.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
   out.dmu.assign(D, 0.0);
   out.ratio.assign(D, 1.0);
-  std::vector<double> s(out.bins), r(out.bins), ps(D, 0.0), pr(D, 0.0), moving;
-  for (int d = 0; d < D; ++d) {
-    if (!source.present[d] || !reference.present[d]) continue;
-    ps[d] = spectral::drms_power(source.amplitudes(d), source.n);
-    pr[d] = spectral::drms_power(reference.amplitudes(d), reference.n);
-    if (pr[d] > 1e-12) moving.push_back(pr[d]);
-  }
+  std::vector<double> s(out.bins), r(out.bins), moving;
+  for (int d = 0; d < D; ++d)
+    if (source.present[d] && reference.present[d] && pr[d] > 1e-12) moving.push_back(pr[d]);
   double prior = 0;
   if (ratio_prior > 0 && !moving.empty()) {
     std::nth_element(moving.begin(), moving.begin() + moving.size() / 2, moving.end());
@@ -39,10 +42,12 @@ StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference,
   for (int d = 0; d < D; ++d) {
     if (!source.present[d] || !reference.present[d]) continue;
     out.present[d] = 1;
-    spectral::resample_bins(source.amplitudes(d), source.n, s, n);
-    spectral::resample_bins(reference.amplitudes(d), reference.n, r, n);
-    double* dR = out.dR.data() + static_cast<std::size_t>(d) * out.bins;
-    for (int k = 0; k < out.bins; ++k) dR[k] = s[k] - r[k];
+    if (with_dR) {
+      spectral::resample_bins(source.amplitudes(d), source.n, s, n);
+      spectral::resample_bins(reference.amplitudes(d), reference.n, r, n);
+      double* dR = out.dR.data() + static_cast<std::size_t>(d) * out.bins;
+      for (int k = 0; k < out.bins; ++k) dR[k] = s[k] - r[k];
+    }
     out.dmu[d] = target.dofs[d].kind == motion::DofKind::rotation
                      ? motion::unwrap_near(source.mean[d] - reference.mean[d], 0.0)
                      : source.mean[d] - reference.mean[d];
@@ -50,6 +55,11 @@ StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference,
       out.ratio[d] = std::clamp((ps[d] + prior) / (pr[d] + prior), 1.0 / kMaxRatio, kMaxRatio);
   }
   return out;
+}
+
+StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target,
+                      double ratio_prior) {
+  return pair_delta(source, dof_powers(source), reference, dof_powers(reference), target, ratio_prior, true);
 }
 
 std::vector<double> blend_weights(std::span<const double> distances, double width) {
@@ -117,6 +127,57 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
     for (int k = 0; k < bins; ++k) dst[k] /= wsum[d];
     out.ratio[d] = std::exp(log_ratio[d] / wsum[d]);
     out.dmu[d] = dir[d] * scale[part_of(d)];
+  }
+  return out;
+}
+
+StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
+                       std::span<const double> weights, std::span<const int> dof_part, int parts,
+                       const motion::Motion& target, double ratio_prior) {
+  assert(!pairs.empty() && weights.size() == pairs.size() * static_cast<std::size_t>(parts));
+  const int D = target.dof_count(), n = target.frame_count, bins = spectral::bin_count(n);
+  const std::size_t P = pairs.size();
+  auto part_of = [&](int d) { return dof_part.empty() ? 0 : dof_part[d]; };
+  // Per clip: its DOF powers, once (a clip is in many pairs).
+  std::vector<std::vector<double>> power(clips.size());
+  for (const auto& [s, r] : pairs)
+    for (int c : {s, r})
+      if (power[c].empty()) power[c] = dof_powers(*clips[c]);
+  // Posture and ratio per pair (D values each), blended as blend_deltas does.
+  std::vector<StyleDelta> posture;
+  posture.reserve(P);
+  for (const auto& [s, r] : pairs)
+    posture.push_back(pair_delta(*clips[s], power[s], *clips[r], power[r], target, ratio_prior, false));
+  StyleDelta out = blend_deltas(posture, weights, dof_part, parts);
+  // ΔR = Σ_p w_p (S_p − R_p) / Σ_p w_p per DOF, gathered per clip: a clip's coefficient
+  // is the weight of the pairs it is the styled clip of, minus that of the pairs it is
+  // the neutral clip of. One resampling per clip and DOF instead of two per pair.
+  std::vector<double> coef(clips.size() * static_cast<std::size_t>(D), 0.0), wsum(D, 0.0);
+  for (std::size_t p = 0; p < P; ++p) {
+    const auto& [s, r] = pairs[p];
+    for (int d = 0; d < D; ++d) {
+      if (!posture[p].present[d]) continue;
+      const double w = weights[part_of(d) * P + p];
+      coef[static_cast<std::size_t>(s) * D + d] += w;
+      coef[static_cast<std::size_t>(r) * D + d] -= w;
+      wsum[d] += w;
+    }
+  }
+  out.bins = bins;
+  out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
+  std::vector<double> x(bins);
+  for (std::size_t c = 0; c < clips.size(); ++c)
+    for (int d = 0; d < D; ++d) {
+      const double k = coef[c * D + d];
+      if (k == 0.0) continue;
+      spectral::resample_bins(clips[c]->amplitudes(d), clips[c]->n, x, n);
+      double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
+      for (int b = 0; b < bins; ++b) dst[b] += k * x[b];
+    }
+  for (int d = 0; d < D; ++d) {
+    if (!out.present[d] || !(wsum[d] > 0)) continue;
+    double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
+    for (int b = 0; b < bins; ++b) dst[b] /= wsum[d];
   }
   return out;
 }

@@ -66,10 +66,22 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
         const std::vector<double> wg = blend_weights(distance, settings.blend_width);
         w.insert(w.end(), wg.begin(), wg.end());
       }
-      std::vector<StyleDelta> deltas;
-      deltas.reserve(db.pairs().size());
-      for (int p = 0; p < P; ++p) deltas.push_back(delta_of(db, p, target, settings, plans, workspace));
-      delta = blend_deltas(deltas, w, dof_part, parts);
+      // The clips' spectra on the target's DOFs: the database's cache, or recomputed
+      // for a target with another layout.
+      std::vector<const ClipSpectrum*> spectra(db.clips().size());
+      std::vector<ClipSpectrum> own;
+      const bool same = same_layout(target.dofs, db.layout());
+      if (!same) own.resize(db.clips().size());
+      std::vector<std::array<int, 2>> pairs;
+      for (const StylePair& pair : db.pairs()) {
+        pairs.push_back({pair.styled, pair.neutral});
+        for (int c : {pair.styled, pair.neutral}) {
+          if (spectra[c]) continue;
+          if (!same) own[c] = clip_spectrum(*db.clips()[c].motion, target.dofs, plans, workspace.fft);
+          spectra[c] = same ? &db.clip_spectrum_of(c) : &own[c];
+        }
+      }
+      delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior);
       double wsum = 0;
       for (double x : w) wsum += x;
       // A pair's share: its weight summed over the parts.

@@ -20,11 +20,14 @@ class StyleSynthesizer {
  public:
   // Builds the database for `style` from `clips` (one skeleton topology; any styles)
   // and prepares plans for every length in `target_frames`. `threads` workspaces
-  // (omp_get_max_threads() when 0).
+  // (omp_get_max_threads() when 0). `plans`, if given, is shared with other
+  // synthesizers built one after another (a fill plans each clip length once); none of
+  // them may be built while another runs.
   static Result<std::unique_ptr<StyleSynthesizer>> build(std::vector<transfer::LibraryClip> clips,
                                                          const std::string& neutral, const std::string& style,
                                                          const transfer::TransferSettings& settings,
-                                                         std::span<const int> target_frames, int threads = 0);
+                                                         std::span<const int> target_frames, int threads = 0,
+                                                         std::shared_ptr<spectral::FftPlans> plans = nullptr);
 
   // Stylizes every target (the largest first, results in input order). `on_result`,
   // if set, runs on the worker thread right after clip i is done (encode, hash).
@@ -51,7 +54,7 @@ class StyleSynthesizer {
   StyleSynthesizer() = default;
   std::shared_ptr<const transfer::StyleDb> db_;
   transfer::TransferSettings settings_;
-  spectral::FftPlans plans_;
+  std::shared_ptr<spectral::FftPlans> plans_;
   mutable std::vector<std::unique_ptr<transfer::Workspace>> workspaces_;
 };
 

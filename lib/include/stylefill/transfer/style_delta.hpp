@@ -5,6 +5,7 @@
 // styled to the neutral clip's motion amplitude (AC skeletal power, Eq. 6). It comes
 // from one (neutral, styled) pair, or is blended over every pair (SourceSelection::blend).
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -32,6 +33,16 @@ struct StyleDelta {
 StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference, const motion::Motion& target,
                       double ratio_prior = 0.0);
 
+// The same with the clips' dof_powers given; with `with_dR` false it leaves ΔR out
+// (bins = 0) and costs O(DOFs): the posture change and the ratio only.
+StyleDelta pair_delta(const ClipSpectrum& source, std::span<const double> source_power, const ClipSpectrum& reference,
+                      std::span<const double> reference_power, const motion::Motion& target, double ratio_prior,
+                      bool with_dR);
+
+// Per-DOF motion power (Eq. 6, AC, default PowerSettings) of a clip: what the amplitude
+// ratio reads. 0 for an absent DOF.
+std::vector<double> dof_powers(const ClipSpectrum& cs);
+
 // Kernel weights of the blend: w_p = exp(−d_p² / (2σ²)) with σ = width · median(d),
 // where d are the pairs' skeletal-power distances to the target (not squared). All
 // weights are 1 when σ is 0. They are not normalised.
@@ -46,5 +57,14 @@ std::vector<double> blend_weights(std::span<const double> distances, double widt
 // `dof_part`, every DOF is part 0 and `weights` holds one weight per pair.
 StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
                         std::span<const int> dof_part = {}, int parts = 1);
+
+// The blend of blend_deltas over pair_delta of every pair, at the cost of the clips
+// rather than the pairs: with T takes per cell a database has T² pairs per action but
+// 2T clips, and ΔR is linear in the clips' spectra, so each clip is resampled once.
+// `pairs` are (styled, neutral) indices into `clips`; weights and parts as for
+// blend_deltas. Equal to the pairwise blend up to rounding (a test holds it to 1e-12).
+StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
+                       std::span<const double> weights, std::span<const int> dof_part, int parts,
+                       const motion::Motion& target, double ratio_prior);
 
 }  // namespace stylefill::transfer
