@@ -36,7 +36,9 @@ corpus::Corpus open_rw(const fs::path& db) {
 
 // A procedural corpus: walk, wave, squat in neutral + proud/tired/angry; kick and
 // march neutral only, with `extra_takes` more neutral takes each (more work items).
-void make_procedural_corpus(const fs::path& db, int extra_takes = 0, double seconds = 3.0) {
+// walk, wave and squat in every procedural style (`source_takes` takes per cell), kick
+// and march in neutral only (1 + extra_takes takes).
+void make_procedural_corpus(const fs::path& db, int extra_takes = 0, double seconds = 3.0, int source_takes = 1) {
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
   REQUIRE_MESSAGE(c.ok(), c.error().to_string());
   REQUIRE(c->set_neutral_style("neutral", false).ok());
@@ -48,11 +50,12 @@ void make_procedural_corpus(const fs::path& db, int extra_takes = 0, double seco
     std::snprintf(t, sizeof t, "%03d", take);
     labels.push_back({action + "_" + style + "_" + t, action, style, t});
   };
-  for (const std::string action : {"walk", "wave", "squat"}) {
-    add(action, "neutral", 1, *motion::procedural_action(action, seconds, 30, 1));
-    for (const auto& st : motion::procedural_styles())
-      add(action, st.name, 1, *motion::apply_style(*motion::procedural_action(action, seconds, 30, 2), st));
-  }
+  for (const std::string action : {"walk", "wave", "squat"})
+    for (int t = 1; t <= source_takes; ++t) {
+      add(action, "neutral", t, *motion::procedural_action(action, seconds + 0.1 * (t - 1), 30, 2 * t - 1));
+      for (const auto& st : motion::procedural_styles())
+        add(action, st.name, t, *motion::apply_style(*motion::procedural_action(action, seconds, 30, 2 * t), st));
+    }
   for (const std::string action : {"kick", "march"})
     for (int t = 1; t <= 1 + extra_takes; ++t) add(action, "neutral", t, *motion::procedural_action(action, seconds, 30, t));
   std::vector<corpus::NewClip> clips;
@@ -111,9 +114,11 @@ std::map<std::string, std::string> check_provenance(const fs::path& db) {
     CHECK(all.at(tid).style == neutral);
     CHECK(all.at(tid).hash == target["content_hash"].get<std::string>());
     CHECK(all.at(tid).action == rec.action);
-    double share_sum = 0;
+    double share_sum = 0, neutral_sum = 0;
+    std::set<std::int64_t> seen;
     for (const auto& u : j["used"]) {
       const auto uid = u["id"].get<std::int64_t>();
+      CHECK(seen.insert(uid).second);  // each input clip once
       REQUIRE(all.count(uid));
       const auto& used = all.at(uid);
       CHECK(used.origin == corpus::Origin::captured);
@@ -124,9 +129,11 @@ std::map<std::string, std::string> check_provenance(const fs::path& db) {
         share_sum += u["share"].get<double>();
       } else {
         CHECK(used.style == neutral);
+        neutral_sum += u["share"].get<double>();
       }
     }
     CHECK(share_sum == doctest::Approx(1.0));
+    CHECK(neutral_sum == doctest::Approx(1.0));
     out[rec.action + "/" + rec.style + "/" + rec.take] = enhance::stable_part(j).dump();
   }
   return out;
@@ -197,6 +204,32 @@ TEST_CASE("enhance (procedural): fills every hole, same hashes for 1 and 2 threa
   CHECK(again.clips_written == 0);
   CHECK(hashes(a, corpus::Origin::generated) == ga);
   CHECK(count_rows(a, "SELECT count(*) FROM jobs WHERE status = 'done'") == 1);
+}
+
+TEST_CASE("enhance (procedural): with several takes per source cell, provenance lists each input clip once") {
+  // 3 source actions x 2 takes: 4 pairs per action, 12 pairs and 12 clips per style.
+  test::TempDir dir("enhance-takes");
+  const fs::path db = dir.path / "takes.db";
+  make_procedural_corpus(db, 0, 3.0, 2);
+  const auto r = enhance_in_process(db, 2);
+  CHECK(r.clips_written == 6);
+  check_provenance(db);  // each clip once, shares per role summing to 1
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  corpus::ClipFilter f;
+  f.origin = corpus::Origin::generated;
+  const auto clips = c->list_clips(f);
+  REQUIRE(clips.ok());
+  REQUIRE(!clips->empty());
+  for (const auto& rec : *clips) {
+    const auto doc = c->provenance(rec.id);
+    REQUIRE(doc.ok());
+    REQUIRE(doc->has_value());
+    const nlohmann::json& j = **doc;
+    CHECK(j["wasGeneratedBy"]["style_database"]["pairs"] == 12);
+    CHECK(j["used"].size() == 12);  // 6 neutral and 6 styled clips, not 2 per pair (24)
+  }
+  validate_provenance_schema(db, dir.path);
 }
 
 TEST_CASE("enhance: --regenerate replaces generated clips only, and the job record says how many") {

@@ -1,5 +1,6 @@
 #include "stylefill/enhance/provenance.hpp"
 
+#include <algorithm>
 #include <ctime>
 
 #include "stylefill/generated/version.hpp"
@@ -15,19 +16,25 @@ nlohmann::json clip_ref(const transfer::LibraryClip& c) {
 
 nlohmann::json provenance_document(const ProvenanceInput& in) {
   const auto& db = *in.db;
-  nlohmann::json used = nlohmann::json::array();
+  // Each input clip once, with its share of the transfer: the summed shares of the
+  // pairs it is in (as the styled source or the neutral reference). Listing pairs would
+  // grow with takes² per action; clips grow with the takes.
+  std::vector<double> share(db.clips().size(), 0.0);
+  std::vector<char> styled(db.clips().size(), 0);
   for (std::size_t k = 0; k < db.pairs().size(); ++k) {
-    const double share = in.result->usage.pair_share[k];
-    if (!(share > 0)) continue;
-    const auto& p = db.pairs()[k];
-    nlohmann::json src = clip_ref(db.clips()[p.styled]);
-    src["role"] = "source_style";
-    src["share"] = share;
-    nlohmann::json ref = clip_ref(db.clips()[p.neutral]);
-    ref["role"] = "reference_neutral";
-    ref["share"] = share;
-    used.push_back(std::move(src));
-    used.push_back(std::move(ref));
+    const double x = in.result->usage.pair_share[k];
+    if (!(x > 0)) continue;
+    share[db.pairs()[k].styled] += x;
+    share[db.pairs()[k].neutral] += x;
+    styled[db.pairs()[k].styled] = 1;
+  }
+  nlohmann::json used = nlohmann::json::array();
+  for (std::size_t c = 0; c < share.size(); ++c) {
+    if (!(share[c] > 0)) continue;
+    nlohmann::json u = clip_ref(db.clips()[c]);
+    u["role"] = styled[c] ? "source_style" : "reference_neutral";
+    u["share"] = std::min(share[c], 1.0);  // a sum of shares of 1 may round above it
+    used.push_back(std::move(u));
   }
   const auto& m = in.result->metrics;
   return {
