@@ -362,6 +362,10 @@ TEST_CASE("style delta: blend weights follow the median distance, and the blend 
   CHECK(w[1] == doctest::Approx(std::exp(-4.0 / 8)));
   CHECK(w[2] == doctest::Approx(std::exp(-9.0 / 8)));
   for (double x : blend_weights(std::vector<double>{0.0, 0.0}, 0.75)) CHECK(x == 1.0);  // σ = 0: all alike
+  // σ = 0.002: exp(−1/8e-6) underflows for every pair; scaled, the nearest keeps weight 1.
+  const auto narrow = blend_weights(d, 1e-3);
+  CHECK(narrow[0] == 1.0);
+  CHECK(narrow[1] == 0.0);
   // Two pairs whose posture changes are perpendicular, of lengths 3 and 1, equal
   // weights: the blend points along the mean unit direction (1, 1)/√2 and has the mean
   // length 2, where a plain mean would have length √10/2 ≈ 1.58.
@@ -474,6 +478,11 @@ TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwis
   }
   CHECK(scale > 1e-3);  // the test has something to compare
   CHECK(worst <= 1e-12 * scale);
+  // One part (no dof_part), one weight per pair: the same agreement.
+  const std::vector<double> w1(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(pairs.size()));
+  const StyleDelta slow1 = blend_deltas(each, w1), fast1 = blend_pairs(ptrs, pairs, w1, {}, 1, *target, 0.5);
+  CHECK(fast1.dmu == slow1.dmu);
+  for (std::size_t i = 0; i < slow1.dR.size(); ++i) CHECK(std::abs(fast1.dR[i] - slow1.dR[i]) <= 1e-12 * scale);
 }
 
 TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and records its setting") {

@@ -72,6 +72,14 @@ std::vector<double> blend_weights(std::span<const double> distances, double widt
   const double sigma = width * median;
   if (!(sigma > 0)) return w;
   for (std::size_t p = 0; p < w.size(); ++p) w[p] = std::exp(-distances[p] * distances[p] / (2 * sigma * sigma));
+  // A narrow kernel can underflow every weight to 0. Every use of the weights divides by
+  // their sum, so the same weights times exp(d_min²/2σ²) (the nearest pair at 1) mean
+  // the same; taken only then, so the usual weights keep their exact values.
+  if (*std::max_element(w.begin(), w.end()) == 0.0) {
+    const double d0 = sorted.front();
+    for (std::size_t p = 0; p < w.size(); ++p)
+      w[p] = std::exp(-(distances[p] - d0) * (distances[p] + d0) / (2 * sigma * sigma));
+  }
   return w;
 }
 

@@ -49,9 +49,11 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
       int parts = 1;
       if (settings.blend_parts == BlendParts::limbs) {
         const std::vector<int> joint_part = motion::body_parts(*target.skeleton);
+        const std::vector<int> db_part = motion::body_parts(*db.clips().front().motion->skeleton);
         for (const motion::DofInfo& d : target.dofs) dof_part.push_back(joint_part[d.joint]);
-        for (const motion::DofInfo& d : db.layout()) layout_part.push_back(joint_part[d.joint]);
-        parts = 1 + *std::max_element(joint_part.begin(), joint_part.end());
+        for (const motion::DofInfo& d : db.layout()) layout_part.push_back(db_part[d.joint]);
+        parts = 1 + std::max(*std::max_element(joint_part.begin(), joint_part.end()),
+                             *std::max_element(db_part.begin(), db_part.end()));
       }
       std::vector<double> w, distance(P);
       for (int g = 0; g < parts; ++g) {

@@ -16,6 +16,8 @@ namespace stylefill::motion {
 // branches), 1.. the limb groups in depth-first order of their first joint.
 // Bandai-Namco: trunk = joint_Root, Hips, Spine, Chest; 1 = head (Neck, Head);
 // 2 = arms (Shoulder … Hand, both sides); 3 = legs (UpperLeg … Toes, both sides).
+// Limitation: a hand with finger joints branches, so such an arm counts as trunk and
+// its fingers as the limbs (transfer's blend_parts: limbs, off by default, inherits it).
 std::vector<int> body_parts(const Skeleton& skeleton);
 
 }  // namespace stylefill::motion

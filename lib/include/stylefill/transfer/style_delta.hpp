@@ -45,7 +45,8 @@ std::vector<double> dof_powers(const ClipSpectrum& cs);
 
 // Kernel weights of the blend: w_p = exp(−d_p² / (2σ²)) with σ = width · median(d),
 // where d are the pairs' skeletal-power distances to the target (not squared). All
-// weights are 1 when σ is 0. They are not normalised.
+// weights are 1 when σ is 0. They are not normalised; when every one would underflow
+// to 0 they are scaled so that the nearest pair has 1 (only their ratios matter).
 std::vector<double> blend_weights(std::span<const double> distances, double width);
 
 // The direction-averaged blend: Δμ points along the weighted mean of the pairs' unit

@@ -356,7 +356,8 @@
     for (const u of p.used || [])
       used.append(el("tr", {}, el("td", { text: u.role }), el("td", { text: u.name }), el("td", { text: u.action }),
         el("td", { text: u.style }), el("td", { class: "num", text: pct(u.share) }), el("td", { text: String(u.content_hash || "").slice(0, 16) + "…" })));
-    box.append(el("h4", { text: "Clips the style was learned from (" + (p.used || []).length / 2 + " pairs)" }), used);
+    const pairs = ((p.wasGeneratedBy || {}).style_database || {}).pairs;
+    box.append(el("h4", { text: "Clips the style was learned from (" + (p.used || []).length + " clips, " + pairs + " pairs)" }), used);
     box.append(el("details", {}, el("summary", { text: "parameters and the full document" }),
       el("pre", { text: JSON.stringify(p, null, 2) })));
   }
