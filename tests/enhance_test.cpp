@@ -19,6 +19,7 @@
 #include "stylefill/corpus/importer.hpp"
 #include "stylefill/corpus/labels.hpp"
 #include "stylefill/corpus/lock.hpp"
+#include "stylefill/enhance/library.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/enhance/run.hpp"
 #include "stylefill/motion/procedural.hpp"
@@ -79,10 +80,12 @@ std::map<std::string, std::string> hashes(const fs::path& db, corpus::Origin ori
 
 int count_rows(const fs::path& db, const std::string& sql) { return static_cast<int>(test::sql_count(db, sql)); }
 
-enhance::EnhanceReport enhance_in_process(const fs::path& db, int threads, bool regenerate = false) {
+enhance::EnhanceReport enhance_in_process(const fs::path& db, int threads, bool regenerate = false,
+                                          int batch_clips = 32) {
   corpus::Corpus c = open_rw(db);
   enhance::EnhanceOptions o;
   o.threads = threads;
+  o.batch_clips = batch_clips;
   o.filter.regenerate = regenerate;
   auto r = enhance::run_enhance(c, o);
   REQUIRE_MESSAGE(r.ok(), r.error().to_string());
@@ -230,6 +233,67 @@ TEST_CASE("enhance (procedural): with several takes per source cell, provenance 
     CHECK(j["used"].size() == 12);  // 6 neutral and 6 styled clips, not 2 per pair (24)
   }
   validate_provenance_schema(db, dir.path);
+}
+
+TEST_CASE("enhance (procedural): write rounds of 4 and of 1000 clips give the same bytes") {
+  // kick and march with 5 takes: 18 clips per style, so rounds of 4 split every group.
+  test::TempDir dir("enhance-rounds");
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  make_procedural_corpus(a, 5);
+  fs::copy_file(a, b);
+  const auto ra = enhance_in_process(a, 2, false, 4);
+  const auto rb = enhance_in_process(b, 2, false, 1000);
+  CHECK(ra.clips_written == 36);
+  CHECK(rb.clips_written == 36);
+  CHECK(test::all_content_hashes(a) == test::all_content_hashes(b));
+  CHECK(check_provenance(a) == check_provenance(b));
+  CHECK(test::sql_column(a, "SELECT id || ' ' || hash FROM clips ORDER BY id") ==
+        test::sql_column(b, "SELECT id || ' ' || hash FROM clips ORDER BY id"));
+}
+
+TEST_CASE("library: the staged library gives the eager library's numbers, and loads and drops one style") {
+  test::TempDir dir("library-staged");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db, 1, 3.0, 2);
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  // The eager path eval uses: every clip in memory, one rotation_reference per topology.
+  const auto captured = enhance::load_captured(*c);
+  REQUIRE(captured.ok());
+  const auto eager = enhance::build_library(*captured, {}, {}, c->path());
+  REQUIRE(eager.ok());
+  auto staged = enhance::StagedLibrary::open(*c, {}, "neutral");
+  REQUIRE_MESSAGE(staged.ok(), staged.error().to_string());
+  enhance::StagedLibrary& lib = **staged;
+  REQUIRE(lib.clips().size() == eager->size());
+  const auto loaded = [&](const std::string& style) {
+    int n = 0;
+    for (const auto& x : lib.clips()) n += x.style == style && x.motion ? 1 : 0;
+    return n;
+  };
+  CHECK(loaded("neutral") == 10);  // walk, wave, squat x 2 takes; kick, march x 2
+  CHECK(loaded("tired") == 0);
+  REQUIRE(lib.load("tired").ok());
+  CHECK(loaded("tired") == 6);
+  CHECK(loaded("proud") == 0);
+  REQUIRE(lib.load_all().ok());
+  for (std::size_t i = 0; i < eager->size(); ++i) {
+    const auto& e = (*eager)[i];
+    const auto& s = lib.clips()[i];
+    CAPTURE(e.name);
+    CHECK(s.id == e.id);
+    CHECK(s.skeleton == e.skeleton);
+    REQUIRE(s.motion);
+    CHECK(s.motion->values == e.motion->values);  // bit for bit: same reference, same order
+    CHECK(s.motion->fixed_values == e.motion->fixed_values);
+    for (std::size_t j = 0; j < e.motion->reference->joint.size(); ++j)
+      CHECK(s.motion->reference->joint[j].coeffs() == e.motion->reference->joint[j].coeffs());
+  }
+  lib.release("tired");
+  lib.release("neutral");  // every style needs them: kept
+  CHECK(loaded("tired") == 0);
+  CHECK(loaded("proud") == 6);
+  CHECK(loaded("neutral") == 10);
 }
 
 TEST_CASE("enhance: --regenerate replaces generated clips only, and the job record says how many") {

@@ -336,26 +336,45 @@ Result<motion::SkeletonPtr> Corpus::load_skeleton(std::int64_t skeleton_id) cons
   return probe.skeleton;
 }
 
-Result<motion::Animation> Corpus::load_animation(std::int64_t clip_id) const {
+Result<StoredFrames> Corpus::read_frames(std::int64_t clip_id) const {
   SF_ASSIGN(sql::Statement st, db_.prepare("SELECT c.skeleton_id, c.frame_time, c.frame_count, c.channel_count, "
                                            "c.frames, c.hash, s.hash FROM clips c JOIN skeletons s "
                                            "ON s.id = c.skeleton_id WHERE c.id = ?1"));
   SF_TRY(st.bind_all(clip_id));
   SF_ASSIGN(const bool row, st.step());
   if (!row) return make_error(ErrorCode::not_found, "no clip with id " + std::to_string(clip_id), path());
-  motion::Animation anim;
-  SF_ASSIGN(anim.skeleton, load_skeleton(st.column_int(0)));
-  anim.frame_time = st.column_double(1);
-  anim.frame_count = static_cast<int>(st.column_int(2));
-  const int channels = static_cast<int>(st.column_int(3));
-  if (channels != anim.skeleton->channel_count())
+  StoredFrames out;
+  out.clip_id = clip_id;
+  SF_ASSIGN(out.skeleton, load_skeleton(st.column_int(0)));
+  out.frame_time = st.column_double(1);
+  out.frame_count = static_cast<int>(st.column_int(2));
+  out.channel_count = static_cast<int>(st.column_int(3));
+  if (out.channel_count != out.skeleton->channel_count())
     return clip_error(db_, clip_id, "channel count does not match its skeleton");
   const auto blob = st.column_blob(4);
-  if (content_hash(st.column_text(6), anim.frame_time, anim.frame_count, channels, blob) != st.column_text(5))
-    return clip_error(db_, clip_id, "stored frames do not match the content hash (the file is damaged)");
-  SF_TRY(decode_frames(blob, anim.frame_count, channels, anim.values,
-                       path() + " clip " + std::to_string(clip_id)));
+  out.blob.assign(blob.begin(), blob.end());
+  out.hash = st.column_text(5);
+  out.skeleton_hash = st.column_text(6);
+  out.database = path();
+  return out;
+}
+
+Result<motion::Animation> StoredFrames::decode() const {
+  if (content_hash(skeleton_hash, frame_time, frame_count, channel_count, blob) != hash)
+    return make_error(ErrorCode::database,
+                      "clip " + std::to_string(clip_id) + ": stored frames do not match the content hash (the file is damaged)",
+                      database);
+  motion::Animation anim;
+  anim.skeleton = skeleton;
+  anim.frame_time = frame_time;
+  anim.frame_count = frame_count;
+  SF_TRY(decode_frames(blob, frame_count, channel_count, anim.values, database + " clip " + std::to_string(clip_id)));
   return anim;
+}
+
+Result<motion::Animation> Corpus::load_animation(std::int64_t clip_id) const {
+  SF_ASSIGN(const StoredFrames stored, read_frames(clip_id));
+  return stored.decode();
 }
 
 Result<std::optional<std::string>> Corpus::meta(std::string_view key) const {

@@ -1,5 +1,6 @@
 #include "stylefill/enhance/library.hpp"
 
+#include <algorithm>
 #include <optional>
 
 #include "stylefill/base/sha256.hpp"
@@ -68,10 +69,118 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
   return out;
 }
 
+namespace {
+
+// Clips read per round: SQLite serially, then checked and decoded in parallel. Bounds
+// the frames held at once.
+constexpr std::size_t kChunk = 64;
+
+// Reads and decodes clips[begin, end) in parallel; decoded[i - begin] for clip i.
+Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>& ids, std::size_t begin,
+                  std::size_t end, std::vector<motion::Animation>& decoded) {
+  std::vector<corpus::StoredFrames> stored;
+  stored.reserve(end - begin);
+  for (std::size_t i = begin; i < end; ++i) {
+    SF_ASSIGN(corpus::StoredFrames f, corpus.read_frames(ids[i]));
+    stored.push_back(std::move(f));
+  }
+  std::vector<std::optional<Result<motion::Animation>>> out(stored.size());
+#pragma omp parallel for schedule(dynamic)
+  for (int i = 0; i < static_cast<int>(stored.size()); ++i) out[i] = stored[i].decode();
+  decoded.clear();
+  for (auto& r : out) {
+    if (!r->ok()) return r->take_error();
+    decoded.push_back(std::move(*r).value());
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus& corpus,
+                                                           const motion::MotionSettings& settings,
+                                                           const std::string& neutral) {
+  std::unique_ptr<StagedLibrary> lib(new StagedLibrary());
+  lib->corpus_ = &corpus;
+  lib->settings_ = settings;
+  lib->neutral_ = neutral;
+  corpus::ClipFilter filter;
+  filter.origin = corpus::Origin::captured;
+  SF_ASSIGN(const std::vector<corpus::ClipRecord> records, corpus.list_clips(filter));
+  std::vector<std::int64_t> ids;
+  for (const auto& r : records) ids.push_back(r.id);
+  // Pass 1: the rotation reference of each topology, clip by clip in id order (the
+  // order build_library averages in), so the bits are the same.
+  std::map<std::string, motion::RotationReferenceBuilder> builders;
+  std::vector<std::string> topology(records.size());
+  std::vector<motion::Animation> chunk;
+  for (std::size_t begin = 0; begin < ids.size(); begin += kChunk) {
+    const std::size_t end = std::min(ids.size(), begin + kChunk);
+    SF_TRY(read_chunk(corpus, ids, begin, end, chunk));
+    for (std::size_t i = begin; i < end; ++i) {
+      topology[i] = topology_key(*chunk[i - begin].skeleton);
+      builders[topology[i]].add(chunk[i - begin]);
+    }
+  }
+  for (const auto& [key, b] : builders) lib->references_[key] = b.finish();
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const corpus::ClipRecord& rec = records[i];
+    lib->clips_.push_back({rec.id, rec.name, rec.action, rec.style, rec.hash, nullptr, topology[i], rec.take});
+  }
+  SF_TRY(lib->decompose_where([&](const transfer::LibraryClip& c) { return c.style == neutral; }));
+  return lib;
+}
+
+Status StagedLibrary::decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which) {
+  std::vector<std::size_t> todo;
+  std::vector<std::int64_t> ids;
+  for (std::size_t i = 0; i < clips_.size(); ++i)
+    if (!clips_[i].motion && which(clips_[i])) {
+      todo.push_back(i);
+      ids.push_back(clips_[i].id);
+    }
+  std::vector<motion::Animation> chunk;
+  for (std::size_t begin = 0; begin < todo.size(); begin += kChunk) {
+    const std::size_t end = std::min(todo.size(), begin + kChunk);
+    SF_TRY(read_chunk(*corpus_, ids, begin, end, chunk));
+    std::vector<std::optional<Result<motion::Motion>>> motions(end - begin);
+#pragma omp parallel for schedule(dynamic)
+    for (int k = 0; k < static_cast<int>(end - begin); ++k)
+      motions[k] = motion::decompose(chunk[k], settings_, references_.at(clips_[todo[begin + k]].skeleton));
+    for (std::size_t k = 0; k < motions.size(); ++k) {
+      transfer::LibraryClip& c = clips_[todo[begin + k]];
+      if (!motions[k]->ok()) {
+        Error e = motions[k]->take_error();
+        e.message = "clip " + std::to_string(c.id) + " (" + c.name + "): " + e.message;
+        e.file = corpus_->path();
+        return e;
+      }
+      c.motion = std::make_shared<const motion::Motion>(std::move(*motions[k]).value());
+    }
+  }
+  return {};
+}
+
+Status StagedLibrary::load(const std::string& style) {
+  return decompose_where([&](const transfer::LibraryClip& c) { return c.style == style; });
+}
+
+void StagedLibrary::release(const std::string& style) {
+  if (style == neutral_) return;  // every style needs them
+  for (auto& c : clips_)
+    if (c.style == style) c.motion.reset();
+}
+
+Status StagedLibrary::load_all() {
+  return decompose_where([](const transfer::LibraryClip&) { return true; });
+}
+
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
                                                         const motion::MotionSettings& settings) {
-  SF_ASSIGN(const std::vector<CapturedClip> captured, load_captured(corpus));
-  return build_library(captured, settings, {}, corpus.path());
+  SF_ASSIGN(const std::string neutral, neutral_style_of(corpus));
+  SF_ASSIGN(std::unique_ptr<StagedLibrary> lib, StagedLibrary::open(corpus, settings, neutral));
+  SF_TRY(lib->load_all());
+  return lib->clips();
 }
 
 Result<std::string> neutral_style_of(const corpus::Corpus& corpus) {

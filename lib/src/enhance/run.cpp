@@ -23,6 +23,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+
 struct Item {
   int cell = -1;
   int input = -1;
@@ -99,7 +100,11 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     t = now;
     return s;
   };
-  SF_ASSIGN(std::vector<transfer::LibraryClip> library, load_library(corpus, o.settings.motion));
+  // The library in stages: references and neutral clips now, each style's clips when
+  // its group runs (memory follows the work, not the corpus).
+  SF_ASSIGN(const std::string neutral, neutral_style_of(corpus));
+  SF_ASSIGN(std::unique_ptr<StagedLibrary> staged, StagedLibrary::open(corpus, o.settings.motion, neutral));
+  const std::vector<transfer::LibraryClip>& library = staged->clips();
   EnhanceReport report;
   report.t_library = lap();
   SF_ASSIGN(report.plan, make_plan(corpus, library, o.filter, o.settings));
@@ -167,12 +172,19 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   std::map<std::int64_t, transfer::PreparedTarget> prepared;
   // One set of FFT plans for every style group: each clip length is planned once.
   const auto plans = std::make_shared<spectral::FftPlans>();
+  std::string loaded_style;
   for (const auto& key : group_order) {
     const std::vector<Item>& items = groups[key];
     lap();
+    if (key.first != loaded_style) {  // groups of one style are consecutive (plan order)
+      if (!loaded_style.empty()) staged->release(loaded_style);
+      if (Status st = staged->load(key.first); !st.ok()) return fail(st.take_error());
+      loaded_style = key.first;
+      report.t_library += lap();
+    }
     std::vector<transfer::LibraryClip> clips;
     for (const auto& c : library)
-      if (c.skeleton == key.second) clips.push_back(c);
+      if (c.skeleton == key.second && (c.style == plan.neutral || c.style == key.first)) clips.push_back(c);
     std::vector<int> lengths;
     for (const Item& it : items) lengths.push_back(it.target->motion->frame_count);
     auto synth = StyleSynthesizer::build(std::move(clips), plan.neutral, key.first, o.settings, lengths, threads, plans);
@@ -180,15 +192,18 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     const StyleSynthesizer& synthesizer = **synth;
     report.t_style_db += lap();
 
-    // One batch per style group (at most a few dozen clips); results are written in
-    // plan order.
+    // The group in rounds of batch_clips clips (bounds the results held at once); results
+    // are written in plan order.
     if (o.interrupt && o.interrupt->load()) break;
-    {
-      const std::size_t n = items.size();
+    const std::size_t kBatch = static_cast<std::size_t>(std::max(1, o.batch_clips));
+    for (std::size_t b0 = 0; b0 < items.size(); b0 += kBatch) {
+      if (o.interrupt && o.interrupt->load()) break;
+      const std::span<const Item> batch(items.data() + b0, std::min(kBatch, items.size() - b0));
+      const std::size_t n = batch.size();
       std::vector<const transfer::LibraryClip*> fresh;
       std::vector<std::shared_ptr<const motion::Animation>> loaded;
       for (std::size_t i = 0; i < n; ++i) {
-        const transfer::LibraryClip* t = items[i].target;
+        const transfer::LibraryClip* t = batch[i].target;
         if (prepared.count(t->id) || std::find(fresh.begin(), fresh.end(), t) != fresh.end()) continue;
         auto a = corpus.load_animation(t->id);  // SQLite: on this thread
         if (!a.ok()) return fail(a.take_error());
@@ -204,7 +219,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
         prepared.emplace(fresh[k]->id, std::move(**made[k]));
       }
       std::vector<const transfer::PreparedTarget*> targets;
-      for (std::size_t i = 0; i < n; ++i) targets.push_back(&prepared.at(items[i].target->id));
+      for (std::size_t i = 0; i < n; ++i) targets.push_back(&prepared.at(batch[i].target->id));
       // Encoded and hashed by the workers, so the writer only talks to SQLite.
       std::vector<std::string> content_hashes(n);
       std::vector<std::vector<unsigned char>> blobs(n);
@@ -220,7 +235,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
       for (std::size_t i = 0; i < n; ++i) {
         if (o.interrupt && o.interrupt->load()) break;
         auto& res = results[i];
-        const Item& it = items[i];
+        const Item& it = batch[i];
         const PlanCell& cell = plan.cells[it.cell];
         const PlannedInput& in = cell.inputs[it.input];
         if (!res.ok()) {

@@ -94,33 +94,44 @@ std::string DofInfo::label(const Skeleton& sk) const {
   return name;
 }
 
-RotationReferencePtr rotation_reference(std::span<const Animation* const> clips) {
-  auto ref = std::make_shared<RotationReference>();
-  if (clips.empty()) return ref;
-  const Skeleton& sk = *clips.front()->skeleton;
-  ref->joint.assign(sk.joint_count(), Eigen::Quaterniond::Identity());
+void RotationReferenceBuilder::add(const Animation& clip) {
+  const int J = clip.skeleton->joint_count();
+  if (joints_ < 0) {
+    joints_ = J;
+    sum_.assign(J, Eigen::Vector4d::Zero());
+    first_.assign(J, Eigen::Vector4d::Zero());
+    have_first_.assign(J, 0);
+  }
+  if (J != joints_) return;
   // Joints are independent; each sums its frames in clip order, so any thread count
   // gives the same bits.
 #pragma omp parallel for schedule(dynamic)
-  for (int j = 0; j < sk.joint_count(); ++j) {
-    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-    Eigen::Vector4d first = Eigen::Vector4d::Zero();
-    bool have_first = false;
-    for (const Animation* a : clips) {
-      if (a->skeleton->joint_count() != sk.joint_count()) continue;
-      for (int f = 0; f < a->frame_count; ++f) {
-        Eigen::Vector4d q = Eigen::Quaterniond(local_rotation(*a, j, f)).coeffs();
-        if (!have_first) {
-          first = q;
-          have_first = true;
-        }
-        if (q.dot(first) < 0) q = -q;  // one hemisphere
-        sum += q;
+  for (int j = 0; j < J; ++j) {
+    for (int f = 0; f < clip.frame_count; ++f) {
+      Eigen::Vector4d q = Eigen::Quaterniond(local_rotation(clip, j, f)).coeffs();
+      if (!have_first_[j]) {
+        first_[j] = q;
+        have_first_[j] = 1;
       }
+      if (q.dot(first_[j]) < 0) q = -q;  // one hemisphere
+      sum_[j] += q;
     }
-    if (sum.norm() > 0) ref->joint[j] = Eigen::Quaterniond(Eigen::Vector4d(sum / sum.norm()));
   }
+}
+
+RotationReferencePtr RotationReferenceBuilder::finish() const {
+  auto ref = std::make_shared<RotationReference>();
+  if (joints_ < 0) return ref;
+  ref->joint.assign(joints_, Eigen::Quaterniond::Identity());
+  for (int j = 0; j < joints_; ++j)
+    if (sum_[j].norm() > 0) ref->joint[j] = Eigen::Quaterniond(Eigen::Vector4d(sum_[j] / sum_[j].norm()));
   return ref;
+}
+
+RotationReferencePtr rotation_reference(std::span<const Animation* const> clips) {
+  RotationReferenceBuilder b;
+  for (const Animation* a : clips) b.add(*a);
+  return b.finish();
 }
 
 Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, RotationReferencePtr reference) {

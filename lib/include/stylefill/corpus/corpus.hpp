@@ -85,6 +85,22 @@ struct InsertOutcome {
   std::string describe() const;
 };
 
+// A clip's frames as stored, read but neither checked nor decoded: for loaders that
+// read on the connection's thread and check and decode on many (decode() touches no
+// database, so it is thread safe).
+struct StoredFrames {
+  std::int64_t clip_id = 0;
+  motion::SkeletonPtr skeleton;
+  double frame_time = 0.0;
+  int frame_count = 0;
+  int channel_count = 0;
+  std::vector<unsigned char> blob;
+  std::string hash, skeleton_hash;  // the stored content hash and the skeleton's
+  std::string database;             // the corpus path, for errors
+  // Re-computes the content hash (it must match the stored one) and decodes.
+  Result<motion::Animation> decode() const;
+};
+
 // Which clips list_clips returns; unset fields match everything.
 struct ClipFilter {
   std::optional<std::string> action, style;
@@ -118,6 +134,8 @@ class Corpus {
   // The clip's animation. Skeletons are cached per id, so clips of one skeleton share
   // one SkeletonPtr. The content hash is re-computed and must match the stored one.
   Result<motion::Animation> load_animation(std::int64_t clip_id) const;
+  // The same in two steps: read here, StoredFrames::decode() on any thread.
+  Result<StoredFrames> read_frames(std::int64_t clip_id) const;
 
   // The neutral style stored in meta, or nullopt when none was set.
   Result<std::optional<std::string>> neutral_style() const;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -37,7 +38,35 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
                                                          const std::function<bool(std::int64_t)>& keep,
                                                          const std::string& source);
 
-// build_library of every captured clip of `corpus`.
+// The captured clips of a corpus for a fill, decomposed in stages so that memory
+// follows the work, not the corpus: open() reads every clip once (in chunks: SQLite on
+// the calling thread, hash checks and decoding in parallel) to build the rotation
+// references, and decomposes the neutral clips, which every style uses. load(style)
+// decomposes that style's clips; release(style) drops them. The numbers are those of
+// build_library over every captured clip.
+class StagedLibrary {
+ public:
+  static Result<std::unique_ptr<StagedLibrary>> open(const corpus::Corpus& corpus,
+                                                     const motion::MotionSettings& settings,
+                                                     const std::string& neutral);
+  // Every captured clip in id order; `motion` is set for neutral clips and loaded styles.
+  const std::vector<transfer::LibraryClip>& clips() const { return clips_; }
+  Status load(const std::string& style);
+  void release(const std::string& style);
+  // Every clip (the eager library of load_library).
+  Status load_all();
+
+ private:
+  StagedLibrary() = default;
+  Status decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which);
+  const corpus::Corpus* corpus_ = nullptr;
+  motion::MotionSettings settings_;
+  std::string neutral_;
+  std::vector<transfer::LibraryClip> clips_;
+  std::map<std::string, motion::RotationReferencePtr> references_;  // by topology key
+};
+
+// Every captured clip of `corpus`, decomposed (StagedLibrary::load_all).
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
                                                         const motion::MotionSettings& settings);
 

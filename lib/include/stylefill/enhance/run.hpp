@@ -28,6 +28,9 @@ struct EnhanceOptions {
   const std::atomic<bool>* interrupt = nullptr;  // set by a signal handler; checked between clips
   std::function<void(const Progress&)> progress;  // called from the writing thread
   std::string job_config_extra;  // JSON text of anything else worth recording (e.g. config file path)
+  // Clips stylized, then written, per round: a round's results (animation and encoded
+  // frames, about 1 MB per Bandai clip) are held at once. Any value gives the same bytes.
+  int batch_clips = 32;
 };
 
 struct EnhanceReport {

@@ -51,6 +51,20 @@ using RotationReferencePtr = std::shared_ptr<const RotationReference>;
 // must share one skeleton layout.
 RotationReferencePtr rotation_reference(std::span<const Animation* const> clips);
 
+// rotation_reference built one clip at a time, for corpora too large to hold at once:
+// add() the clips in the order rotation_reference would see them and finish() gives
+// the same bits. Clips whose joint count differs from the first one's are skipped.
+class RotationReferenceBuilder {
+ public:
+  void add(const Animation& clip);
+  RotationReferencePtr finish() const;
+
+ private:
+  int joints_ = -1;
+  std::vector<Eigen::Vector4d> sum_, first_;
+  std::vector<char> have_first_;
+};
+
 enum class DofKind {
   rotation,     // one rotation channel of a joint, degrees, unwrapped (continuous)
   rotation_log, // one component (channel = 0/1/2) of a joint's log map around its reference, degrees
