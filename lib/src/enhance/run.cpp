@@ -16,6 +16,7 @@
 #include "stylefill/enhance/synthesize.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/transfer/settings_json.hpp"
+#include "round_writer.hpp"
 
 namespace stylefill::enhance {
 
@@ -117,7 +118,11 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   // change the process's OpenMP default (cmd/ may).
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
   SF_ASSIGN(report.job_id, start_job(corpus, o));
+  // The writer thread (made just before the loop, so that it is joined before the state
+  // its rounds read goes); fail() waits for it first.
+  RoundWriter* writer_of_run = nullptr;
   auto fail = [&](Error e) -> Error {
+    if (writer_of_run) (void)writer_of_run->finish();  // its first error is `e` or came back from push()
     report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     (void)finish_job(corpus, report.job_id, "failed", report);
     return e;
@@ -172,6 +177,9 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   std::map<std::int64_t, transfer::PreparedTarget> prepared;
   // One set of FFT plans for every style group: each clip length is planned once.
   const auto plans = std::make_shared<spectral::FftPlans>();
+  // Rounds are written on this thread, beside the stylizing of the next round.
+  RoundWriter writer;
+  writer_of_run = &writer;
   std::string loaded_style;
   for (const auto& key : group_order) {
     const std::vector<Item>& items = groups[key];
@@ -220,75 +228,94 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
       }
       std::vector<const transfer::PreparedTarget*> targets;
       for (std::size_t i = 0; i < n; ++i) targets.push_back(&prepared.at(batch[i].target->id));
-      // Encoded and hashed by the workers, so the writer only talks to SQLite.
-      std::vector<std::string> content_hashes(n);
-      std::vector<std::vector<unsigned char>> blobs(n);
-      std::vector<Result<transfer::ClipResult>> results =
-          synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
-            const motion::Animation& a = r.animation;
-            blobs[i] = corpus::encode_frames(a);
-            content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
-                                                     a.skeleton->channel_count(), blobs[i]);
-          });
+      // Encoded and hashed by the workers, so the writer only talks to SQLite. What the
+      // round reads lives in `round` (or outlives the writer): the synthesizer goes with
+      // its group, so the round keeps its database.
+      struct Round {
+        std::vector<Item> items;
+        std::vector<std::string> content_hashes;
+        std::vector<std::vector<unsigned char>> blobs;
+        std::vector<Result<transfer::ClipResult>> results;
+        std::shared_ptr<const transfer::StyleDb> db;
+      };
+      auto round = std::make_shared<Round>();
+      round->items.assign(batch.begin(), batch.end());
+      round->content_hashes.resize(n);
+      round->blobs.resize(n);
+      round->db = synthesizer.db_ptr();
+      round->results = synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
+        const motion::Animation& a = r.animation;
+        round->blobs[i] = corpus::encode_frames(a);
+        round->content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
+                                                        a.skeleton->channel_count(), round->blobs[i]);
+      });
       report.t_stylize += lap();
 
-      for (std::size_t i = 0; i < n; ++i) {
-        if (o.interrupt && o.interrupt->load()) break;
-        auto& res = results[i];
-        const Item& it = batch[i];
-        const PlanCell& cell = plan.cells[it.cell];
-        const PlannedInput& in = cell.inputs[it.input];
-        if (!res.ok()) {
-          Error e = res.take_error();
-          e.message = "stylizing clip " + std::to_string(in.id) + " (" + in.name + ") as '" + cell.style + "': " + e.message;
-          return fail(std::move(e));
+      Status queued = writer.push([&, round]() -> Status {
+        const auto w0 = Clock::now();
+        for (std::size_t i = 0; i < round->items.size(); ++i) {
+          if (o.interrupt && o.interrupt->load()) break;
+          auto& res = round->results[i];
+          const Item& it = round->items[i];
+          const PlanCell& cell = plan.cells[it.cell];
+          const PlannedInput& in = cell.inputs[it.input];
+          if (!res.ok()) {
+            Error e = res.take_error();
+            e.message = "stylizing clip " + std::to_string(in.id) + " (" + in.name + ") as '" + cell.style + "': " + e.message;
+            return e;
+          }
+          const transfer::ClipResult& r = *res;
+          ProvenanceInput pin;
+          pin.name = generated_name(in.name, cell.style);
+          pin.action = cell.action;
+          pin.style = cell.style;
+          pin.take = generated_take(in.take);
+          pin.content_hash = round->content_hashes[i];
+          pin.frames = r.animation.frame_count;
+          pin.fps = r.animation.fps();
+          pin.target = it.target;
+          pin.db = round->db.get();
+          pin.result = &r;
+          pin.settings = &o.settings;
+          pin.corpus_digest = digest;
+          pin.captured_clips = static_cast<int>(captured.size());
+          pin.job_id = report.job_id;
+          pin.created_at = utc_now();
+          corpus::NewClip nc;
+          nc.animation = &r.animation;
+          nc.labels = {pin.name, pin.action, pin.style, pin.take};
+          nc.origin = corpus::Origin::generated;
+          nc.provenance = provenance_document(pin);
+          nc.job_id = report.job_id;
+          nc.frames_blob = &round->blobs[i];
+          nc.content_hash = round->content_hashes[i];
+          SF_ASSIGN(const corpus::InsertOutcome out, corpus.insert_clip(nc));
+          if (out.duplicate)
+            return make_error(ErrorCode::conflict,
+                              "the clip generated for " + cell.action + "/" + cell.style + " from '" + in.name +
+                                  "' has the same content as " + out.describe() + "; nothing was written for it",
+                              corpus.path());
+          ++report.clips_written;
+          report.frames_written += r.animation.frame_count;
+          progress.frames_done += r.animation.frame_count;
+          if (--remaining[it.cell] == 0) {
+            ++progress.cells_done;
+            ++report.cells_filled;
+          }
+          progress.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+          if (o.progress) o.progress(progress);
         }
-        const transfer::ClipResult& r = *res;
-        ProvenanceInput pin;
-        pin.name = generated_name(in.name, cell.style);
-        pin.action = cell.action;
-        pin.style = cell.style;
-        pin.take = generated_take(in.take);
-        pin.content_hash = content_hashes[i];
-        pin.frames = r.animation.frame_count;
-        pin.fps = r.animation.fps();
-        pin.target = it.target;
-        pin.db = &synthesizer.db();
-        pin.result = &r;
-        pin.settings = &o.settings;
-        pin.corpus_digest = digest;
-        pin.captured_clips = static_cast<int>(captured.size());
-        pin.job_id = report.job_id;
-        pin.created_at = utc_now();
-        corpus::NewClip nc;
-        nc.animation = &r.animation;
-        nc.labels = {pin.name, pin.action, pin.style, pin.take};
-        nc.origin = corpus::Origin::generated;
-        nc.provenance = provenance_document(pin);
-        nc.job_id = report.job_id;
-        nc.frames_blob = &blobs[i];
-        nc.content_hash = content_hashes[i];
-        auto out = corpus.insert_clip(nc);
-        if (!out.ok()) return fail(out.take_error());
-        if (out->duplicate)
-          return fail(make_error(ErrorCode::conflict,
-                                 "the clip generated for " + cell.action + "/" + cell.style + " from '" + in.name +
-                                     "' has the same content as " + out->describe() + "; nothing was written for it",
-                                 corpus.path()));
-        ++report.clips_written;
-        report.frames_written += r.animation.frame_count;
-        progress.frames_done += r.animation.frame_count;
-        if (--remaining[it.cell] == 0) {
-          ++progress.cells_done;
-          ++report.cells_filled;
-        }
-        progress.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-        if (o.progress) o.progress(progress);
-      }
-      report.t_write += lap();
+        round->results.clear();  // the round's clips are written: free them now
+        round->blobs.clear();
+        report.t_write += std::chrono::duration<double>(Clock::now() - w0).count();
+        return {};
+      });
+      if (!queued.ok()) return fail(queued.take_error());
+      lap();  // time spent waiting for the writer: in t_write
     }
     if (o.interrupt && o.interrupt->load()) break;
   }
+  if (Status written = writer.finish(); !written.ok()) return fail(written.take_error());
   report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   report.interrupted = o.interrupt && o.interrupt->load();
   SF_TRY(finish_job(corpus, report.job_id, report.interrupted ? "interrupted" : "done", report));
