@@ -115,9 +115,11 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
   if (fs::is_directory(status)) return make_error(ErrorCode::io, "is a folder, not a corpus file", path);
   if (!fs::exists(status) && mode != OpenMode::create)
     return make_error(ErrorCode::not_found, "corpus file does not exist", path);
-  const int flags = mode == OpenMode::read_only ? SQLITE_OPEN_READONLY
-                    : mode == OpenMode::read_write ? SQLITE_OPEN_READWRITE
-                                                   : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  // Serialized mode whatever SQLite was built with: enhance's writer thread and the
+  // loop that reads the next round's clips share the connection.
+  const int flags = SQLITE_OPEN_FULLMUTEX | (mode == OpenMode::read_only    ? SQLITE_OPEN_READONLY
+                                             : mode == OpenMode::read_write ? SQLITE_OPEN_READWRITE
+                                                                            : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   SF_ASSIGN(sql::Database db, sql::Database::open(path, flags));
   // SQLite opens a file it may not write read-only without saying so.
   if (mode != OpenMode::read_only && sqlite3_db_readonly(db.handle(), "main") == 1)
