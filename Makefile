@@ -102,11 +102,13 @@ asan: deps
 # runs the tests TSAN_TESTS selects (the enhance runner's by default).
 TSAN_TESTS ?= enhance
 ARCHER ?= $(firstword $(wildcard /usr/lib/llvm-*/lib/libarcher.so))
+# The file-size-limit test is left out: LLVM's libomp maps a /dev/shm file at start-up,
+# and under RLIMIT_FSIZE that mapping faults (SIGBUS) before any stylefill code runs.
 tsan: deps-clang
 	cmake --preset tsan
 	cmake --build build-tsan -j $(JOBS)
 	cd build-tsan && OMP_TOOL_LIBRARIES=$(ARCHER) TSAN_OPTIONS="ignore_noninstrumented_modules=1 halt_on_error=1 second_deadlock_stack=1" \
-	  ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
+	  ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)' -E 'RLIMIT_FSIZE'
 
 clean:
 	rm -rf $(BUILD)

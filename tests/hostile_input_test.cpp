@@ -111,7 +111,9 @@ TEST_CASE("hostile input (cli): a labels CSV with a hostile action, style or tak
       {"\"multi\nline\"", "'multi\\x0aline'"},
   };
   int k = 0;
-  for (const auto& [value, quoted] : values) {
+  for (const auto& entry : values) {
+    const std::string& value = entry.first;  // not a structured binding (clang 14, see report_test)
+    const std::string& quoted = entry.second;
     for (const char* column : {"action", "style", "take"}) {
       CAPTURE(value);
       CAPTURE(column);

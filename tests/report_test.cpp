@@ -171,7 +171,11 @@ TEST_CASE("provenance links: read strictly, each damage named by its JSON pointe
       {"/used/1/role", "missing or not a string"},
       {"/used/2/share", "not between 0 and 1"},
       {"/used/0/id", "not a clip id"}};
-  for (const auto& [pointer, reason] : damage) {
+  for (const auto& entry : damage) {
+    // Named copies, not a structured binding: clang 14 cannot capture those in the
+    // lambdas doctest's macros make (make tsan builds the tests with clang).
+    const std::string& pointer = entry.first;
+    const std::string& reason = entry.second;
     nlohmann::json doc = good;
     if (pointer == "/schema") doc["schema"] = "other";
     if (pointer == "/schema_version") doc["schema_version"] = 2;
