@@ -56,7 +56,7 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
     const std::function<void(int, const transfer::ClipResult&)>& on_result) const {
   return run_batch(
       static_cast<int>(targets.size()), static_cast<int>(workspaces_.size()),
-      [&](int i) { return targets[i]->animation->frame_count; },
+      [&](int i) { return targets[i]->frame_count; },
       [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(*targets[i], *db_, settings_, *plans_, ws); },
       on_result, workspaces_);
 }

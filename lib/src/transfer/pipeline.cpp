@@ -1,6 +1,7 @@
 #include "stylefill/transfer/pipeline.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include "stylefill/motion/fk.hpp"
@@ -17,17 +18,20 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
   }
   t.motion = std::move(decomposed);
   SF_ASSIGN(t.legs, find_legs(*target->skeleton, settings.feet));
-  t.positions = motion::world_positions(*target);
-  t.contacts = detect_contacts(*target, t.legs, settings.feet, t.positions);
+  const std::vector<Eigen::Vector3d> positions = motion::world_positions(*target);
+  t.contacts = detect_contacts(*target, t.legs, settings.feet, positions);
   t.height = motion::skeleton_height(*target);
-  t.skate = foot_skate(*target, t.contacts, t.height, settings.feet.up_axis, t.positions);
-  t.animation = std::move(target);
+  t.skate = foot_skate(*target, t.contacts, t.height, settings.feet.up_axis, positions);
+  const int J = target->skeleton->joint_count(), root = t.motion->root_joint;
+  if (root >= 0)
+    for (int f = 0; f < target->frame_count; ++f) t.root_path.push_back(positions[static_cast<std::size_t>(f) * J + root]);
+  t.skeleton = target->skeleton;
+  t.frame_count = target->frame_count;
   return t;
 }
 
 Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, const TransferSettings& settings,
                                 const spectral::FftPlans& plans, Workspace& workspace) {
-  const motion::Animation& target = *t.animation;
   const motion::Motion& m = *t.motion;
   if (m.reference != db.reference())
     return make_error(ErrorCode::internal, "the target was decomposed around another rotation reference than the "
@@ -61,9 +65,10 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
   // The root path must not move (the engine never sees it); check, do not assume: the
   // motion root's ground-plane position, input against output.
   if (m.root_joint >= 0 && m.root_has_translation) {
-    const int J = target.skeleton->joint_count(), a = (m.settings.up_axis + 1) % 3, b = (m.settings.up_axis + 2) % 3;
-    for (int f = 0; f < target.frame_count; ++f) {
-      const Eigen::Vector3d& p = t.positions[static_cast<std::size_t>(f) * J + m.root_joint];
+    const int J = t.skeleton->joint_count(), a = (m.settings.up_axis + 1) % 3, b = (m.settings.up_axis + 2) % 3;
+    assert(static_cast<int>(t.root_path.size()) == t.frame_count);
+    for (int f = 0; f < t.frame_count; ++f) {
+      const Eigen::Vector3d& p = t.root_path[f];
       const Eigen::Vector3d& q = pos_out[static_cast<std::size_t>(f) * J + m.root_joint];
       r.metrics.max_root_path_deviation =
           std::max({r.metrics.max_root_path_deviation, std::abs(q[a] - p[a]), std::abs(q[b] - p[b])});

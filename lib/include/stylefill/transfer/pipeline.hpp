@@ -27,13 +27,15 @@ struct ClipResult {
 };
 
 // What the pipeline needs of a target that does not depend on the style: its DOFs
-// (decomposed with the style databases' rotation reference), its world positions,
-// legs, foot contacts and skate. A fill stylizes each neutral clip once per style:
-// prepare it once and reuse it for every style.
+// (decomposed with the style databases' rotation reference), the motion root's world
+// path, legs, foot contacts and skate. A fill stylizes each neutral clip once per
+// style: prepare it once and reuse it for every style. The channels are not kept (the
+// output is composed from the DOFs), nor the other joints' positions.
 struct PreparedTarget {
-  std::shared_ptr<const motion::Animation> animation;
+  motion::SkeletonPtr skeleton;
+  int frame_count = 0;
   std::shared_ptr<const motion::Motion> motion;
-  std::vector<Eigen::Vector3d> positions;  // motion::world_positions of the animation
+  std::vector<Eigen::Vector3d> root_path;  // world position of motion->root_joint per frame (empty: no root)
   std::vector<Leg> legs;
   Contacts contacts;
   double height = 0;  // motion::skeleton_height
