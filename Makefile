@@ -99,8 +99,8 @@ asan: deps
 	cd build-asan && $(SAN_ENV) ctest --output-on-failure -j $(JOBS) $(ASAN_CTEST)
 
 # ThreadSanitizer (clang, LLVM libomp with Archer for OpenMP barriers) in build-tsan/ (preset tsan);
-# runs the tests TSAN_TESTS selects (the enhance runner's by default).
-TSAN_TESTS ?= enhance
+# runs the tests TSAN_TESTS selects (the enhance runner's and the shards' by default).
+TSAN_TESTS ?= enhance|shard
 ARCHER ?= $(firstword $(wildcard /usr/lib/llvm-*/lib/libarcher.so))
 # The file-size-limit test is left out: LLVM's libomp maps a /dev/shm file at start-up,
 # and under RLIMIT_FSIZE that mapping faults (SIGBUS) before any stylefill code runs.

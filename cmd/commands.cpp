@@ -28,6 +28,7 @@ void register_all(CLI::App& app) {
   setup_transfer(app);
   setup_plan(app);
   setup_enhance(app);
+  setup_merge(app);
   setup_synth(app);
   setup_eval(app);
   setup_report(app);

@@ -33,6 +33,7 @@ void setup_inspect(CLI::App& app);
 void setup_transfer(CLI::App& app);
 void setup_plan(CLI::App& app);
 void setup_enhance(CLI::App& app);
+void setup_merge(CLI::App& app);
 void setup_synth(CLI::App& app);
 void setup_eval(CLI::App& app);
 void setup_report(CLI::App& app);

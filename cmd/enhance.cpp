@@ -21,7 +21,7 @@ namespace stylefill::cli {
 namespace {
 
 struct EnhanceOptions {
-  std::string db, config, method;
+  std::string db, config, method, shard, output;
   std::vector<std::string> styles, actions;
   int threads = 0;
   int max_clips_per_cell = 0;
@@ -52,6 +52,7 @@ void draw_progress(const enhance::Progress& p, bool tty) {
 //                      record after the last clip) commits, before any of it is durable;
 //   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
 //                      a test to act on a paused run and SIGCONT it.
+// In a shard, "committed" means written to the shard's temporary file.
 struct TestHook {
   int signal = 0;
   bool in_transaction = false;
@@ -90,6 +91,37 @@ void arm_test_hook(enhance::EnhanceOptions& eo, corpus::Corpus& corpus, const Te
   };
 }
 
+// A shard's items (dry run) or what it wrote.
+void print_timings(const enhance::EnhanceReport& r) {
+  std::cout << "timings (s): library " << r.t_library << ", plan " << r.t_plan << ", style databases " << r.t_style_db
+            << ", stylize " << r.t_stylize << ", write " << r.t_write << '\n';
+}
+
+int print_shard(const enhance::EnhanceReport& r, const enhance::ShardSpec& spec, bool dry_run, bool timings) {
+  long long frames = 0;
+  for (const auto& it : r.shard_items)
+    for (const auto& c : r.plan.cells)
+      if (c.action == it.action && c.style == it.style)
+        for (const auto& in : c.inputs)
+          if (in.id == it.input_id) frames += in.frames;
+  const std::string name = "shard " + std::to_string(spec.index) + "/" + std::to_string(spec.count);
+  if (dry_run) {
+    std::cout << "dry run: " << name << " has " << r.shard_items.size() << " items (" << frames
+              << " frames); nothing written\n";
+    for (const auto& it : r.shard_items)
+      std::cout << "  item " << it.seq << ": " << it.action << "/" << it.style << " from clip " << it.input_id << '\n';
+    return kExitOk;
+  }
+  if (r.interrupted) {
+    std::cout << "interrupted: " << name << " wrote no file; run it again\n";
+    return kExitInterrupted;
+  }
+  std::cout << name << ": wrote " << r.clips_written << " clips (" << r.frames_written << " frames) to "
+            << r.shard_path << " in " << r.seconds << " s\n";
+  if (timings) print_timings(r);
+  return kExitOk;
+}
+
 int run_enhance(const EnhanceOptions& o) {
   enhance::EnhanceOptions eo;
   auto settings = transfer::settings_from_options(o.config, o.method);
@@ -102,16 +134,32 @@ int run_enhance(const EnhanceOptions& o) {
   // and style databases too, not only the synthesis) uses it.
   if (o.threads > 0) omp_set_num_threads(o.threads);
   eo.dry_run = o.dry_run;
+  if (!o.shard.empty()) {
+    auto spec = enhance::parse_shard_spec(o.shard);
+    if (!spec.ok()) return report(spec.error());
+    eo.shard = *spec;
+    eo.shard_output = o.output;
+    if (o.output.empty() && !o.dry_run)
+      return report(make_error(ErrorCode::usage, "--shard needs --output SHARD.db (the corpus is only read)"));
+  } else if (!o.output.empty()) {
+    return report(make_error(ErrorCode::usage, "--output is for --shard K/N; a plain enhance writes into the corpus"));
+  }
   eo.interrupt = &interrupt_flag();
   const bool tty = ::isatty(STDERR_FILENO);
   if (!o.quiet) eo.progress = [tty](const enhance::Progress& p) { draw_progress(p, tty); };
 
-  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
+  // A shard only reads the corpus: it may sit on a read-only (network) filesystem.
+  auto corpus = corpus::Corpus::open(o.db, eo.shard ? corpus::OpenMode::read_only : corpus::OpenMode::read_write);
   if (!corpus.ok()) return report(corpus.error());
-  if (const auto hook = enhance_test_hook()) arm_test_hook(eo, *corpus, *hook);
+  // STYLEFILL_TEST_HOOK_SHARD=K confines the hook to shard K of a sharded fill (one
+  // array task of a Slurm test dies, the others finish).
+  const char* hook_shard = std::getenv("STYLEFILL_TEST_HOOK_SHARD");
+  const bool hook_here = !hook_shard || (eo.shard && std::to_string(eo.shard->index) == hook_shard);
+  if (const auto hook = enhance_test_hook(); hook && hook_here) arm_test_hook(eo, *corpus, *hook);
   install_interrupt_handlers();
   auto r = enhance::run_enhance(*corpus, eo);
   if (!r.ok()) return report(r.error());
+  if (eo.shard) return print_shard(*r, *eo.shard, o.dry_run, o.timings);
   if (o.dry_run) {
     std::cout << "dry run: " << r->cells_planned << " cells would be filled (" << r->plan.total_frames()
               << " frames), " << r->cells_unfillable << " cannot be filled; nothing written\n";
@@ -131,9 +179,7 @@ int run_enhance(const EnhanceOptions& o) {
   std::cout << " in " << r->seconds << " s (" << static_cast<long long>(fps) << " frames/s)";
   if (r->cells_unfillable) std::cout << "; " << r->cells_unfillable << " cells cannot be filled (see stylefill plan)";
   std::cout << '\n';
-  if (o.timings)
-    std::cout << "timings (s): library " << r->t_library << ", plan " << r->t_plan << ", style databases "
-              << r->t_style_db << ", stylize " << r->t_stylize << ", write " << r->t_write << '\n';
+  if (o.timings) print_timings(*r);
   return r->interrupted ? kExitInterrupted : kExitOk;
 }
 
@@ -149,7 +195,9 @@ void setup_enhance(CLI::App& app) {
   sub->add_option("--threads", o->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 256));
   sub->add_option("--config", o->config, "Transfer settings JSON (schemas/transfer-config.schema.json)")->check(CLI::ExistingFile);
   sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);
-  sub->add_flag("--dry-run", o->dry_run, "Plan only; write nothing");
+  sub->add_flag("--dry-run", o->dry_run, "Plan only; write nothing (with --shard: list the shard's items)");
+  sub->add_option("--shard", o->shard, "Run only shard K of N (K/N, 1-based); the corpus is only read");
+  sub->add_option("--output", o->output, "The shard file to write (with --shard); merge them with stylefill merge");
   sub->add_flag("--regenerate", o->regenerate, "Replace the generated clips of the selected cells");
   sub->add_flag("--quiet", o->quiet, "No progress output");
   sub->add_flag("--timings", o->timings, "Print where the wall time went");

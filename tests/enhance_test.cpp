@@ -13,6 +13,7 @@
 #include "cli_support.hpp"
 #include "corpus_support.hpp"
 #include "db_support.hpp"
+#include "enhance_support.hpp"
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/corpus/coverage.hpp"
 #include "stylefill/corpus/export.hpp"
@@ -33,36 +34,6 @@ corpus::Corpus open_rw(const fs::path& db) {
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);
   REQUIRE_MESSAGE(c.ok(), c.error().to_string());
   return std::move(c).value();
-}
-
-// A procedural corpus: walk, wave, squat in neutral + proud/tired/angry; kick and
-// march neutral only, with `extra_takes` more neutral takes each (more work items).
-// walk, wave and squat in every procedural style (`source_takes` takes per cell), kick
-// and march in neutral only (1 + extra_takes takes).
-void make_procedural_corpus(const fs::path& db, int extra_takes = 0, double seconds = 3.0, int source_takes = 1) {
-  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
-  REQUIRE_MESSAGE(c.ok(), c.error().to_string());
-  REQUIRE(c->set_neutral_style("neutral", false).ok());
-  std::vector<motion::Animation> anims;
-  std::vector<corpus::ClipLabels> labels;
-  auto add = [&](const std::string& action, const std::string& style, int take, motion::Animation a) {
-    anims.push_back(std::move(a));
-    char t[8];
-    std::snprintf(t, sizeof t, "%03d", take);
-    labels.push_back({action + "_" + style + "_" + t, action, style, t});
-  };
-  for (const std::string action : {"walk", "wave", "squat"})
-    for (int t = 1; t <= source_takes; ++t) {
-      add(action, "neutral", t, *motion::procedural_action(action, seconds + 0.1 * (t - 1), 30, 2 * t - 1));
-      for (const auto& st : motion::procedural_styles())
-        add(action, st.name, t, *motion::apply_style(*motion::procedural_action(action, seconds, 30, 2 * t), st));
-    }
-  for (const std::string action : {"kick", "march"})
-    for (int t = 1; t <= 1 + extra_takes; ++t) add(action, "neutral", t, *motion::procedural_action(action, seconds, 30, t));
-  std::vector<corpus::NewClip> clips;
-  for (std::size_t i = 0; i < anims.size(); ++i) clips.push_back({&anims[i], labels[i], corpus::Origin::captured, "", {}, {}});
-  auto r = c->insert_clips(clips);
-  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
 }
 
 // (action, style, take) -> content hash of every clip of one origin.
@@ -403,21 +374,9 @@ TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a 
 }
 
 TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic, idempotent, resumable after SIGKILL early, mid-cell and late") {
-  const auto files = test::bandai_files();
-  if (files.empty()) return;
   test::TempDir dir("enhance-bandai");
   const fs::path a = dir.path / "a.db";
-  {
-    auto c = corpus::Corpus::open(a.string(), corpus::OpenMode::create);
-    REQUIRE(c.ok());
-    REQUIRE(c->set_neutral_style("normal", false).ok());
-    auto labeler = corpus::Labeler::from_template("dataset-1_{action}_{style}_{take}.bvh");
-    REQUIRE(labeler.ok());
-    std::vector<std::string> paths;
-    for (const auto& f : files) paths.push_back(f.string());
-    auto rep = corpus::import_files(*c, paths, *labeler, {});
-    REQUIRE(rep.ok());
-  }
+  if (!import_bandai(a)) return;
   const fs::path b = dir.path / "b.db", k = dir.path / "k.db";
   fs::copy_file(a, b);
   fs::copy_file(a, k);

@@ -189,6 +189,11 @@ Result<std::vector<InsertOutcome>> Corpus::insert_clips(std::span<const NewClip>
   return out;
 }
 
+Result<InsertOutcome> Corpus::insert_clip_in(const sql::Transaction&, const NewClip& clip) {
+  SF_TRY(require_writable());
+  return insert_in_transaction(clip);
+}
+
 Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
   const std::string source = clip.source_path.empty() ? clip.labels.name : clip.source_path;
   if (!clip.animation || !clip.animation->skeleton)

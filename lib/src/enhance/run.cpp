@@ -16,7 +16,10 @@
 #include "stylefill/enhance/synthesize.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/transfer/settings_json.hpp"
+#include "jobs.hpp"
 #include "round_writer.hpp"
+#include "shard_file.hpp"
+#include "stylefill/base/sha256.hpp"
 
 namespace stylefill::enhance {
 
@@ -29,68 +32,39 @@ struct Item {
   int cell = -1;
   int input = -1;
   const transfer::LibraryClip* target = nullptr;
+  int seq = 0;  // position in the write order of the whole plan (every shard)
 };
 
-Result<std::int64_t> start_job(corpus::Corpus& corpus, const EnhanceOptions& o) {
-  auto& db = corpus.database();
-  nlohmann::json config = {{"settings", transfer::to_json(o.settings)},
-                           {"styles", o.filter.styles},
-                           {"actions", o.filter.actions},
-                           {"regenerate", o.filter.regenerate},
-                           {"max_clips_per_cell", o.filter.max_clips_per_cell},
-                           {"threads", o.threads}};
-  if (!o.job_config_extra.empty()) config["extra"] = nlohmann::json::parse(o.job_config_extra, nullptr, false);
-  SF_ASSIGN(auto st, db.prepare("INSERT INTO jobs (kind, config, tool_version, started_at, status) "
-                                "VALUES ('enhance', ?1, ?2, ?3, 'running')"));
-  SF_TRY(st.bind_all(config.dump(), std::string(kVersion) + " (" + kGitCommit + ")", utc_now()));
-  SF_TRY(st.run());
-  return db.last_insert_rowid();
-}
-
-// We hold the corpus lock, so a job still marked running died without finishing
-// (SIGKILL, power loss): record it as interrupted.
-Status close_stale_jobs(corpus::Corpus& corpus) {
-  SF_ASSIGN(auto st, corpus.database().prepare(
-                         "UPDATE jobs SET status = 'interrupted', finished_at = ?1 WHERE status = 'running'"));
-  SF_TRY(st.bind_all(utc_now()));
-  return st.run();
-}
-
-Status finish_job(corpus::Corpus& corpus, std::int64_t job, const std::string& status, const EnhanceReport& r) {
-  const nlohmann::json counts = {{"cells_planned", r.cells_planned},     {"cells_unfillable", r.cells_unfillable},
-                                 {"cells_filled", r.cells_filled},       {"clips_written", r.clips_written},
-                                 {"clips_resumed", r.clips_resumed},     {"clips_replaced", r.clips_replaced},
-                                 {"frames_written", r.frames_written},   {"seconds", r.seconds}};
-  SF_ASSIGN(auto st, corpus.database().prepare("UPDATE jobs SET status = ?1, finished_at = ?2, counts = ?3 WHERE id = ?4"));
-  SF_TRY(st.bind_all(status, utc_now(), counts.dump(), job));
-  return st.run();
-}
-
-// --regenerate: drop the generated clips of the cells to be replaced, in one
-// transaction (their provenance goes with them: ON DELETE CASCADE).
-Result<int> delete_generated(corpus::Corpus& corpus, const Plan& plan) {
-  auto& db = corpus.database();
-  SF_ASSIGN(auto tx, corpus::sql::Transaction::begin(db));
-  int n = 0;
-  SF_ASSIGN(auto st, db.prepare("DELETE FROM clips WHERE action = ?1 AND style = ?2 AND origin = 'generated'"));
-  for (const PlanCell& c : plan.cells) {
-    if (!c.replaces_generated || !c.unfillable.empty()) continue;
-    st.reset();
-    SF_TRY(st.bind_all(c.action, c.style));
-    SF_TRY(st.run());
-    n += sqlite3_changes(db.handle());
-  }
-  SF_TRY(tx.commit());
-  return n;
+// The shard file's header for this run.
+ShardHeader shard_header(const EnhanceOptions& o, const std::string& state, const std::string& plan_hash,
+                         const std::vector<std::pair<std::string, std::string>>& replaced) {
+  ShardHeader h;
+  h.tool_version = kVersion;
+  h.git_commit = kGitCommit;
+  h.settings_hash = sha256_hex(transfer::to_json(o.settings).dump());
+  h.corpus_state = state;
+  h.plan_digest = plan_hash;
+  h.index = o.shard->index;
+  h.count = o.shard->count;
+  h.job_config = job_config(o);
+  h.job_config.erase("threads");  // a shard's thread count is its node's business
+  h.replaced_cells = replaced;
+  return h;
 }
 
 }  // namespace
 
 Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) {
   const auto t0 = Clock::now();
+  // A shard writes its own file, never the corpus (which may be read-only).
+  const bool sharded = o.shard.has_value();
+  if (sharded && (o.shard->index < 1 || o.shard->index > o.shard->count))
+    return make_error(ErrorCode::usage, "shard index out of range");
+  if (sharded && !o.dry_run && o.shard_output.empty())
+    return make_error(ErrorCode::usage, "a shard needs an output file (--output SHARD.db)");
   // A dry run writes nothing, so it takes no writer lock (like plan) and runs beside a writer.
   std::optional<corpus::WriterLock> lock;
-  if (!o.dry_run) {
+  if (!o.dry_run && !sharded) {
     SF_ASSIGN(corpus::WriterLock held, corpus::WriterLock::acquire(corpus.path(), "enhance"));
     lock.emplace(std::move(held));
     SF_TRY(close_stale_jobs(corpus));
@@ -101,6 +75,13 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     t = now;
     return s;
   };
+  // One snapshot for the whole of a shard's run (it never writes the corpus): a writer
+  // committing meanwhile cannot make its plan, state digest and clips disagree.
+  std::optional<corpus::sql::ReadTransaction> snapshot;
+  if (sharded) {
+    SF_ASSIGN(corpus::sql::ReadTransaction tx, corpus::sql::ReadTransaction::begin(corpus.database()));
+    snapshot.emplace(std::move(tx));
+  }
   // The library in stages: references and neutral clips now, each style's clips when
   // its group runs (memory follows the work, not the corpus).
   SF_ASSIGN(const std::string neutral, neutral_style_of(corpus));
@@ -112,52 +93,11 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   report.t_plan = lap();
   const Plan& plan = report.plan;
   for (const auto& c : plan.cells) (c.unfillable.empty() ? report.cells_planned : report.cells_unfillable) += 1;
-  if (o.dry_run || report.cells_planned == 0) return report;
 
-  // The worker count goes to the parallel regions as num_threads: a library does not
-  // change the process's OpenMP default (cmd/ may).
-  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
-  SF_ASSIGN(report.job_id, start_job(corpus, o));
-  // The writer thread (made just before the loop, so that it is joined before the state
-  // its rounds read goes); fail() waits for it first.
-  RoundWriter* writer_of_run = nullptr;
-  auto fail = [&](Error e) -> Error {
-    if (writer_of_run) (void)writer_of_run->finish();  // its first error is `e` or came back from push()
-    report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    (void)finish_job(corpus, report.job_id, "failed", report);
-    return e;
-  };
-  if (o.filter.regenerate) {
-    auto n = delete_generated(corpus, plan);
-    if (!n.ok()) return fail(n.take_error());
-    report.clips_replaced = *n;
-  }
-  std::vector<corpus::ClipRecord> captured;
-  {
-    corpus::ClipFilter f;
-    f.origin = corpus::Origin::captured;
-    auto c = corpus.list_clips(f);
-    if (!c.ok()) return fail(c.take_error());
-    captured = std::move(c).value();
-  }
-  const std::string digest = corpus::corpus_digest(captured);
+  // Work per style and skeleton, in plan order; `seq` numbers the items of the whole
+  // plan in that order, which is the order they are written in (by this run or a merge).
   std::map<std::int64_t, const transfer::LibraryClip*> by_id;
   for (const auto& c : library) by_id[c.id] = &c;
-
-  Progress progress;
-  for (const auto& c : plan.cells)
-    if (c.unfillable.empty()) {
-      ++progress.cells_total;
-      progress.frames_total += c.expected_frames;
-      for (const auto& in : c.inputs) report.clips_resumed += in.done ? 1 : 0;
-    }
-  std::vector<int> remaining(plan.cells.size(), 0);
-  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci)
-    for (const auto& in : plan.cells[ci].inputs) remaining[ci] += in.done ? 0 : 1;
-  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci)
-    if (plan.cells[ci].unfillable.empty() && remaining[ci] == 0) ++progress.cells_done;
-
-  // Work per style and skeleton, in plan order.
   std::map<std::pair<std::string, std::string>, std::vector<Item>> groups;
   std::vector<std::pair<std::string, std::string>> group_order;
   for (std::size_t ci = 0; ci < plan.cells.size(); ++ci) {
@@ -170,6 +110,86 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
       if (!groups.count(key)) group_order.push_back(key);
       groups[key].push_back({static_cast<int>(ci), static_cast<int>(ii), t});
     }
+  }
+  std::vector<ShardItem> all_items;
+  const std::vector<int> shard_of = sharded ? assign_shards(plan, o.shard->count) : std::vector<int>();
+  for (const auto& key : group_order)
+    for (Item& it : groups[key]) {
+      it.seq = static_cast<int>(all_items.size());
+      const PlanCell& c = plan.cells[it.cell];
+      all_items.push_back({it.seq, sharded ? shard_of[it.cell] : 0, c.action, c.style, c.inputs[it.input].id,
+                           c.inputs[it.input].hash});
+    }
+  std::unique_ptr<ShardWriter> shard_file;
+  if (sharded) {
+    for (const ShardItem& it : all_items)
+      if (it.shard == o.shard->index) report.shard_items.push_back(it);
+    // Only this shard's cells remain (groups of no item go).
+    std::vector<std::pair<std::string, std::string>> kept;
+    for (const auto& key : group_order) {
+      auto& items = groups[key];
+      std::erase_if(items, [&](const Item& it) { return shard_of[it.cell] != o.shard->index; });
+      if (!items.empty()) kept.push_back(key);
+    }
+    group_order = std::move(kept);
+    if (!o.dry_run) {
+      SF_ASSIGN(const std::string state, corpus_state_digest(corpus));
+      const auto replaced = replaced_cells(plan);
+      SF_ASSIGN(shard_file, ShardWriter::create(o.shard_output, shard_header(o, state, plan_digest(all_items, replaced), replaced),
+                                                all_items));
+      report.shard_path = o.shard_output;
+    }
+  }
+  if (o.dry_run) return report;
+  if (report.cells_planned == 0 || group_order.empty()) {
+    if (shard_file) SF_TRY(shard_file->commit());  // an empty shard still counts towards the set
+    return report;
+  }
+
+  // The worker count goes to the parallel regions as num_threads: a library does not
+  // change the process's OpenMP default (cmd/ may).
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+  if (!sharded) {
+    SF_ASSIGN(report.job_id, start_job(corpus, job_config(o)));
+  }
+  // The writer thread (made just before the loop, so that it is joined before the state
+  // its rounds read goes); fail() waits for it first.
+  RoundWriter* writer_of_run = nullptr;
+  auto fail = [&](Error e) -> Error {
+    if (writer_of_run) (void)writer_of_run->finish();  // its first error is `e` or came back from push()
+    report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!sharded) (void)finish_job(corpus, report.job_id, "failed", report);
+    return e;
+  };
+  if (o.filter.regenerate && !sharded) {
+    auto tx = corpus::sql::Transaction::begin(corpus.database());
+    if (!tx.ok()) return fail(tx.take_error());
+    auto n = delete_generated(corpus, replaced_cells(plan));
+    if (!n.ok()) return fail(n.take_error());
+    if (Status st = tx->commit(); !st.ok()) return fail(st.take_error());
+    report.clips_replaced = *n;
+  }
+  std::vector<corpus::ClipRecord> captured;
+  {
+    corpus::ClipFilter f;
+    f.origin = corpus::Origin::captured;
+    auto c = corpus.list_clips(f);
+    if (!c.ok()) return fail(c.take_error());
+    captured = std::move(c).value();
+  }
+  const std::string digest = corpus::corpus_digest(captured);
+
+  Progress progress;
+  std::vector<int> remaining(plan.cells.size(), 0);
+  for (const auto& key : group_order)
+    for (const Item& it : groups[key]) ++remaining[it.cell];
+  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci) {
+    const auto& c = plan.cells[ci];
+    if (!c.unfillable.empty() || (sharded && shard_of[ci] != o.shard->index)) continue;
+    ++progress.cells_total;
+    progress.frames_total += c.expected_frames;
+    for (const auto& in : c.inputs) report.clips_resumed += in.done ? 1 : 0;
+    if (remaining[ci] == 0) ++progress.cells_done;
   }
 
   // Each neutral clip is stylized once per style: its DOFs (the library's), world
@@ -281,6 +301,21 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
           pin.captured_clips = static_cast<int>(captured.size());
           pin.job_id = report.job_id;
           pin.created_at = utc_now();
+          if (shard_file) {
+            ShardClip sc;
+            sc.seq = it.seq;
+            sc.name = pin.name;
+            sc.action = pin.action;
+            sc.style = pin.style;
+            sc.take = pin.take;
+            sc.frame_time = r.animation.frame_time;
+            sc.frame_count = r.animation.frame_count;
+            sc.channel_count = r.animation.skeleton->channel_count();
+            sc.frames = std::move(round->blobs[i]);
+            sc.hash = round->content_hashes[i];
+            sc.provenance = provenance_document(pin).dump();
+            SF_TRY(shard_file->add(sc));
+          } else {
           corpus::NewClip nc;
           nc.animation = &r.animation;
           nc.labels = {pin.name, pin.action, pin.style, pin.take};
@@ -295,6 +330,7 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
                               "the clip generated for " + cell.action + "/" + cell.style + " from '" + in.name +
                                   "' has the same content as " + out.describe() + "; nothing was written for it",
                               corpus.path());
+          }
           ++report.clips_written;
           report.frames_written += r.animation.frame_count;
           progress.frames_done += r.animation.frame_count;
@@ -318,6 +354,12 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
   if (Status written = writer.finish(); !written.ok()) return fail(written.take_error());
   report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   report.interrupted = o.interrupt && o.interrupt->load();
+  if (shard_file) {
+    // An interrupted shard leaves no file: it is simply run again.
+    if (report.interrupted) return report;
+    SF_TRY(shard_file->commit());
+    return report;
+  }
   SF_TRY(finish_job(corpus, report.job_id, report.interrupted ? "interrupted" : "done", report));
   return report;
 }

@@ -123,6 +123,9 @@ class Corpus {
   Result<InsertOutcome> insert_clip(const NewClip& clip);
   // All or nothing: one transaction for every clip; the first failure rolls back all.
   Result<std::vector<InsertOutcome>> insert_clips(std::span<const NewClip> clips);
+  // One clip inside the caller's transaction `tx` (begun on database()), for a writer that
+  // commits more than clips at once (a merge of shards: job record, deletes, clips).
+  Result<InsertOutcome> insert_clip_in(const sql::Transaction& tx, const NewClip& clip);
 
   // Clips in id order.
   Result<std::vector<ClipRecord>> list_clips(const ClipFilter& filter = {}) const;

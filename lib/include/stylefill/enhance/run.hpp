@@ -7,10 +7,12 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/enhance/plan.hpp"
+#include "stylefill/enhance/shard.hpp"
 
 namespace stylefill::enhance {
 
@@ -31,6 +33,11 @@ struct EnhanceOptions {
   // Clips stylized, then written, per round: a round's results (animation and encoded
   // frames, about 1 MB per Bandai clip) are held at once. Any value gives the same bytes.
   int batch_clips = 32;
+  // Run only shard K of N (shard.hpp): the corpus is only read (it may be opened
+  // read_only), no lock is taken, and the clips go to the shard file `shard_output`
+  // (required unless dry_run), which appears only when complete.
+  std::optional<ShardSpec> shard;
+  std::string shard_output;
 };
 
 struct EnhanceReport {
@@ -44,9 +51,12 @@ struct EnhanceReport {
   double t_library = 0, t_plan = 0, t_style_db = 0, t_stylize = 0, t_write = 0;
   bool interrupted = false;
   Plan plan;
+  std::vector<ShardItem> shard_items;  // with `shard`: this shard's items (also for a dry run)
+  std::string shard_path;              // the shard file written, or ""
 };
 
-// Runs the job on `corpus` (opened read_write). Takes the corpus lock (lock.hpp).
+// Runs the job on `corpus` (opened read_write; read_only for a shard or a dry run).
+// Takes the corpus lock (lock.hpp) unless it only reads.
 // An interrupt stops between clips: the job is marked interrupted and the report
 // says so (the caller exits 130); what was written stays whole.
 Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& options);

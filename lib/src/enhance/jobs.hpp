@@ -1,0 +1,29 @@
+#pragma once
+// The runner's job records (the corpus's `jobs` table), private to enhance/: what a
+// fill and a merge of shards write about themselves, and the --regenerate delete.
+
+#include <cstdint>
+#include <string>
+
+#include "stylefill/corpus/corpus.hpp"
+#include "stylefill/enhance/plan.hpp"
+#include "stylefill/enhance/run.hpp"
+
+namespace stylefill::enhance {
+
+// The JSON recorded as a job's config: settings, filter, threads and the caller's extra.
+nlohmann::json job_config(const EnhanceOptions& o);
+// Inserts a running job of kind 'enhance'; its id.
+Result<std::int64_t> start_job(corpus::Corpus& corpus, const nlohmann::json& config);
+// We hold the corpus lock, so a job still marked running died without finishing
+// (SIGKILL, power loss): record it as interrupted.
+Status close_stale_jobs(corpus::Corpus& corpus);
+// Sets the job's final status and the report's counts.
+Status finish_job(corpus::Corpus& corpus, std::int64_t job, const std::string& status, const EnhanceReport& r);
+// The (action, style) cells whose generated clips a --regenerate run replaces.
+std::vector<std::pair<std::string, std::string>> replaced_cells(const Plan& plan);
+// Drops the generated clips of these cells (their provenance goes with them: ON DELETE
+// CASCADE); how many. Runs in the caller's transaction.
+Result<int> delete_generated(corpus::Corpus& corpus, const std::vector<std::pair<std::string, std::string>>& cells);
+
+}  // namespace stylefill::enhance
