@@ -19,7 +19,11 @@ int run_merge(const MergeOptions& o) {
   auto r = enhance::merge_shards(*corpus, o.shards);
   if (!r.ok()) return report(r.error());
   if (r->already_merged) {
-    std::cout << "already merged: every clip of the " << r->shards << " shards is in the corpus; nothing written\n";
+    std::cout << "already merged: a job of this corpus merged this set of shards before; nothing written\n";
+    return kExitOk;
+  }
+  if (r->job_id == 0) {
+    std::cout << "nothing to merge: the shards hold no work; nothing written\n";
     return kExitOk;
   }
   std::cout << "job " << r->job_id << ": merged " << r->shards << " shards, wrote " << r->clips_written << " clips ("

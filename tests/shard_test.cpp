@@ -96,7 +96,7 @@ void flip_frame_byte(const fs::path& shard) {
 TEST_CASE("shard: K/N parsing and the partition by expected frames") {
   CHECK(enhance::parse_shard_spec("3/4").ok());
   CHECK(enhance::parse_shard_spec("1/1")->count == 1);
-  for (const char* bad : {"0/4", "5/4", "4", "/4", "1/", "a/4", "1/4x", "-1/4", "1/100000", ""}) {
+  for (const char* bad : {"0/4", "5/4", "4", "/4", "1/", "a/4", "1/4x", "-1/4", "1/1001", ""}) {
     CAPTURE(bad);
     const auto r = enhance::parse_shard_spec(bad);
     REQUIRE_FALSE(r.ok());
@@ -156,7 +156,7 @@ TEST_CASE("shard (procedural): N = 1..5 shards run one after another and merged 
                                   std::to_string(n)) == 1);
     // Every provenance names the merge's job.
     CHECK(test::sql_count(db, "SELECT count(*) FROM provenance p JOIN clips c ON c.id = p.clip_id "
-                              "WHERE json_extract(p.document, '$.volatile.job_id') != c.job_id") == 0);
+                              "WHERE json_extract(p.document, '$.volatile.job_id') IS NOT c.job_id") == 0);
     const std::string merged = file_bytes(db);
     auto again = merge(db, files);
     REQUIRE_MESSAGE(again.ok(), again.error().to_string());
@@ -173,10 +173,35 @@ TEST_CASE("shard (procedural): --regenerate through shards replaces the generate
   fs::copy_file(a, b);
   single_run(a, true);
   const auto files = run_shards(b, 3, dir.path, true);
+  // The shards planned to replace b's generated clips; a corpus changed meanwhile (one
+  // more clip) refuses them, though every clip they hold may equal one stored.
+  const fs::path changed = dir.path / "changed.db";
+  fs::copy_file(b, changed);
+  {
+    auto c = open_corpus(changed, corpus::OpenMode::read_write);
+    const auto extra = motion::procedural_action("wave", 2.0, 30, 77);
+    corpus::NewClip nc{&*extra, {"wave_neutral_077", "wave", "neutral", "077"}, corpus::Origin::captured, "", {}, {}};
+    REQUIRE(c.insert_clip(nc).ok());
+  }
+  auto refused = merge(changed, files);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().to_string().find("before it changed") != std::string::npos);
   auto m = merge(b, files);
   REQUIRE_MESSAGE(m.ok(), m.error().to_string());
   CHECK(m->clips_replaced > 0);
   CHECK(fill_fingerprint(b) == fill_fingerprint(a));
+  // Merged once, then the corpus changes: the same set again is still a no-op.
+  {
+    auto c = open_corpus(b, corpus::OpenMode::read_write);
+    const auto extra = motion::procedural_action("wave", 2.0, 30, 78);
+    corpus::NewClip nc{&*extra, {"wave_neutral_078", "wave", "neutral", "078"}, corpus::Origin::captured, "", {}, {}};
+    REQUIRE(c.insert_clip(nc).ok());
+  }
+  const std::string before = file_bytes(b);
+  auto again = merge(b, files);
+  REQUIRE_MESSAGE(again.ok(), again.error().to_string());
+  CHECK(again->already_merged);
+  CHECK(file_bytes(b) == before);
 }
 
 TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and the reason, and leaves the corpus byte-identical") {
@@ -197,7 +222,7 @@ TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and th
   {
     const fs::path o = dir.path / "other-1.db";
     run_shard(other, 1, 3, o);
-    cases.push_back({"shard of another corpus", {o.string(), files[1], files[2]}, "corpus state"});
+    cases.push_back({"shard of another corpus", {o.string(), files[1], files[2]}, "planned on another corpus"});
   }
   // A copy of shard `k` (0-based) changed by `sql`, in the set in place of the original.
   auto edited = [&](std::size_t k, const std::string& name, const std::string& sql) {
@@ -221,7 +246,7 @@ TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and th
   {
     auto set = edited(0, "flipped-1.db", "");
     flip_frame_byte(set[0]);
-    cases.push_back({"flipped byte in a clip", set, "do not match its content hash"});
+    cases.push_back({"flipped byte in a clip", set, "does not match its content hash"});
   }
   cases.push_back({"shard without one of its clips",
                    edited(1, "short-2.db", "DELETE FROM clips WHERE seq = (SELECT max(seq) FROM clips)"),
@@ -229,6 +254,22 @@ TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and th
   cases.push_back({"shard whose items were edited",
                    edited(1, "items-2.db", "UPDATE items SET shard = 1 WHERE seq = (SELECT min(seq) FROM clips)"),
                    "plan digest"});
+  cases.push_back({"shard holding another shard's clip",
+                   edited(1, "foreign-2.db",
+                          "ATTACH " + test::shell_quote(files[0]) + " AS o; INSERT INTO clips SELECT * FROM o.clips LIMIT 1"),
+                   "which is not one of its items"});
+  const std::string first_clip = " WHERE seq = (SELECT min(seq) FROM clips)";
+  cases.push_back({"clip with another take",
+                   edited(0, "take-1.db", "UPDATE clips SET take = 'x999'" + first_clip), "is labelled"});
+  cases.push_back({"clip whose provenance names another input",
+                   edited(0, "prov-1.db",
+                          "UPDATE clips SET provenance = json_set(provenance, '$.wasDerivedFrom.id', 99999)" + first_clip),
+                   "has provenance that does not name"});
+  cases.push_back({"clip whose provenance has the wrong types",
+                   edited(0, "types-1.db", "UPDATE clips SET provenance = json_set(provenance, '$.volatile', 5)" + first_clip),
+                   "has provenance that does not name"});
+  cases.push_back({"shard whose items name a shard out of range",
+                   edited(1, "range-2.db", "UPDATE items SET shard = 7 WHERE seq = 0"), "belongs to shard 7 of 3"});
   {
     const fs::path s = dir.path / "not-a-shard.db";
     fs::copy_file(other, s);
@@ -256,7 +297,7 @@ TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and th
     const std::string changed_before = file_bytes(changed);
     auto m = merge(changed, files);
     REQUIRE_FALSE(m.ok());
-    CHECK(m.error().to_string().find("the corpus changed since") != std::string::npos);
+    CHECK(m.error().to_string().find("before it changed") != std::string::npos);
     CHECK(file_bytes(changed) == changed_before);
   }
   // The good set still merges.

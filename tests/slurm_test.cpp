@@ -44,11 +44,13 @@ struct Cluster {
   explicit Cluster(const fs::path& d) : dir(d) {
     const fs::path log = dir.string() + ".start.log";
     const int rc = shell(kScripts + "/cluster-start " + test::shell_quote(dir.string()), log);
+    if (rc != 0) stop();  // the destructor does not run when the constructor fails
     REQUIRE_MESSAGE(rc == 0, test::slurp(log));
     env = "SLURM_CONF=" + test::shell_quote((dir / "slurm.conf").string()) +
           " STYLEFILL=" + test::shell_quote(STYLEFILL_BINARY);
   }
-  ~Cluster() { (void)shell(kScripts + "/cluster-stop " + test::shell_quote(dir.string()), dir.string() + ".stop.log"); }
+  ~Cluster() { stop(); }
+  void stop() { (void)shell(kScripts + "/cluster-stop " + test::shell_quote(dir.string()), dir.string() + ".stop.log"); }
 };
 
 // Bandai-1 in `db`, and the same filled by one plain enhance --threads 2 in `single`.
@@ -108,6 +110,13 @@ TEST_CASE("slurm (Bandai): a task killed mid-shard cancels the merge, rerunning 
   for (int k : {1, 3, 4}) CHECK(fs::exists(shards / ("shard-" + std::to_string(k) + "-of-4.db")));
   CHECK(test::slurp(db) == before);  // nothing was written
 
+  auto temporary_files = [&] {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(shards)) n += e.path().filename().string().find(".stylefill-tmp-") != std::string::npos;
+    return n;
+  };
+  CHECK(temporary_files() == 1);  // what the killed task had written
+
   // The rerun: that one task, then the merge, as the README says.
   const std::string job_env = cluster.env + " STYLEFILL_DB=" + test::shell_quote(db.string()) +
                               " STYLEFILL_SNAPSHOT=" + test::shell_quote((shards / "corpus-snapshot.db").string()) +
@@ -116,7 +125,7 @@ TEST_CASE("slurm (Bandai): a task killed mid-shard cancels the merge, rerunning 
                     " " + kScripts + "/enhance-array.sbatch",
                 dir.path / "rerun.log") == 0);
   CHECK(fs::exists(shards / "shard-2-of-4.db"));
-  CHECK(shell("ls " + test::shell_quote(shards.string()) + " | grep -c stylefill-tmp", dir.path / "tmp.log") == 1);  // cleared
+  CHECK(temporary_files() == 0);  // the killed task's went with the rerun's commit
   REQUIRE(shell(job_env + " sbatch --wait --output=" + test::shell_quote((shards / "logs" / "merge.log").string()) + " " +
                     kScripts + "/merge.sbatch",
                 dir.path / "merge.log") == 0);

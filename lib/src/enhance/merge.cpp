@@ -6,7 +6,9 @@
 
 #include "jobs.hpp"
 #include "shard_file.hpp"
+#include "stylefill/base/sha256.hpp"
 #include "stylefill/corpus/lock.hpp"
+#include "stylefill/enhance/plan.hpp"
 #include "stylefill/generated/version.hpp"
 
 namespace stylefill::enhance {
@@ -23,38 +25,42 @@ Error shard_error(ErrorCode code, const ShardReader& s, const std::string& why) 
                     s.path());
 }
 
-// Every clip of every shard already stored, as generated, under its labels and hash.
-Result<bool> all_merged(const corpus::Corpus& corpus, const std::vector<ShardReader>& shards) {
+// The merge job that wrote exactly this set (its plan and the corpus state it was
+// planned on), if any: a repeated merge is then a no-op.
+Result<bool> merged_before(const corpus::Corpus& corpus, const ShardHeader& h) {
   SF_ASSIGN(auto st, corpus.database().prepare(
-                         "SELECT hash FROM clips WHERE action = ?1 AND style = ?2 AND take = ?3 AND origin = 'generated'"));
-  for (const ShardReader& s : shards) {
-    SF_ASSIGN(const std::vector<int> seqs, s.clip_seqs());
-    for (int seq : seqs) {
-      SF_ASSIGN(const ShardClip c, s.clip(seq));
-      st.reset();
-      SF_TRY(st.bind_all(c.action, c.style, c.take));
-      SF_ASSIGN(const bool row, st.step());
-      if (!row || st.column_text(0) != c.hash) return false;
-    }
-  }
-  return true;
+                         "SELECT count(*) FROM jobs WHERE kind = 'enhance' AND status = 'done' "
+                         "AND json_extract(config, '$.merged.plan_digest') = ?1 "
+                         "AND json_extract(config, '$.merged.corpus_state') = ?2"));
+  SF_TRY(st.bind_all(h.plan_digest, h.corpus_state));
+  SF_TRY(st.step_row());
+  return st.column_int(0) > 0;
 }
 
-// The checks that need no corpus write: build, agreement, coverage of indices and items.
-Status check_set(const std::vector<ShardReader>& shards, std::vector<const ShardReader*>& by_index) {
-  const ShardReader& first = shards.front();
-  const ShardHeader& ref = first.header();
+// The checks on the files alone: build, agreement, coverage of indices and items.
+Status check_set(const std::vector<ShardReader>& shards, const std::string& live_state,
+                 std::vector<const ShardReader*>& by_index) {
   for (const ShardReader& s : shards) {
     const ShardHeader& h = s.header();
     if (h.tool_version != kVersion || h.git_commit != kGitCommit)
       return shard_error(ErrorCode::conflict, s,
                          "written by stylefill " + h.tool_version + " (" + h.git_commit + "), but this is " +
                              std::string(kVersion) + " (" + kGitCommit + "); rerun it with this build");
+  }
+  // Against the corpus first, so that the odd shard out is the one named.
+  for (const ShardReader& s : shards)
+    if (s.header().corpus_state != live_state)
+      return shard_error(ErrorCode::conflict, s,
+                         "it was planned on another corpus, or on this one before it changed (an import, enhance "
+                         "or merge since); run the shards again");
+  const ShardReader& first = shards.front();
+  const ShardHeader& ref = first.header();
+  for (const ShardReader& s : shards) {
+    const ShardHeader& h = s.header();
     auto differs = [&](const std::string& what) {
       return shard_error(ErrorCode::conflict, s, "its " + what + " differs from that of " + describe(first));
     };
     if (h.count != ref.count) return differs("shard count (" + std::to_string(h.count) + " against " + std::to_string(ref.count) + ")");
-    if (h.corpus_state != ref.corpus_state) return differs("corpus state (it was planned on another corpus or a changed one)");
     if (h.settings_hash != ref.settings_hash) return differs("transfer settings");
     if (h.plan_digest != ref.plan_digest) return differs("plan (other styles, actions or options)");
   }
@@ -89,98 +95,120 @@ Status check_set(const std::vector<ShardReader>& shards, std::vector<const Shard
   return {};
 }
 
+// The neutral clip an item stylizes, as the corpus holds it.
+struct Input {
+  corpus::ClipRecord record;
+  motion::SkeletonPtr skeleton;
+  std::string skeleton_hash;
+};
+
+// A clip of the shard checked against its item and decoded: labels and name as the
+// single run gives them, frames that match the content hash, provenance that names this
+// clip, its input and the shards' settings. Returns the animation; `prov` gets the
+// provenance with the merge's job id.
+Result<motion::Animation> check_clip(const ShardReader& s, const ShardItem& it, ShardClip& c, const Input& in,
+                                     std::int64_t job_id, nlohmann::json& prov) {
+  const std::string at = "the clip of item " + std::to_string(it.seq) + " (" + c.name + ")";
+  auto bad = [&](const std::string& why) { return shard_error(ErrorCode::validation, s, at + " " + why); };
+  const std::string name = generated_name(in.record.name, it.style), take = generated_take(in.record.take);
+  if (c.action != it.action || c.style != it.style || c.name != name || c.take != take)
+    return bad("is labelled " + c.action + "/" + c.style + "/" + c.take + " '" + c.name + "', not " + it.action + "/" +
+               it.style + "/" + take + " '" + name + "'");
+  if (c.channel_count != in.skeleton->channel_count())
+    return bad("has " + std::to_string(c.channel_count) + " channels; its input clip's skeleton has " +
+               std::to_string(in.skeleton->channel_count()));
+  corpus::StoredFrames stored;
+  stored.skeleton = in.skeleton;
+  stored.skeleton_hash = in.skeleton_hash;
+  stored.frame_time = c.frame_time;
+  stored.frame_count = c.frame_count;
+  stored.channel_count = c.channel_count;
+  stored.blob = std::move(c.frames);
+  stored.hash = c.hash;
+  stored.database = s.path();
+  auto anim = stored.decode();
+  c.frames = std::move(stored.blob);
+  if (!anim.ok()) return bad("does not match its content hash (the file is damaged); rerun the shard");
+  prov = nlohmann::json::parse(c.provenance, nullptr, false);
+  auto text_at = [&](const char* a, const char* b) -> std::string {
+    if (!prov.is_object() || !prov.contains(a) || !prov[a].is_object() || !prov[a].contains(b) || !prov[a][b].is_string())
+      return {};
+    return prov[a][b].get<std::string>();
+  };
+  const bool derived = prov.is_object() && prov.contains("wasDerivedFrom") && prov["wasDerivedFrom"].is_object() &&
+                       prov["wasDerivedFrom"].value("id", std::int64_t{0}) == it.input_id;
+  const bool params = prov.is_object() && prov.contains("wasGeneratedBy") && prov["wasGeneratedBy"].is_object() &&
+                      prov["wasGeneratedBy"].contains("parameters") &&
+                      sha256_hex(prov["wasGeneratedBy"]["parameters"].dump()) == s.header().settings_hash;
+  if (text_at("entity", "content_hash") != c.hash || text_at("entity", "name") != c.name ||
+      text_at("entity", "take") != c.take || !derived || !params || !prov.contains("volatile") || !prov["volatile"].is_object())
+    return bad("has provenance that does not name this clip, its input clip " + std::to_string(it.input_id) +
+               " and the shards' settings");
+  prov["volatile"]["job_id"] = job_id;
+  return anim;
+}
+
 }  // namespace
 
 Result<MergeReport> merge_shards(corpus::Corpus& corpus, std::span<const std::string> shard_paths) {
   const auto t0 = std::chrono::steady_clock::now();
   if (shard_paths.empty()) return make_error(ErrorCode::usage, "no shard files to merge");
   SF_ASSIGN(const corpus::WriterLock lock, corpus::WriterLock::acquire(corpus.path(), "merge"));
-  SF_TRY(close_stale_jobs(corpus));
   std::vector<ShardReader> shards;
   for (const std::string& p : shard_paths) {
     SF_ASSIGN(ShardReader r, ShardReader::open(p));
     shards.push_back(std::move(r));
   }
-  std::vector<const ShardReader*> by_index;
-  SF_TRY(check_set(shards, by_index));
-  const ShardHeader& ref = shards.front().header();
-  const std::vector<ShardItem>& items = shards.front().items();
-  for (std::size_t i = 0; i < items.size(); ++i)
-    if (items[i].seq != static_cast<int>(i))
-      return shard_error(ErrorCode::validation, shards.front(), "its items are not numbered 0.." + std::to_string(items.size() - 1));
-
   MergeReport report;
   report.shards = static_cast<int>(shards.size());
-  SF_ASSIGN(const std::string state, corpus_state_digest(corpus));
-  if (state != ref.corpus_state) {
-    SF_ASSIGN(const bool merged, all_merged(corpus, shards));
-    if (merged) {
-      report.already_merged = true;
-      return report;
-    }
-    return make_error(ErrorCode::conflict,
-                      "the corpus changed since these shards were planned (an import, enhance or merge since); "
-                      "run the shards again; nothing was merged",
-                      corpus.path());
+  // This very set merged before (by its plan and the state it was planned on), whatever
+  // changed in the corpus since: nothing to do.
+  SF_ASSIGN(const bool merged, merged_before(corpus, shards.front().header()));
+  if (merged) {
+    report.already_merged = true;
+    return report;
   }
+  SF_ASSIGN(const std::string state, corpus_state_digest(corpus));
+  std::vector<const ShardReader*> by_index;
+  SF_TRY(check_set(shards, state, by_index));
+  const ShardHeader& ref = shards.front().header();
+  const std::vector<ShardItem>& items = shards.front().items();
+  if (items.empty() && ref.replaced_cells.empty()) return report;  // as a single run: no job when nothing to do
 
   SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus.database()));
+  SF_TRY(close_stale_jobs(corpus));
   nlohmann::json config = ref.job_config;
   config["shards"] = ref.count;
+  config["merged"] = {{"plan_digest", ref.plan_digest}, {"corpus_state", ref.corpus_state}};
   SF_ASSIGN(report.job_id, start_job(corpus, config));
   SF_ASSIGN(report.clips_replaced, delete_generated(corpus, ref.replaced_cells));
-  struct Input {
-    motion::SkeletonPtr skeleton;
-    std::string skeleton_hash;
-  };
   std::map<std::int64_t, Input> inputs;
   std::map<std::pair<std::string, std::string>, int> cells;
   for (const ShardItem& it : items) {
     const ShardReader& s = *by_index[static_cast<std::size_t>(it.shard)];
     if (!inputs.count(it.input_id)) {
+      SF_ASSIGN(corpus::ClipRecord rec, corpus.clip(it.input_id));
       SF_ASSIGN(const corpus::StoredFrames in, corpus.read_frames(it.input_id));
       if (in.hash != it.input_hash)
         return shard_error(ErrorCode::conflict, s, "item " + std::to_string(it.seq) + " names clip " +
                                                        std::to_string(it.input_id) + " with another content hash");
-      inputs[it.input_id] = {in.skeleton, in.skeleton_hash};
+      inputs[it.input_id] = {std::move(rec), in.skeleton, in.skeleton_hash};
     }
     SF_ASSIGN(ShardClip c, s.clip(it.seq));
-    const std::string at = "the clip of item " + std::to_string(it.seq) + " (" + c.name + ")";
-    if (c.action != it.action || c.style != it.style)
-      return shard_error(ErrorCode::validation, s, at + " is labelled " + c.action + "/" + c.style + ", not " + it.action + "/" + it.style);
-    const Input& in = inputs[it.input_id];
-    if (c.channel_count != in.skeleton->channel_count())
-      return shard_error(ErrorCode::validation, s, at + " has " + std::to_string(c.channel_count) +
-                                                       " channels; its input clip's skeleton has " +
-                                                       std::to_string(in.skeleton->channel_count()));
-    corpus::StoredFrames stored;
-    stored.skeleton = in.skeleton;
-    stored.skeleton_hash = in.skeleton_hash;
-    stored.frame_time = c.frame_time;
-    stored.frame_count = c.frame_count;
-    stored.channel_count = c.channel_count;
-    stored.blob = std::move(c.frames);
-    stored.hash = c.hash;
-    stored.database = s.path();
-    auto anim = stored.decode();
-    if (!anim.ok())
-      return shard_error(ErrorCode::validation, s, at + ": its frames do not match its content hash (the file is damaged); rerun the shard");
-    nlohmann::json prov = nlohmann::json::parse(c.provenance, nullptr, false);
-    if (prov.is_discarded() || !prov.is_object() || !prov.contains("entity") || !prov["entity"].is_object() ||
-        prov["entity"].value("content_hash", std::string()) != c.hash || !prov.contains("volatile"))
-      return shard_error(ErrorCode::validation, s, at + ": its provenance is not valid JSON naming its content hash");
-    prov["volatile"]["job_id"] = report.job_id;
+    nlohmann::json prov;
+    SF_ASSIGN(const motion::Animation anim, check_clip(s, it, c, inputs[it.input_id], report.job_id, prov));
     corpus::NewClip nc;
-    nc.animation = &*anim;
+    nc.animation = &anim;
     nc.labels = {c.name, c.action, c.style, c.take};
     nc.origin = corpus::Origin::generated;
     nc.provenance = std::move(prov);
     nc.job_id = report.job_id;
-    nc.frames_blob = &stored.blob;
+    nc.frames_blob = &c.frames;
     nc.content_hash = c.hash;
     SF_ASSIGN(const corpus::InsertOutcome out, corpus.insert_clip_in(tx, nc));
     if (out.duplicate)
-      return shard_error(ErrorCode::conflict, s, at + " has the same content as " + out.describe() + " of the corpus");
+      return shard_error(ErrorCode::conflict, s, "the clip of item " + std::to_string(it.seq) + " has the same content as " +
+                                                     out.describe() + " of the corpus");
     ++report.clips_written;
     report.frames_written += c.frame_count;
     ++cells[{it.action, it.style}];

@@ -162,12 +162,16 @@ Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& 
     return e;
   };
   if (o.filter.regenerate && !sharded) {
-    auto tx = corpus::sql::Transaction::begin(corpus.database());
-    if (!tx.ok()) return fail(tx.take_error());
-    auto n = delete_generated(corpus, replaced_cells(plan));
-    if (!n.ok()) return fail(n.take_error());
-    if (Status st = tx->commit(); !st.ok()) return fail(st.take_error());
-    report.clips_replaced = *n;
+    // One transaction for the deletes, ended (committed or rolled back) before fail()
+    // records the job as failed.
+    auto replaced = [&]() -> Result<int> {
+      SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus.database()));
+      SF_ASSIGN(const int n, delete_generated(corpus, replaced_cells(plan)));
+      SF_TRY(tx.commit());
+      return n;
+    }();
+    if (!replaced.ok()) return fail(replaced.take_error());
+    report.clips_replaced = *replaced;
   }
   std::vector<corpus::ClipRecord> captured;
   {

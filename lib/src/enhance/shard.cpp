@@ -11,18 +11,18 @@ namespace stylefill::enhance {
 
 Result<ShardSpec> parse_shard_spec(std::string_view text) {
   auto bad = [&] {
-    return make_error(ErrorCode::usage, "--shard '" + std::string(text) + "': expected K/N with 1 <= K <= N <= 10000");
+    return make_error(ErrorCode::usage, "--shard '" + std::string(text) + "': expected K/N with 1 <= K <= N <= 1000");
   };
   const auto slash = text.find('/');
   if (slash == std::string_view::npos) return bad();
   ShardSpec s;
   auto number = [](std::string_view t, int& out) {
-    if (t.empty() || t.size() > 5) return false;
+    if (t.empty() || t.size() > 4) return false;
     const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), out);
     return ec == std::errc{} && end == t.data() + t.size();
   };
   if (!number(text.substr(0, slash), s.index) || !number(text.substr(slash + 1), s.count)) return bad();
-  if (s.index < 1 || s.count > 10000 || s.index > s.count) return bad();
+  if (s.index < 1 || s.count > 1000 || s.index > s.count) return bad();
   return s;
 }
 

@@ -49,8 +49,11 @@ Result<std::unique_ptr<ShardWriter>> ShardWriter::create(const std::string& path
   if (fs::is_directory(path, ec)) return make_error(ErrorCode::io, "is a folder, not a shard file", path);
   if (fs::exists(fs::symlink_status(path, ec)) && !is_shard_file(path))
     return make_error(ErrorCode::conflict, "exists and is not a stylefill shard file; refusing to replace it", path);
-  const std::string tmp = path + ".stylefill-tmp-" + std::to_string(::getpid());
-  fs::remove(tmp, ec);  // left by an earlier process of this pid
+  // Host and pid: runs of this shard on two nodes never share a temporary file.
+  char host[256] = {0};
+  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
+  const std::string tmp = path + ".stylefill-tmp-" + host + "-" + std::to_string(::getpid());
+  fs::remove(tmp, ec);  // left by an earlier process of this host and pid
   SF_ASSIGN(sql::Database db, sql::Database::open(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
                                                            SQLITE_OPEN_FULLMUTEX));
   std::unique_ptr<ShardWriter> w(new ShardWriter(path, tmp, std::move(db)));
@@ -109,7 +112,8 @@ Status ShardWriter::commit() {
   const fs::path parent = fs::path(path_).has_parent_path() ? fs::path(path_).parent_path() : fs::path(".");
   SF_TRY(fsync_path(parent.string(), true));
   // Temporary files of earlier runs of this shard that were killed (on any node): the
-  // shard is complete now, so they are garbage.
+  // shard is complete now, so they are garbage. (A run of the same shard still going
+  // elsewhere then fails loudly at its rename.)
   const std::string prefix = fs::path(path_).filename().string() + ".stylefill-tmp-";
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(parent, ec))
@@ -174,6 +178,13 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
     it.input_id = items.column_int(4);
     it.input_hash = items.column_text(5);
     r.items_.push_back(std::move(it));
+  }
+  for (std::size_t i = 0; i < r.items_.size(); ++i) {
+    const ShardItem& it = r.items_[i];
+    if (it.seq != static_cast<int>(i)) return bad("its items are not numbered 0.." + std::to_string(r.items_.size() - 1));
+    if (it.shard < 1 || it.shard > h.count)
+      return bad("item " + std::to_string(it.seq) + " belongs to shard " + std::to_string(it.shard) + " of " +
+                 std::to_string(h.count));
   }
   if (plan_digest(r.items_, h.replaced_cells) != h.plan_digest)
     return bad("its items do not match its plan digest (the file was changed after it was written)");

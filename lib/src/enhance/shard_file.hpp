@@ -32,7 +32,7 @@ struct ShardClip {
   std::string hash, provenance;
 };
 
-// Writes a shard into `path + ".stylefill-tmp-PID"` and renames it to `path` on commit()
+// Writes a shard into `path + ".stylefill-tmp-HOST-PID"` and renames it to `path` on commit()
 // (after an fsync of the file and then of the folder), so `path` is only ever a complete
 // shard. An existing `path` is replaced only if it is a shard file. Destroyed without
 // commit(), the temporary file is removed.

@@ -12,7 +12,7 @@
 namespace stylefill::enhance {
 
 struct MergeReport {
-  bool already_merged = false;  // every clip of the shards is in the corpus: nothing done
+  bool already_merged = false;  // a job recorded merging this set (its plan and corpus state): nothing done
   int shards = 0;
   int clips_written = 0, clips_replaced = 0;
   long long frames_written = 0;
@@ -25,8 +25,9 @@ struct MergeReport {
 // settings or plan than each other; a build other than this one; a missing or
 // duplicated shard index; a shard without one of its items or with another's; a clip
 // whose frames do not match its content hash or whose labels or provenance do not match
-// its item; a corpus that changed since the shards were planned. Merging the same
-// shards again is a no-op (already_merged).
+// its item (labels, name, take, input clip, settings); a corpus that changed since the
+// shards were planned. Merging the same set again is a no-op (already_merged), found by
+// the job record of the first merge; a set with no work writes no job (job_id 0).
 Result<MergeReport> merge_shards(corpus::Corpus& corpus, std::span<const std::string> shard_paths);
 
 }  // namespace stylefill::enhance

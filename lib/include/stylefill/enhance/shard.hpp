@@ -20,7 +20,8 @@ struct ShardSpec {
   int count = 0;
 };
 
-// Parses "K/N" with 1 <= K <= N <= 10000; anything else is a usage error quoting it.
+// Parses "K/N" with 1 <= K <= N <= 1000 (a merge keeps every shard file open); anything
+// else is a usage error quoting it.
 Result<ShardSpec> parse_shard_spec(std::string_view text);
 
 // The shard (1..count) of every plan cell, by expected frames: the cells with work, the
