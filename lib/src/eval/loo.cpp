@@ -376,6 +376,8 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "sel") j["selection"] = value;
     else if (key == "phase") j["phase_term"] = value;
     else if (key == "parts") j["blend_parts"] = value;
+    else if (key == "pg") j["posture_goal"] = value;
+    else if (key == "plam") { SF_ASSIGN(j["posture_lambda"], strict_number<double>(value, what)); }
     else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
     else if (key == "rp") { SF_ASSIGN(j["ratio_prior"], strict_number<double>(value, what)); }
     else if (key == "bw") { SF_ASSIGN(j["blend_width"], strict_number<double>(value, what)); }
@@ -387,7 +389,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, rp=, phase=, k=, win=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, rp=, phase=, k=, win=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -40,6 +40,10 @@ std::string to_string(AcPolicy p) {
   return "?";
 }
 
+std::string to_string(PostureGoal p) {
+  return p == PostureGoal::descriptors ? "descriptors" : "spectral";
+}
+
 std::string to_string(BlendParts p) {
   switch (p) {
     case BlendParts::whole: return "whole";

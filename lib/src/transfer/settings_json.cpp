@@ -56,7 +56,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "blend_parts", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -83,6 +83,11 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     SF_ASSIGN(s.blend_parts, enum_value<BlendParts>(j["blend_parts"], "blend_parts", source,
                                                     {{"whole", BlendParts::whole}, {"limbs", BlendParts::limbs}}));
   }
+  if (j.contains("posture_goal")) {
+    SF_ASSIGN(s.posture_goal, enum_value<PostureGoal>(j["posture_goal"], "posture_goal", source,
+                                                      {{"spectral", PostureGoal::spectral},
+                                                       {"descriptors", PostureGoal::descriptors}}));
+  }
   if (j.contains("phase_term")) {
     SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
                                                   {{"style_change", PhaseTerm::style_change}, {"paper", PhaseTerm::paper}}));
@@ -108,6 +113,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     }
   }
   if (j.contains("k_neighbours")) { SF_ASSIGN(s.k_neighbours, whole_number(j["k_neighbours"], "k_neighbours", source, 1, 64)); }
+  if (j.contains("posture_lambda")) { SF_ASSIGN(s.posture_lambda, number(j["posture_lambda"], "posture_lambda", source, 0, 1e6)); }
   if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
   if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
   if (j.contains("up_axis")) {
@@ -183,6 +189,8 @@ json to_json(const TransferSettings& s) {
       {"selection", to_string(s.selection)},
       {"blend_width", s.blend_width},
       {"blend_parts", to_string(s.blend_parts)},
+      {"posture_goal", to_string(s.posture_goal)},
+      {"posture_lambda", s.posture_lambda},
       {"ac_policy", to_string(s.ac)},
       {"ratio_prior", s.ratio_prior},
       {"lambda_s", s.lambda_s},

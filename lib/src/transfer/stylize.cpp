@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "stylefill/motion/body_parts.hpp"
+#include "stylefill/transfer/posture_goal.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
@@ -84,6 +85,10 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
         }
       }
       delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior);
+      if (settings.posture_goal == PostureGoal::descriptors) {
+        // The whole-clip weights (part 0's when blending per part).
+        SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));
+      }
       double wsum = 0;
       for (double x : w) wsum += x;
       // A pair's share: its weight summed over the parts.

@@ -63,6 +63,14 @@ enum class BlendParts {
           // distance of that part's DOFs, its posture change direction-averaged alone
 };
 
+// Core with blend: where the posture change Δμ of the rotation DOFs comes from.
+enum class PostureGoal {
+  spectral,     // the blended per-DOF Δμ of the source actions, joint by joint (default)
+  descriptors,  // the change that moves the target's posture descriptors (motion/posture.hpp:
+                // leans, bends, hand and foot places) as the source pairs' moved, on
+                // average; least squares through the FK Jacobian, ridge toward spectral
+};
+
 struct TransferSettings {
   // Default from the evaluation on Bandai-Namco (docs/EVALUATION.md): core well ahead
   // of windowed and generalized under every protocol.
@@ -85,6 +93,10 @@ struct TransferSettings {
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
   double blend_width = 1.5;
   BlendParts blend_parts = BlendParts::whole;
+  PostureGoal posture_goal = PostureGoal::spectral;
+  // PostureGoal::descriptors: the ridge weight toward the spectral Δμ, relative to the
+  // mean diagonal of JᵀJ (0: the descriptors alone; large: the spectral Δμ).
+  double posture_lambda = 1.0;
   // Core: the AC change (ratio: P^s/P^r, Eq. 6 power of styled over neutral, clamped to
   // [1/4, 4]). Default eq5. `ratio` scores higher with judges that share the sources'
   // training clips, but not with disjoint judges, where it loses on dynamics: it fits the
@@ -112,6 +124,7 @@ std::string to_string(Pairing p);
 std::string to_string(SourceSelection s);
 std::string to_string(AcPolicy p);
 std::string to_string(BlendParts p);
+std::string to_string(PostureGoal p);
 Result<Method> parse_method(const std::string& s);
 
 }  // namespace stylefill::transfer
