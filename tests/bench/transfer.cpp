@@ -54,9 +54,29 @@ int main(int argc, char** argv) {
               "debug",
 #endif
               __VERSION__);
+  // The shipped settings of each method, and the windowed variants the README compares:
+  // no temporal smoothing (the paper) and one 2 s window.
+  struct Variant {
+    std::string label;
+    transfer::TransferSettings st;
+  };
+  std::vector<Variant> variants;
   for (transfer::Method method : {transfer::Method::core, transfer::Method::windowed, transfer::Method::generalized}) {
     transfer::TransferSettings st;
     st.method = method;
+    variants.push_back({transfer::to_string(method), st});
+  }
+  {
+    transfer::TransferSettings st;
+    st.method = transfer::Method::windowed;
+    st.delta_smoothing_seconds = 0;
+    variants.push_back({"windowed, no smoothing", st});
+    st.delta_smoothing_seconds = 0.5;
+    st.window_seconds = {2.0};
+    variants.push_back({"windowed, 2 s window", st});
+  }
+  for (const Variant& v : variants) {
+    const transfer::TransferSettings& st = v.st;
     std::vector<double> t_db, t_run;
     for (int r = 0; r < runs; ++r) {
       const auto a = Clock::now();
@@ -82,8 +102,8 @@ int main(int argc, char** argv) {
     std::sort(t_db.begin(), t_db.end());
     std::sort(t_run.begin(), t_run.end());
     const double db_s = t_db[t_db.size() / 2], run_s = t_run[t_run.size() / 2];
-    std::printf("%-12s style db %.3f s, stylize %.3f s: %.0f frames/s (%.0f frames/s with the db build)\n",
-                transfer::to_string(method).c_str(), db_s, run_s, frames / run_s, frames / (run_s + db_s));
+    std::printf("%-24s style db %.3f s, stylize %.3f s: %.0f frames/s (%.0f frames/s with the db build)\n",
+                v.label.c_str(), db_s, run_s, frames / run_s, frames / (run_s + db_s));
   }
   return 0;
 }

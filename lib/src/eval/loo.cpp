@@ -377,6 +377,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "phase") j["phase_term"] = value;
     else if (key == "parts") j["blend_parts"] = value;
     else if (key == "pg") j["posture_goal"] = value;
+    else if (key == "ds") { SF_ASSIGN(j["delta_smoothing_seconds"], strict_number<double>(value, what)); }
     else if (key == "plam") { SF_ASSIGN(j["posture_lambda"], strict_number<double>(value, what)); }
     else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
     else if (key == "rp") { SF_ASSIGN(j["ratio_prior"], strict_number<double>(value, what)); }
@@ -389,7 +390,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, rp=, phase=, k=, win=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

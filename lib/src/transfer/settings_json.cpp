@@ -56,7 +56,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
+                                              "pairing", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -113,6 +113,9 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     }
   }
   if (j.contains("k_neighbours")) { SF_ASSIGN(s.k_neighbours, whole_number(j["k_neighbours"], "k_neighbours", source, 1, 64)); }
+  if (j.contains("delta_smoothing_seconds")) {
+    SF_ASSIGN(s.delta_smoothing_seconds, number(j["delta_smoothing_seconds"], "delta_smoothing_seconds", source, 0, 60));
+  }
   if (j.contains("posture_lambda")) { SF_ASSIGN(s.posture_lambda, number(j["posture_lambda"], "posture_lambda", source, 0, 1e6)); }
   if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
   if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
@@ -191,6 +194,7 @@ json to_json(const TransferSettings& s) {
       {"blend_parts", to_string(s.blend_parts)},
       {"posture_goal", to_string(s.posture_goal)},
       {"posture_lambda", s.posture_lambda},
+      {"delta_smoothing_seconds", s.delta_smoothing_seconds},
       {"ac_policy", to_string(s.ac)},
       {"ratio_prior", s.ratio_prior},
       {"lambda_s", s.lambda_s},

@@ -97,28 +97,73 @@ void WindowedTransferJob::run() const {
     ws.dmu.resize(D);
     ws.dR0.resize(D);
 
-    // Eq. 5 for frame t: fills ws.R/ws.A with R̂ (DC slot: |μ̂|, sign in A) and returns
-    // the modification in ws.Dcur (AC: R̂ − R; DC slot: μ̂ − μ, signed).
-    auto eq5_frame = [&](int t, bool record) {
-      const double* tR = ws.target_R.data() + t * per;
-      const double* tA = ws.target_A.data() + t * per;
-      const double* tmu = ws.target_mu.data() + static_cast<std::size_t>(t) * D;
-      std::fill(ws.dR.begin(), ws.dR.end(), 0.0);
-      std::fill(ws.dmu.begin(), ws.dmu.end(), 0.0);
-      std::fill(ws.dR0.begin(), ws.dR0.end(), 0.0);
-      // Blend the neighbours' differences by inverse distance (k = 1: weight 1).
+    // The neighbours' differences at frame t, blended by inverse distance (k = 1:
+    // weight 1), into dR [dof][bin], dmu and dR0 [dof].
+    auto blend_at = [&](int t, double* dR_out, double* dmu_out, double* dR0_out, bool record) {
+      std::fill(dR_out, dR_out + per, 0.0);
+      std::fill(dmu_out, dmu_out + D, 0.0);
+      std::fill(dR0_out, dR0_out + D, 0.0);
       double wsum = 0;
       for (int i = 0; i < kk; ++i) wsum += 1.0 / (std::sqrt(ws.neighbours[t * kk + i].distance2) + 1e-9);
       for (int i = 0; i < kk; ++i) {
         const Neighbour& nb = ws.neighbours[t * kk + i];
         const double wgt = (1.0 / (std::sqrt(nb.distance2) + 1e-9)) / wsum;
         const float* dR = sc.dR.data() + static_cast<std::size_t>(nb.window) * per;
-        for (std::size_t x = 0; x < per; ++x) ws.dR[x] += wgt * dR[x];
+        for (std::size_t x = 0; x < per; ++x) dR_out[x] += wgt * dR[x];
         for (int d = 0; d < D; ++d) {
-          ws.dmu[d] += wgt * sc.dmu[static_cast<std::size_t>(nb.window) * D + d];
-          ws.dR0[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
+          dmu_out[d] += wgt * sc.dmu[static_cast<std::size_t>(nb.window) * D + d];
+          dR0_out[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
         }
         if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt * sc.weight / T;
+      }
+    };
+    // Smoothing over time: every frame's blend first, then a Gaussian along t (truncated
+    // at 3σ, weights renormalised at the clip's ends); usage is recorded here once.
+    const double sigma = st.delta_smoothing_seconds / target->frame_time;
+    const bool smooth = sigma > 0 && T > 1;
+    if (smooth) {
+      ws.frame_dR.resize(static_cast<std::size_t>(T) * per);
+      ws.frame_dmu.resize(static_cast<std::size_t>(T) * D);
+      ws.frame_dR0.resize(static_cast<std::size_t>(T) * D);
+      for (int t = 0; t < T; ++t)
+        blend_at(t, ws.frame_dR.data() + t * per, ws.frame_dmu.data() + static_cast<std::size_t>(t) * D,
+                 ws.frame_dR0.data() + static_cast<std::size_t>(t) * D, true);
+      const int reach = std::max(1, static_cast<int>(std::ceil(3 * sigma)));
+      ws.kernel.resize(static_cast<std::size_t>(reach) + 1);
+      for (int i = 0; i <= reach; ++i) ws.kernel[i] = std::exp(-0.5 * i * i / (sigma * sigma));
+      auto gaussian = [&](std::vector<double>& v, std::size_t width) {
+        ws.smooth_tmp.assign(v.size(), 0.0);
+        for (int t = 0; t < T; ++t) {
+          double wsum = 0;
+          for (int u = std::max(0, t - reach); u <= std::min(T - 1, t + reach); ++u) {
+            const double w = ws.kernel[static_cast<std::size_t>(std::abs(u - t))];
+            wsum += w;
+            const double* src = v.data() + static_cast<std::size_t>(u) * width;
+            double* dst = ws.smooth_tmp.data() + static_cast<std::size_t>(t) * width;
+            for (std::size_t x = 0; x < width; ++x) dst[x] += w * src[x];
+          }
+          double* dst = ws.smooth_tmp.data() + static_cast<std::size_t>(t) * width;
+          for (std::size_t x = 0; x < width; ++x) dst[x] /= wsum;
+        }
+        v.swap(ws.smooth_tmp);
+      };
+      gaussian(ws.frame_dR, per);
+      gaussian(ws.frame_dmu, static_cast<std::size_t>(D));
+      gaussian(ws.frame_dR0, static_cast<std::size_t>(D));
+    }
+
+    // Eq. 5 for frame t: fills ws.R/ws.A with R̂ (DC slot: |μ̂|, sign in A) and returns
+    // the modification in ws.Dcur (AC: R̂ − R; DC slot: μ̂ − μ, signed).
+    auto eq5_frame = [&](int t, bool record) {
+      const double* tR = ws.target_R.data() + t * per;
+      const double* tA = ws.target_A.data() + t * per;
+      const double* tmu = ws.target_mu.data() + static_cast<std::size_t>(t) * D;
+      if (smooth) {
+        std::copy_n(ws.frame_dR.data() + t * per, per, ws.dR.begin());
+        std::copy_n(ws.frame_dmu.data() + static_cast<std::size_t>(t) * D, D, ws.dmu.begin());
+        std::copy_n(ws.frame_dR0.data() + static_cast<std::size_t>(t) * D, D, ws.dR0.begin());
+      } else {
+        blend_at(t, ws.dR.data(), ws.dmu.data(), ws.dR0.data(), record);
       }
       for (int d = 0; d < D; ++d) {
         std::span<double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);

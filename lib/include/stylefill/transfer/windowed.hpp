@@ -5,7 +5,10 @@
 // differences, apply Eq. 5 (windowed) or Eq. 8 (generalized), and keep only the
 // window's centre sample, g'[t_f] = f'[t_f] / w[t_f] with w[t_f] = 1. The mean
 // posture of each window is handled by the DC policy (see settings.hpp). The scales
-// are averaged. The job allocates only in its caller-owned Workspace.
+// are averaged. With delta_smoothing_seconds > 0 the neighbours' blended differences
+// (ΔR, Δμ) are smoothed over time with a Gaussian before Eq. 5, so the change a frame
+// gets cannot jump when its nearest window does. The job allocates only in its
+// caller-owned Workspace.
 
 #include <vector>
 
@@ -34,6 +37,9 @@ class Workspace {
   std::vector<Neighbour> neighbours;
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
   std::vector<double> dmu, dR0, mu_prev;
+  // delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...],
+  // before and after the Gaussian over time.
+  std::vector<double> frame_dR, frame_dmu, frame_dR0, smooth_tmp, kernel;
   Eigen::VectorXd e, delta;
 };
 
