@@ -187,12 +187,14 @@ Result<MergeReport> merge_shards(corpus::Corpus& corpus, std::span<const std::st
   for (const ShardItem& it : items) {
     const ShardReader& s = *by_index[static_cast<std::size_t>(it.shard)];
     if (!inputs.count(it.input_id)) {
+      // The record and its skeleton only: the input's frames are not needed here.
       SF_ASSIGN(corpus::ClipRecord rec, corpus.clip(it.input_id));
-      SF_ASSIGN(const corpus::StoredFrames in, corpus.read_frames(it.input_id));
-      if (in.hash != it.input_hash)
+      if (rec.hash != it.input_hash)
         return shard_error(ErrorCode::conflict, s, "item " + std::to_string(it.seq) + " names clip " +
                                                        std::to_string(it.input_id) + " with another content hash");
-      inputs[it.input_id] = {std::move(rec), in.skeleton, in.skeleton_hash};
+      SF_ASSIGN(motion::SkeletonPtr skeleton, corpus.load_skeleton(rec.skeleton_id));
+      std::string skeleton_hash = rec.skeleton_hash;
+      inputs[it.input_id] = {std::move(rec), std::move(skeleton), std::move(skeleton_hash)};
     }
     SF_ASSIGN(ShardClip c, s.clip(it.seq));
     nlohmann::json prov;

@@ -139,6 +139,9 @@ class Corpus {
   Result<motion::Animation> load_animation(std::int64_t clip_id) const;
   // The same in two steps: read here, StoredFrames::decode() on any thread.
   Result<StoredFrames> read_frames(std::int64_t clip_id) const;
+  // A stored skeleton (ClipRecord::skeleton_id), cached per id: clips of one skeleton
+  // share one SkeletonPtr.
+  Result<motion::SkeletonPtr> load_skeleton(std::int64_t skeleton_id) const;
 
   // The neutral style stored in meta, or nullopt when none was set.
   Result<std::optional<std::string>> neutral_style() const;
@@ -155,7 +158,6 @@ class Corpus {
   Corpus(sql::Database db, OpenMode mode) : db_(std::move(db)), mode_(mode) {}
   Status require_writable() const;
   Result<InsertOutcome> insert_in_transaction(const NewClip& clip);
-  Result<motion::SkeletonPtr> load_skeleton(std::int64_t skeleton_id) const;
   Result<std::int64_t> store_skeleton(const motion::Skeleton& skeleton, const std::string& text,
                                       const std::string& hash);
 
