@@ -119,8 +119,11 @@ void WindowedTransferJob::run() const {
     };
     // Smoothing over time: every frame's blend first, then a Gaussian along t (truncated
     // at 3σ, weights renormalised at the clip's ends); usage is recorded here once.
+    // Below 0.05 frames the kernel is exactly a delta in doubles (exp(−200) weights the
+    // next frame by 1e-87 and less), so there is nothing to smooth; dividing by a σ that
+    // underflows (a clip with an absurd frame time) would give 0/0 weights instead.
     const double sigma = st.delta_smoothing_seconds / target->frame_time;
-    const bool smooth = sigma > 0 && T > 1;
+    const bool smooth = sigma >= 0.05 && T > 1;
     if (smooth) {
       ws.frame_dR.resize(static_cast<std::size_t>(T) * per);
       ws.frame_dmu.resize(static_cast<std::size_t>(T) * D);
