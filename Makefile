@@ -60,6 +60,9 @@ EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+bw=0.75,core+ac=ratio+b
 EVAL_PROTOCOLS ?= cell,action,family
 # Disjoint judges (styles from one half of the actions, judges trained on the other).
 EVAL_DISJOINT_METHODS ?= identity,core+sel=power+ac=eq5,core,core+parts=limbs,core+pg=descriptors,core+pg=descriptors+plam=10,core+bw=0.5,core+bw=0.75,core+bw=1.0,core+bw=2.0,core+bw=3.0,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+nofoot,windowed,windowed+ds=0,windowed+win=2.0,windowed+win=2.0+ds=0,generalized+win=2.0,generalized+win=2.0+ds=0
+# The heterogeneous benchmark (two actions joined, each segment scored), appended to
+# docs/EVALUATION.md.
+EVAL_HETERO_METHODS ?= identity,core+sel=power+ac=eq5,core,windowed,generalized,windowed+ds=0,generalized+ds=0,windowed+win=2.0,generalized+win=2.0
 # docs/EVALUATION.md names the commit the binary was built from; from a tree that
 # differs from it (stamp "-dirty") it would name code that did not run, so make eval
 # refuses unless FORCE=1.
@@ -83,6 +86,8 @@ eval: build
 	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/downstream --downstream --protocol family
 	cp $(BUILD)/eval/downstream/downstream.svg docs/eval/
 	{ echo; sed 's|^#|##|; s|(downstream.svg)|(eval/downstream.svg)|' $(BUILD)/eval/downstream/downstream.md; } >> docs/EVALUATION.md
+	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/heterogeneous --heterogeneous --methods $(EVAL_HETERO_METHODS)
+	{ echo; sed 's|^#|##|' $(BUILD)/eval/heterogeneous/heterogeneous.md; } >> docs/EVALUATION.md
 
 # The README's picture: the filled Bandai-Namco corpus's report in headless Chromium.
 screenshot: build

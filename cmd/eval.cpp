@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "stylefill/base/label.hpp"
 #include "stylefill/eval/downstream.hpp"
+#include "stylefill/eval/heterogeneous.hpp"
 #include "stylefill/eval/loo.hpp"
 #include "stylefill/eval/report.hpp"
 
@@ -21,7 +22,59 @@ struct EvalOptions {
   int threads = 0;
   bool disjoint_judges = false;
   bool downstream = false;
+  bool heterogeneous = false;
+  std::vector<std::string> pairs;
+  double crossfade = 0.5;
 };
+
+// The --methods list, parsed (eval/loo.hpp's modifiers).
+Result<std::vector<eval::MethodSpec>> parse_methods(const std::vector<std::string>& names) {
+  std::vector<eval::MethodSpec> out;
+  for (const auto& m : names) {
+    SF_ASSIGN(eval::MethodSpec spec, eval::parse_method_spec(m));
+    out.push_back(std::move(spec));
+  }
+  return out;
+}
+
+// --heterogeneous: joined clips of two actions, scored per segment (eval/heterogeneous.hpp).
+int run_heterogeneous(const EvalOptions& o) {
+  if (o.downstream || o.disjoint_judges || !o.restricted.empty() || o.holdout != "all" ||
+      o.protocols != std::vector<std::string>{"family"})
+    return report(make_error(ErrorCode::usage, "--heterogeneous uses the family protocol and does not take --downstream, "
+                                               "--disjoint-judges, --restricted, --holdout or --protocol"));
+  eval::HeterogeneousOptions h;
+  h.families = o.families;
+  h.threads = o.threads;
+  h.crossfade_seconds = o.crossfade;
+  auto methods = parse_methods(o.methods);
+  if (!methods.ok()) return report(methods.error());
+  h.methods = std::move(*methods);
+  for (const std::string& p : o.pairs) {
+    const auto gt = p.find('>');
+    if (gt == std::string::npos || gt == 0 || gt + 1 == p.size() || p.find('>', gt + 1) != std::string::npos)
+      return report(make_error(ErrorCode::usage, "--pairs: '" + p + "' is not FIRST>SECOND"));
+    h.pairs.push_back({p.substr(0, gt), p.substr(gt + 1)});
+  }
+  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
+  if (!corpus.ok()) return report(corpus.error());
+  auto rep = eval::run_heterogeneous(*corpus, h);
+  if (!rep.ok()) return report(rep.error());
+  if (auto s = eval::write_heterogeneous_report(*rep, o.report_dir); !s.ok()) return report(s.error());
+  const nlohmann::json j = eval::to_json(*rep);
+  for (const char* split : {"test", "dev"}) {
+    const auto& sm = j["summary"][split];
+    if (sm["items"] == 0) continue;
+    std::printf("%-4s %3d joined clips   recognition (ridge), first / second segment\n", split, sm["items"].get<int>());
+    for (const auto& [name, m] : sm["methods"].items())
+      std::printf("  %-28s %5.1f%% / %5.1f%%\n", name.c_str(), 100 * m["recognition"]["ridge"]["first"].get<double>(),
+                  100 * m["recognition"]["ridge"]["second"].get<double>());
+    std::printf("  %-28s %5.1f%% / %5.1f%%\n", "(real)", 100 * sm["truth"]["ridge"]["first"].get<double>(),
+                100 * sm["truth"]["ridge"]["second"].get<double>());
+  }
+  std::cout << "report: " << o.report_dir << "/heterogeneous.md (" << rep->seconds << " s)\n";
+  return kExitOk;
+}
 
 // --downstream: the Fig. 7 experiment (eval/downstream.hpp) instead of the method table.
 int run_downstream(const EvalOptions& o) {
@@ -60,17 +113,16 @@ int run_downstream(const EvalOptions& o) {
 }
 
 int run_eval(const EvalOptions& o) {
+  if (o.heterogeneous) return run_heterogeneous(o);
   if (o.downstream) return run_downstream(o);
   eval::EvalOptions eo;
   eo.threads = o.threads;
   eo.restricted_k = o.restricted;
   eo.families = o.families;
   eo.disjoint_judges = o.disjoint_judges;
-  for (const auto& m : o.methods) {
-    auto spec = eval::parse_method_spec(m);
-    if (!spec.ok()) return report(spec.error());
-    eo.methods.push_back(*spec);
-  }
+  auto methods = parse_methods(o.methods);
+  if (!methods.ok()) return report(methods.error());
+  eo.methods = std::move(*methods);
   eo.protocols.clear();
   for (const auto& p : o.protocols) {
     auto protocol = eval::parse_protocol(p);
@@ -130,6 +182,14 @@ void setup_eval(CLI::App& app) {
   sub->add_flag("--downstream", o->downstream,
                 "Fig. 7: train a style classifier and a same-action transfer on the limited, enhanced and full "
                 "corpus and score them on the held-out real clips (writes downstream.json/.md/.svg)");
+  sub->add_flag("--heterogeneous", o->heterogeneous,
+                "Join two neutral clips of different families, stylize the joined clip, score each segment against "
+                "the joined real clips (writes heterogeneous.json/.md)");
+  sub->add_option("--pairs", o->pairs, "--heterogeneous: FIRST>SECOND,... action pairs (default: the rule in "
+                                       "eval/heterogeneous.hpp)")
+      ->delimiter(',');
+  sub->add_option("--crossfade", o->crossfade, "--heterogeneous: overlap of the joined clips, seconds")
+      ->check(CLI::Range(0.0, 10.0));
   sub->callback([o] { set_exit_code(run_eval(*o)); });
 }
 

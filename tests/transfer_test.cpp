@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include "stylefill/motion/fk.hpp"
@@ -21,6 +22,7 @@
 using namespace stylefill;
 using namespace stylefill::motion;
 using namespace stylefill::transfer;
+namespace fs = std::filesystem;
 
 namespace {
 

@@ -31,6 +31,24 @@ double jumpiness(const Motion& out, const Motion& target) {
   return worst;
 }
 
+// `a` with every channel of `joint` and its descendants delayed by `frames` (circularly):
+// the same magnitudes, other phases between that limb and the rest of the body.
+Animation delayed(Animation a, const std::string& joint, int frames) {
+  const int j0 = a.skeleton->find(joint);
+  REQUIRE(j0 >= 0);
+  const int T = a.frame_count;
+  for (int j = j0; j < a.skeleton->joint_count(); ++j) {
+    int p = j;
+    while (p > j0) p = a.skeleton->parent(p);
+    if (p != j0) continue;
+    for (int c = a.skeleton->channel_begin(j); c < a.skeleton->channel_begin(j) + static_cast<int>(a.skeleton->channels(j).size()); ++c) {
+      const std::vector<double> v(a.channel(c).begin(), a.channel(c).end());
+      for (int t = 0; t < T; ++t) a.channel(c)[t] = v[static_cast<std::size_t>(((t - frames) % T + T) % T)];
+    }
+  }
+  return a;
+}
+
 // Blocks of `block` frames taken in turn from a and b (same skeleton, a's length):
 // its windows are near one action's, then the other's.
 Animation spliced(const Animation& a, const Animation& b, int block) {
@@ -92,4 +110,29 @@ TEST_CASE("windowed: with smoothing, a source equal to its reference still gives
     for (std::size_t i = 0; i < out.values.size(); ++i) worst = std::max(worst, std::abs(out.values[i] - target->values[i]));
     CHECK(worst < 1e-6);
   }
+}
+
+TEST_CASE("generalized: the phase targets of Eq. 8 are smoothed over time too") {
+  // A style that only shifts a limb's timing (its phase against the body), one way in
+  // the walk and the other way in the squat: magnitudes hardly change, so what jumps
+  // frame to frame unsmoothed is the phase change taken from the nearest window.
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "late", delayed(walk, "LeftShoulder", 4)),
+                                 lib(3, "squat", "neutral", squat),
+                                 lib(4, "squat", "late", delayed(squat, "LeftShoulder", -4))};
+  const auto target = motion_of(spliced(action("walk", 3.5, 30.0, 2), action("squat", 3.5, 30.0, 2), 10));
+  TransferSettings st;
+  st.method = Method::generalized;
+  st.window_seconds = {0.5};
+  st.foot_cleanup = false;
+  st.delta_smoothing_seconds = 0;
+  Engine raw(clips, "late", st);
+  const double jumpy = jumpiness(raw.run(*target), *target);
+  st.delta_smoothing_seconds = 0.5;
+  Engine smooth(clips, "late", st);
+  const double calm = jumpiness(smooth.run(*target), *target);
+  MESSAGE("generalized, phase-only style: frame-to-frame change of the style change " << jumpy << " unsmoothed, " << calm
+                                                                                     << " smoothed");
+  CHECK(jumpy > 0.5);
+  CHECK(calm < 0.2 * jumpy);  // measured: 0.12 of it; with the magnitudes smoothed but not the phases, 0.30
 }

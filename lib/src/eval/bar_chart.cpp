@@ -43,4 +43,10 @@ std::string percent_text(double fraction) {
   return s.str();
 }
 
+std::string fixed_text(double v, int decimals) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(decimals) << v;
+  return s.str();
+}
+
 }  // namespace stylefill::eval

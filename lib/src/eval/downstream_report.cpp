@@ -13,11 +13,7 @@ namespace stylefill::eval {
 
 namespace {
 
-std::string fixed(double v, int prec) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(prec) << v;
-  return s.str();
-}
+std::string fixed(double v, int prec) { return fixed_text(v, prec); }
 
 // Sums over a set of cells (one fold, or all of a split).
 struct Totals {

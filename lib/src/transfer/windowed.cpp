@@ -117,8 +117,9 @@ void WindowedTransferJob::run() const {
         if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt * sc.weight / T;
       }
     };
-    // Smoothing over time: every frame's blend first, then a Gaussian along t (truncated
-    // at 3σ, weights renormalised at the clip's ends); usage is recorded here once.
+    // Smoothing over time: every frame's blend first, then a Gaussian along t (three box
+    // filters, renormalised at the clip's ends: spectral/smoothing.hpp); usage is
+    // recorded here once.
     // Below 0.05 frames the kernel is exactly a delta in doubles (exp(−200) weights the
     // next frame by 1e-87 and less), so there is nothing to smooth; dividing by a σ that
     // underflows (a clip with an absurd frame time) would give 0/0 weights instead.
@@ -131,28 +132,9 @@ void WindowedTransferJob::run() const {
       for (int t = 0; t < T; ++t)
         blend_at(t, ws.frame_dR.data() + t * per, ws.frame_dmu.data() + static_cast<std::size_t>(t) * D,
                  ws.frame_dR0.data() + static_cast<std::size_t>(t) * D, true);
-      const int reach = std::max(1, static_cast<int>(std::ceil(3 * sigma)));
-      ws.kernel.resize(static_cast<std::size_t>(reach) + 1);
-      for (int i = 0; i <= reach; ++i) ws.kernel[i] = std::exp(-0.5 * i * i / (sigma * sigma));
-      auto gaussian = [&](std::vector<double>& v, std::size_t width) {
-        ws.smooth_tmp.assign(v.size(), 0.0);
-        for (int t = 0; t < T; ++t) {
-          double wsum = 0;
-          for (int u = std::max(0, t - reach); u <= std::min(T - 1, t + reach); ++u) {
-            const double w = ws.kernel[static_cast<std::size_t>(std::abs(u - t))];
-            wsum += w;
-            const double* src = v.data() + static_cast<std::size_t>(u) * width;
-            double* dst = ws.smooth_tmp.data() + static_cast<std::size_t>(t) * width;
-            for (std::size_t x = 0; x < width; ++x) dst[x] += w * src[x];
-          }
-          double* dst = ws.smooth_tmp.data() + static_cast<std::size_t>(t) * width;
-          for (std::size_t x = 0; x < width; ++x) dst[x] /= wsum;
-        }
-        v.swap(ws.smooth_tmp);
-      };
-      gaussian(ws.frame_dR, per);
-      gaussian(ws.frame_dmu, static_cast<std::size_t>(D));
-      gaussian(ws.frame_dR0, static_cast<std::size_t>(D));
+      ws.smoother.run(ws.frame_dR, T, per, sigma);
+      ws.smoother.run(ws.frame_dmu, T, static_cast<std::size_t>(D), sigma);
+      ws.smoother.run(ws.frame_dR0, T, static_cast<std::size_t>(D), sigma);
     }
 
     // Eq. 5 for frame t: fills ws.R/ws.A with R̂ (DC slot: |μ̂|, sign in A) and returns
@@ -208,7 +190,36 @@ void WindowedTransferJob::run() const {
       eq5_frame(t, false);
       for (std::size_t x = 0; x < per; ++x) ws.Dprev[x] = (ws.Dcur[x] + ls * ws.Dprev[x]) / (1 + ls);
     }
-    ws.e.resize(static_cast<Eigen::Index>(ws.graph.edges().size()));
+    // Phases: Eq. 8's relaxed and binary terms, solved exactly per bin, from the
+    // nearest neighbour's source phases. The edge targets e (relative phases between
+    // DOFs) are smoothed over time like the magnitudes, as unit vectors (cos, sin), so
+    // the phase change does not jump when the nearest window does.
+    const auto& edges = ws.graph.edges();
+    const std::size_t E = edges.size();
+    ws.e.resize(static_cast<Eigen::Index>(E));
+    auto edge_target = [&](int t, int b, std::size_t q) {
+      const std::size_t nb = static_cast<std::size_t>(ws.neighbours[static_cast<std::size_t>(t) * kk].window);
+      const float* dA = sc.dA.data() + nb * per;
+      const float* As = sc.As.data() + nb * per;
+      const double* tA = ws.target_A.data() + t * per;
+      const int i = edges[q].first, j = edges[q].second;
+      if (st.phase_term == PhaseTerm::style_change) return spectral::wrap_phase(dA[i * bins + b] - dA[j * bins + b]);
+      return spectral::wrap_phase((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
+    };
+    const std::size_t phase_width = static_cast<std::size_t>(bins - 1) * E * 2;
+    if (smooth && phase_width > 0) {
+      ws.frame_phase.resize(static_cast<std::size_t>(T) * phase_width);
+      for (int t = 0; t < T; ++t)
+        for (int b = 1; b < bins; ++b)
+          for (std::size_t q = 0; q < E; ++q) {
+            const double a = edge_target(t, b, q);
+            double* cs = ws.frame_phase.data() + static_cast<std::size_t>(t) * phase_width +
+                         (static_cast<std::size_t>(b - 1) * E + q) * 2;
+            cs[0] = std::cos(a);
+            cs[1] = std::sin(a);
+          }
+      ws.smoother.run(ws.frame_phase, T, phase_width, sigma);
+    }
     for (int t = 0; t < T; ++t) {
       eq5_frame(t, true);
       const double* tR = ws.target_R.data() + t * per;
@@ -228,20 +239,15 @@ void WindowedTransferJob::run() const {
           A[b] = tA[d * bins + b];
         }
       }
-      // Phases: Eq. 8's relaxed and binary terms, solved exactly per bin, from the
-      // nearest neighbour's source phases.
-      const std::size_t nb = static_cast<std::size_t>(ws.neighbours[static_cast<std::size_t>(t) * kk].window);
-      const float* dA = sc.dA.data() + nb * per;
-      const float* As = sc.As.data() + nb * per;
       for (int b = 1; b < bins; ++b) {
-        const auto& edges = ws.graph.edges();
-        for (std::size_t q = 0; q < edges.size(); ++q) {
-          const int i = edges[q].first, j = edges[q].second;
-          if (st.phase_term == PhaseTerm::style_change)
-            ws.e[static_cast<Eigen::Index>(q)] = spectral::wrap_phase(dA[i * bins + b] - dA[j * bins + b]);
-          else
-            ws.e[static_cast<Eigen::Index>(q)] =
-                spectral::wrap_phase((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
+        for (std::size_t q = 0; q < E; ++q) {
+          if (smooth) {
+            const double* cs = ws.frame_phase.data() + static_cast<std::size_t>(t) * phase_width +
+                               (static_cast<std::size_t>(b - 1) * E + q) * 2;
+            ws.e[static_cast<Eigen::Index>(q)] = std::atan2(cs[1], cs[0]);
+          } else {
+            ws.e[static_cast<Eigen::Index>(q)] = edge_target(t, b, q);
+          }
         }
         ws.graph.solve(ws.e, ws.delta);
         for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += ws.delta[d];

@@ -19,5 +19,7 @@ std::string bar_chart_svg(const BarChart& chart);
 
 // A fraction as the reports print it: 0.371 -> "37.1%".
 std::string percent_text(double fraction);
+// A number with `decimals` digits after the point: fixed_text(0.12345, 3) -> "0.123".
+std::string fixed_text(double v, int decimals);
 
 }  // namespace stylefill::eval

@@ -84,7 +84,8 @@ struct TransferSettings {
   std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
   int k_neighbours = 1;            // reference windows blended per target window
   // Windowed/generalized: σ in seconds of a Gaussian over time applied to each frame's
-  // blended style difference (ΔR, Δμ) before Eq. 5; 0 leaves it per frame (the paper),
+  // blended style difference (ΔR, Δμ) before Eq. 5, and (generalized) to Eq. 8's phase
+  // targets; three box filters (spectral/smoothing.hpp). 0 leaves it per frame (the paper),
   // where the nearest window, and so the change, may switch from frame to frame. 0.5
   // was chosen on the dev split with disjoint judges among {0, 0.25, 0.5, 1} (README,
   // How the transfer works): jerk of the paper windows' output 793 -> 61.5 (real 60.3).

@@ -6,12 +6,14 @@
 // window's centre sample, g'[t_f] = f'[t_f] / w[t_f] with w[t_f] = 1. The mean
 // posture of each window is handled by the DC policy (see settings.hpp). The scales
 // are averaged. With delta_smoothing_seconds > 0 the neighbours' blended differences
-// (ΔR, Δμ) are smoothed over time with a Gaussian before Eq. 5, so the change a frame
-// gets cannot jump when its nearest window does. The job allocates only in its
+// (ΔR, Δμ) are smoothed over time with a Gaussian before Eq. 5 (and, for generalized,
+// Eq. 8's phase targets too), so the change a frame gets cannot jump when its nearest
+// window does. The job allocates only in its
 // caller-owned Workspace.
 
 #include <vector>
 
+#include "stylefill/spectral/smoothing.hpp"
 #include "stylefill/transfer/phase_graph.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
@@ -38,8 +40,10 @@ class Workspace {
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
   std::vector<double> dmu, dR0, mu_prev;
   // delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...],
-  // before and after the Gaussian over time.
-  std::vector<double> frame_dR, frame_dmu, frame_dR0, smooth_tmp, kernel;
+  // and (generalized) its phase targets as (cos, sin) [frame][bin][edge][2], smoothed
+  // in place over time.
+  std::vector<double> frame_dR, frame_dmu, frame_dR0, frame_phase;
+  spectral::BoxGaussian smoother;
   Eigen::VectorXd e, delta;
 };
 

@@ -1,0 +1,260 @@
+#include "stylefill/eval/heterogeneous.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <set>
+
+#include "stylefill/base/sha256.hpp"
+#include "stylefill/enhance/library.hpp"
+#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/eval/features.hpp"
+#include "stylefill/eval/judge.hpp"
+#include "stylefill/eval/metrics.hpp"
+#include "stylefill/eval/setup.hpp"
+#include "stylefill/motion/fk.hpp"
+#include "stylefill/motion/splice.hpp"
+#include "stylefill/transfer/foot_plants.hpp"
+#include "stylefill/transfer/settings_json.hpp"
+
+namespace stylefill::eval {
+
+std::vector<std::pair<std::string, std::string>> heterogeneous_pairs(
+    const std::vector<std::pair<std::string, std::string>>& evaluable, const Families& families,
+    const std::map<std::string, Split>& split) {
+  std::set<std::string> actions;
+  for (const auto& [a, s] : evaluable) actions.insert(a);
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const std::string& a : actions)
+    for (const std::string& b : actions) {
+      if (!(a < b)) continue;
+      const std::string &fa = families.at(a), &fb = families.at(b);
+      if (fa == fb || split.at(fa) != split.at(fb)) continue;
+      out.push_back({a, b});
+    }
+  return out;
+}
+
+namespace {
+
+struct PairOutput {
+  std::vector<HeterogeneousItem> items;
+  std::vector<HeterogeneousTruth> truths;
+  std::optional<Error> error;
+};
+
+// The captured clip of (action, style) with the lowest id, or -1.
+int first_take(const EvalCorpus& ec, const std::string& action, const std::string& style) {
+  for (std::size_t i = 0; i < ec.captured.size(); ++i)
+    if (ec.captured[i].record.action == action && ec.captured[i].record.style == style) return static_cast<int>(i);
+  return -1;
+}
+
+double planted_skate(const motion::Animation& a) {
+  transfer::TransferSettings st;
+  auto legs = transfer::find_legs(*a.skeleton, st.feet);
+  if (!legs.ok()) return 0;
+  return transfer::foot_skate(a, transfer::detect_contacts(a, *legs, st.feet), motion::skeleton_height(a));
+}
+
+class PairRunner {
+ public:
+  PairRunner(const EvalCorpus& ec, const HeterogeneousOptions& o, const motion::MotionSettings& motion,
+             std::pair<std::string, std::string> pair)
+      : ec_(ec), o_(o), motion_(motion), a_(std::move(pair.first)), b_(std::move(pair.second)) {}
+
+  PairOutput run() {
+    PairOutput out;
+    if (auto st = run_into(out); !st.ok()) out.error = st.take_error();
+    return out;
+  }
+
+ private:
+  // Hidden: every styled clip of both actions' families.
+  bool hidden(const corpus::ClipRecord& r) const {
+    const std::string& f = ec_.families.at(r.action);
+    return r.style != ec_.neutral && (f == ec_.families.at(a_) || f == ec_.families.at(b_));
+  }
+
+  // The two segments of a joined clip whose first part had `first_frames` frames.
+  std::array<std::pair<int, int>, 2> segments(int first_frames, int total, int crossfade) const {
+    return {std::pair{0, first_frames - crossfade}, std::pair{first_frames, total}};
+  }
+
+  std::array<Eigen::VectorXd, 2> segment_features(const motion::Animation& joined, int first_frames, int crossfade) const {
+    const auto seg = segments(first_frames, joined.frame_count, crossfade);
+    return {ec_.delta(clip_features(motion::slice_frames(joined, seg[0].first, seg[0].second)), a_),
+            ec_.delta(clip_features(motion::slice_frames(joined, seg[1].first, seg[1].second)), b_)};
+  }
+
+  Status run_into(PairOutput& out) {
+    const auto& cap = ec_.captured;
+    const int na = first_take(ec_, a_, ec_.neutral), nb = first_take(ec_, b_, ec_.neutral);
+    if (na < 0 || nb < 0)
+      return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ": both actions need a '" + ec_.neutral + "' clip");
+    const double ft = cap[na].animation.frame_time;
+    const int crossfade = static_cast<int>(std::lround(o_.crossfade_seconds / ft));
+
+    SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
+              enhance::build_library(cap, motion_,
+                                     [&](std::int64_t id) {
+                                       for (const auto& c : cap)
+                                         if (c.record.id == id) return !hidden(c.record);
+                                       return false;
+                                     },
+                                     ec_.source));
+    std::string topology;
+    for (const auto& c : library)
+      if (c.id == cap[na].record.id) topology = c.skeleton;
+    std::vector<transfer::LibraryClip> clips;
+    for (const auto& c : library)
+      if (c.skeleton == topology) clips.push_back(c);
+
+    // The judges: visible styled clips only, none of either family (judge_may_see of
+    // the family protocol).
+    std::vector<Eigen::VectorXd> x;
+    std::vector<std::string> y;
+    for (std::size_t i = 0; i < cap.size(); ++i) {
+      const auto& r = cap[i].record;
+      const std::string& f = ec_.families.at(r.action);
+      if (r.style == ec_.neutral || f == ec_.families.at(a_) || f == ec_.families.at(b_)) continue;
+      if (!ec_.neutral_mean.count(r.action)) continue;
+      x.push_back(ec_.delta(ec_.features[i], r.action));
+      y.push_back(r.style);
+    }
+    if (x.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
+    const int joints = cap.front().animation.skeleton->joint_count();
+    std::vector<Judge> judges;
+    for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints));
+
+    SF_ASSIGN(const motion::Animation input, motion::splice(cap[na].animation, cap[nb].animation, crossfade, motion_.up_axis));
+    const std::array<Eigen::VectorXd, 2> x_in = segment_features(input, cap[na].animation.frame_count, crossfade);
+    const int in_len = input.frame_count;
+    const Split split = ec_.split.at(ec_.families.at(a_));
+
+    std::vector<std::string> styles;
+    for (const std::string& s : ec_.styles) {
+      if (s == ec_.neutral || first_take(ec_, a_, s) < 0 || first_take(ec_, b_, s) < 0) continue;
+      if (!o_.styles.empty() && std::find(o_.styles.begin(), o_.styles.end(), s) == o_.styles.end()) continue;
+      styles.push_back(s);
+    }
+    for (const std::string& style : styles) {
+      const int sa = first_take(ec_, a_, style), sb = first_take(ec_, b_, style);
+      SF_ASSIGN(const motion::Animation truth, motion::splice(cap[sa].animation, cap[sb].animation, crossfade, motion_.up_axis));
+      const std::array<Eigen::VectorXd, 2> x_truth = segment_features(truth, cap[sa].animation.frame_count, crossfade);
+      HeterogeneousTruth t{a_, b_, style, split, {}};
+      for (int s = 0; s < 2; ++s)
+        for (const Judge& j : judges) t.verdict[s][j.spec().name] = j.judge(x_truth[s], style);
+      out.truths.push_back(std::move(t));
+      const double truth_jerk = jerk(truth);
+
+      for (const MethodSpec& method : o_.methods) {
+        HeterogeneousItem item;
+        item.first = a_;
+        item.second = b_;
+        item.style = style;
+        item.method = method.name;
+        item.split = split;
+        const auto seg = segments(cap[na].animation.frame_count, in_len, crossfade);
+        for (int s = 0; s < 2; ++s) item.frames[s] = seg[s].second - seg[s].first;
+        motion::Animation output;
+        if (method.identity) {
+          output = input;
+          item.skate_out = planted_skate(input);
+        } else {
+          SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(clips, ec_.neutral, style, method.settings,
+                                                                 std::span<const int>(&in_len, 1), 1));
+          const std::vector<motion::Animation> targets = {input};
+          auto res = synth->run(targets);
+          if (!res.front().ok()) return res.front().take_error();
+          output = std::move(res.front()->animation);
+          item.skate_out = res.front()->metrics.skate_clean;
+        }
+        const std::array<Eigen::VectorXd, 2> x_out = segment_features(output, cap[na].animation.frame_count, crossfade);
+        for (int s = 0; s < 2; ++s) {
+          for (const Judge& j : judges) item.segment[s].verdict[j.spec().name] = j.judge(x_out[s], style);
+          const double base = judges.front().distance(x_in[s], x_truth[s]);
+          item.segment[s].distance_ratio = base > 0 ? judges.front().distance(x_out[s], x_truth[s]) / base : 1.0;
+        }
+        Sha256 h;
+        h.update(std::string_view(reinterpret_cast<const char*>(output.values.data()), output.values.size() * sizeof(double)));
+        item.output_digest = h.hex();
+        item.jerk = jerk(output);
+        item.jerk_truth = truth_jerk;
+        out.items.push_back(std::move(item));
+      }
+    }
+    return {};
+  }
+
+  const EvalCorpus& ec_;
+  const HeterogeneousOptions& o_;
+  const motion::MotionSettings& motion_;
+  std::string a_, b_;
+};
+
+}  // namespace
+
+Result<HeterogeneousReport> run_heterogeneous(const corpus::Corpus& corpus, const HeterogeneousOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (o.methods.empty()) return make_error(ErrorCode::usage, "no method to evaluate");
+  if (!(o.crossfade_seconds >= 0) || o.crossfade_seconds > 10)
+    return make_error(ErrorCode::usage, "the crossfade must be between 0 and 10 s");
+  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+  SF_ASSIGN(const EvalCorpus ec, load_eval_corpus(corpus, o.families, threads));
+  motion::MotionSettings motion;
+  bool have = false;
+  for (const auto& m : o.methods)
+    if (!m.identity) {
+      if (have && (m.settings.motion.up_axis != motion.up_axis || m.settings.motion.rotations != motion.rotations))
+        return make_error(ErrorCode::usage, "the methods of one evaluation must share their DOF settings");
+      motion = m.settings.motion;
+      have = true;
+    }
+
+  HeterogeneousReport rep;
+  rep.neutral = ec.neutral;
+  rep.families = ec.families;
+  rep.split = ec.split;
+  rep.pairs = o.pairs.empty() ? heterogeneous_pairs(ec.evaluable, ec.families, ec.split) : o.pairs;
+  std::set<std::string> evaluable_actions;
+  for (const auto& [a, s] : ec.evaluable) evaluable_actions.insert(a);
+  for (const auto& [a, b] : rep.pairs) {
+    for (const std::string* x : {&a, &b})
+      if (!evaluable_actions.count(*x))
+        return make_error(ErrorCode::usage, "pair " + a + ">" + b + ": '" + *x +
+                                                "' is not an evaluable action (it needs '" + ec.neutral +
+                                                "' clips and styled clips)");
+    if (ec.families.at(a) == ec.families.at(b))
+      return make_error(ErrorCode::usage, "pair " + a + ">" + b + ": both actions are of family '" + ec.families.at(a) +
+                                              "' (a pair joins two families)");
+  }
+  if (rep.pairs.empty()) return make_error(ErrorCode::usage, "no pair of actions of different families to join");
+
+  std::vector<PairOutput> outs(rep.pairs.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int p = 0; p < static_cast<int>(rep.pairs.size()); ++p) outs[p] = PairRunner(ec, o, motion, rep.pairs[p]).run();
+  for (auto& po : outs) {
+    if (po.error) return *po.error;
+    for (auto& i : po.items) rep.items.push_back(std::move(i));
+    for (auto& t : po.truths) rep.truths.push_back(std::move(t));
+  }
+  nlohmann::json methods = nlohmann::json::array();
+  for (const auto& m : o.methods)
+    methods.push_back({{"name", m.name}, {"settings", m.identity ? nlohmann::json() : transfer::to_json(m.settings)}});
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const auto& [a, b] : rep.pairs) pairs.push_back({a, b});
+  rep.config = {{"methods", methods},
+                {"pairs", pairs},
+                {"styles", o.styles},
+                {"families_spec", o.families},
+                {"crossfade_seconds", o.crossfade_seconds},
+                {"threads", threads}};
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+}  // namespace stylefill::eval
