@@ -1,6 +1,8 @@
 // stylefill eval: held-out evaluation of the transfer methods on a corpus
 // (protocols cell, action, family; dev/test split; four judges).
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <iostream>
 
 #include "commands.hpp"
@@ -24,7 +26,7 @@ struct EvalOptions {
   bool downstream = false;
   bool heterogeneous = false;
   std::vector<std::string> pairs;
-  double crossfade = 0.5;
+  double crossfade = std::numeric_limits<double>::quiet_NaN();  // unset: HeterogeneousOptions' default
 };
 
 // The --methods list, parsed (eval/loo.hpp's modifiers).
@@ -46,7 +48,7 @@ int run_heterogeneous(const EvalOptions& o) {
   eval::HeterogeneousOptions h;
   h.families = o.families;
   h.threads = o.threads;
-  h.crossfade_seconds = o.crossfade;
+  if (!std::isnan(o.crossfade)) h.crossfade_seconds = o.crossfade;
   auto methods = parse_methods(o.methods);
   if (!methods.ok()) return report(methods.error());
   h.methods = std::move(*methods);
@@ -114,6 +116,8 @@ int run_downstream(const EvalOptions& o) {
 
 int run_eval(const EvalOptions& o) {
   if (o.heterogeneous) return run_heterogeneous(o);
+  if (!o.pairs.empty() || !std::isnan(o.crossfade))
+    return report(make_error(ErrorCode::usage, "--pairs and --crossfade belong to --heterogeneous"));
   if (o.downstream) return run_downstream(o);
   eval::EvalOptions eo;
   eo.threads = o.threads;
@@ -188,7 +192,7 @@ void setup_eval(CLI::App& app) {
   sub->add_option("--pairs", o->pairs, "--heterogeneous: FIRST>SECOND,... action pairs (default: the rule in "
                                        "eval/heterogeneous.hpp)")
       ->delimiter(',');
-  sub->add_option("--crossfade", o->crossfade, "--heterogeneous: overlap of the joined clips, seconds")
+  sub->add_option("--crossfade", o->crossfade, "--heterogeneous: overlap of the joined clips, seconds (default 0.5)")
       ->check(CLI::Range(0.0, 10.0));
   sub->callback([o] { set_exit_code(run_eval(*o)); });
 }

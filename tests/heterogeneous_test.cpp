@@ -72,12 +72,26 @@ TEST_CASE("splice: the parts are kept, the second moves on the floor, the overla
   REQUIRE(s.channel(z) == motion::Channel::Zposition);
   const double dx = a.at(x, a.frame_count - c) - b.at(x, 0), dz = a.at(z, a.frame_count - c) - b.at(z, 0);
   for (int ch = 0; ch < s.channel_count(); ++ch)
+    if (!bvh::is_rotation(s.channel(ch)))
+      for (int i = c; i < b.frame_count; ++i)
+        REQUIRE(j->at(ch, a.frame_count - c + i) == doctest::Approx(b.at(ch, i) + (ch == x ? dx : ch == z ? dz : 0.0)).epsilon(1e-12));
+  // Rotations: the same rotation as b's (the Euler triple may be the other one).
+  for (int jt = 0; jt < s.joint_count(); ++jt) {
+    std::vector<int> rc;
+    motion::EulerOrder order{};
+    for (int k = 0; k < static_cast<int>(s.channels(jt).size()); ++k)
+      if (bvh::is_rotation(s.channels(jt)[k])) {
+        if (rc.size() < 3) order[rc.size()] = bvh::channel_axis(s.channels(jt)[k]);
+        rc.push_back(s.channel_begin(jt) + k);
+      }
+    REQUIRE(rc.size() == 3);
     for (int i = c; i < b.frame_count; ++i) {
-      const double got = j->at(ch, a.frame_count - c + i);
-      double want = b.at(ch, i) + (ch == x ? dx : ch == z ? dz : 0.0);
-      if (bvh::is_rotation(s.channel(ch))) want = motion::unwrap_near(want, got);
-      REQUIRE(got == doctest::Approx(want).epsilon(1e-12));
+      const int f = a.frame_count - c + i;
+      const Eigen::Matrix3d got = motion::euler_to_matrix(order, {j->at(rc[0], f), j->at(rc[1], f), j->at(rc[2], f)});
+      const Eigen::Matrix3d want = motion::euler_to_matrix(order, {b.at(rc[0], i), b.at(rc[1], i), b.at(rc[2], i)});
+      REQUIRE((got - want).norm() < 1e-9);
     }
+  }
   // No joint moves through the overlap faster than either clip moves on its own.
   const double own = std::max(largest_step(a, 0, a.frame_count), largest_step(b, 0, b.frame_count));
   const double seam = largest_step(*j, a.frame_count - c - 1, a.frame_count + 1);
@@ -93,6 +107,10 @@ TEST_CASE("splice: the parts are kept, the second moves on the floor, the overla
   auto hard = motion::splice(a, b, 0);
   REQUIRE(hard.ok());
   CHECK(hard->frame_count == a.frame_count + b.frame_count);
+  // b's first frame lands one step of a's last velocity past a's end.
+  const int Ta = a.frame_count;
+  CHECK(hard->at(x, Ta) == doctest::Approx(2 * a.at(x, Ta - 1) - a.at(x, Ta - 2)).epsilon(1e-12));
+  CHECK(hard->at(z, Ta) == doctest::Approx(2 * a.at(z, Ta - 1) - a.at(z, Ta - 2)).epsilon(1e-12));
   CHECK(largest_step(*hard, a.frame_count - 1, a.frame_count + 1) > 1.5 * own);
 }
 
@@ -134,23 +152,32 @@ TEST_CASE("heterogeneous (procedural): per-segment scores, identity measured, hi
   test::TempDir dir("hetero");
   const std::vector<std::string> actions = {"walk", "march", "wave", "squat"};
   test::make_eval_corpus(dir.path / "a.db", actions);
-  // The hidden clips of the pair walk > wave: every styled clip of the gait family and of wave.
-  test::make_eval_corpus(dir.path / "b.db", actions, [](const std::string& a, const std::string& s) {
-    return (a == "walk" || a == "march" || a == "wave") && s != "neutral";
-  });
-  // Control: a visible source (squat's styled clips) must change the output.
-  test::make_eval_corpus(dir.path / "c.db", actions, [](const std::string& a, const std::string& s) {
-    return a == "squat" && s != "neutral";
-  });
   const std::vector<std::string> methods = {"identity", "core+nofoot", "windowed+win=1.0+nofoot"};
-  const auto ra = run(dir.path / "a.db", methods, {{"walk", "wave"}});
-  const auto rb = run(dir.path / "b.db", methods, {{"walk", "wave"}});
-  const auto rc = run(dir.path / "c.db", methods, {{"walk", "wave"}});
+  // The rule's pairs: two families in one split (three families, two splits).
+  const auto rule = run(dir.path / "a.db", {"identity"}, {});
+  REQUIRE(!rule.pairs.empty());
+  for (const auto& [x, y] : rule.pairs) CHECK(rule.split.at(x == "march" || x == "walk" ? "gait" : x) == rule.split.at(y == "march" || y == "walk" ? "gait" : y));
+  const auto pair = rule.pairs.front();
+  const auto ra = run(dir.path / "a.db", methods, {pair});
+  auto family = [](const std::string& a) { return a == "walk" || a == "march" ? std::string("gait") : a; };
+  const std::string f1 = family(pair.first), f2 = family(pair.second);
+  MESSAGE("the rule's pair: " << pair.first << " > " << pair.second);
+  // b: every hidden clip of the pair perturbed (the styled clips of both families).
+  test::make_eval_corpus(dir.path / "b.db", actions, [&](const std::string& a, const std::string& s) {
+    return (family(a) == f1 || family(a) == f2) && s != "neutral";
+  });
+  // c, the control: the styled clips of the third family, visible sources, perturbed.
+  test::make_eval_corpus(dir.path / "c.db", actions, [&](const std::string& a, const std::string& s) {
+    return family(a) != f1 && family(a) != f2 && s != "neutral";
+  });
+  const auto rb = run(dir.path / "b.db", methods, {pair});
+  const auto rc = run(dir.path / "c.db", methods, {pair});
   const int styles = static_cast<int>(motion::procedural_styles().size());
   REQUIRE(ra.items.size() == static_cast<std::size_t>(styles * 3));
   REQUIRE(rb.items.size() == ra.items.size());
   REQUIRE(ra.truths.size() == static_cast<std::size_t>(styles));
   int core_hits = 0, identity_hits = 0, truth_moved = 0;
+  double core_ratio = 0;
   for (std::size_t i = 0; i < ra.items.size(); ++i) {
     const auto& x = ra.items[i];
     CAPTURE(x.style + " " + x.method);
@@ -158,24 +185,35 @@ TEST_CASE("heterogeneous (procedural): per-segment scores, identity measured, hi
     if (x.method != "identity") CHECK(x.output_digest != rc.items[i].output_digest);
     for (int s = 0; s < 2; ++s) {
       CHECK(x.frames[s] > 30);
+      // Nor did the judges: every verdict's margin is the same (a judge trained on a
+      // hidden clip would move it), while the control's visible change moves them.
+      for (const auto& [judge, v] : x.segment[s].verdict) CHECK(v.margin == rb.items[i].segment[s].verdict.at(judge).margin);
       const bool h = x.segment[s].verdict.at("ridge").predicted == x.style;
-      if (x.method == "identity") {
-        identity_hits += h;
-        CHECK(x.segment[s].distance_ratio == doctest::Approx(1.0));
+      if (x.method == "identity") identity_hits += h;
+      if (x.method == "core+nofoot") {
+        core_hits += h;
+        core_ratio += x.segment[s].distance_ratio / (2 * styles);
       }
-      if (x.method == "core+nofoot") core_hits += h;
     }
   }
+  int identity_margin_moved = 0;
+  for (std::size_t i = 0; i < ra.items.size(); ++i)
+    if (ra.items[i].method == "identity")
+      identity_margin_moved += ra.items[i].segment[0].verdict.at("ridge").margin != rc.items[i].segment[0].verdict.at("ridge").margin;
+  CHECK(identity_margin_moved == styles);  // the control's judges did change
   for (std::size_t t = 0; t < ra.truths.size(); ++t)
     truth_moved += ra.truths[t].verdict[0].at("ridge").margin != rb.truths[t].verdict[0].at("ridge").margin;
-  MESSAGE("procedural walk > wave: core " << core_hits << ", identity " << identity_hits << " of " << 2 * styles << " segments");
-  CHECK(core_hits > identity_hits);
+  MESSAGE("procedural " << pair.first << " > " << pair.second << ": core " << core_hits << ", identity " << identity_hits << " of " << 2 * styles << " segments");
+  MESSAGE("core's mean distance ratio to the truth's segments: " << core_ratio);
+  // The procedural styles are exact operators, so core moves both segments toward the
+  // truth (identity: 1); recognition on 6 segments is too few to compare.
+  CHECK(core_ratio < 0.9);
   CHECK(truth_moved == styles);  // the truth is read from the hidden clips
 
   // The report: both tables and the pair.
   REQUIRE(eval::write_heterogeneous_report(ra, (dir.path / "r").string()).ok());
   const std::string md = test::slurp(dir.path / "r" / "heterogeneous.md");
-  CHECK(md.find("walk → wave") != std::string::npos);
+  CHECK(md.find(pair.first + " → " + pair.second) != std::string::npos);
   CHECK(md.find("| core+nofoot |") != std::string::npos);
   const auto j = nlohmann::json::parse(test::slurp(dir.path / "r" / "heterogeneous.json"));
   CHECK(j["items"].size() == ra.items.size());
@@ -192,6 +230,20 @@ TEST_CASE("heterogeneous (procedural): per-segment scores, identity measured, hi
   CHECK(same.error().message.find("family 'gait'") != std::string::npos);
   o.pairs = {{"walk", "fly"}};
   CHECK(!eval::run_heterogeneous(*c, o).ok());
+  // A pair across the dev/test split: the families' splits come from the run above.
+  std::vector<std::string> fams = {"gait", "wave", "squat"};
+  const std::map<std::string, std::string> first_of = {{"gait", "walk"}, {"wave", "wave"}, {"squat", "squat"}};
+  bool crossed = false;
+  for (const auto& f : fams)
+    for (const auto& g : fams)
+      if (f < g && ra.split.at(f) != ra.split.at(g) && !crossed) {
+        crossed = true;
+        o.pairs = {{first_of.at(f), first_of.at(g)}};
+        auto across = eval::run_heterogeneous(*c, o);
+        REQUIRE(!across.ok());
+        CHECK(across.error().message.find("split") != std::string::npos);
+      }
+  CHECK(crossed);
 }
 
 TEST_CASE("heterogeneous (Bandai): eval --heterogeneous scores both segments of a joined pair, and refuses bad options") {
@@ -218,10 +270,11 @@ TEST_CASE("heterogeneous (Bandai): eval --heterogeneous scores both segments of 
   // Usage errors.
   for (const std::vector<std::string>& bad :
        {std::vector<std::string>{"--pairs", "bow"}, {"--pairs", "walk>walk-left"}, {"--downstream"}, {"--pairs", "bow>fly"},
-        {"--protocol", "cell"}}) {
+        {"--protocol", "cell"}, {"--crossfade", "-1"}}) {
     std::vector<std::string> args = {"eval", db.string(), "--heterogeneous", "--report", out.string()};
     args.insert(args.end(), bad.begin(), bad.end());
     CAPTURE(bad.back());
     CHECK(test::run_cli(args, tmp.path / "eval").code == 2);
   }
+  CHECK(test::run_cli({"eval", db.string(), "--pairs", "bow>dash", "--report", out.string()}, tmp.path / "eval").code == 2);
 }

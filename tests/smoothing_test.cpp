@@ -106,11 +106,32 @@ TEST_CASE("smoothing: columns are smoothed independently, and an absurd sigma gi
     CHECK(two[t * 2] == one[t]);
     CHECK(two[t * 2 + 1] == 2 * one[t]);
   }
-  double mean = 0;
+  double mean = 0, spread_in = 0;
   for (double x : mean_in) mean += x / rows;
+  for (double x : mean_in) spread_in = std::max(spread_in, std::abs(x - mean));
   g.run(mean_in, rows, 1, 1e300);
+  double spread_out = 0;
   for (double x : mean_in) {
     REQUIRE(std::isfinite(x));
-    CHECK(std::abs(x - mean) < 0.5 * 5);  // near-flat: within the signal's half range of the mean
+    spread_out = std::max(spread_out, std::abs(x - mean));
+  }
+  MESSAGE("sigma 1e300 (capped at the clip's length): largest distance to the mean " << spread_out << ", before "
+                                                                                    << spread_in);
+  CHECK(spread_out < 0.2 * spread_in);  // near-flat
+  CHECK(box_widths_for_gaussian(1e300)[0] > 1);  // capped, not overflowed
+}
+
+TEST_CASE("smoothing: at the clip's ends the kernel is cut and renormalised") {
+  // The interior impulse response is the kernel K; an impulse at t = 0 must come out as
+  // K(t) / sum over the clip of K(t - u), the truncated, renormalised kernel.
+  const int rows = 120, mid = 60;
+  const double sigma = 6;
+  const auto k = impulse_response(rows, mid, sigma);
+  const auto e = impulse_response(rows, 0, sigma);
+  for (int t = 0; t < 40; ++t) {
+    double mass = 0;
+    for (int u = 0; u < rows; ++u)
+      if (mid + t - u >= 0 && mid + t - u < rows) mass += k[mid + t - u];
+    CHECK(e[t] == doctest::Approx(k[mid + t] / mass).epsilon(1e-9));
   }
 }

@@ -134,5 +134,5 @@ TEST_CASE("generalized: the phase targets of Eq. 8 are smoothed over time too") 
   MESSAGE("generalized, phase-only style: frame-to-frame change of the style change " << jumpy << " unsmoothed, " << calm
                                                                                      << " smoothed");
   CHECK(jumpy > 0.5);
-  CHECK(calm < 0.2 * jumpy);  // measured: 0.12 of it; with the magnitudes smoothed but not the phases, 0.30
+  CHECK(calm < 0.2 * jumpy);  // measured: 0.09 of it; with the magnitudes smoothed but not the phases, 0.30
 }

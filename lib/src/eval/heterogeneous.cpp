@@ -106,9 +106,14 @@ class PairRunner {
                                        return false;
                                      },
                                      ec_.source));
-    std::string topology;
-    for (const auto& c : library)
+    std::string topology, topology_b;
+    for (const auto& c : library) {
       if (c.id == cap[na].record.id) topology = c.skeleton;
+      if (c.id == cap[nb].record.id) topology_b = c.skeleton;
+    }
+    if (topology != topology_b)
+      return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ": the two actions' '" + ec_.neutral +
+                                              "' clips have different skeletons and cannot be joined");
     std::vector<transfer::LibraryClip> clips;
     for (const auto& c : library)
       if (c.skeleton == topology) clips.push_back(c);
@@ -130,7 +135,10 @@ class PairRunner {
     std::vector<Judge> judges;
     for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints));
 
-    SF_ASSIGN(const motion::Animation input, motion::splice(cap[na].animation, cap[nb].animation, crossfade, motion_.up_axis));
+    auto joined = motion::splice(cap[na].animation, cap[nb].animation, crossfade, motion_.up_axis);
+    if (!joined.ok())
+      return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ", '" + ec_.neutral + "' clips: " + joined.error().message);
+    const motion::Animation input = std::move(*joined);
     const std::array<Eigen::VectorXd, 2> x_in = segment_features(input, cap[na].animation.frame_count, crossfade);
     const int in_len = input.frame_count;
     const Split split = ec_.split.at(ec_.families.at(a_));
@@ -143,7 +151,10 @@ class PairRunner {
     }
     for (const std::string& style : styles) {
       const int sa = first_take(ec_, a_, style), sb = first_take(ec_, b_, style);
-      SF_ASSIGN(const motion::Animation truth, motion::splice(cap[sa].animation, cap[sb].animation, crossfade, motion_.up_axis));
+      auto joined_truth = motion::splice(cap[sa].animation, cap[sb].animation, crossfade, motion_.up_axis);
+      if (!joined_truth.ok())
+        return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ", style '" + style + "': " + joined_truth.error().message);
+      const motion::Animation truth = std::move(*joined_truth);
       const std::array<Eigen::VectorXd, 2> x_truth = segment_features(truth, cap[sa].animation.frame_count, crossfade);
       HeterogeneousTruth t{a_, b_, style, split, {}};
       for (int s = 0; s < 2; ++s)
@@ -228,9 +239,15 @@ Result<HeterogeneousReport> run_heterogeneous(const corpus::Corpus& corpus, cons
         return make_error(ErrorCode::usage, "pair " + a + ">" + b + ": '" + *x +
                                                 "' is not an evaluable action (it needs '" + ec.neutral +
                                                 "' clips and styled clips)");
-    if (ec.families.at(a) == ec.families.at(b))
-      return make_error(ErrorCode::usage, "pair " + a + ">" + b + ": both actions are of family '" + ec.families.at(a) +
+    const std::string &fa = ec.families.at(a), &fb = ec.families.at(b);
+    if (fa == fb)
+      return make_error(ErrorCode::usage, "pair " + a + ">" + b + ": both actions are of family '" + fa +
                                               "' (a pair joins two families)");
+    // A pair across the split would put test clips in the dev tables settings are chosen from.
+    if (ec.split.at(fa) != ec.split.at(fb))
+      return make_error(ErrorCode::usage, "pair " + a + ">" + b + ": family '" + fa + "' is in the " +
+                                              to_string(ec.split.at(fa)) + " split and '" + fb + "' in the " +
+                                              to_string(ec.split.at(fb)) + " split (a pair stays in one split)");
   }
   if (rep.pairs.empty()) return make_error(ErrorCode::usage, "no pair of actions of different families to join");
 

@@ -57,7 +57,8 @@ Result<Animation> splice(const Animation& a, const Animation& b, int crossfade, 
                                                  " and " + std::to_string(b.frame_count) + " frames");
   const Skeleton& s = *a.skeleton;
   const int Ta = a.frame_count, Tb = b.frame_count, T = Ta + Tb - crossfade, C = s.channel_count();
-  const int start = crossfade > 0 ? Ta - crossfade : Ta - 1;  // a's frame that b's first frame lands on
+  // Where b's first frame lands: on a's first overlap frame, or (no overlap) one step of
+  // a's last velocity past its end, so the root does not stand still for a frame.
   Animation out;
   out.skeleton = a.skeleton;
   out.frame_time = a.frame_time;
@@ -70,7 +71,9 @@ Result<Animation> splice(const Animation& a, const Animation& b, int crossfade, 
   for (std::size_t k = 0; k < root_ch.size(); ++k)
     if (!bvh::is_rotation(root_ch[k]) && bvh::channel_axis(root_ch[k]) != up_axis) {
       const int c = s.channel_begin(0) + static_cast<int>(k);
-      shift[c] = a.at(c, start) - b.at(c, 0);
+      const double land = crossfade > 0 ? a.at(c, Ta - crossfade)
+                                        : a.at(c, Ta - 1) + (Ta > 1 ? a.at(c, Ta - 1) - a.at(c, Ta - 2) : 0.0);
+      shift[c] = land - b.at(c, 0);
     }
   auto bval = [&](int c, int f) { return b.at(c, f) + shift[c]; };
 
@@ -109,18 +112,32 @@ Result<Animation> splice(const Animation& a, const Animation& b, int crossfade, 
     }
   }
 
-  // b after the overlap, rotation channels shifted by whole turns to continue.
+  // b after the overlap. A slerped joint's rotations are re-expressed frame by frame as
+  // the Euler triple nearest the previous output frame (b may use the other triple of
+  // the same rotation); other rotation channels are shifted by whole turns to continue.
   for (int c = 0; c < C; ++c) {
+    if (slerped[c]) continue;
     double turns = 0;
     if (bvh::is_rotation(s.channel(c))) {
-      // The frame before b's first copied one and b's own value there.
-      const int fo = Ta - 1;
-      const double prev = out.values[static_cast<std::size_t>(c) * T + fo];
+      const double prev = out.values[static_cast<std::size_t>(c) * T + Ta - 1];
       const double bprev = crossfade > 0 ? bval(c, crossfade - 1) : bval(c, 0);
       turns = 360.0 * std::round((prev - bprev) / 360.0);
     }
     for (int i = crossfade; i < Tb; ++i)
       out.values[static_cast<std::size_t>(c) * T + Ta - crossfade + i] = bval(c, i) + turns;
+  }
+  for (int j = 0; j < s.joint_count(); ++j) {
+    const EulerJoint e = euler_joint(s, j);
+    if (!e.ok) continue;
+    for (int i = crossfade; i < Tb; ++i) {
+      const int fo = Ta - crossfade + i;
+      const Eigen::Vector3d eb(b.at(e.channels[0], i), b.at(e.channels[1], i), b.at(e.channels[2], i));
+      Eigen::Vector3d near;
+      for (int k = 0; k < 3; ++k)
+        near[k] = fo > 0 ? out.values[static_cast<std::size_t>(e.channels[k]) * T + fo - 1] : eb[k];
+      const Eigen::Vector3d r = matrix_to_euler(e.order, euler_to_matrix(e.order, eb), near);
+      for (int k = 0; k < 3; ++k) out.values[static_cast<std::size_t>(e.channels[k]) * T + fo] = r[k];
+    }
   }
   return out;
 }

@@ -7,18 +7,21 @@
 namespace stylefill::spectral {
 
 std::array<int, 3> box_widths_for_gaussian(double sigma) {
-  constexpr int n = 3;
+  constexpr double n = 3;
+  // σ² = n·(w² − 1)/12 for n boxes of width w; beyond kMaxSigma the widths would not fit
+  // an int (callers cap σ at the clip's length first).
+  constexpr double kMaxSigma = 1e6;
   if (!(sigma > 0)) return {1, 1, 1};
-  // Widths wl and wl + 2 (both odd), m boxes of wl: n·(w² − 1)/12 summed = σ².
+  sigma = std::min(sigma, kMaxSigma);
+  // Widths wl and wl + 2 (both odd), m boxes of wl, the rest wl + 2.
   const double ideal = std::sqrt(12.0 * sigma * sigma / n + 1.0);
-  int wl = static_cast<int>(std::floor(ideal));
-  if (wl % 2 == 0) --wl;
-  wl = std::max(wl, 1);
-  const int wu = wl + 2;
+  double wl = std::floor(ideal);
+  if (std::fmod(wl, 2.0) == 0) wl -= 1;
+  wl = std::max(wl, 1.0);
   const double mi = (12.0 * sigma * sigma - n * wl * wl - 4.0 * n * wl - 3.0 * n) / (-4.0 * wl - 4.0);
-  const int m = std::clamp(static_cast<int>(std::lround(mi)), 0, n);
+  const int m = static_cast<int>(std::clamp(std::round(mi), 0.0, n));
   std::array<int, 3> w{};
-  for (int i = 0; i < n; ++i) w[i] = i < m ? wl : wu;
+  for (int i = 0; i < 3; ++i) w[i] = static_cast<int>(i < m ? wl : wl + 2);
   return w;
 }
 

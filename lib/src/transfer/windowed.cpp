@@ -120,11 +120,12 @@ void WindowedTransferJob::run() const {
     // Smoothing over time: every frame's blend first, then a Gaussian along t (three box
     // filters, renormalised at the clip's ends: spectral/smoothing.hpp); usage is
     // recorded here once.
-    // Below 0.05 frames the kernel is exactly a delta in doubles (exp(−200) weights the
-    // next frame by 1e-87 and less), so there is nothing to smooth; dividing by a σ that
-    // underflows (a clip with an absurd frame time) would give 0/0 weights instead.
+    // When all three boxes are one frame wide (σ below about 0.58 frames, or a σ that
+    // underflows for a clip with an absurd frame time) smoothing is the identity, and
+    // the per-frame path runs instead.
     const double sigma = st.delta_smoothing_seconds / target->frame_time;
-    const bool smooth = sigma >= 0.05 && T > 1;
+    const bool smooth =
+        T > 1 && spectral::box_widths_for_gaussian(std::min(sigma, static_cast<double>(T))) != std::array<int, 3>{1, 1, 1};
     if (smooth) {
       ws.frame_dR.resize(static_cast<std::size_t>(T) * per);
       ws.frame_dmu.resize(static_cast<std::size_t>(T) * D);
@@ -191,9 +192,12 @@ void WindowedTransferJob::run() const {
       for (std::size_t x = 0; x < per; ++x) ws.Dprev[x] = (ws.Dcur[x] + ls * ws.Dprev[x]) / (1 + ls);
     }
     // Phases: Eq. 8's relaxed and binary terms, solved exactly per bin, from the
-    // nearest neighbour's source phases. The edge targets e (relative phases between
-    // DOFs) are smoothed over time like the magnitudes, as unit vectors (cos, sin), so
-    // the phase change does not jump when the nearest window does.
+    // nearest neighbour's source phases. Smoothed, one bin at a time: the edge targets
+    // e (relative phases between DOFs) of every frame as unit vectors (cos, sin),
+    // smoothed over time like the magnitudes; the target is the mean vector's angle
+    // times its length, so where the neighbours disagree it shrinks toward no change
+    // instead of taking an arbitrary angle. Each frame's solution is kept
+    // [frame][bin][dof] for the synthesis below.
     const auto& edges = ws.graph.edges();
     const std::size_t E = edges.size();
     ws.e.resize(static_cast<Eigen::Index>(E));
@@ -206,19 +210,30 @@ void WindowedTransferJob::run() const {
       if (st.phase_term == PhaseTerm::style_change) return spectral::wrap_phase(dA[i * bins + b] - dA[j * bins + b]);
       return spectral::wrap_phase((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
     };
-    const std::size_t phase_width = static_cast<std::size_t>(bins - 1) * E * 2;
-    if (smooth && phase_width > 0) {
-      ws.frame_phase.resize(static_cast<std::size_t>(T) * phase_width);
-      for (int t = 0; t < T; ++t)
-        for (int b = 1; b < bins; ++b)
+    const std::size_t ac_bins = static_cast<std::size_t>(bins - 1);
+    if (smooth && ac_bins > 0 && E > 0) {
+      ws.frame_phase.resize(static_cast<std::size_t>(T) * E * 2);
+      ws.phase_delta.resize(static_cast<std::size_t>(T) * ac_bins * D);
+      for (int b = 1; b < bins; ++b) {
+        for (int t = 0; t < T; ++t)
           for (std::size_t q = 0; q < E; ++q) {
             const double a = edge_target(t, b, q);
-            double* cs = ws.frame_phase.data() + static_cast<std::size_t>(t) * phase_width +
-                         (static_cast<std::size_t>(b - 1) * E + q) * 2;
+            double* cs = ws.frame_phase.data() + (static_cast<std::size_t>(t) * E + q) * 2;
             cs[0] = std::cos(a);
             cs[1] = std::sin(a);
           }
-      ws.smoother.run(ws.frame_phase, T, phase_width, sigma);
+        ws.smoother.run(ws.frame_phase, T, E * 2, sigma);
+        for (int t = 0; t < T; ++t) {
+          for (std::size_t q = 0; q < E; ++q) {
+            const double* cs = ws.frame_phase.data() + (static_cast<std::size_t>(t) * E + q) * 2;
+            const double length = std::min(1.0, std::hypot(cs[0], cs[1]));
+            ws.e[static_cast<Eigen::Index>(q)] = length > 0 ? length * std::atan2(cs[1], cs[0]) : 0.0;
+          }
+          ws.graph.solve(ws.e, ws.delta);
+          double* out = ws.phase_delta.data() + (static_cast<std::size_t>(t) * ac_bins + (b - 1)) * D;
+          for (int d = 0; d < D; ++d) out[d] = ws.delta[d];
+        }
+      }
     }
     for (int t = 0; t < T; ++t) {
       eq5_frame(t, true);
@@ -239,16 +254,14 @@ void WindowedTransferJob::run() const {
           A[b] = tA[d * bins + b];
         }
       }
+      const bool smoothed_phases = smooth && ac_bins > 0 && E > 0;
       for (int b = 1; b < bins; ++b) {
-        for (std::size_t q = 0; q < E; ++q) {
-          if (smooth) {
-            const double* cs = ws.frame_phase.data() + static_cast<std::size_t>(t) * phase_width +
-                               (static_cast<std::size_t>(b - 1) * E + q) * 2;
-            ws.e[static_cast<Eigen::Index>(q)] = std::atan2(cs[1], cs[0]);
-          } else {
-            ws.e[static_cast<Eigen::Index>(q)] = edge_target(t, b, q);
-          }
+        if (smoothed_phases) {
+          const double* delta = ws.phase_delta.data() + (static_cast<std::size_t>(t) * ac_bins + (b - 1)) * D;
+          for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += delta[d];
+          continue;
         }
+        for (std::size_t q = 0; q < E; ++q) ws.e[static_cast<Eigen::Index>(q)] = edge_target(t, b, q);
         ws.graph.solve(ws.e, ws.delta);
         for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += ws.delta[d];
       }

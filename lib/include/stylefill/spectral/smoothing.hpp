@@ -13,7 +13,7 @@
 namespace stylefill::spectral {
 
 // The three box widths (odd, ≥ 1, in samples) whose cascade has variance nearest σ²
-// (σ in samples). Below σ ≈ 0.8 all three are 1, the identity.
+// (σ in samples). Below σ ≈ 0.58 all three are 1, the identity. σ is capped at 1e6.
 std::array<int, 3> box_widths_for_gaussian(double sigma);
 
 // Smooths `data`, `rows` rows of `width` values stored [row][x] (a row is a frame),

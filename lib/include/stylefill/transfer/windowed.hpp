@@ -39,10 +39,10 @@ class Workspace {
   std::vector<Neighbour> neighbours;
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
   std::vector<double> dmu, dR0, mu_prev;
-  // delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...],
-  // and (generalized) its phase targets as (cos, sin) [frame][bin][edge][2], smoothed
-  // in place over time.
-  std::vector<double> frame_dR, frame_dmu, frame_dR0, frame_phase;
+  // delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...];
+  // for generalized one bin's phase targets as (cos, sin) [frame][edge][2], smoothed in
+  // place over time, and Eq. 8's solved phase changes [frame][AC bin][dof].
+  std::vector<double> frame_dR, frame_dmu, frame_dR0, frame_phase, phase_delta;
   spectral::BoxGaussian smoother;
   Eigen::VectorXd e, delta;
 };
