@@ -86,7 +86,7 @@ eval: build
 	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/downstream --downstream --protocol family
 	cp $(BUILD)/eval/downstream/downstream.svg docs/eval/
 	{ echo; sed 's|^#|##|; s|(downstream.svg)|(eval/downstream.svg)|' $(BUILD)/eval/downstream/downstream.md; } >> docs/EVALUATION.md
-	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/heterogeneous --heterogeneous --methods $(EVAL_HETERO_METHODS)
+	$(BIN) eval $(BUILD)/eval/corpus.db --report $(BUILD)/eval/heterogeneous --heterogeneous --segment-reference --methods $(EVAL_HETERO_METHODS)
 	{ echo; sed 's|^#|##|' $(BUILD)/eval/heterogeneous/heterogeneous.md; } >> docs/EVALUATION.md
 
 # The README's picture: the filled Bandai-Namco corpus's report in headless Chromium.

@@ -26,6 +26,7 @@ struct EvalOptions {
   bool downstream = false;
   bool heterogeneous = false;
   std::vector<std::string> pairs;
+  bool segment_reference = false;
   double crossfade = std::numeric_limits<double>::quiet_NaN();  // unset: HeterogeneousOptions' default
 };
 
@@ -49,6 +50,7 @@ int run_heterogeneous(const EvalOptions& o) {
   h.families = o.families;
   h.threads = o.threads;
   if (!std::isnan(o.crossfade)) h.crossfade_seconds = o.crossfade;
+  h.segment_reference = o.segment_reference;
   auto methods = parse_methods(o.methods);
   if (!methods.ok()) return report(methods.error());
   h.methods = std::move(*methods);
@@ -116,8 +118,8 @@ int run_downstream(const EvalOptions& o) {
 
 int run_eval(const EvalOptions& o) {
   if (o.heterogeneous) return run_heterogeneous(o);
-  if (!o.pairs.empty() || !std::isnan(o.crossfade))
-    return report(make_error(ErrorCode::usage, "--pairs and --crossfade belong to --heterogeneous"));
+  if (!o.pairs.empty() || !std::isnan(o.crossfade) || o.segment_reference)
+    return report(make_error(ErrorCode::usage, "--pairs, --crossfade and --segment-reference belong to --heterogeneous"));
   if (o.downstream) return run_downstream(o);
   eval::EvalOptions eo;
   eo.threads = o.threads;
@@ -194,6 +196,9 @@ void setup_eval(CLI::App& app) {
       ->delimiter(',');
   sub->add_option("--crossfade", o->crossfade, "--heterogeneous: overlap of the joined clips, seconds (default 0.5)")
       ->check(CLI::Range(0.0, 10.0));
+  sub->add_flag("--segment-reference", o->segment_reference,
+                "--heterogeneous: also score each method on the two clips stylized apart and then joined (a reference "
+                "told where the join is)");
   sub->callback([o] { set_exit_code(run_eval(*o)); });
 }
 

@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "cli_support.hpp"
@@ -217,6 +218,35 @@ TEST_CASE("heterogeneous (procedural): per-segment scores, identity measured, hi
   CHECK(md.find("| core+nofoot |") != std::string::npos);
   const auto j = nlohmann::json::parse(test::slurp(dir.path / "r" / "heterogeneous.json"));
   CHECK(j["items"].size() == ra.items.size());
+
+  // The reference told where the join is: every method but identity gets a second row,
+  // its two clips stylized apart, which is not the joined clip's output.
+  {
+    auto cs = corpus::Corpus::open((dir.path / "a.db").string(), corpus::OpenMode::read_only);
+    REQUIRE(cs.ok());
+    eval::HeterogeneousOptions o;
+    o.families = "gait=walk+march";
+    o.pairs = {pair};
+    o.segment_reference = true;
+    for (const auto& m : methods) o.methods.push_back(*eval::parse_method_spec(m));
+    auto rep = eval::run_heterogeneous(*cs, o);
+    REQUIRE(rep.ok());
+    CHECK(rep->items.size() == static_cast<std::size_t>(styles * 5));
+    std::map<std::string, std::string> digest;
+    for (const auto& it : rep->items) digest[it.style + "/" + it.method] = it.output_digest;
+    int apart = 0;
+    double apart_ratio = 0;
+    for (const auto& it : rep->items) {
+      if (it.method.find(eval::kApartSuffix) == std::string::npos) continue;
+      ++apart;
+      const std::string joined = it.method.substr(0, it.method.size() - std::string(eval::kApartSuffix).size());
+      CHECK(it.output_digest != digest.at(it.style + "/" + joined));
+      if (joined == "core+nofoot") apart_ratio += (it.segment[0].distance_ratio + it.segment[1].distance_ratio) / (2 * styles);
+    }
+    CHECK(apart == 2 * styles);
+    MESSAGE("core+nofoot, each action apart: mean distance ratio " << apart_ratio);
+    CHECK(apart_ratio < 0.9);
+  }
 
   // Refused: a pair inside one family, and an unknown action.
   auto c = corpus::Corpus::open((dir.path / "a.db").string(), corpus::OpenMode::read_only);

@@ -162,28 +162,17 @@ class PairRunner {
       out.truths.push_back(std::move(t));
       const double truth_jerk = jerk(truth);
 
-      for (const MethodSpec& method : o_.methods) {
+      // Scores one output of the joined clip as an item.
+      auto score = [&](const std::string& name, const motion::Animation& output, double skate) {
         HeterogeneousItem item;
         item.first = a_;
         item.second = b_;
         item.style = style;
-        item.method = method.name;
+        item.method = name;
         item.split = split;
         const auto seg = segments(cap[na].animation.frame_count, in_len, crossfade);
         for (int s = 0; s < 2; ++s) item.frames[s] = seg[s].second - seg[s].first;
-        motion::Animation output;
-        if (method.identity) {
-          output = input;
-          item.skate_out = planted_skate(input);
-        } else {
-          SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(clips, ec_.neutral, style, method.settings,
-                                                                 std::span<const int>(&in_len, 1), 1));
-          const std::vector<motion::Animation> targets = {input};
-          auto res = synth->run(targets);
-          if (!res.front().ok()) return res.front().take_error();
-          output = std::move(res.front()->animation);
-          item.skate_out = res.front()->metrics.skate_clean;
-        }
+        item.skate_out = skate;
         const std::array<Eigen::VectorXd, 2> x_out = segment_features(output, cap[na].animation.frame_count, crossfade);
         for (int s = 0; s < 2; ++s) {
           for (const Judge& j : judges) item.segment[s].verdict[j.spec().name] = j.judge(x_out[s], style);
@@ -196,6 +185,30 @@ class PairRunner {
         item.jerk = jerk(output);
         item.jerk_truth = truth_jerk;
         out.items.push_back(std::move(item));
+      };
+      for (const MethodSpec& method : o_.methods) {
+        if (method.identity) {
+          score(method.name, input, planted_skate(input));
+          continue;
+        }
+        // The joined clip; with segment_reference also each neutral clip alone.
+        std::vector<motion::Animation> targets = {input};
+        if (o_.segment_reference) {
+          targets.push_back(cap[na].animation);
+          targets.push_back(cap[nb].animation);
+        }
+        std::vector<int> lengths;
+        for (const auto& t : targets) lengths.push_back(t.frame_count);
+        SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(clips, ec_.neutral, style, method.settings, lengths, 1));
+        auto res = synth->run(targets);
+        for (auto& r : res)
+          if (!r.ok()) return r.take_error();
+        score(method.name, res[0]->animation, res[0]->metrics.skate_clean);
+        if (o_.segment_reference) {
+          auto apart = motion::splice(res[1]->animation, res[2]->animation, crossfade, motion_.up_axis);
+          if (!apart.ok()) return make_error(ErrorCode::internal, "pair " + a_ + ">" + b_ + ": " + apart.error().message);
+          score(method.name + kApartSuffix, *apart, planted_skate(*apart));
+        }
       }
     }
     return {};
@@ -269,6 +282,7 @@ Result<HeterogeneousReport> run_heterogeneous(const corpus::Corpus& corpus, cons
                 {"styles", o.styles},
                 {"families_spec", o.families},
                 {"crossfade_seconds", o.crossfade_seconds},
+                {"segment_reference", o.segment_reference},
                 {"threads", threads}};
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;

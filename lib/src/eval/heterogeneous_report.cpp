@@ -166,7 +166,13 @@ std::string to_markdown(const HeterogeneousReport& rep) {
         "as a clip of its own action. Every styled clip of both families is hidden from the synthesis, the "
         "rotation reference and the judges (the family protocol). Pairs follow a rule on names (different "
         "families, same split); the first take of each cell is used. *first* / *second*: the segment is "
-        "recognized as the target style; *both*: both are. *identity* is the joined neutral input, measured.\n\n";
+        "recognized as the target style; *both*: both are. *identity* is the joined neutral input, measured.";
+  if (rep.config.value("segment_reference", false))
+    md << " Rows marked *" << kApartSuffix
+       << "* stylize the two neutral clips separately and join the outputs the same way: a reference that is told "
+          "where the join is, not a method. Its distance to the method's own row is what fitting each segment "
+          "separately could gain.";
+  md << "\n\n";
   md << "Pairs: ";
   for (std::size_t p = 0; p < rep.pairs.size(); ++p)
     md << (p ? ", " : "") << rep.pairs[p].first << " → " << rep.pairs[p].second << " ("

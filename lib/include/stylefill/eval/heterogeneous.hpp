@@ -25,12 +25,19 @@
 
 namespace stylefill::eval {
 
+// The name suffix of HeterogeneousOptions::segment_reference's items.
+inline constexpr const char* kApartSuffix = " (each action apart)";
+
 struct HeterogeneousOptions {
   std::vector<std::pair<std::string, std::string>> pairs;  // (first, second) actions; empty: the rule above
   std::vector<MethodSpec> methods;                         // identity is an ordinary method
   std::vector<std::string> styles;                         // empty: every style both actions have
   std::string families;                                    // make_families spec; empty: the default rule
   double crossfade_seconds = 0.5;                          // overlap of the two clips
+  // Also score, per method, the two neutral clips stylized apart and then joined (named
+  // METHOD + kApartSuffix): a reference that is told where the join is, not a method.
+  // It says how much a method that could fit each segment separately would gain.
+  bool segment_reference = false;
   int threads = 0;                                         // pairs in parallel; 0: all cores
 };
 
