@@ -194,7 +194,7 @@ void setup_eval(CLI::App& app) {
   sub->add_option("--pairs", o->pairs, "--heterogeneous: FIRST>SECOND,... action pairs (default: the rule in "
                                        "eval/heterogeneous.hpp)")
       ->delimiter(',');
-  sub->add_option("--crossfade", o->crossfade, "--heterogeneous: overlap of the joined clips, seconds (default 0.5)")
+  sub->add_option("--crossfade", o->crossfade, "--heterogeneous: overlap of the joined clips, seconds (default 0.2)")
       ->check(CLI::Range(0.0, 10.0));
   sub->add_flag("--segment-reference", o->segment_reference,
                 "--heterogeneous: also score each method on the two clips stylized apart and then joined (a reference "

@@ -283,18 +283,24 @@ TEST_CASE("heterogeneous (Bandai): eval --heterogeneous scores both segments of 
   const fs::path db = tmp.path / "c.db", out = tmp.path / "r";
   const test::CliRun imp = test::run_cli({"import", db.string(), data->string(), "--neutral", "normal"}, tmp.path / "log");
   REQUIRE_MESSAGE(imp.code == 0, imp.err);
-  const test::CliRun ev = test::run_cli({"eval", db.string(), "--heterogeneous", "--pairs", "bow>dash", "--methods",
+  const test::CliRun ev = test::run_cli({"eval", db.string(), "--heterogeneous", "--pairs", "bow>dash,run>walk", "--methods",
                                          "identity,core,windowed", "--report", out.string()},
                                         tmp.path / "eval");
   REQUIRE_MESSAGE(ev.code == 0, ev.err);
   MESSAGE(ev.out);
   const auto j = nlohmann::json::parse(test::slurp(out / "heterogeneous.json"));
-  CHECK(j["items"].size() == 14 * 3);
+  CHECK(j["items"].size() == 2 * 14 * 3);
   CHECK(j["summary"]["test"]["items"] == 14);
+  CHECK(j["summary"]["dev"]["items"] == 14);
   const auto& m = j["summary"]["test"]["methods"];
   CHECK(m["identity"]["recognition"]["ridge"]["first"].get<double>() < m["core"]["recognition"]["ridge"]["first"].get<double>());
+  // Segments: each cell's longest neutral take less the 0.2 s (6-frame) overlap. walk has
+  // takes of 195 and 31 frames, run one of 24, bow 138, dash 20.
   for (const auto& it : j["items"]) {
-    CHECK(it["frames"][0].get<int>() > 60);
+    CAPTURE(it["first"].get<std::string>());
+    const auto frames = it["frames"].get<std::array<int, 2>>();
+    if (it["first"] == "bow") CHECK(frames == std::array<int, 2>{132, 14});
+    if (it["first"] == "run") CHECK(frames == std::array<int, 2>{18, 189});
     CHECK(std::isfinite(it["jerk"].get<double>()));
   }
   // Usage errors.

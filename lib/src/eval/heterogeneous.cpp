@@ -46,11 +46,15 @@ struct PairOutput {
   std::optional<Error> error;
 };
 
-// The captured clip of (action, style) with the lowest id, or -1.
-int first_take(const EvalCorpus& ec, const std::string& action, const std::string& style) {
-  for (std::size_t i = 0; i < ec.captured.size(); ++i)
-    if (ec.captured[i].record.action == action && ec.captured[i].record.style == style) return static_cast<int>(i);
-  return -1;
+// The captured clip of (action, style) with the most frames (ties: the lowest id), or -1.
+int longest_take(const EvalCorpus& ec, const std::string& action, const std::string& style) {
+  int best = -1;
+  for (std::size_t i = 0; i < ec.captured.size(); ++i) {
+    const auto& c = ec.captured[i];
+    if (c.record.action != action || c.record.style != style) continue;
+    if (best < 0 || c.animation.frame_count > ec.captured[best].animation.frame_count) best = static_cast<int>(i);
+  }
+  return best;
 }
 
 double planted_skate(const motion::Animation& a) {
@@ -92,7 +96,7 @@ class PairRunner {
 
   Status run_into(PairOutput& out) {
     const auto& cap = ec_.captured;
-    const int na = first_take(ec_, a_, ec_.neutral), nb = first_take(ec_, b_, ec_.neutral);
+    const int na = longest_take(ec_, a_, ec_.neutral), nb = longest_take(ec_, b_, ec_.neutral);
     if (na < 0 || nb < 0)
       return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ": both actions need a '" + ec_.neutral + "' clip");
     const double ft = cap[na].animation.frame_time;
@@ -145,12 +149,12 @@ class PairRunner {
 
     std::vector<std::string> styles;
     for (const std::string& s : ec_.styles) {
-      if (s == ec_.neutral || first_take(ec_, a_, s) < 0 || first_take(ec_, b_, s) < 0) continue;
+      if (s == ec_.neutral || longest_take(ec_, a_, s) < 0 || longest_take(ec_, b_, s) < 0) continue;
       if (!o_.styles.empty() && std::find(o_.styles.begin(), o_.styles.end(), s) == o_.styles.end()) continue;
       styles.push_back(s);
     }
     for (const std::string& style : styles) {
-      const int sa = first_take(ec_, a_, style), sb = first_take(ec_, b_, style);
+      const int sa = longest_take(ec_, a_, style), sb = longest_take(ec_, b_, style);
       auto joined_truth = motion::splice(cap[sa].animation, cap[sb].animation, crossfade, motion_.up_axis);
       if (!joined_truth.ok())
         return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ", style '" + style + "': " + joined_truth.error().message);

@@ -165,7 +165,7 @@ std::string to_markdown(const HeterogeneousReport& rep) {
         "segment (the first action's frames before the overlap, the second's after it) is judged on its own, "
         "as a clip of its own action. Every styled clip of both families is hidden from the synthesis, the "
         "rotation reference and the judges (the family protocol). Pairs follow a rule on names (different "
-        "families, same split); the first take of each cell is used. *first* / *second*: the segment is "
+        "families, same split); each cell's longest take is used. *first* / *second*: the segment is "
         "recognized as the target style; *both*: both are. *identity* is the joined neutral input, measured.";
   if (rep.config.value("segment_reference", false))
     md << " Rows marked *" << kApartSuffix
@@ -173,10 +173,17 @@ std::string to_markdown(const HeterogeneousReport& rep) {
           "where the join is, not a method. Its distance to the method's own row is what fitting each segment "
           "separately could gain.";
   md << "\n\n";
-  md << "Pairs: ";
-  for (std::size_t p = 0; p < rep.pairs.size(); ++p)
+  md << "Pairs (split; frames scored in the first + second segment of the input): ";
+  for (std::size_t p = 0; p < rep.pairs.size(); ++p) {
     md << (p ? ", " : "") << rep.pairs[p].first << " → " << rep.pairs[p].second << " ("
-       << to_string(rep.split.at(rep.families.at(rep.pairs[p].first))) << ")";
+       << to_string(rep.split.at(rep.families.at(rep.pairs[p].first)));
+    for (const auto& i : rep.items)
+      if (i.first == rep.pairs[p].first && i.second == rep.pairs[p].second) {
+        md << "; " << i.frames[0] << " + " << i.frames[1];
+        break;
+      }
+    md << ")";
+  }
   md << ".\n\n";
   const std::vector<std::string> methods = method_names(rep);
   for (Split split : {Split::test, Split::dev}) {

@@ -1,7 +1,8 @@
 #pragma once
 // The heterogeneous benchmark (issue: windowed and generalized worth their cost): the
 // case the sliding-window transfer exists for, a clip whose content changes. Each item
-// joins two neutral clips of different families (motion/splice.hpp, a short crossfade),
+// joins two neutral clips of different families (motion/splice.hpp, a short crossfade;
+// each cell's longest take, so the segments are as long as the data allows),
 // say walk → bow, and stylizes the joined clip as one target. The hidden truth is the
 // same two actions captured in the target style, joined the same way. Each segment
 // (the frames before the overlap, the frames after it) is scored on its own, against
@@ -33,7 +34,9 @@ struct HeterogeneousOptions {
   std::vector<MethodSpec> methods;                         // identity is an ordinary method
   std::vector<std::string> styles;                         // empty: every style both actions have
   std::string families;                                    // make_families spec; empty: the default rule
-  double crossfade_seconds = 0.5;                          // overlap of the two clips
+  // Overlap of the two clips. Short: Bandai-1's neutral dash and run are 20 and 24
+  // frames, and the overlap belongs to neither segment.
+  double crossfade_seconds = 0.2;
   // Also score, per method, the two neutral clips stylized apart and then joined (named
   // METHOD + kApartSuffix): a reference that is told where the join is, not a method.
   // It says how much a method that could fit each segment separately would gain.
