@@ -77,10 +77,11 @@ class PairRunner {
   }
 
  private:
-  // Hidden: every styled clip of both actions' families.
-  bool hidden(const corpus::ClipRecord& r) const {
-    const std::string& f = ec_.families.at(r.action);
-    return r.style != ec_.neutral && (f == ec_.families.at(a_) || f == ec_.families.at(b_));
+  // Whether `action` is of either action's family: its styled clips are hidden, and
+  // the judges see none of its clips.
+  bool in_pair_family(const std::string& action) const {
+    const std::string& f = ec_.families.at(action);
+    return f == ec_.families.at(a_) || f == ec_.families.at(b_);
   }
 
   // The two segments of a joined clip whose first part had `first_frames` frames.
@@ -102,14 +103,11 @@ class PairRunner {
     const double ft = cap[na].animation.frame_time;
     const int crossfade = static_cast<int>(std::lround(o_.crossfade_seconds / ft));
 
+    std::set<std::int64_t> hidden_ids;  // every styled clip of both families
+    for (const auto& c : cap)
+      if (c.record.style != ec_.neutral && in_pair_family(c.record.action)) hidden_ids.insert(c.record.id);
     SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              enhance::build_library(cap, motion_,
-                                     [&](std::int64_t id) {
-                                       for (const auto& c : cap)
-                                         if (c.record.id == id) return !hidden(c.record);
-                                       return false;
-                                     },
-                                     ec_.source));
+              enhance::build_library(cap, motion_, [&](std::int64_t id) { return !hidden_ids.count(id); }, ec_.source));
     std::string topology, topology_b;
     for (const auto& c : library) {
       if (c.id == cap[na].record.id) topology = c.skeleton;
@@ -128,8 +126,7 @@ class PairRunner {
     std::vector<std::string> y;
     for (std::size_t i = 0; i < cap.size(); ++i) {
       const auto& r = cap[i].record;
-      const std::string& f = ec_.families.at(r.action);
-      if (r.style == ec_.neutral || f == ec_.families.at(a_) || f == ec_.families.at(b_)) continue;
+      if (r.style == ec_.neutral || in_pair_family(r.action)) continue;
       if (!ec_.neutral_mean.count(r.action)) continue;
       x.push_back(ec_.delta(ec_.features[i], r.action));
       y.push_back(r.style);

@@ -211,7 +211,8 @@ void WindowedTransferJob::run() const {
       return spectral::wrap_phase((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
     };
     const std::size_t ac_bins = static_cast<std::size_t>(bins - 1);
-    if (smooth && ac_bins > 0 && E > 0) {
+    const bool smoothed_phases = smooth && ac_bins > 0 && E > 0;
+    if (smoothed_phases) {
       ws.frame_phase.resize(static_cast<std::size_t>(T) * E * 2);
       ws.phase_delta.resize(static_cast<std::size_t>(T) * ac_bins * D);
       for (int b = 1; b < bins; ++b) {
@@ -254,7 +255,6 @@ void WindowedTransferJob::run() const {
           A[b] = tA[d * bins + b];
         }
       }
-      const bool smoothed_phases = smooth && ac_bins > 0 && E > 0;
       for (int b = 1; b < bins; ++b) {
         if (smoothed_phases) {
           const double* delta = ws.phase_delta.data() + (static_cast<std::size_t>(t) * ac_bins + (b - 1)) * D;
