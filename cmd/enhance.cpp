@@ -191,7 +191,7 @@ void setup_enhance(CLI::App& app) {
   sub->add_option("db", o->db, "Corpus database")->required();
   sub->add_option("--styles", o->styles, "Only these styles (comma-separated)")->delimiter(',');
   sub->add_option("--actions", o->actions, "Only these actions (comma-separated)")->delimiter(',');
-  sub->add_option("--method", o->method, "core, windowed or generalized");
+  sub->add_option("--method", o->method, "core, windowed, generalized or segmented");
   sub->add_option("--threads", o->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 256));
   sub->add_option("--config", o->config, "Transfer settings JSON (schemas/transfer-config.schema.json)")->check(CLI::ExistingFile);
   sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);

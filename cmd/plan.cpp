@@ -83,7 +83,7 @@ void setup_plan(CLI::App& app) {
   sub->add_option("db", o->db, "Corpus database")->required();
   sub->add_option("--styles", o->styles, "Only these styles (comma-separated)")->delimiter(',');
   sub->add_option("--actions", o->actions, "Only these actions (comma-separated)")->delimiter(',');
-  sub->add_option("--method", o->method, "core, windowed or generalized");
+  sub->add_option("--method", o->method, "core, windowed, generalized or segmented");
   sub->add_option("--config", o->config, "Transfer settings JSON")->check(CLI::ExistingFile);
   sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);
   sub->add_flag("--regenerate", o->regenerate, "Also plan cells that hold only generated clips");

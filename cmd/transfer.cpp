@@ -133,7 +133,7 @@ void setup_transfer(CLI::App& app) {
   sub->add_option("--corpus", o->corpus, "Choose source and reference from this corpus instead");
   sub->add_option("--style", o->style, "The style to transfer (with --corpus)");
   sub->add_option("-o,--output", o->output, "Output BVH")->required();
-  sub->add_option("--method", o->method, "core, windowed or generalized (default: core, chosen by the evaluation)");
+  sub->add_option("--method", o->method, "core, windowed, generalized or segmented (default: core, chosen by the evaluation)");
   sub->add_option("--config", o->config, "Transfer settings JSON (schemas/transfer-config.schema.json)")->check(CLI::ExistingFile);
   sub->add_flag("--no-foot-cleanup", o->no_foot_cleanup, "Keep foot sliding as the transfer leaves it");
   sub->add_flag("--json", o->json, "Machine-readable summary on stdout");

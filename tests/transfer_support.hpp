@@ -30,7 +30,7 @@ const RotationReferencePtr& shared_reference() {
 
 std::shared_ptr<const Motion> motion_of(const Animation& a) {
   auto m = decompose(a, {}, shared_reference());
-  REQUIRE_MESSAGE(m.ok(), m.error().to_string());
+  if (!m.ok()) FAIL(m.error().to_string());
   return std::make_shared<const Motion>(std::move(m).value());
 }
 
@@ -59,7 +59,7 @@ struct Engine {
   TransferSettings st;
   Engine(std::vector<LibraryClip> clips, const std::string& style, TransferSettings settings) : st(settings) {
     auto r = StyleDb::build(std::move(clips), "neutral", style, st, plans);
-    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    if (!r.ok()) FAIL(r.error().to_string());
     db = *r;
     ws = std::make_unique<Workspace>(*db, plans, st);
   }

@@ -9,7 +9,7 @@
 #include <set>
 #include <string>
 
-#include "stylefill/enhance/library.hpp"
+#include "bench_support.hpp"
 #include "stylefill/transfer/pipeline.hpp"
 
 using namespace stylefill;
@@ -24,25 +24,16 @@ int main(int argc, char** argv) {
   const int threads = argc > 3 ? std::atoi(argv[3]) : omp_get_max_threads();
   const int runs = argc > 4 ? std::atoi(argv[4]) : 3;
   omp_set_num_threads(threads);
-  auto corpus = corpus::Corpus::open(argv[1], corpus::OpenMode::read_only);
-  if (!corpus.ok()) {
-    std::fprintf(stderr, "%s\n", corpus.error().to_string().c_str());
-    return 1;
-  }
-  const std::string neutral = *enhance::neutral_style_of(*corpus);
-  auto lib = enhance::load_library(*corpus, {});
-  if (!lib.ok()) return 1;
+  auto bc = bench::open_bench_corpus(argv[1]);
+  if (!bc) return 1;
+  const auto& corpus = bc->corpus;
+  const std::string& neutral = bc->neutral;
+  const auto* lib = &bc->library;
   // Targets: neutral clips of actions that have no other style.
-  std::set<std::string> styled_actions;
-  for (const auto& c : *lib)
-    if (c.style != neutral) styled_actions.insert(c.action);
-  std::vector<std::int64_t> targets;
+  const std::vector<std::int64_t>& targets = bc->neutral_only;
   long long frames = 0;
   for (const auto& c : *lib)
-    if (c.style == neutral && !styled_actions.count(c.action)) {
-      targets.push_back(c.id);
-      frames += c.motion->frame_count;
-    }
+    if (std::find(targets.begin(), targets.end(), c.id) != targets.end()) frames += c.motion->frame_count;
   std::vector<motion::Animation> anims;
   for (auto id : targets) anims.push_back(*corpus->load_animation(id));
   std::printf("corpus %s, style %s, %zu target clips, %lld frames, %d threads, %d runs (median)\n", argv[1],
@@ -61,7 +52,8 @@ int main(int argc, char** argv) {
     transfer::TransferSettings st;
   };
   std::vector<Variant> variants;
-  for (transfer::Method method : {transfer::Method::core, transfer::Method::windowed, transfer::Method::generalized}) {
+  for (transfer::Method method : {transfer::Method::core, transfer::Method::windowed, transfer::Method::generalized,
+                                  transfer::Method::segmented}) {
     transfer::TransferSettings st;
     st.method = method;
     variants.push_back({transfer::to_string(method), st});

@@ -37,7 +37,7 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
     used.push_back(std::move(u));
   }
   const auto& m = in.result->metrics;
-  return {
+  nlohmann::json doc = {
       {"schema", "stylefill-provenance"},
       {"schema_version", 1},
       {"entity",
@@ -70,6 +70,10 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
         {"max_root_path_deviation", m.max_root_path_deviation}}},
       {"volatile", {{"job_id", in.job_id}, {"created_at", in.created_at}}},
   };
+  // Where a segmented transfer cut the target: the first frame of every segment.
+  if (in.settings->method == transfer::Method::segmented)
+    doc["wasGeneratedBy"]["segment_starts"] = in.result->usage.segment_starts;
+  return doc;
 }
 
 nlohmann::json stable_part(const nlohmann::json& provenance) {

@@ -382,6 +382,11 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
     else if (key == "rp") { SF_ASSIGN(j["ratio_prior"], strict_number<double>(value, what)); }
     else if (key == "bw") { SF_ASSIGN(j["blend_width"], strict_number<double>(value, what)); }
+    else if (key == "segth") { SF_ASSIGN(j["segments"]["threshold"], strict_number<double>(value, what)); }
+    else if (key == "segmin") { SF_ASSIGN(j["segments"]["min_seconds"], strict_number<double>(value, what)); }
+    else if (key == "segfix") { SF_ASSIGN(j["segments"]["fixed_seconds"], strict_number<double>(value, what)); }
+    else if (key == "segpose") j["segments"]["use_speed"] = false;
+    else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();
       for (const auto& w : split_on(value, '/')) {
@@ -390,7 +395,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -6,10 +6,13 @@ std::string to_string(Method m) {
   switch (m) {
     case Method::core: return "core";
     case Method::windowed: return "windowed";
+    case Method::segmented: return "segmented";
     case Method::generalized: return "generalized";
   }
   return "?";
 }
+
+bool uses_windows(Method m) { return m == Method::windowed || m == Method::generalized; }
 
 std::string to_string(DcPolicy p) {
   switch (p) {
@@ -55,8 +58,9 @@ std::string to_string(BlendParts p) {
 Result<Method> parse_method(const std::string& s) {
   if (s == "core") return Method::core;
   if (s == "windowed") return Method::windowed;
+  if (s == "segmented") return Method::segmented;
   if (s == "generalized") return Method::generalized;
-  return make_error(ErrorCode::usage, "unknown method '" + s + "' (expected core, windowed or generalized)");
+  return make_error(ErrorCode::usage, "unknown method '" + s + "' (expected core, windowed, generalized or segmented)");
 }
 
 }  // namespace stylefill::transfer

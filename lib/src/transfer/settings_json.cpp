@@ -57,14 +57,15 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
                                               "pairing", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
-                                              "phase_term", "foot_cleanup", "feet", "power_include_dc", "up_axis",
+                                              "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
     if (!known.count(key)) return bad(source, key, "unknown key");
   if (j.contains("$schema") && !j["$schema"].is_string()) return bad(source, "$schema", "must be a string");
   if (j.contains("method")) {
     SF_ASSIGN(s.method, enum_value<Method>(j["method"], "method", source,
-                                           {{"core", Method::core}, {"windowed", Method::windowed}, {"generalized", Method::generalized}}));
+                                           {{"core", Method::core}, {"windowed", Method::windowed}, {"generalized", Method::generalized},
+                                            {"segmented", Method::segmented}}));
   }
   if (j.contains("dc_policy")) {
     SF_ASSIGN(s.dc, enum_value<DcPolicy>(j["dc_policy"], "dc_policy", source,
@@ -122,6 +123,26 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (j.contains("up_axis")) {
     SF_ASSIGN(s.motion.up_axis, whole_number(j["up_axis"], "up_axis", source, 0, 2));
     s.feet.up_axis = s.motion.up_axis;
+  }
+  if (j.contains("segment_crossfade_seconds")) {
+    SF_ASSIGN(s.segment_crossfade_seconds, number(j["segment_crossfade_seconds"], "segment_crossfade_seconds", source, 0, 60));
+  }
+  if (j.contains("segments")) {
+    const json& g = j["segments"];
+    if (!g.is_object()) return bad(source, "segments", "must be an object");
+    static const std::set<std::string> gk = {"threshold", "min_seconds", "max_segments", "speed_seconds", "use_speed", "fixed_seconds"};
+    for (const auto& [key, value] : g.items())
+      if (!gk.count(key)) return bad(source, "segments." + key, "unknown key");
+    motion::SegmentSettings& seg = s.segments;
+    if (g.contains("threshold")) { SF_ASSIGN(seg.threshold, number(g["threshold"], "segments.threshold", source, 0, 1)); }
+    if (g.contains("min_seconds")) { SF_ASSIGN(seg.min_seconds, number(g["min_seconds"], "segments.min_seconds", source, 0, 3600)); }
+    if (g.contains("max_segments")) { SF_ASSIGN(seg.max_segments, whole_number(g["max_segments"], "segments.max_segments", source, 1, 1000)); }
+    if (g.contains("speed_seconds")) { SF_ASSIGN(seg.speed_seconds, number(g["speed_seconds"], "segments.speed_seconds", source, 0, 60)); }
+    if (g.contains("fixed_seconds")) { SF_ASSIGN(seg.fixed_seconds, number(g["fixed_seconds"], "segments.fixed_seconds", source, 0, 3600)); }
+    if (g.contains("use_speed")) {
+      if (!g["use_speed"].is_boolean()) return bad(source, "segments.use_speed", "must be true or false");
+      seg.use_speed = g["use_speed"].get<bool>();
+    }
   }
   if (j.contains("feet")) {
     const json& f = j["feet"];
@@ -201,6 +222,14 @@ json to_json(const TransferSettings& s) {
       {"lambda_b_ratio", s.lambda_b_ratio},
       {"phase_term", to_string(s.phase_term)},
       {"foot_cleanup", s.foot_cleanup},
+      {"segments",
+       {{"threshold", s.segments.threshold},
+        {"min_seconds", s.segments.min_seconds},
+        {"max_segments", s.segments.max_segments},
+        {"speed_seconds", s.segments.speed_seconds},
+        {"use_speed", s.segments.use_speed},
+        {"fixed_seconds", s.segments.fixed_seconds}}},
+      {"segment_crossfade_seconds", s.segment_crossfade_seconds},
       {"power_include_dc", s.power.include_dc},
       {"up_axis", s.motion.up_axis},
       {"feet",

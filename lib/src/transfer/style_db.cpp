@@ -114,7 +114,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   }
   // Per-frame signals and DTW paths only for what reads them: the window caches, and
   // their DTW pairing. The core method reads whole-clip spectra only.
-  const bool windowed = settings.method != Method::core;
+  const bool windowed = uses_windows(settings.method);
   std::vector<DofSignals> signals;
   if (windowed)
     for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
@@ -143,7 +143,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   }
 
   // Cross-validation of the pairs for SourceSelection::validated (core method).
-  if (settings.selection == SourceSelection::validated && settings.method == Method::core) {
+  if (settings.selection == SourceSelection::validated && !uses_windows(settings.method)) {
     const int P = static_cast<int>(db->pairs_.size());
     db->validation_ = Eigen::MatrixXd::Zero(P, P);
     TransferSettings st = settings;
@@ -183,7 +183,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   // Window caches per distinct window length: at 30 fps the paper's 17, 19 and 21
   // frames at 120 fps all round to 5 frames, which is then one scale of weight 1.
   // Only the windowed methods read them; core stops here.
-  if (settings.method == Method::core) return std::shared_ptr<const StyleDb>(std::move(db));
+  if (!uses_windows(settings.method)) return std::shared_ptr<const StyleDb>(std::move(db));
   std::vector<std::pair<int, int>> lengths;  // (N, how many configured scales give it)
   for (double sec : settings.window_seconds) {
     if (!(sec * fps <= kMaxWindowFrames))
@@ -321,14 +321,14 @@ Status StyleDb::check_settings(const TransferSettings& job) const {
     }
     return out.empty() ? std::string("none") : out;
   };
-  if (job.method != Method::core) {
+  if (uses_windows(job.method)) {
     if (scales_.empty())
       return mismatch("method", to_string(built_.method) + " (no window index)", to_string(job.method));
     if (job.window_seconds != built_.window_seconds)
       return mismatch("windows of", seconds(built_.window_seconds) + " s", seconds(job.window_seconds) + " s");
     if (job.pairing != built_.pairing) return mismatch("pairing", to_string(built_.pairing), to_string(job.pairing));
   }
-  if (job.method == Method::core && job.selection == SourceSelection::validated) {
+  if (!uses_windows(job.method) && job.selection == SourceSelection::validated) {
     if (validation_.rows() != static_cast<Eigen::Index>(pairs_.size()) || built_.selection != SourceSelection::validated)
       return mismatch("selection", to_string(built_.selection) + " (no cross-validation)", "validated");
     if (job.dc != built_.dc || job.s_over_ac != built_.s_over_ac || job.ac != built_.ac)

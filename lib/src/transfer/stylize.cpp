@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "stylefill/motion/body_parts.hpp"
+#include "stylefill/motion/segments.hpp"
 #include "stylefill/transfer/posture_goal.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
@@ -31,6 +32,127 @@ StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, cons
   return pair_delta(src, ref, target, settings.ratio_prior);
 }
 
+// Core (Eq. 5 on the whole clip) of `target` into `output`, a copy of it; `share` gets
+// each pair's share of the change. `plans` must hold the database's clip lengths (for
+// a target of another layout), `target_plans` the target's.
+Status run_core(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
+                const spectral::FftPlans& plans, const spectral::FftPlans& target_plans, Workspace& workspace,
+                motion::Motion& output, std::vector<double>& share) {
+  const Eigen::VectorXd power = db.clip_power(target, target_plans, workspace.fft);
+  share.assign(db.pairs().size(), 0.0);
+  StyleDelta delta;
+  if (settings.selection == SourceSelection::blend) {
+    // Every pair, in database order, weighted by power similarity: over the whole
+    // clip, or per body part over that part's DOFs.
+    const int P = static_cast<int>(db.pairs().size());
+    // Parts of the target's DOFs (the blend) and of the database's (the distances).
+    std::vector<int> dof_part, layout_part;
+    int parts = 1;
+    if (settings.blend_parts == BlendParts::limbs) {
+      const std::vector<int> joint_part = motion::body_parts(*target.skeleton);
+      const std::vector<int> db_part = motion::body_parts(*db.clips().front().motion->skeleton);
+      for (const motion::DofInfo& d : target.dofs) dof_part.push_back(joint_part[d.joint]);
+      for (const motion::DofInfo& d : db.layout()) layout_part.push_back(db_part[d.joint]);
+      parts = 1 + std::max(*std::max_element(joint_part.begin(), joint_part.end()),
+                           *std::max_element(db_part.begin(), db_part.end()));
+    }
+    std::vector<double> w, distance(P);
+    for (int g = 0; g < parts; ++g) {
+      for (int p = 0; p < P; ++p) {
+        const Eigen::VectorXd& pn = db.clip_power_of(db.pairs()[p].neutral);
+        double d2 = 0;
+        if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
+        for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
+          if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
+        distance[p] = std::sqrt(d2);
+      }
+      const std::vector<double> wg = blend_weights(distance, settings.blend_width);
+      w.insert(w.end(), wg.begin(), wg.end());
+    }
+    // The clips' spectra on the target's DOFs: the database's cache, or recomputed
+    // for a target with another layout.
+    std::vector<const ClipSpectrum*> spectra(db.clips().size());
+    std::vector<ClipSpectrum> own;
+    const bool same = same_layout(target.dofs, db.layout());
+    if (!same) own.resize(db.clips().size());
+    std::vector<std::array<int, 2>> pairs;
+    for (const StylePair& pair : db.pairs()) {
+      pairs.push_back({pair.styled, pair.neutral});
+      for (int c : {pair.styled, pair.neutral}) {
+        if (spectra[c]) continue;
+        if (!same) own[c] = clip_spectrum(*db.clips()[c].motion, target.dofs, plans, workspace.fft);
+        spectra[c] = same ? &db.clip_spectrum_of(c) : &own[c];
+      }
+    }
+    delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior);
+    if (settings.posture_goal == PostureGoal::descriptors) {
+      // The whole-clip weights (part 0's when blending per part).
+      SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));
+    }
+    double wsum = 0;
+    for (double x : w) wsum += x;
+    // A pair's share: its weight summed over the parts.
+    for (std::size_t i = 0; i < w.size(); ++i) share[i % P] += w[i] / wsum;
+  } else {
+    const auto ranked =
+        settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
+    assert(!ranked.empty());
+    delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
+    share[ranked.front().first] = 1.0;
+  }
+  CoreTransferJob{&target, &delta, &settings, &target_plans, &workspace.fft, &output}.run();
+  return {};
+}
+
+// Segmented: core on each segment between the change points, over the segment widened
+// by half the crossfade on each side, and each segment's change (output − input)
+// weighted by a ramp across every cut, so the weights sum to 1 at every frame. A clip
+// of one segment is core exactly. Segment lengths other than the target's get FFT plans
+// in the workspace (per thread, so preparing them is safe).
+Status run_segmented(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
+                     const spectral::FftPlans& plans, Workspace& ws, StylizeOutcome& out) {
+  const std::vector<int> cuts = motion::change_points(target, settings.segments);
+  out.usage.segment_starts = {0};
+  out.usage.segment_starts.insert(out.usage.segment_starts.end(), cuts.begin(), cuts.end());
+  if (cuts.empty()) {
+    return run_core(target, db, settings, plans, plans, ws, out.motion, out.usage.pair_share);
+  }
+  const int T = target.frame_count;
+  std::vector<int> b = out.usage.segment_starts;
+  b.push_back(T);
+  const int S = static_cast<int>(b.size()) - 1;
+  // Half-widths of the ramps at each cut, at most half of either neighbouring segment.
+  const int want = static_cast<int>(std::lround(settings.segment_crossfade_seconds / target.frame_time / 2));
+  std::vector<int> half(b.size(), 0);
+  for (int j = 1; j < S; ++j) half[j] = std::max(0, std::min({want, (b[j] - b[j - 1]) / 2, (b[j + 1] - b[j]) / 2}));
+  std::vector<double> change(static_cast<std::size_t>(target.dof_count()) * T, 0.0);
+  out.usage.pair_share.assign(db.pairs().size(), 0.0);
+  std::vector<double> share;
+  for (int s = 0; s < S; ++s) {
+    const int lo = b[s] - half[s], hi = b[s + 1] + half[s + 1];
+    const motion::Motion piece = motion::slice_motion(target, lo, hi);
+    const int n = hi - lo;
+    if (!plans.find(n)) ws.segment_plans.prepare(n);
+    if (n > ws.fft.capacity())
+      return make_error(ErrorCode::internal, "segmented transfer: the workspace's FFT scratch is shorter than a segment");
+    motion::Motion styled = piece;
+    SF_TRY(run_core(piece, db, settings, plans, plans.find(n) ? plans : ws.segment_plans, ws, styled, share));
+    for (std::size_t p = 0; p < share.size(); ++p) out.usage.pair_share[p] += share[p] * (b[s + 1] - b[s]) / T;
+    for (int f = lo; f < hi; ++f) {
+      // The weight of segment s at frame f: a ramp over [b − h, b + h) at each of its cuts.
+      auto ramp_up = [](int f, int cut, int h) { return h == 0 ? (f >= cut ? 1.0 : 0.0) : std::clamp((f - (cut - h) + 0.5) / (2.0 * h), 0.0, 1.0); };
+      double w = 1.0;
+      if (s > 0) w = std::min(w, ramp_up(f, b[s], half[s]));
+      if (s + 1 < S) w = std::min(w, 1.0 - ramp_up(f, b[s + 1], half[s + 1]));
+      if (w == 0) continue;
+      for (int d = 0; d < target.dof_count(); ++d)
+        change[static_cast<std::size_t>(d) * T + f] += w * (styled.dof(d)[f - lo] - piece.dof(d)[f - lo]);
+    }
+  }
+  for (std::size_t i = 0; i < change.size(); ++i) out.motion.values[i] = target.values[i] + change[i];
+  return {};
+}
+
 }  // namespace
 
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
@@ -38,69 +160,11 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
   SF_TRY(db.check_settings(settings));
   StylizeOutcome out{target, {}};
   if (settings.method == Method::core) {
-    const Eigen::VectorXd power = db.clip_power(target, plans, workspace.fft);
-    out.usage.pair_share.assign(db.pairs().size(), 0.0);
-    StyleDelta delta;
-    if (settings.selection == SourceSelection::blend) {
-      // Every pair, in database order, weighted by power similarity: over the whole
-      // clip, or per body part over that part's DOFs.
-      const int P = static_cast<int>(db.pairs().size());
-      // Parts of the target's DOFs (the blend) and of the database's (the distances).
-      std::vector<int> dof_part, layout_part;
-      int parts = 1;
-      if (settings.blend_parts == BlendParts::limbs) {
-        const std::vector<int> joint_part = motion::body_parts(*target.skeleton);
-        const std::vector<int> db_part = motion::body_parts(*db.clips().front().motion->skeleton);
-        for (const motion::DofInfo& d : target.dofs) dof_part.push_back(joint_part[d.joint]);
-        for (const motion::DofInfo& d : db.layout()) layout_part.push_back(db_part[d.joint]);
-        parts = 1 + std::max(*std::max_element(joint_part.begin(), joint_part.end()),
-                             *std::max_element(db_part.begin(), db_part.end()));
-      }
-      std::vector<double> w, distance(P);
-      for (int g = 0; g < parts; ++g) {
-        for (int p = 0; p < P; ++p) {
-          const Eigen::VectorXd& pn = db.clip_power_of(db.pairs()[p].neutral);
-          double d2 = 0;
-          if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
-          for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
-            if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
-          distance[p] = std::sqrt(d2);
-        }
-        const std::vector<double> wg = blend_weights(distance, settings.blend_width);
-        w.insert(w.end(), wg.begin(), wg.end());
-      }
-      // The clips' spectra on the target's DOFs: the database's cache, or recomputed
-      // for a target with another layout.
-      std::vector<const ClipSpectrum*> spectra(db.clips().size());
-      std::vector<ClipSpectrum> own;
-      const bool same = same_layout(target.dofs, db.layout());
-      if (!same) own.resize(db.clips().size());
-      std::vector<std::array<int, 2>> pairs;
-      for (const StylePair& pair : db.pairs()) {
-        pairs.push_back({pair.styled, pair.neutral});
-        for (int c : {pair.styled, pair.neutral}) {
-          if (spectra[c]) continue;
-          if (!same) own[c] = clip_spectrum(*db.clips()[c].motion, target.dofs, plans, workspace.fft);
-          spectra[c] = same ? &db.clip_spectrum_of(c) : &own[c];
-        }
-      }
-      delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior);
-      if (settings.posture_goal == PostureGoal::descriptors) {
-        // The whole-clip weights (part 0's when blending per part).
-        SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));
-      }
-      double wsum = 0;
-      for (double x : w) wsum += x;
-      // A pair's share: its weight summed over the parts.
-      for (std::size_t i = 0; i < w.size(); ++i) out.usage.pair_share[i % P] += w[i] / wsum;
-    } else {
-      const auto ranked =
-          settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
-      assert(!ranked.empty());
-      delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
-      out.usage.pair_share[ranked.front().first] = 1.0;
-    }
-    CoreTransferJob{&target, &delta, &settings, &plans, &workspace.fft, &out.motion}.run();
+    SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.pair_share));
+    return out;
+  }
+  if (settings.method == Method::segmented) {
+    SF_TRY(run_segmented(target, db, settings, plans, workspace, out));
     return out;
   }
   WindowedTransferJob job{&target, &db, &settings, &workspace, &plans, &out.motion, &out.usage};

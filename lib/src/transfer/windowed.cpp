@@ -25,8 +25,9 @@ Workspace::Workspace(const StyleDb& db, const spectral::FftPlans& plans, const T
 Status WindowedTransferJob::validate() const {
   if (!target || !db || !settings || !workspace || !plans || !output)
     return make_error(ErrorCode::internal, "windowed transfer job: a pointer is not set");
-  if (settings->method == Method::core)
-    return make_error(ErrorCode::validation, "the windowed transfer job was given settings for method core");
+  if (!uses_windows(settings->method))
+    return make_error(ErrorCode::validation,
+                      "the windowed transfer job was given settings for method " + to_string(settings->method));
   SF_TRY(db->check_settings(*settings));
   // Layouts may differ (a DOF one clip animates and another holds still): DOFs are
   // matched by key, and the target must share at least one with the database.

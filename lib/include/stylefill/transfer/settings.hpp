@@ -7,6 +7,7 @@
 
 #include "stylefill/base/result.hpp"
 #include "stylefill/motion/motion.hpp"
+#include "stylefill/motion/segments.hpp"
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/transfer/foot_plants.hpp"
 
@@ -16,7 +17,12 @@ enum class Method {
   core,         // Eq. 5 on whole clips (§3.1)
   windowed,     // Eq. 5 in sliding Hann windows around every frame (§3.2)
   generalized,  // Eq. 8: windowed plus smoothness and inter-joint phase terms (§3.3)
+  segmented,    // core on each segment between the target's change points (motion/segments.hpp),
+                // the segments' changes crossfaded; exactly core on a clip of one segment
 };
+
+// True for the methods that read the style database's window index (windowed, generalized).
+bool uses_windows(Method m);
 
 // How the mean posture (the DC bin) is transferred. A magnitude has no sign, so Eq. 5
 // applied to DC can move a joint away from the style when the means have opposite
@@ -118,6 +124,11 @@ struct TransferSettings {
   // the phase solution unchanged, so there is no setting for their common scale.
   double lambda_b_ratio = 1.0;     // λb / λa
   PhaseTerm phase_term = PhaseTerm::style_change;
+  // Method::segmented: where the target is cut, and the crossfade, in seconds, over
+  // which one segment's change gives way to the next's (centred on the cut; shortened
+  // to fit the segments on either side).
+  motion::SegmentSettings segments;
+  double segment_crossfade_seconds = 0.5;
   bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
   FootSettings feet;
   spectral::PowerSettings power;

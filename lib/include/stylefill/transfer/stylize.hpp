@@ -14,7 +14,8 @@ struct StylizeOutcome {
 
 // Runs settings.method. `core` uses the pair whose neutral clip is nearest in
 // whole-clip skeletal power (Table 1) or the blend; the windowed methods pick per
-// window. Refuses settings the database was not built for (StyleDb::check_settings)
+// window; `segmented` runs core on each segment between the target's change points
+// (motion/segments.hpp) and crossfades the segments' changes. Refuses settings the database was not built for (StyleDb::check_settings)
 // and a windowed job that fails its validate().
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                        const spectral::FftPlans& plans, Workspace& workspace);

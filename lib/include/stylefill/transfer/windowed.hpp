@@ -23,6 +23,7 @@ namespace stylefill::transfer {
 // all window weights (sums to 1), for provenance.
 struct TransferUsage {
   std::vector<double> pair_share;
+  std::vector<int> segment_starts;  // Method::segmented: first frame of every segment (0 first)
 };
 
 // Per-thread scratch; make one per thread before the parallel region.
@@ -44,6 +45,8 @@ class Workspace {
   // place over time, and Eq. 8's solved phase changes [frame][AC bin][dof].
   std::vector<double> frame_dR, frame_dmu, frame_dR0, frame_phase, phase_delta;
   spectral::BoxGaussian smoother;
+  // Method::segmented: plans for segment lengths the caller's plans lack (this thread's).
+  spectral::FftPlans segment_plans;
   Eigen::VectorXd e, delta;
 };
 
