@@ -108,6 +108,7 @@ int run_transfer(const TransferOptions& o) {
                           {"mean_abs_dof_change", m.mean_abs_dof_change},
                           {"max_root_path_deviation", m.max_root_path_deviation}}},
                         {"settings", transfer::to_json(st)}};
+    if (st.method == transfer::Method::segmented) j["segment_starts"] = result->usage.segment_starts;
     std::cout << j.dump(2) << '\n';
   } else {
     std::cout << "wrote " << o.output << " (" << result->animation.frame_count << " frames, method "

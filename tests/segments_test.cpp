@@ -80,6 +80,15 @@ TEST_CASE("change points: a walk joined to a squat is cut once near the join, an
   CHECK(change_points(*eight, grid) == std::vector<int>{30, 60, 90, 120, 150, 180, 210});
   grid.max_segments = 3;
   CHECK(change_points(*eight, grid) == std::vector<int>{30, 60});
+  // A remainder of exactly half a segment is a segment of its own; a shorter one is merged.
+  grid.max_segments = 8;
+  const auto longer_tail = motion_of(action("walk", 8.5));  // 255 frames: 8 × 30 + 15
+  REQUIRE(longer_tail->frame_count == 255);
+  CHECK(change_points(*longer_tail, grid) == std::vector<int>{30, 60, 90, 120, 150, 180, 210});  // 8 segments at most
+  grid.max_segments = 20;
+  CHECK(change_points(*longer_tail, grid).back() == 240);
+  const auto short_tail = motion_of(action("walk", 8.4));  // 252 frames: the 12-frame tail joins the last segment
+  CHECK(change_points(*short_tail, grid).back() == 210);
   // A shortest segment longer than half the clip leaves it whole.
   SegmentSettings longer = st;
   longer.min_seconds = 4.5;  // the clip is 7.8 s
@@ -141,6 +150,54 @@ TEST_CASE("segmented: each part of a walk-then-squat gets its own action's style
         jump = std::max(jump, std::abs((s.dof(d)[t] - target->dof(d)[t]) - (s.dof(d)[t - 1] - target->dof(d)[t - 1])));
     CHECK(jump < 5.0);
   }
+}
+
+TEST_CASE("segmented: the crossfade's weights sum to one, so a style both actions share arrives whole at every frame") {
+  // Both actions' styles lean the spine +25°: every segment's change is +25°, so the
+  // change at every frame, inside the crossfade too, is +25° only if the weights sum to 1.
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "lean", leaned(walk, "Spine", 25)),
+                                 lib(3, "squat", "neutral", squat), lib(4, "squat", "lean", leaned(squat, "Spine", 25))};
+  const auto target = motion_of(joined(action("walk", 4.0, 30.0, 2), action("squat", 4.0, 30.0, 2)));
+  TransferSettings st;
+  st.foot_cleanup = false;
+  st.selection = SourceSelection::power;
+  st.method = Method::segmented;
+  REQUIRE(!change_points(*target, st.segments).empty());
+  for (double crossfade : {0.0, 0.5, 1.0}) {
+    CAPTURE(crossfade);
+    st.segment_crossfade_seconds = crossfade;
+    Engine seg(clips, "lean", st);
+    const Motion s = seg.run(*target);
+    double worst = 0;
+    for (int t = 0; t < target->frame_count; ++t) worst = std::max(worst, std::abs(mean_change(s, *target, "Spine", t, t + 1) - 25.0));
+    MESSAGE("crossfade " << crossfade << " s: the spine's change is within " << worst << "° of 25° at every frame");
+    CHECK(worst < 0.5);  // measured 0.05-0.08°; weights summing to 0.9 anywhere would give 2.5°
+  }
+}
+
+TEST_CASE("segmented: a target whose DOF layout differs from the database's is cut and stylized too") {
+  // A joined walk and squat: the squat moves the root up and down, the procedural walk
+  // does not, so the target has a root height DOF that the database's layout (its first
+  // neutral clip's, the walk's) lacks. The database's spectra are then recomputed on the
+  // target's layout with the caller's plans; each segment's own length gets the
+  // workspace's.
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  const Animation both = joined(action("walk", 4.0, 30.0, 2), action("squat", 4.0, 30.0, 2));
+  const auto target = motion_of(both);
+  TransferSettings st;
+  st.foot_cleanup = false;
+  st.method = Method::segmented;
+  Engine seg({lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", styled(walk, "proud")), lib(3, "squat", "neutral", squat),
+              lib(4, "squat", "proud", styled(squat, "proud"))},
+             "proud", st);
+  REQUIRE(target->dof_count() != static_cast<int>(seg.db->layout().size()));
+  REQUIRE(!change_points(*target, st.segments).empty());
+  const Motion out = seg.run(*target);
+  for (double v : out.values) REQUIRE(std::isfinite(v));
+  double moved = 0;
+  for (std::size_t i = 0; i < out.values.size(); ++i) moved = std::max(moved, std::abs(out.values[i] - target->values[i]));
+  CHECK(moved > 1.0);
 }
 
 TEST_CASE("segmented: a clip of one segment is core bit for bit, and a source equal to its reference gives the input back") {
@@ -224,7 +281,8 @@ TEST_CASE("segmented (Bandai): the 84-cell fill, where an uncut clip is core's b
     } else {
       ++cut;
       CHECK(r.hash != core_hash.at(key));
-      for (std::size_t i = 1; i < starts.size(); ++i) CHECK(starts[i] - starts[i - 1] >= 30);  // 1 s at 30 fps
+      for (std::size_t i = 1; i < starts.size(); ++i) CHECK(starts[i] - starts[i - 1] >= 15);  // 0.5 s at 30 fps
+      CHECK(r.frame_count - starts.back() >= 15);
     }
   }
   MESSAGE("segmented fill: " << clips << " clips, " << cut << " cut, " << segments << " segments");

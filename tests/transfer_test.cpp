@@ -50,7 +50,8 @@ TEST_CASE("transfer: source equal to reference leaves the target unchanged (all 
   };
   for (const Case c : {Case{Method::core, SourceSelection::validated}, Case{Method::core, SourceSelection::blend},
                        Case{Method::core, SourceSelection::power}, Case{Method::windowed, SourceSelection::power},
-                       Case{Method::generalized, SourceSelection::power}}) {
+                       Case{Method::generalized, SourceSelection::power}, Case{Method::segmented, SourceSelection::blend},
+                       Case{Method::segmented, SourceSelection::validated}}) {
     const Method method = c.method;
     CAPTURE(to_string(method));
     CAPTURE(to_string(c.selection));
@@ -60,7 +61,7 @@ TEST_CASE("transfer: source equal to reference leaves the target unchanged (all 
     // validated and blended source selections have something to work with). The
     // amplitude ratio is then 1.
     st.selection = c.selection;
-    if (method == Method::core) st.ac = AcPolicy::ratio;
+    if (method == Method::core || method == Method::segmented) st.ac = AcPolicy::ratio;
     const Animation squat = action("squat");
     Engine e({lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk), lib(3, "squat", "neutral", squat),
               lib(4, "squat", "copy", squat)},
@@ -73,7 +74,7 @@ TEST_CASE("transfer: source equal to reference leaves the target unchanged (all 
 
 TEST_CASE("transfer: output is finite, keeps frame count, root path, heading and bone lengths") {
   const Animation walk = action("walk"), march = action("march", 5.0);
-  for (Method method : {Method::core, Method::windowed, Method::generalized}) {
+  for (Method method : {Method::core, Method::windowed, Method::generalized, Method::segmented}) {
     CAPTURE(to_string(method));
     TransferSettings st;
     st.method = method;

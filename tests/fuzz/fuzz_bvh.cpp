@@ -73,7 +73,7 @@ void check_error(const Error& e, std::string_view text) {
 void transfer_clip(const motion::Animation& anim) {
   const motion::Animation* all[] = {&anim};
   const motion::RotationReferencePtr reference = motion::rotation_reference(all);
-  for (const transfer::Method method : {transfer::Method::core, transfer::Method::windowed}) {
+  for (const transfer::Method method : {transfer::Method::core, transfer::Method::windowed, transfer::Method::segmented}) {
     transfer::TransferSettings st;
     st.method = method;
     auto m = motion::decompose(anim, st.motion, reference);

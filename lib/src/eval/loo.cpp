@@ -368,8 +368,9 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     const std::string key = p.substr(0, eq), value = eq == std::string::npos ? "" : p.substr(eq + 1);
     const std::string what = "method '" + spec + "', " + key;
     nlohmann::json j;
-    if (key == "nofoot") j["foot_cleanup"] = false;
-    else if (key == "sall") j["s_over_ac"] = false;
+    const bool flag = eq == std::string::npos;  // nofoot, sall and segpose take no value
+    if (key == "nofoot" && flag) j["foot_cleanup"] = false;
+    else if (key == "sall" && flag) j["s_over_ac"] = false;
     else if (key == "ac") j["ac_policy"] = value;
     else if (key == "dc") j["dc_policy"] = value;
     else if (key == "pair") j["pairing"] = value;
@@ -385,7 +386,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "segth") { SF_ASSIGN(j["segments"]["threshold"], strict_number<double>(value, what)); }
     else if (key == "segmin") { SF_ASSIGN(j["segments"]["min_seconds"], strict_number<double>(value, what)); }
     else if (key == "segfix") { SF_ASSIGN(j["segments"]["fixed_seconds"], strict_number<double>(value, what)); }
-    else if (key == "segpose") j["segments"]["use_speed"] = false;
+    else if (key == "segpose" && flag) j["segments"]["use_speed"] = false;
     else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();

@@ -81,9 +81,15 @@ SplitCandidate best_split(const SegmentFeatures& f, int begin, int end, int min_
     for (int t = begin; t < end; ++t) total[f.group[i]] += (x[t] - mean[i]) * (x[t] - mean[i]);
   }
   // The shares are of `scale` (the whole clip's sums) when given, else of this range's.
+  // The score is their mean over the groups that vary in the denominator: a group
+  // constant over this range (held frames) then counts as explaining nothing, instead
+  // of leaving the other group's share undiluted.
   std::vector<double> denom = scale.empty() ? total : std::vector<double>(scale.begin(), scale.end());
-  int varying = 0;
-  for (int g = 0; g < f.groups; ++g) varying += total[g] > 0 && denom[g] > 0;
+  int groups = 0, varying = 0;
+  for (int g = 0; g < f.groups; ++g) {
+    groups += denom[g] > 0;
+    varying += total[g] > 0 && denom[g] > 0;
+  }
   if (varying == 0) return best;
   for (int t = begin + 1; t < end; ++t) {
     std::fill(s2.begin(), s2.end(), 0.0);
@@ -96,7 +102,7 @@ SplitCandidate best_split(const SegmentFeatures& f, int begin, int end, int min_
     double score = 0;
     for (int g = 0; g < f.groups; ++g)
       if (total[g] > 0 && denom[g] > 0) score += s2[g] * n / (static_cast<double>(nl) * nr) / denom[g];
-    score /= varying;
+    score /= groups;
     if (score > best.explained) best = {t, score};
   }
   return best;
@@ -107,7 +113,7 @@ std::vector<int> change_points(const Motion& m, const SegmentSettings& settings)
   if (settings.fixed_seconds > 0) {
     const int len = std::max(1, static_cast<int>(std::lround(settings.fixed_seconds / m.frame_time)));
     std::vector<int> cuts;
-    for (int t = len; t + len / 2 < m.frame_count && static_cast<int>(cuts.size()) + 1 < settings.max_segments; t += len)
+    for (int t = len; 2 * (m.frame_count - t) >= len && static_cast<int>(cuts.size()) + 1 < settings.max_segments; t += len)
       cuts.push_back(t);
     return cuts;
   }

@@ -27,10 +27,14 @@
 
 namespace stylefill::eval {
 
-// A method under evaluation: "identity", "core", "windowed", "generalized", with
-// '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
+// A method under evaluation: "identity", "core", "windowed", "generalized", "segmented",
+// with '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
 // bins), win=SECONDS[/SECONDS...], k=N, pair=dtw|nearest, sel=power|validated|blend,
-// bw=WIDTH (blend width), parts=whole|limbs, rp=κ (ratio prior), ac=eq5|eq5_then_ratio|ratio, phase=paper|style_change.
+// bw=WIDTH (blend width), parts=whole|limbs, pg=spectral|descriptors, plam=λ, ds=σ
+// (delta smoothing), rp=κ (ratio prior), ac=eq5|eq5_then_ratio|ratio,
+// phase=paper|style_change; segmented: segth=THRESHOLD, segmin=SECONDS (shortest
+// segment), segfix=SECONDS (a fixed grid), segpose (pose features only), segx=SECONDS
+// (crossfade).
 // "default" is the shipped TransferSettings (what `enhance` runs without a config).
 struct MethodSpec {
   std::string name;

@@ -20,18 +20,20 @@ namespace stylefill::motion {
 // threshold and min_seconds were chosen on the dev split (README, How the transfer
 // works: segmented) among thresholds {0.1, 0.2, 0.3, 0.5} × shortest segments
 // {0.5, 1} s and fixed grids of {0.5, 1, 2} s, by the smallest gain over core across
-// the heterogeneous benchmark's two segments and the homogeneous family protocol, ties
-// to the setting that cuts less (min_seconds 0.5 and 1 tied at threshold 0.1).
+// the heterogeneous benchmark's two segments and the homogeneous family protocol, then
+// the mean gain: 0.1 and 0.5 s scored +8.9 / 0 / 0 points (0.1 and 1 s: +5.3 / 0 / 0).
 struct SegmentSettings {
-  // Share, in [0, 1], of a segment's variance (about its means) a split must explain,
-  // as the mean of the pose's and the speed's shares. 1 or more never splits.
+  // Share, in [0, 1], of the whole clip's variance (about its means) a split must
+  // explain, as the mean of the pose's and the speed's shares. 1 or more never splits.
   double threshold = 0.1;
-  double min_seconds = 1.0;  // shortest segment, seconds (at least one frame)
+  double min_seconds = 0.5;  // shortest segment, seconds (at least one frame)
   int max_segments = 8;      // at most this many segments (1: never split)
-  double speed_seconds = 0.25;  // box over which DOF speeds are averaged
+  // DOF speeds are averaged over a centred box of 2·round(speed_seconds / frame_time / 2)
+  // + 1 frames (0.25 s: 9 frames, 0.3 s, at 30 fps).
+  double speed_seconds = 0.25;
   bool use_speed = true;        // false: the pose group alone
   // > 0: no detection; cut every fixed_seconds (the last segment takes the remainder,
-  // merged into the previous one when shorter than half of it).
+  // merged into the previous one when it is shorter than half a segment).
   double fixed_seconds = 0.0;
 };
 
@@ -45,8 +47,9 @@ struct SegmentFeatures {
 };
 SegmentFeatures segment_features(const Motion& m, const SegmentSettings& settings);
 
-// A split candidate: the frame the second part starts at and the share of the
-// segment's pose variance the split explains (0 when there is none).
+// A split candidate: the frame the second part starts at and its score, the mean over
+// the feature groups of the share of variance the split explains (best_split's
+// `scale`); 0 when there is none.
 struct SplitCandidate {
   int frame = -1;
   double explained = 0.0;
