@@ -14,6 +14,7 @@
 #include "stylefill/corpus/export.hpp"
 #include "stylefill/motion/segments.hpp"
 #include "stylefill/motion/splice.hpp"
+#include "stylefill/transfer/segment_sources.hpp"
 #include "transfer_support.hpp"
 
 namespace {
@@ -30,6 +31,14 @@ Animation leaned(Animation a, const std::string& joint, double degrees) {
   REQUIRE(j >= 0);
   for (double& v : a.channel(a.skeleton->channel_begin(j) + static_cast<int>(a.skeleton->channels(j).size()) - 2)) v += degrees;
   return a;
+}
+
+// The "lean" database: the walk's style leans the spine by `walk_degrees`, the squat's
+// by `squat_degrees`.
+std::vector<LibraryClip> lean_clips(double walk_degrees, double squat_degrees) {
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  return {lib(1, "walk", "neutral", walk), lib(2, "walk", "lean", leaned(walk, "Spine", walk_degrees)),
+          lib(3, "squat", "neutral", squat), lib(4, "squat", "lean", leaned(squat, "Spine", squat_degrees))};
 }
 
 // Mean of (out − in) of the middle rotation channel of `joint` over frames [begin, end).
@@ -95,6 +104,44 @@ TEST_CASE("change points: a walk joined to a squat is cut once near the join, an
   CHECK(change_points(*both, longer).empty());
 }
 
+TEST_CASE("change points by sources: cut where the two parts' pair weights differ, not inside one action") {
+  const std::vector<LibraryClip> clips = lean_clips(25, -25);
+  const Animation a = action("walk", 4.0, 30.0, 2), b = action("squat", 4.0, 30.0, 2);
+  const auto both = motion_of(joined(a, b));
+  const int join = a.frame_count - 3;
+  for (SourceSelection sel : {SourceSelection::power, SourceSelection::blend}) {
+    CAPTURE(to_string(sel));
+    TransferSettings st;
+    st.method = Method::segmented;
+    st.segment_by = SegmentBy::sources;
+    st.selection = sel;
+    st.segments.min_seconds = 1.0;
+    st.segment_source_threshold = 0.3;
+    Engine e(clips, "lean", st);
+    const std::vector<int> cuts = source_change_points(*both, *e.db, st);
+    std::string at;
+    for (int c : cuts) at += " " + std::to_string(c);
+    MESSAGE(to_string(sel) << ": cuts by sources at" << at << ", join at " << join);
+    REQUIRE(cuts.size() == 1);
+    CHECK(std::abs(cuts[0] - join) <= 15);
+    for (const std::string name : {"walk", "squat"}) {
+      CAPTURE(name);
+      CHECK(source_change_points(*motion_of(action(name, 8.0, 30.0, 3)), *e.db, st).empty());
+    }
+    // Through stylize: the walk part leans +25°, the squat part −25°.
+    const Motion out = e.run(*both);
+    CHECK(mean_change(out, *both, "Spine", 0, join - 15) > 5);
+    CHECK(mean_change(out, *both, "Spine", join + 15, both->frame_count) < -5);
+  }
+  // One pair: nothing to tell apart.
+  TransferSettings st;
+  st.method = Method::segmented;
+  st.segment_by = SegmentBy::sources;
+  const Animation walk = action("walk");
+  Engine one({lib(1, "walk", "neutral", walk), lib(2, "walk", "lean", leaned(walk, "Spine", 25))}, "lean", st);
+  CHECK(source_change_points(*both, *one.db, st).empty());
+}
+
 TEST_CASE("slice_motion keeps the frames from begin to end of every signal") {
   const auto m = motion_of(joined(action("walk", 2.0), action("wave", 2.0)));
   const Motion s = slice_motion(*m, 10, 50);
@@ -113,9 +160,7 @@ TEST_CASE("slice_motion keeps the frames from begin to end of every signal") {
 
 TEST_CASE("segmented: each part of a walk-then-squat gets its own action's style, where core gives both one change") {
   // "lean": walk leans the spine +25°, squat −25°. The target is a walk, then a squat.
-  const Animation walk = action("walk"), squat = action("squat", 3.7);
-  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "lean", leaned(walk, "Spine", 25)),
-                                 lib(3, "squat", "neutral", squat), lib(4, "squat", "lean", leaned(squat, "Spine", -25))};
+  const std::vector<LibraryClip> clips = lean_clips(25, -25);
   const Animation a = action("walk", 4.0, 30.0, 2), b = action("squat", 4.0, 30.0, 2);
   const auto target = motion_of(joined(a, b));
   const int join = a.frame_count - 3, T = target->frame_count;
@@ -155,9 +200,7 @@ TEST_CASE("segmented: each part of a walk-then-squat gets its own action's style
 TEST_CASE("segmented: the crossfade's weights sum to one, so a style both actions share arrives whole at every frame") {
   // Both actions' styles lean the spine +25°: every segment's change is +25°, so the
   // change at every frame, inside the crossfade too, is +25° only if the weights sum to 1.
-  const Animation walk = action("walk"), squat = action("squat", 3.7);
-  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "lean", leaned(walk, "Spine", 25)),
-                                 lib(3, "squat", "neutral", squat), lib(4, "squat", "lean", leaned(squat, "Spine", 25))};
+  const std::vector<LibraryClip> clips = lean_clips(25, 25);
   const auto target = motion_of(joined(action("walk", 4.0, 30.0, 2), action("squat", 4.0, 30.0, 2)));
   TransferSettings st;
   st.foot_cleanup = false;

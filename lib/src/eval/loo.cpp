@@ -387,6 +387,10 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "segmin") { SF_ASSIGN(j["segments"]["min_seconds"], strict_number<double>(value, what)); }
     else if (key == "segfix") { SF_ASSIGN(j["segments"]["fixed_seconds"], strict_number<double>(value, what)); }
     else if (key == "segpose" && flag) j["segments"]["use_speed"] = false;
+    else if (key == "segsrc") {
+      j["segment_by"] = "sources";
+      SF_ASSIGN(j["segment_source_threshold"], strict_number<double>(value, what));
+    }
     else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();
@@ -396,7 +400,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -48,17 +48,27 @@ SegmentFeatures segment_features(const Motion& m, const SegmentSettings& setting
   return f;
 }
 
-std::vector<double> group_sums(const SegmentFeatures& f, int begin, int end) {
-  std::vector<double> total(f.groups, 0.0);
+namespace {
+
+// Per feature, the mean of frames [begin, end) into `mean`; per group, the sum of squared
+// deviations from those means into `total` (both resized; begin < end).
+void centred_sums(const SegmentFeatures& f, int begin, int end, std::vector<double>& mean, std::vector<double>& total) {
   const int n = end - begin;
-  if (n <= 0) return total;
+  mean.assign(f.rows.size(), 0.0);
+  total.assign(f.groups, 0.0);
   for (std::size_t i = 0; i < f.rows.size(); ++i) {
     const std::vector<double>& x = f.rows[i];
-    double mean = 0;
-    for (int t = begin; t < end; ++t) mean += x[t];
-    mean /= n;
-    for (int t = begin; t < end; ++t) total[f.group[i]] += (x[t] - mean) * (x[t] - mean);
+    for (int t = begin; t < end; ++t) mean[i] += x[t];
+    mean[i] /= n;
+    for (int t = begin; t < end; ++t) total[f.group[i]] += (x[t] - mean[i]) * (x[t] - mean[i]);
   }
+}
+
+}  // namespace
+
+std::vector<double> group_sums(const SegmentFeatures& f, int begin, int end) {
+  std::vector<double> mean, total(f.groups, 0.0);
+  if (end > begin) centred_sums(f, begin, end, mean, total);
   return total;
 }
 
@@ -73,13 +83,8 @@ SplitCandidate best_split(const SegmentFeatures& f, int begin, int end, int min_
   // the two means explain: with S_l the left part's sum of centred values,
   // n_l·n_r/n·|m_l − m_r|² = |S_l|²·n/(n_l·n_r). Centring first avoids cancellation.
   const std::size_t F = f.rows.size();
-  std::vector<double> mean(F, 0.0), left(F, 0.0), total(f.groups, 0.0), s2(f.groups);
-  for (std::size_t i = 0; i < F; ++i) {
-    const std::vector<double>& x = f.rows[i];
-    for (int t = begin; t < end; ++t) mean[i] += x[t];
-    mean[i] /= n;
-    for (int t = begin; t < end; ++t) total[f.group[i]] += (x[t] - mean[i]) * (x[t] - mean[i]);
-  }
+  std::vector<double> mean, total, left(F, 0.0), s2(f.groups);
+  centred_sums(f, begin, end, mean, total);
   // The shares are of `scale` (the whole clip's sums) when given, else of this range's.
   // The score is their mean over the groups that vary in the denominator: a group
   // constant over this range (held frames) then counts as explaining nothing, instead
@@ -118,27 +123,37 @@ std::vector<int> change_points(const Motion& m, const SegmentSettings& settings)
     return cuts;
   }
   if (settings.threshold >= 1) return {};
-  const int min_frames = std::max(1, static_cast<int>(std::ceil(settings.min_seconds / m.frame_time - 1e-9)));
+  const int min_frames = min_segment_frames(settings, m.frame_time);
   const SegmentFeatures f = segment_features(m, settings);
   // Every split is scored against the whole clip's variance, so a part of a part must
   // explain as much of the clip as the first cut did: recursion stops by itself.
   const std::vector<double> whole = group_sums(f, 0, m.frame_count);
+  return binary_segmentation(m.frame_count, settings.max_segments, settings.threshold,
+                             [&](int begin, int end) { return best_split(f, begin, end, min_frames, whole); });
+}
+
+std::vector<int> binary_segmentation(int frames, int max_segments, double threshold,
+                                     const std::function<SplitCandidate(int, int)>& best) {
   std::vector<int> starts{0};
-  std::vector<SplitCandidate> candidate{best_split(f, 0, m.frame_count, min_frames, whole)};  // per segment
-  while (static_cast<int>(starts.size()) < settings.max_segments) {
+  std::vector<SplitCandidate> candidate{best(0, frames)};  // per segment
+  while (static_cast<int>(starts.size()) < max_segments) {
     std::size_t pick = candidate.size();
     for (std::size_t s = 0; s < candidate.size(); ++s)
-      if (candidate[s].frame >= 0 && candidate[s].explained >= settings.threshold &&
+      if (candidate[s].frame >= 0 && candidate[s].explained >= threshold &&
           (pick == candidate.size() || candidate[s].explained > candidate[pick].explained))
         pick = s;
     if (pick == candidate.size()) break;
     const int t = candidate[pick].frame;
-    const int end = pick + 1 < starts.size() ? starts[pick + 1] : m.frame_count;
+    const int end = pick + 1 < starts.size() ? starts[pick + 1] : frames;
     starts.insert(starts.begin() + static_cast<std::ptrdiff_t>(pick) + 1, t);
-    candidate[pick] = best_split(f, starts[pick], t, min_frames, whole);
-    candidate.insert(candidate.begin() + static_cast<std::ptrdiff_t>(pick) + 1, best_split(f, t, end, min_frames, whole));
+    candidate[pick] = best(starts[pick], t);
+    candidate.insert(candidate.begin() + static_cast<std::ptrdiff_t>(pick) + 1, best(t, end));
   }
   return {starts.begin() + 1, starts.end()};
+}
+
+int min_segment_frames(const SegmentSettings& settings, double frame_time) {
+  return std::max(1, static_cast<int>(std::ceil(settings.min_seconds / frame_time - 1e-9)));
 }
 
 Motion slice_motion(const Motion& m, int begin, int end) {

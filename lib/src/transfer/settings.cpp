@@ -47,6 +47,8 @@ std::string to_string(PostureGoal p) {
   return p == PostureGoal::descriptors ? "descriptors" : "spectral";
 }
 
+std::string to_string(SegmentBy b) { return b == SegmentBy::sources ? "sources" : "motion"; }
+
 std::string to_string(BlendParts p) {
   switch (p) {
     case BlendParts::whole: return "whole";

@@ -57,7 +57,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
                                               "pairing", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
-                                              "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "power_include_dc", "up_axis",
+                                              "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "segment_by", "segment_source_threshold", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
     if (!known.count(key)) return bad(source, key, "unknown key");
@@ -126,6 +126,13 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   }
   if (j.contains("segment_crossfade_seconds")) {
     SF_ASSIGN(s.segment_crossfade_seconds, number(j["segment_crossfade_seconds"], "segment_crossfade_seconds", source, 0, 60));
+  }
+  if (j.contains("segment_by")) {
+    SF_ASSIGN(s.segment_by, enum_value<SegmentBy>(j["segment_by"], "segment_by", source,
+                                                  {{"motion", SegmentBy::motion}, {"sources", SegmentBy::sources}}));
+  }
+  if (j.contains("segment_source_threshold")) {
+    SF_ASSIGN(s.segment_source_threshold, number(j["segment_source_threshold"], "segment_source_threshold", source, 0, 2));
   }
   if (j.contains("segments")) {
     const json& g = j["segments"];
@@ -230,6 +237,8 @@ json to_json(const TransferSettings& s) {
         {"use_speed", s.segments.use_speed},
         {"fixed_seconds", s.segments.fixed_seconds}}},
       {"segment_crossfade_seconds", s.segment_crossfade_seconds},
+      {"segment_by", to_string(s.segment_by)},
+      {"segment_source_threshold", s.segment_source_threshold},
       {"power_include_dc", s.power.include_dc},
       {"up_axis", s.motion.up_axis},
       {"feet",

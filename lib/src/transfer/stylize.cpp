@@ -6,6 +6,7 @@
 
 #include "stylefill/motion/body_parts.hpp"
 #include "stylefill/motion/segments.hpp"
+#include "stylefill/transfer/segment_sources.hpp"
 #include "stylefill/transfer/posture_goal.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
@@ -111,7 +112,9 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
 // in the workspace (per thread, so preparing them is safe).
 Status run_segmented(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                      const spectral::FftPlans& plans, Workspace& ws, StylizeOutcome& out) {
-  const std::vector<int> cuts = motion::change_points(target, settings.segments);
+  const std::vector<int> cuts = settings.segment_by == SegmentBy::sources && !(settings.segments.fixed_seconds > 0)
+                                    ? source_change_points(target, db, settings)
+                                    : motion::change_points(target, settings.segments);
   out.usage.segment_starts = {0};
   out.usage.segment_starts.insert(out.usage.segment_starts.end(), cuts.begin(), cuts.end());
   if (cuts.empty()) {
@@ -128,19 +131,23 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
   std::vector<double> change(static_cast<std::size_t>(target.dof_count()) * T, 0.0);
   out.usage.pair_share.assign(db.pairs().size(), 0.0);
   std::vector<double> share;
+  // The weight the segment after a cut gets at frame f: a ramp over [cut − h, cut + h)
+  // (a step at the cut when h = 0); the segment before it gets 1 − that.
+  auto ramp_up = [](int f, int cut, int h) {
+    return h == 0 ? (f >= cut ? 1.0 : 0.0) : std::clamp((f - (cut - h) + 0.5) / (2.0 * h), 0.0, 1.0);
+  };
   for (int s = 0; s < S; ++s) {
     const int lo = b[s] - half[s], hi = b[s + 1] + half[s + 1];
     const motion::Motion piece = motion::slice_motion(target, lo, hi);
     const int n = hi - lo;
-    if (!plans.find(n)) ws.segment_plans.prepare(n);
     if (n > ws.fft.capacity())
       return make_error(ErrorCode::internal, "segmented transfer: the workspace's FFT scratch is shorter than a segment");
+    if (!plans.find(n)) ws.segment_plans.prepare(n);
+    const spectral::FftPlans& piece_plans = plans.find(n) ? plans : ws.segment_plans;
     motion::Motion styled = piece;
-    SF_TRY(run_core(piece, db, settings, plans, plans.find(n) ? plans : ws.segment_plans, ws, styled, share));
+    SF_TRY(run_core(piece, db, settings, plans, piece_plans, ws, styled, share));
     for (std::size_t p = 0; p < share.size(); ++p) out.usage.pair_share[p] += share[p] * (b[s + 1] - b[s]) / T;
     for (int f = lo; f < hi; ++f) {
-      // The weight of segment s at frame f: a ramp over [b − h, b + h) at each of its cuts.
-      auto ramp_up = [](int f, int cut, int h) { return h == 0 ? (f >= cut ? 1.0 : 0.0) : std::clamp((f - (cut - h) + 0.5) / (2.0 * h), 0.0, 1.0); };
       double w = 1.0;
       if (s > 0) w = std::min(w, ramp_up(f, b[s], half[s]));
       if (s + 1 < S) w = std::min(w, 1.0 - ramp_up(f, b[s + 1], half[s + 1]));

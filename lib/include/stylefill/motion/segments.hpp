@@ -10,6 +10,7 @@
 // when the score is at least `threshold` and both parts last at least `min_seconds`;
 // the best-scoring segment first.
 
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -68,6 +69,16 @@ SplitCandidate best_split(const SegmentFeatures& f, int begin, int end, int min_
 // Deterministic: the segment whose best split explains most is split first, ties to
 // the earliest frame.
 std::vector<int> change_points(const Motion& m, const SegmentSettings& settings);
+
+// The driver change_points runs, for any score: starting from one segment [0, frames),
+// the segment whose best(begin, end) scores most is cut at its frame, while that score
+// is ≥ threshold and there are fewer than max_segments; ties to the earliest segment.
+// Returns the starts of the segments after the first, ascending.
+std::vector<int> binary_segmentation(int frames, int max_segments, double threshold,
+                                     const std::function<SplitCandidate(int, int)>& best);
+
+// min_seconds in frames at `frame_time` (at least 1).
+int min_segment_frames(const SegmentSettings& settings, double frame_time);
 
 // Frames [begin, end) of `m` (0 ≤ begin < end ≤ m.frame_count; asserted): its DOFs,
 // root path, heading and fixed channels; raw_first_frame is left as m's (it only seeds

@@ -77,9 +77,16 @@ enum class PostureGoal {
                 // average; least squares through the FK Jacobian, ridge toward spectral
 };
 
+// Method::segmented: what decides the cuts (segments.fixed_seconds > 0 overrides both).
+enum class SegmentBy {
+  motion,   // where the pose and speed change (motion/segments.hpp)
+  sources,  // where the two parts' core blend weights differ (transfer/segment_sources.hpp)
+};
+
 struct TransferSettings {
   // Default from the evaluation on Bandai-Namco (docs/EVALUATION.md): core well ahead
-  // of windowed and generalized under every protocol.
+  // of windowed and generalized under every protocol; segmented ties it on dev's single
+  // actions and gains only on joined clips (README, How the transfer works).
   Method method = Method::core;
   DcPolicy dc = DcPolicy::signed_mean;
   // s[ω] = R[ω] / max R (Eq. 5). With a large mean angle the DC bin is the maximum
@@ -128,6 +135,12 @@ struct TransferSettings {
   // which one segment's change gives way to the next's (centred on the cut; shortened
   // to fit the segments on either side).
   motion::SegmentSettings segments;
+  // `motion` by default: `sources` lost on dev (README, How the transfer works).
+  SegmentBy segment_by = SegmentBy::motion;
+  // SegmentBy::sources: the total-variation distance between the two parts' pair
+  // weights a cut needs (transfer/segment_sources.hpp); above 1 never cuts. 0.3 finds
+  // the join of the procedural test; on Bandai nothing is cut at 0.1 or above.
+  double segment_source_threshold = 0.3;
   double segment_crossfade_seconds = 0.5;
   bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
   FootSettings feet;
@@ -143,6 +156,7 @@ std::string to_string(SourceSelection s);
 std::string to_string(AcPolicy p);
 std::string to_string(BlendParts p);
 std::string to_string(PostureGoal p);
+std::string to_string(SegmentBy b);
 Result<Method> parse_method(const std::string& s);
 
 }  // namespace stylefill::transfer
