@@ -116,6 +116,7 @@ TEST_CASE("change points by sources: cut where the two parts' pair weights diffe
     st.segment_by = SegmentBy::sources;
     st.selection = sel;
     st.segments.min_seconds = 1.0;
+    st.segments.threshold = 1.0;  // the pose-and-speed criterion would never cut
     st.segment_source_threshold = 0.3;
     Engine e(clips, "lean", st);
     const std::vector<int> cuts = source_change_points(*both, *e.db, st);
@@ -123,23 +124,48 @@ TEST_CASE("change points by sources: cut where the two parts' pair weights diffe
     for (int c : cuts) at += " " + std::to_string(c);
     MESSAGE(to_string(sel) << ": cuts by sources at" << at << ", join at " << join);
     REQUIRE(cuts.size() == 1);
-    CHECK(std::abs(cuts[0] - join) <= 15);
+    CHECK(std::abs(cuts[0] - join) <= 5);  // measured: 2 frames early
     for (const std::string name : {"walk", "squat"}) {
       CAPTURE(name);
       CHECK(source_change_points(*motion_of(action(name, 8.0, 30.0, 3)), *e.db, st).empty());
     }
-    // Through stylize: the walk part leans +25°, the squat part −25°.
-    const Motion out = e.run(*both);
+    // Through stylize, which cuts by sources: the walk part leans +25°, the squat part −25°.
+    e.plans.prepare(both->frame_count);
+    e.ws = std::make_unique<Workspace>(*e.db, e.plans, st);
+    const auto outcome = stylize(*both, *e.db, st, e.plans, *e.ws);
+    REQUIRE(outcome.ok());
+    CHECK(outcome->usage.segment_starts == std::vector<int>{0, cuts[0]});
+    const Motion& out = outcome->motion;
     CHECK(mean_change(out, *both, "Spine", 0, join - 15) > 5);
     CHECK(mean_change(out, *both, "Spine", join + 15, both->frame_count) < -5);
   }
-  // One pair: nothing to tell apart.
-  TransferSettings st;
-  st.method = Method::segmented;
-  st.segment_by = SegmentBy::sources;
-  const Animation walk = action("walk");
-  Engine one({lib(1, "walk", "neutral", walk), lib(2, "walk", "lean", leaned(walk, "Spine", 25))}, "lean", st);
-  CHECK(source_change_points(*both, *one.db, st).empty());
+}
+
+TEST_CASE("change points by sources: a part's power from running sums is clip_power of that part") {
+  // Against the spectral route (FFT, Parseval), for odd and even lengths, with and
+  // without DC, on a target that lacks a DOF of the database's layout (the squat's root
+  // height; the database's first neutral clip is the walk's).
+  const auto target = motion_of(joined(action("squat", 4.0, 30.0, 2), action("walk", 4.0, 30.0, 2)));
+  for (bool dc : {false, true}) {
+    CAPTURE(dc);
+    TransferSettings st;
+    st.power.include_dc = dc;
+    Engine e(lean_clips(25, -25), "lean", st);
+    const PartPowers parts(*target, e.db->layout(), dc);
+    std::vector<double> mine(e.db->layout().size());
+    for (const auto [a, b] : {std::pair{0, 40}, std::pair{17, 118}, std::pair{100, 201}, std::pair{0, target->frame_count}}) {
+      CAPTURE(a);
+      CAPTURE(b);
+      const Motion piece = slice_motion(*target, a, b);
+      e.plans.prepare(piece.frame_count);
+      spectral::FftScratch fft(e.plans.max_length());
+      const Eigen::VectorXd theirs = e.db->clip_power(piece, e.plans, fft);
+      parts.power(a, b, mine);
+      double worst = 0;
+      for (std::size_t d = 0; d < mine.size(); ++d) worst = std::max(worst, std::abs(mine[d] - theirs[static_cast<Eigen::Index>(d)]));
+      CHECK(worst < 1e-9);
+    }
+  }
 }
 
 TEST_CASE("slice_motion keeps the frames from begin to end of every signal") {

@@ -463,6 +463,23 @@ TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and r
   REQUIRE(back.ok());
   CHECK(back.value().blend_parts == BlendParts::limbs);
   CHECK(!settings_from_json(nlohmann::json{{"blend_parts", "arms"}}, "t").ok());
+  // The segmented settings round-trip too.
+  TransferSettings seg;
+  seg.method = Method::segmented;
+  seg.segment_by = SegmentBy::sources;
+  seg.segment_source_threshold = 0.25;
+  seg.segment_crossfade_seconds = 0.3;
+  seg.segments.threshold = 0.2;
+  seg.segments.min_seconds = 0.75;
+  seg.segments.max_segments = 5;
+  seg.segments.use_speed = false;
+  seg.segments.fixed_seconds = 1.5;
+  seg.segments.speed_seconds = 0.4;
+  const auto seg_back = settings_from_json(to_json(seg), "t");
+  REQUIRE(seg_back.ok());
+  CHECK(to_json(*seg_back) == to_json(seg));
+  CHECK(seg_back->segment_by == SegmentBy::sources);
+  CHECK(seg_back->segments.max_segments == 5);
 }
 
 TEST_CASE("style delta: the amplitude ratio of a pair is the styled/neutral motion amplitude, and core applies it") {

@@ -139,7 +139,8 @@ struct TransferSettings {
   SegmentBy segment_by = SegmentBy::motion;
   // SegmentBy::sources: the total-variation distance between the two parts' pair
   // weights a cut needs (transfer/segment_sources.hpp); above 1 never cuts. 0.3 finds
-  // the join of the procedural test; on Bandai nothing is cut at 0.1 or above.
+  // the join of the procedural test; on Bandai's dev split nothing is cut at 0.1 or
+  // above. The weights are whole-body ones, also under blend_parts: limbs.
   double segment_source_threshold = 0.3;
   double segment_crossfade_seconds = 0.5;
   bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
