@@ -130,7 +130,7 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
   for (int j = 1; j < S; ++j) half[j] = std::max(0, std::min({want, (b[j] - b[j - 1]) / 2, (b[j + 1] - b[j]) / 2}));
   std::vector<double> change(static_cast<std::size_t>(target.dof_count()) * T, 0.0);
   out.usage.pair_share.assign(db.pairs().size(), 0.0);
-  std::vector<double> share;
+  std::vector<double> share, weight;
   // The weight the segment after a cut gets at frame f: a ramp over [cut − h, cut + h)
   // (a step at the cut when h = 0); the segment before it gets 1 − that.
   auto ramp_up = [](int f, int cut, int h) {
@@ -147,13 +147,19 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
     motion::Motion styled = piece;
     SF_TRY(run_core(piece, db, settings, plans, piece_plans, ws, styled, share));
     for (std::size_t p = 0; p < share.size(); ++p) out.usage.pair_share[p] += share[p] * (b[s + 1] - b[s]) / T;
+    // The segment's weight per frame of the piece, then its change DOF by DOF ([dof][frame]).
+    weight.resize(n);
     for (int f = lo; f < hi; ++f) {
       double w = 1.0;
       if (s > 0) w = std::min(w, ramp_up(f, b[s], half[s]));
       if (s + 1 < S) w = std::min(w, 1.0 - ramp_up(f, b[s + 1], half[s + 1]));
-      if (w == 0) continue;
-      for (int d = 0; d < target.dof_count(); ++d)
-        change[static_cast<std::size_t>(d) * T + f] += w * (styled.dof(d)[f - lo] - piece.dof(d)[f - lo]);
+      weight[f - lo] = w;
+    }
+    for (int d = 0; d < target.dof_count(); ++d) {
+      const std::span<const double> out_d = styled.dof(d), in_d = piece.dof(d);
+      double* acc = change.data() + static_cast<std::size_t>(d) * T + lo;
+      for (int i = 0; i < n; ++i)
+        if (weight[i] != 0) acc[i] += weight[i] * (out_d[i] - in_d[i]);
     }
   }
   for (std::size_t i = 0; i < change.size(); ++i) out.motion.values[i] = target.values[i] + change[i];
