@@ -3,6 +3,7 @@
 // path, feet planted, imports).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
@@ -56,7 +57,7 @@ TEST_CASE("transfer (Bandai): kick as angry from the corpus reads back with the 
                       " --name-template 'dataset-1_{action}_{style}_{take}.bvh' --neutral normal",
                   tmp.path / "import") == 0);
   const fs::path target = *dir / "dataset-1_kick_normal_001.bvh";
-  for (std::string method : {"core", "windowed", "generalized"}) {
+  for (std::string method : {"core", "windowed", "generalized", "segmented"}) {
     CAPTURE(method);
     const fs::path out = tmp.path / ("kick_angry_" + method + ".bvh");
     const fs::path log = tmp.path / ("t_" + method);
@@ -66,6 +67,15 @@ TEST_CASE("transfer (Bandai): kick as angry from the corpus reads back with the 
                     log) == 0);
     const auto j = nlohmann::json::parse(test::slurp(log.string() + ".out"));
     REQUIRE(!j["used"].empty());
+    // Where segmented cut the clip, and only for segmented.
+    CHECK(j.contains("segment_starts") == (method == "segmented"));
+    if (method == "segmented") {
+      const auto starts = j["segment_starts"].get<std::vector<int>>();
+      MESSAGE("segmented: " << starts.size() << " segments");
+      REQUIRE(!starts.empty());
+      CHECK(starts.front() == 0);
+      CHECK(std::is_sorted(starts.begin(), starts.end()));
+    }
     for (const auto& u : j["used"]) CHECK(u["action"].get<std::string>() != "kick");
     const auto& m = j["metrics"];
     MESSAGE(method << ": skate input " << m["skate_input"] << " raw " << m["skate_raw"] << " cleaned "
