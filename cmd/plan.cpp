@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 #include "stylefill/enhance/plan.hpp"
 #include "stylefill/transfer/settings_json.hpp"
 
@@ -48,7 +48,7 @@ int run_plan(const PlanOptions& o) {
   transfer::TransferSettings st = *settings;
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
   if (!corpus.ok()) return report(corpus.error());
-  auto lib = enhance::load_library(*corpus, st.motion);
+  auto lib = library::load_library(*corpus, st.motion);
   if (!lib.ok()) return report(lib.error());
   enhance::PlanFilter filter{o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
   auto plan = enhance::make_plan(*corpus, *lib, filter, st);

@@ -7,7 +7,7 @@
 #include "commands.hpp"
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/bvh/writer.hpp"
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 #include "stylefill/motion/builder.hpp"
 #include "stylefill/transfer/pipeline.hpp"
 #include "stylefill/transfer/settings_json.hpp"
@@ -68,10 +68,10 @@ int run_transfer(const TransferOptions& o) {
   } else {
     auto corpus = corpus::Corpus::open(o.corpus, corpus::OpenMode::read_only);
     if (!corpus.ok()) return report(corpus.error());
-    auto n = enhance::neutral_style_of(*corpus);
+    auto n = library::neutral_style_of(*corpus);
     if (!n.ok()) return report(n.error());
     neutral = *n;
-    auto lib = enhance::load_library(*corpus, st.motion);
+    auto lib = library::load_library(*corpus, st.motion);
     if (!lib.ok()) return report(lib.error());
     clips = std::move(lib).value();
   }

@@ -20,7 +20,7 @@
 #include "stylefill/corpus/importer.hpp"
 #include "stylefill/corpus/labels.hpp"
 #include "stylefill/corpus/lock.hpp"
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/enhance/run.hpp"
 #include "stylefill/motion/procedural.hpp"
@@ -229,13 +229,13 @@ TEST_CASE("library: the staged library gives the eager library's numbers, and lo
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
   REQUIRE(c.ok());
   // The eager path eval uses: every clip in memory, one rotation_reference per topology.
-  const auto captured = enhance::load_captured(*c);
+  const auto captured = library::load_captured(*c);
   REQUIRE(captured.ok());
-  const auto eager = enhance::build_library(*captured, {}, {}, c->path());
+  const auto eager = library::build_library(*captured, {}, {}, c->path());
   REQUIRE(eager.ok());
-  auto staged = enhance::StagedLibrary::open(*c, {}, "neutral");
+  auto staged = library::StagedLibrary::open(*c, {}, "neutral");
   REQUIRE_MESSAGE(staged.ok(), staged.error().to_string());
-  enhance::StagedLibrary& lib = **staged;
+  library::StagedLibrary& lib = **staged;
   REQUIRE(lib.clips().size() == eager->size());
   const auto loaded = [&](const std::string& style) {
     int n = 0;

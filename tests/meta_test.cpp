@@ -3,10 +3,14 @@
 #include <doctest/doctest.h>
 
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
 #include "support.hpp"
+
+using namespace stylefill;
+namespace fs = std::filesystem;
 
 TEST_CASE("meta: no test case name contains a semicolon (ctest would run nothing for it)") {
   int cases = 0;
@@ -44,4 +48,40 @@ TEST_CASE("meta: the binary names the commit it was built from, -dirty when the 
   const bool dirty = !out("git --no-optional-locks status --porcelain").empty();
   const std::string commit = head.substr(0, head.find('\n')) + (dirty ? "-dirty" : "");
   CHECK_MESSAGE(version.find("(" + commit + ")") != std::string::npos, version << " vs " << commit);
+}
+
+TEST_CASE("meta: every library file includes only its own module and those below it in the README's layering") {
+  // The order is the README's architecture table (| N | `module/` | ...), so the table
+  // and the code cannot drift apart.
+  const std::string readme = test::slurp(fs::path(STYLEFILL_SOURCE_DIR) / "README.md");
+  std::map<std::string, int> layer;
+  const std::regex row("\\n\\| (\\d+) \\| `([a-z_]+)/` \\|");
+  for (std::sregex_iterator it(readme.begin(), readme.end(), row), end; it != end; ++it)
+    layer[(*it)[2].str()] = std::stoi((*it)[1].str());
+  REQUIRE(layer.size() >= 8);
+  REQUIRE(layer.count("library"));
+  const std::regex include("#include \"stylefill/([a-z_]+)/");
+  int files = 0, includes = 0;
+  for (const char* root : {"lib/include/stylefill", "lib/src"}) {
+    const fs::path base = fs::path(STYLEFILL_SOURCE_DIR) / root;
+    for (const auto& e : fs::recursive_directory_iterator(base)) {
+      const std::string ext = e.path().extension().string();
+      if (ext != ".hpp" && ext != ".cpp") continue;
+      const std::string module = fs::relative(e.path(), base).begin()->string();
+      CAPTURE(e.path().string());
+      REQUIRE_MESSAGE(layer.count(module), "module '" << module << "' is not in the README's architecture table");
+      ++files;
+      const std::string text = test::slurp(e.path());
+      for (std::sregex_iterator it(text.begin(), text.end(), include), end; it != end; ++it) {
+        const std::string dep = (*it)[1].str();
+        if (dep == "generated") continue;  // the version stamp, made at build time
+        ++includes;
+        REQUIRE_MESSAGE(layer.count(dep), "includes unknown module '" << dep << "'");
+        CHECK_MESSAGE(layer[dep] <= layer[module], module << "/ (layer " << layer[module] << ") includes " << dep
+                                                          << "/ (layer " << layer[dep] << ")");
+      }
+    }
+  }
+  CHECK(files > 100);
+  CHECK(includes > 300);
 }

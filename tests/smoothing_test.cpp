@@ -11,6 +11,7 @@
 #include "support.hpp"
 
 using namespace stylefill::spectral;
+using namespace stylefill;
 
 namespace {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 
 namespace stylefill::bench {
 
@@ -30,8 +30,8 @@ inline std::optional<BenchCorpus> open_bench_corpus(const char* path) {
   }
   BenchCorpus b;
   b.corpus = std::make_unique<corpus::Corpus>(std::move(c).value());
-  auto neutral = enhance::neutral_style_of(*b.corpus);
-  auto lib = enhance::load_library(*b.corpus, {});
+  auto neutral = library::neutral_style_of(*b.corpus);
+  auto lib = library::load_library(*b.corpus, {});
   if (!neutral.ok() || !lib.ok()) {
     std::fprintf(stderr, "%s: cannot load the library\n", path);
     return std::nullopt;

@@ -1,39 +1,31 @@
 #include "stylefill/enhance/run.hpp"
 
 #include <omp.h>
-#include <sqlite3.h>
 
 #include <algorithm>
 #include <chrono>
 #include <map>
 #include <optional>
 
+#include "stylefill/base/sha256.hpp"
 #include "stylefill/corpus/encoding.hpp"
 #include "stylefill/corpus/export.hpp"
-#include "stylefill/enhance/library.hpp"
 #include "stylefill/corpus/lock.hpp"
+#include "stylefill/library/library.hpp"
 #include "stylefill/enhance/provenance.hpp"
-#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/library/synthesize.hpp"
 #include "stylefill/generated/version.hpp"
 #include "stylefill/transfer/settings_json.hpp"
+#include "clip_sink.hpp"
 #include "jobs.hpp"
 #include "round_writer.hpp"
-#include "shard_file.hpp"
-#include "stylefill/base/sha256.hpp"
+#include "schedule.hpp"
 
 namespace stylefill::enhance {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-
-struct Item {
-  int cell = -1;
-  int input = -1;
-  const transfer::LibraryClip* target = nullptr;
-  int seq = 0;  // position in the write order of the whole plan (every shard)
-};
 
 // The shard file's header for this run.
 ShardHeader shard_header(const EnhanceOptions& o, const std::string& state, const std::string& plan_hash,
@@ -52,320 +44,304 @@ ShardHeader shard_header(const EnhanceOptions& o, const std::string& state, cons
   return h;
 }
 
-}  // namespace
+// One round's results, handed to the writer thread: encoded and hashed by the workers,
+// so the writer only talks to SQLite. The synthesizer goes with its group, so the round
+// keeps its database.
+struct Round {
+  std::vector<WorkItem> items;
+  std::vector<std::string> content_hashes;
+  std::vector<std::vector<unsigned char>> blobs;
+  std::vector<Result<transfer::ClipResult>> results;
+  std::shared_ptr<const transfer::StyleDb> db;
+};
 
-Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) {
-  const auto t0 = Clock::now();
-  // A shard writes its own file, never the corpus (which may be read-only).
-  const bool sharded = o.shard.has_value();
-  if (sharded && (o.shard->index < 1 || o.shard->index > o.shard->count))
-    return make_error(ErrorCode::usage, "shard index out of range");
-  if (sharded && !o.dry_run && o.shard_output.empty())
-    return make_error(ErrorCode::usage, "a shard needs an output file (--output SHARD.db)");
-  // A dry run writes nothing, so it takes no writer lock (like plan) and runs beside a writer.
-  std::optional<corpus::WriterLock> lock;
-  if (!o.dry_run && !sharded) {
-    SF_ASSIGN(corpus::WriterLock held, corpus::WriterLock::acquire(corpus.path(), "enhance"));
-    lock.emplace(std::move(held));
-    SF_TRY(close_stale_jobs(corpus));
+// A fill, stage by stage: open (lock, library, plan), schedule, then per style group
+// build its database and stylize its items in rounds, each round written by the writer
+// thread while the next one is stylized. The report's timings follow the stages.
+class Fill {
+ public:
+  Fill(corpus::Corpus& corpus, const EnhanceOptions& o) : corpus_(corpus), o_(o), sharded_(o.shard.has_value()) {}
+
+  Result<EnhanceReport> run() {
+    SF_TRY(open());
+    schedule();
+    std::unique_ptr<ClipSink> sink;
+    if (sharded_ && !o_.dry_run) {
+      SF_ASSIGN(sink, open_shard_file());
+    }
+    if (o_.dry_run) return std::move(report_);
+    if (report_.cells_planned == 0 || work_.groups.empty()) {
+      if (sink) SF_TRY(sink->finish(report_));  // an empty shard still counts towards the set
+      return std::move(report_);
+    }
+    if (!sink) sink = corpus_sink(corpus_, o_, report_.plan);
+    if (Status st = sink->begin(report_); !st.ok()) return failed(*sink, st.take_error());
+    if (Status st = stylize_and_write(*sink); !st.ok()) return failed(*sink, st.take_error());
+    report_.seconds = elapsed();
+    report_.interrupted = interrupted();
+    SF_TRY(sink->finish(report_));
+    return std::move(report_);
   }
-  auto lap = [t = Clock::now()]() mutable {
+
+ private:
+  bool interrupted() const { return o_.interrupt && o_.interrupt->load(); }
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  // Seconds since the last lap.
+  double lap() {
     const auto now = Clock::now();
-    const double s = std::chrono::duration<double>(now - t).count();
-    t = now;
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
     return s;
-  };
-  // One snapshot for the whole of a shard's run (it never writes the corpus): a writer
-  // committing meanwhile cannot make its plan, state digest and clips disagree.
-  std::optional<corpus::sql::ReadTransaction> snapshot;
-  if (sharded) {
-    SF_ASSIGN(corpus::sql::ReadTransaction tx, corpus::sql::ReadTransaction::begin(corpus.database()));
-    snapshot.emplace(std::move(tx));
   }
-  // The library in stages: references and neutral clips now, each style's clips when
-  // its group runs (memory follows the work, not the corpus).
-  SF_ASSIGN(const std::string neutral, neutral_style_of(corpus));
-  SF_ASSIGN(std::unique_ptr<StagedLibrary> staged, StagedLibrary::open(corpus, o.settings.motion, neutral));
-  const std::vector<transfer::LibraryClip>& library = staged->clips();
-  EnhanceReport report;
-  report.t_library = lap();
-  SF_ASSIGN(report.plan, make_plan(corpus, library, o.filter, o.settings));
-  report.t_plan = lap();
-  const Plan& plan = report.plan;
-  for (const auto& c : plan.cells) (c.unfillable.empty() ? report.cells_planned : report.cells_unfillable) += 1;
-
-  // Work per style and skeleton, in plan order; `seq` numbers the items of the whole
-  // plan in that order, which is the order they are written in (by this run or a merge).
-  std::map<std::int64_t, const transfer::LibraryClip*> by_id;
-  for (const auto& c : library) by_id[c.id] = &c;
-  std::map<std::pair<std::string, std::string>, std::vector<Item>> groups;
-  std::vector<std::pair<std::string, std::string>> group_order;
-  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci) {
-    const PlanCell& c = plan.cells[ci];
-    if (!c.unfillable.empty()) continue;
-    for (std::size_t ii = 0; ii < c.inputs.size(); ++ii) {
-      if (c.inputs[ii].done) continue;
-      const transfer::LibraryClip* t = by_id.at(c.inputs[ii].id);
-      const auto key = std::make_pair(c.style, t->skeleton);
-      if (!groups.count(key)) group_order.push_back(key);
-      groups[key].push_back({static_cast<int>(ci), static_cast<int>(ii), t});
-    }
-  }
-  std::vector<ShardItem> all_items;
-  const std::vector<int> shard_of = sharded ? assign_shards(plan, o.shard->count) : std::vector<int>();
-  for (const auto& key : group_order)
-    for (Item& it : groups[key]) {
-      it.seq = static_cast<int>(all_items.size());
-      const PlanCell& c = plan.cells[it.cell];
-      all_items.push_back({it.seq, sharded ? shard_of[it.cell] : 0, c.action, c.style, c.inputs[it.input].id,
-                           c.inputs[it.input].hash});
-    }
-  std::unique_ptr<ShardWriter> shard_file;
-  if (sharded) {
-    for (const ShardItem& it : all_items)
-      if (it.shard == o.shard->index) report.shard_items.push_back(it);
-    // Only this shard's cells remain (groups of no item go).
-    std::vector<std::pair<std::string, std::string>> kept;
-    for (const auto& key : group_order) {
-      auto& items = groups[key];
-      std::erase_if(items, [&](const Item& it) { return shard_of[it.cell] != o.shard->index; });
-      if (!items.empty()) kept.push_back(key);
-    }
-    group_order = std::move(kept);
-    if (!o.dry_run) {
-      SF_ASSIGN(const std::string state, corpus_state_digest(corpus));
-      const auto replaced = replaced_cells(plan);
-      SF_ASSIGN(shard_file, ShardWriter::create(o.shard_output, shard_header(o, state, plan_digest(all_items, replaced), replaced),
-                                                all_items));
-      report.shard_path = o.shard_output;
-    }
-  }
-  if (o.dry_run) return report;
-  if (report.cells_planned == 0 || group_order.empty()) {
-    if (shard_file) SF_TRY(shard_file->commit());  // an empty shard still counts towards the set
-    return report;
-  }
-
-  // The worker count goes to the parallel regions as num_threads: a library does not
-  // change the process's OpenMP default (cmd/ may).
-  const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
-  if (!sharded) {
-    SF_ASSIGN(report.job_id, start_job(corpus, job_config(o)));
-  }
-  // The writer thread (made just before the loop, so that it is joined before the state
-  // its rounds read goes); fail() waits for it first.
-  RoundWriter* writer_of_run = nullptr;
-  auto fail = [&](Error e) -> Error {
-    if (writer_of_run) (void)writer_of_run->finish();  // its first error is `e` or came back from push()
-    report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (!sharded) (void)finish_job(corpus, report.job_id, "failed", report);
+  Error failed(ClipSink& sink, Error e) {
+    report_.seconds = elapsed();
+    sink.abandon(report_);
     return e;
-  };
-  if (o.filter.regenerate && !sharded) {
-    // One transaction for the deletes, ended (committed or rolled back) before fail()
-    // records the job as failed.
-    auto replaced = [&]() -> Result<int> {
-      SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus.database()));
-      SF_ASSIGN(const int n, delete_generated(corpus, replaced_cells(plan)));
-      SF_TRY(tx.commit());
-      return n;
-    }();
-    if (!replaced.ok()) return fail(replaced.take_error());
-    report.clips_replaced = *replaced;
   }
-  std::vector<corpus::ClipRecord> captured;
-  {
+
+  // Stage 1: a run that writes the corpus takes its writer lock (a dry run writes
+  // nothing and runs beside a writer, like plan); a shard only reads, in one snapshot,
+  // so a writer committing meanwhile cannot make its plan, state digest and clips
+  // disagree. Then the library in stages (references and neutral clips now, each
+  // style's clips when its group runs) and the plan.
+  Status open() {
+    if (sharded_ && (o_.shard->index < 1 || o_.shard->index > o_.shard->count))
+      return make_error(ErrorCode::usage, "shard index out of range");
+    if (sharded_ && !o_.dry_run && o_.shard_output.empty())
+      return make_error(ErrorCode::usage, "a shard needs an output file (--output SHARD.db)");
+    if (!o_.dry_run && !sharded_) {
+      SF_ASSIGN(corpus::WriterLock held, corpus::WriterLock::acquire(corpus_.path(), "enhance"));
+      lock_.emplace(std::move(held));
+      SF_TRY(close_stale_jobs(corpus_));
+    }
+    lap();
+    if (sharded_) {
+      SF_ASSIGN(corpus::sql::ReadTransaction tx, corpus::sql::ReadTransaction::begin(corpus_.database()));
+      snapshot_.emplace(std::move(tx));
+    }
+    SF_ASSIGN(const std::string neutral, library::neutral_style_of(corpus_));
+    SF_ASSIGN(library_, library::StagedLibrary::open(corpus_, o_.settings.motion, neutral));
+    report_.t_library = lap();
+    SF_ASSIGN(report_.plan, make_plan(corpus_, library_->clips(), o_.filter, o_.settings));
+    report_.t_plan = lap();
+    for (const auto& c : report_.plan.cells) (c.unfillable.empty() ? report_.cells_planned : report_.cells_unfillable) += 1;
+    return {};
+  }
+
+  // Stage 2: the work items, grouped and numbered (schedule.hpp); a shard keeps its own.
+  // Then what the progress callback counts: cells and frames still to write.
+  void schedule() {
+    const Plan& plan = report_.plan;
+    if (sharded_) shard_of_ = assign_shards(plan, o_.shard->count);
+    work_ = schedule_work(plan, library_->clips(), shard_of_);
+    if (sharded_) {
+      for (const ShardItem& it : work_.all_items)
+        if (it.shard == o_.shard->index) report_.shard_items.push_back(it);
+      keep_shard(work_, shard_of_, o_.shard->index);
+    }
+    remaining_.assign(plan.cells.size(), 0);
+    for (const WorkGroup& g : work_.groups)
+      for (const WorkItem& it : g.items) ++remaining_[it.cell];
+    for (std::size_t ci = 0; ci < plan.cells.size(); ++ci) {
+      const auto& c = plan.cells[ci];
+      if (!c.unfillable.empty() || (sharded_ && shard_of_[ci] != o_.shard->index)) continue;
+      ++progress_.cells_total;
+      progress_.frames_total += c.expected_frames;
+      for (const auto& in : c.inputs) report_.clips_resumed += in.done ? 1 : 0;
+      if (remaining_[ci] == 0) ++progress_.cells_done;
+    }
+  }
+
+  // A shard's file, created before any work so that an empty shard still counts.
+  Result<std::unique_ptr<ClipSink>> open_shard_file() {
+    SF_ASSIGN(const std::string state, corpus_state_digest(corpus_));
+    const auto replaced = replaced_cells(report_.plan);
+    SF_ASSIGN(std::unique_ptr<ClipSink> sink,
+              shard_sink(o_.shard_output, shard_header(o_, state, plan_digest(work_.all_items, replaced), replaced),
+                         work_.all_items));
+    report_.shard_path = o_.shard_output;
+    return sink;
+  }
+
+  // Stage 3: per group, the style's clips and its database; then its items in rounds of
+  // batch_clips (bounding the results held at once), each written on the writer thread
+  // while the next is stylized. Rounds are written in plan order.
+  Status stylize_and_write(ClipSink& sink) {
     corpus::ClipFilter f;
     f.origin = corpus::Origin::captured;
-    auto c = corpus.list_clips(f);
-    if (!c.ok()) return fail(c.take_error());
-    captured = std::move(c).value();
-  }
-  const std::string digest = corpus::corpus_digest(captured);
-
-  Progress progress;
-  std::vector<int> remaining(plan.cells.size(), 0);
-  for (const auto& key : group_order)
-    for (const Item& it : groups[key]) ++remaining[it.cell];
-  for (std::size_t ci = 0; ci < plan.cells.size(); ++ci) {
-    const auto& c = plan.cells[ci];
-    if (!c.unfillable.empty() || (sharded && shard_of[ci] != o.shard->index)) continue;
-    ++progress.cells_total;
-    progress.frames_total += c.expected_frames;
-    for (const auto& in : c.inputs) report.clips_resumed += in.done ? 1 : 0;
-    if (remaining[ci] == 0) ++progress.cells_done;
-  }
-
-  // Each neutral clip is stylized once per style: its DOFs (the library's), world
-  // positions, contacts and skate are prepared once, on first use, and reused.
-  std::map<std::int64_t, transfer::PreparedTarget> prepared;
-  // One set of FFT plans for every style group: each clip length is planned once.
-  const auto plans = std::make_shared<spectral::FftPlans>();
-  // Rounds are written on this thread, beside the stylizing of the next round.
-  RoundWriter writer;
-  writer_of_run = &writer;
-  std::string loaded_style;
-  for (const auto& key : group_order) {
-    const std::vector<Item>& items = groups[key];
-    lap();
-    if (key.first != loaded_style) {  // groups of one style are consecutive (plan order)
-      if (!loaded_style.empty()) staged->release(loaded_style);
-      if (Status st = staged->load(key.first); !st.ok()) return fail(st.take_error());
-      loaded_style = key.first;
-      report.t_library += lap();
+    SF_ASSIGN(const std::vector<corpus::ClipRecord> captured, corpus_.list_clips(f));
+    captured_count_ = static_cast<int>(captured.size());
+    digest_ = corpus::corpus_digest(captured);
+    // The worker count goes to the parallel regions as num_threads: a library does not
+    // change the process's OpenMP default (cmd/ may).
+    threads_ = o_.threads > 0 ? o_.threads : omp_get_max_threads();
+    RoundWriter writer;  // joined before the state its rounds read goes
+    std::string loaded_style;
+    for (const WorkGroup& group : work_.groups) {
+      lap();
+      if (group.style != loaded_style) {  // one style's groups are consecutive
+        if (!loaded_style.empty()) library_->release(loaded_style);
+        if (Status st = library_->load(group.style); !st.ok()) return finish_writer(writer, st.take_error());
+        loaded_style = group.style;
+        report_.t_library += lap();
+      }
+      auto synth = synthesizer_for(group);
+      if (!synth.ok()) return finish_writer(writer, synth.take_error());
+      report_.t_style_db += lap();
+      const std::size_t batch = static_cast<std::size_t>(std::max(1, o_.batch_clips));
+      for (std::size_t b0 = 0; b0 < group.items.size() && !interrupted(); b0 += batch) {
+        const std::span<const WorkItem> items(group.items.data() + b0, std::min(batch, group.items.size() - b0));
+        auto round = stylize_round(**synth, items);
+        if (!round.ok()) return finish_writer(writer, round.take_error());
+        report_.t_stylize += lap();
+        Status queued = writer.push([this, &sink, r = *round]() { return write_round(*r, sink); });
+        if (!queued.ok()) return finish_writer(writer, queued.take_error());
+        lap();  // time spent waiting for the writer: in t_write
+      }
+      if (interrupted()) break;
     }
+    return writer.finish();
+  }
+
+  // The writer's first error wins over `e` (it came first, or `e` came back from push()).
+  static Status finish_writer(RoundWriter& writer, Error e) {
+    if (Status w = writer.finish(); !w.ok()) return w;
+    return e;
+  }
+
+  // The database of one group: the neutral clips and the style's of its skeleton.
+  Result<std::unique_ptr<library::StyleSynthesizer>> synthesizer_for(const WorkGroup& group) {
     std::vector<transfer::LibraryClip> clips;
-    for (const auto& c : library)
-      if (c.skeleton == key.second && (c.style == plan.neutral || c.style == key.first)) clips.push_back(c);
+    for (const auto& c : library_->clips())
+      if (c.skeleton == group.skeleton && (c.style == report_.plan.neutral || c.style == group.style)) clips.push_back(c);
     std::vector<int> lengths;
-    for (const Item& it : items) lengths.push_back(it.target->motion->frame_count);
-    auto synth = StyleSynthesizer::build(std::move(clips), plan.neutral, key.first, o.settings, lengths, threads, plans);
-    if (!synth.ok()) return fail(synth.take_error());
-    const StyleSynthesizer& synthesizer = **synth;
-    report.t_style_db += lap();
+    for (const WorkItem& it : group.items) lengths.push_back(it.target->motion->frame_count);
+    return library::StyleSynthesizer::build(std::move(clips), report_.plan.neutral, group.style, o_.settings, lengths, threads_,
+                                   plans_, &spectra_);
+  }
 
-    // The group in rounds of batch_clips clips (bounds the results held at once); results
-    // are written in plan order.
-    if (o.interrupt && o.interrupt->load()) break;
-    const std::size_t kBatch = static_cast<std::size_t>(std::max(1, o.batch_clips));
-    for (std::size_t b0 = 0; b0 < items.size(); b0 += kBatch) {
-      if (o.interrupt && o.interrupt->load()) break;
-      const std::span<const Item> batch(items.data() + b0, std::min(kBatch, items.size() - b0));
-      const std::size_t n = batch.size();
-      std::vector<const transfer::LibraryClip*> fresh;
-      std::vector<std::shared_ptr<const motion::Animation>> loaded;
-      for (std::size_t i = 0; i < n; ++i) {
-        const transfer::LibraryClip* t = batch[i].target;
-        if (prepared.count(t->id) || std::find(fresh.begin(), fresh.end(), t) != fresh.end()) continue;
-        auto a = corpus.load_animation(t->id);  // SQLite: on this thread
-        if (!a.ok()) return fail(a.take_error());
-        fresh.push_back(t);
-        loaded.push_back(std::make_shared<const motion::Animation>(std::move(a).value()));
-      }
-      std::vector<std::optional<Result<transfer::PreparedTarget>>> made(fresh.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-      for (int k = 0; k < static_cast<int>(fresh.size()); ++k)
-        made[k] = transfer::prepare_target(loaded[k], o.settings, fresh[k]->motion->reference, fresh[k]->motion);
-      for (std::size_t k = 0; k < fresh.size(); ++k) {
-        if (!made[k]->ok()) return fail(made[k]->take_error());
-        prepared.emplace(fresh[k]->id, std::move(**made[k]));
-      }
-      std::vector<const transfer::PreparedTarget*> targets;
-      for (std::size_t i = 0; i < n; ++i) targets.push_back(&prepared.at(batch[i].target->id));
-      // Encoded and hashed by the workers, so the writer only talks to SQLite. What the
-      // round reads lives in `round` (or outlives the writer): the synthesizer goes with
-      // its group, so the round keeps its database.
-      struct Round {
-        std::vector<Item> items;
-        std::vector<std::string> content_hashes;
-        std::vector<std::vector<unsigned char>> blobs;
-        std::vector<Result<transfer::ClipResult>> results;
-        std::shared_ptr<const transfer::StyleDb> db;
-      };
-      auto round = std::make_shared<Round>();
-      round->items.assign(batch.begin(), batch.end());
-      round->content_hashes.resize(n);
-      round->blobs.resize(n);
-      round->db = synthesizer.db_ptr();
-      round->results = synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
-        const motion::Animation& a = r.animation;
-        round->blobs[i] = corpus::encode_frames(a);
-        round->content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
-                                                        a.skeleton->channel_count(), round->blobs[i]);
-      });
-      report.t_stylize += lap();
-
-      Status queued = writer.push([&, round]() -> Status {
-        const auto w0 = Clock::now();
-        for (std::size_t i = 0; i < round->items.size(); ++i) {
-          if (o.interrupt && o.interrupt->load()) break;
-          auto& res = round->results[i];
-          const Item& it = round->items[i];
-          const PlanCell& cell = plan.cells[it.cell];
-          const PlannedInput& in = cell.inputs[it.input];
-          if (!res.ok()) {
-            Error e = res.take_error();
-            e.message = "stylizing clip " + std::to_string(in.id) + " (" + in.name + ") as '" + cell.style + "': " + e.message;
-            return e;
-          }
-          const transfer::ClipResult& r = *res;
-          ProvenanceInput pin;
-          pin.name = generated_name(in.name, cell.style);
-          pin.action = cell.action;
-          pin.style = cell.style;
-          pin.take = generated_take(in.take);
-          pin.content_hash = round->content_hashes[i];
-          pin.frames = r.animation.frame_count;
-          pin.fps = r.animation.fps();
-          pin.target = it.target;
-          pin.db = round->db.get();
-          pin.result = &r;
-          pin.settings = &o.settings;
-          pin.corpus_digest = digest;
-          pin.captured_clips = static_cast<int>(captured.size());
-          pin.job_id = report.job_id;
-          pin.created_at = utc_now();
-          if (shard_file) {
-            ShardClip sc;
-            sc.seq = it.seq;
-            sc.name = pin.name;
-            sc.action = pin.action;
-            sc.style = pin.style;
-            sc.take = pin.take;
-            sc.frame_time = r.animation.frame_time;
-            sc.frame_count = r.animation.frame_count;
-            sc.channel_count = r.animation.skeleton->channel_count();
-            sc.frames = std::move(round->blobs[i]);
-            sc.hash = round->content_hashes[i];
-            sc.provenance = provenance_document(pin).dump();
-            SF_TRY(shard_file->add(sc));
-          } else {
-          corpus::NewClip nc;
-          nc.animation = &r.animation;
-          nc.labels = {pin.name, pin.action, pin.style, pin.take};
-          nc.origin = corpus::Origin::generated;
-          nc.provenance = provenance_document(pin);
-          nc.job_id = report.job_id;
-          nc.frames_blob = &round->blobs[i];
-          nc.content_hash = round->content_hashes[i];
-          SF_ASSIGN(const corpus::InsertOutcome out, corpus.insert_clip(nc));
-          if (out.duplicate)
-            return make_error(ErrorCode::conflict,
-                              "the clip generated for " + cell.action + "/" + cell.style + " from '" + in.name +
-                                  "' has the same content as " + out.describe() + "; nothing was written for it",
-                              corpus.path());
-          }
-          ++report.clips_written;
-          report.frames_written += r.animation.frame_count;
-          progress.frames_done += r.animation.frame_count;
-          if (--remaining[it.cell] == 0) {
-            ++progress.cells_done;
-            ++report.cells_filled;
-          }
-          progress.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-          if (o.progress) o.progress(progress);
-        }
-        round->results.clear();  // the round's clips are written: free them now
-        round->blobs.clear();
-        report.t_write += std::chrono::duration<double>(Clock::now() - w0).count();
-        return {};
-      });
-      if (!queued.ok()) return fail(queued.take_error());
-      lap();  // time spent waiting for the writer: in t_write
+  // Prepares the round's targets not prepared yet (their channels read from SQLite on
+  // this thread, then in parallel), and stylizes, encodes and hashes the round.
+  Result<std::shared_ptr<Round>> stylize_round(const library::StyleSynthesizer& synthesizer, std::span<const WorkItem> items) {
+    std::vector<const transfer::LibraryClip*> fresh;
+    std::vector<std::shared_ptr<const motion::Animation>> loaded;
+    for (const WorkItem& it : items) {
+      const transfer::LibraryClip* t = it.target;
+      if (prepared_.count(t->id) || std::find(fresh.begin(), fresh.end(), t) != fresh.end()) continue;
+      SF_ASSIGN(motion::Animation a, corpus_.load_animation(t->id));
+      fresh.push_back(t);
+      loaded.push_back(std::make_shared<const motion::Animation>(std::move(a)));
     }
-    if (o.interrupt && o.interrupt->load()) break;
+    std::vector<std::optional<Result<transfer::PreparedTarget>>> made(fresh.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
+    for (int k = 0; k < static_cast<int>(fresh.size()); ++k)
+      made[k] = transfer::prepare_target(loaded[k], o_.settings, fresh[k]->motion->reference, fresh[k]->motion,
+                                         plans_.get());
+    for (std::size_t k = 0; k < fresh.size(); ++k) {
+      if (!made[k]->ok()) return made[k]->take_error();
+      prepared_.emplace(fresh[k]->id, std::move(**made[k]));
+    }
+    std::vector<const transfer::PreparedTarget*> targets;
+    for (const WorkItem& it : items) targets.push_back(&prepared_.at(it.target->id));
+    auto round = std::make_shared<Round>();
+    const std::size_t n = items.size();
+    round->items.assign(items.begin(), items.end());
+    round->content_hashes.resize(n);
+    round->blobs.resize(n);
+    round->db = synthesizer.db_ptr();
+    round->results = synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
+      const motion::Animation& a = r.animation;
+      round->blobs[i] = corpus::encode_frames(a);
+      round->content_hashes[i] = corpus::content_hash(corpus::skeleton_hash(*a.skeleton), a.frame_time, a.frame_count,
+                                                      a.skeleton->channel_count(), round->blobs[i]);
+    });
+    return round;
   }
-  if (Status written = writer.finish(); !written.ok()) return fail(written.take_error());
-  report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  report.interrupted = o.interrupt && o.interrupt->load();
-  if (shard_file) {
-    // An interrupted shard leaves no file: it is simply run again.
-    if (report.interrupted) return report;
-    SF_TRY(shard_file->commit());
-    return report;
+
+  // On the writer thread: each result of the round, with its provenance, to the sink;
+  // then the counts and the progress callback.
+  Status write_round(Round& round, ClipSink& sink) {
+    const auto w0 = Clock::now();
+    const Plan& plan = report_.plan;
+    for (std::size_t i = 0; i < round.items.size() && !interrupted(); ++i) {
+      auto& res = round.results[i];
+      const WorkItem& it = round.items[i];
+      const PlanCell& cell = plan.cells[it.cell];
+      const PlannedInput& in = cell.inputs[it.input];
+      if (!res.ok()) {
+        Error e = res.take_error();
+        e.message = "stylizing clip " + std::to_string(in.id) + " (" + in.name + ") as '" + cell.style + "': " + e.message;
+        return e;
+      }
+      const transfer::ClipResult& r = *res;
+      ProvenanceInput pin;
+      pin.name = generated_name(in.name, cell.style);
+      pin.action = cell.action;
+      pin.style = cell.style;
+      pin.take = generated_take(in.take);
+      pin.content_hash = round.content_hashes[i];
+      pin.frames = r.animation.frame_count;
+      pin.fps = r.animation.fps();
+      pin.target = it.target;
+      pin.db = round.db.get();
+      pin.result = &r;
+      pin.settings = &o_.settings;
+      pin.corpus_digest = digest_;
+      pin.captured_clips = captured_count_;
+      pin.job_id = report_.job_id;
+      pin.created_at = utc_now();
+      GeneratedClip g;
+      g.seq = it.seq;
+      g.labels = {pin.name, pin.action, pin.style, pin.take};
+      g.animation = &r.animation;
+      g.frames = &round.blobs[i];
+      g.content_hash = pin.content_hash;
+      g.provenance = provenance_document(pin);
+      g.source_name = in.name;
+      SF_TRY(sink.write(g));
+      ++report_.clips_written;
+      report_.frames_written += r.animation.frame_count;
+      progress_.frames_done += r.animation.frame_count;
+      if (--remaining_[it.cell] == 0) {
+        ++progress_.cells_done;
+        ++report_.cells_filled;
+      }
+      progress_.seconds = elapsed();
+      if (o_.progress) o_.progress(progress_);
+    }
+    round.results.clear();  // the round's clips are written: free them now
+    round.blobs.clear();
+    report_.t_write += std::chrono::duration<double>(Clock::now() - w0).count();
+    return {};
   }
-  SF_TRY(finish_job(corpus, report.job_id, report.interrupted ? "interrupted" : "done", report));
-  return report;
-}
+
+  corpus::Corpus& corpus_;
+  const EnhanceOptions& o_;
+  const bool sharded_;
+  const Clock::time_point t0_ = Clock::now();
+  Clock::time_point last_ = t0_;
+  EnhanceReport report_;
+  std::optional<corpus::WriterLock> lock_;
+  std::optional<corpus::sql::ReadTransaction> snapshot_;
+  std::unique_ptr<library::StagedLibrary> library_;
+  std::vector<int> shard_of_;
+  WorkSchedule work_;
+  std::vector<int> remaining_;  // per cell: items not written yet
+  Progress progress_;
+  std::string digest_;  // of the captured clips, for provenance
+  int captured_count_ = 0;
+  int threads_ = 1;
+  // Each neutral clip is stylized once per style: its DOFs (the library's), analysis,
+  // root path, contacts and skate are prepared once, on first use, and reused.
+  std::map<std::int64_t, transfer::PreparedTarget> prepared_;
+  // One set of FFT plans for every group (each clip length is planned once), and the
+  // neutral clips' spectra, which every style's database reads.
+  std::shared_ptr<spectral::FftPlans> plans_ = std::make_shared<spectral::FftPlans>();
+  transfer::SpectrumCache spectra_;
+};
+
+}  // namespace
+
+Result<EnhanceReport> run_enhance(corpus::Corpus& corpus, const EnhanceOptions& o) { return Fill(corpus, o).run(); }
 
 }  // namespace stylefill::enhance

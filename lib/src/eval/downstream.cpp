@@ -7,8 +7,8 @@
 #include <optional>
 #include <set>
 
-#include "stylefill/enhance/library.hpp"
-#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/library/library.hpp"
+#include "stylefill/library/synthesize.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/judge.hpp"
 #include "stylefill/eval/metrics.hpp"
@@ -89,7 +89,7 @@ class FoldRunner {
   Result<motion::Animation> same_action_transfer(std::vector<transfer::LibraryClip> library, const std::string& style,
                                                  int input) const {
     const int len = ec_.captured[input].animation.frame_count;
-    SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(std::move(library), ec_.neutral, style, o_.settings,
+    SF_ASSIGN(auto synth, library::StyleSynthesizer::build(std::move(library), ec_.neutral, style, o_.settings,
                                                            std::span<const int>(&len, 1), 1));
     const std::vector<motion::Animation> targets = {ec_.captured[input].animation};
     auto res = synth->run(targets);
@@ -101,7 +101,7 @@ class FoldRunner {
     const int n = static_cast<int>(ec_.captured.size());
     // The limited corpus: every clip the fold does not hide. The fill's library is it.
     SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              enhance::build_library(ec_.captured, o_.settings.motion,
+              library::build_library(ec_.captured, o_.settings.motion,
                                      [&](std::int64_t id) {
                                        for (int i = 0; i < n; ++i)
                                          if (rec(i).id == id) return !hidden(i);
@@ -148,7 +148,7 @@ class FoldRunner {
         lengths.push_back(ec_.captured[i].animation.frame_count);
         targets.push_back(ec_.captured[i].animation);
       }
-      SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(clips, ec_.neutral, style, o_.settings, lengths, 1));
+      SF_ASSIGN(auto synth, library::StyleSynthesizer::build(clips, ec_.neutral, style, o_.settings, lengths, 1));
       auto results = synth->run(targets);
       for (std::size_t k = 0; k < results.size(); ++k) {
         if (!results[k].ok()) return results[k].take_error();

@@ -9,8 +9,8 @@
 #include <set>
 
 #include "stylefill/base/sha256.hpp"
-#include "stylefill/enhance/library.hpp"
-#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/library/library.hpp"
+#include "stylefill/library/synthesize.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/judge.hpp"
 #include "stylefill/eval/metrics.hpp"
@@ -107,7 +107,7 @@ class PairRunner {
     for (const auto& c : cap)
       if (c.record.style != ec_.neutral && in_pair_family(c.record.action)) hidden_ids.insert(c.record.id);
     SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              enhance::build_library(cap, motion_, [&](std::int64_t id) { return !hidden_ids.count(id); }, ec_.source));
+              library::build_library(cap, motion_, [&](std::int64_t id) { return !hidden_ids.count(id); }, ec_.source));
     std::string topology, topology_b;
     for (const auto& c : library) {
       if (c.id == cap[na].record.id) topology = c.skeleton;
@@ -200,7 +200,7 @@ class PairRunner {
         }
         std::vector<int> lengths;
         for (const auto& t : targets) lengths.push_back(t.frame_count);
-        SF_ASSIGN(auto synth, enhance::StyleSynthesizer::build(clips, ec_.neutral, style, method.settings, lengths, 1));
+        SF_ASSIGN(auto synth, library::StyleSynthesizer::build(clips, ec_.neutral, style, method.settings, lengths, 1));
         auto res = synth->run(targets);
         for (auto& r : res)
           if (!r.ok()) return r.take_error();

@@ -12,8 +12,8 @@
 #include <sstream>
 
 #include "stylefill/base/sha256.hpp"
-#include "stylefill/enhance/library.hpp"
-#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/library/library.hpp"
+#include "stylefill/library/synthesize.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/metrics.hpp"
 #include "stylefill/eval/setup.hpp"
@@ -50,7 +50,7 @@ void hash_doubles(Sha256& h, std::span<const double> v) {
 struct Shared {
   const EvalOptions* options = nullptr;
   std::string neutral, source;
-  const std::vector<enhance::CapturedClip>* captured = nullptr;
+  const std::vector<library::CapturedClip>* captured = nullptr;
   std::vector<Eigen::VectorXd> features;             // per captured clip
   std::map<std::string, Eigen::VectorXd> neutral_mean;  // per action
   std::map<std::string, std::string> family;
@@ -185,7 +185,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
   };
   auto judge_ok = [&](const std::string& action) { return half < 0 || sh.half.at(action) != half; };
   fo.info.excluded_actions.assign(fold.excluded_actions.begin(), fold.excluded_actions.end());
-  auto hides = [&](const enhance::CapturedClip& c) { return fold.hides(c.record.action, c.record.style, sh.neutral); };
+  auto hides = [&](const library::CapturedClip& c) { return fold.hides(c.record.action, c.record.style, sh.neutral); };
 
   // split + train: the library and its rotation reference from visible clips only.
   std::set<std::int64_t> hidden_ids;
@@ -193,7 +193,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
     if (hides(c) || (c.record.style != sh.neutral && !source_ok(c.record.action))) hidden_ids.insert(c.record.id);
   fo.info.hidden_clips = 0;
   for (const auto& c : cap) fo.info.hidden_clips += hides(c);
-  auto lib = enhance::build_library(cap, sh.motion, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
+  auto lib = library::build_library(cap, sh.motion, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
   if (!lib.ok()) {
     fo.error = lib.take_error();
     return fo;
@@ -268,7 +268,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
         {
           std::vector<int> lengths;
           for (int i : targets_idx) lengths.push_back(cap[i].animation.frame_count);
-          auto ranker = enhance::StyleSynthesizer::build(clips, sh.neutral, style, {}, lengths, 1);
+          auto ranker = library::StyleSynthesizer::build(clips, sh.neutral, style, {}, lengths, 1);
           if (!ranker.ok()) {
             fo.error = ranker.take_error();
             return fo;
@@ -305,7 +305,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
             outputs = targets;
             metrics.resize(targets.size());
           } else {
-            auto synth = enhance::StyleSynthesizer::build(clips, sh.neutral, style, method.settings, lengths, 1);
+            auto synth = library::StyleSynthesizer::build(clips, sh.neutral, style, method.settings, lengths, 1);
             if (!synth.ok()) {
               fo.error = synth.take_error();
               return fo;
@@ -414,7 +414,7 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
   SF_ASSIGN(const EvalCorpus ec, load_eval_corpus(corpus, o.families, threads));
   const std::string& neutral = ec.neutral;
-  const std::vector<enhance::CapturedClip>& captured = ec.captured;
+  const std::vector<library::CapturedClip>& captured = ec.captured;
   Shared sh;
   sh.options = &o;
   sh.neutral = neutral;
@@ -474,7 +474,7 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   }
   std::vector<transfer::LibraryClip> all_clips;
   {
-    SF_ASSIGN(all_clips, enhance::build_library(captured, sh.motion, {}, corpus.path()));
+    SF_ASSIGN(all_clips, library::build_library(captured, sh.motion, {}, corpus.path()));
   }
   rep.table1 = table1(all_clips, neutral);
   nlohmann::json methods = nlohmann::json::array();

@@ -11,8 +11,8 @@ namespace stylefill::eval {
 Result<EvalCorpus> load_eval_corpus(const corpus::Corpus& corpus, const std::string& families_spec, int threads) {
   EvalCorpus ec;
   ec.source = corpus.path();
-  SF_ASSIGN(ec.neutral, enhance::neutral_style_of(corpus));
-  SF_ASSIGN(ec.captured, enhance::load_captured(corpus));
+  SF_ASSIGN(ec.neutral, library::neutral_style_of(corpus));
+  SF_ASSIGN(ec.captured, library::load_captured(corpus));
   if (ec.captured.empty()) return make_error(ErrorCode::not_found, "the corpus has no captured clips", corpus.path());
   const int n = static_cast<int>(ec.captured.size());
   ec.features.resize(ec.captured.size());

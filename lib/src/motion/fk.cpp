@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <limits>
 
 #include "stylefill/motion/euler.hpp"
 
@@ -94,6 +95,27 @@ std::vector<Eigen::Vector3d> world_positions(const Animation& anim) {
   std::vector<Eigen::Vector3d> out(static_cast<std::size_t>(anim.frame_count) * J);
   FkJob job{&anim, 0, anim.frame_count, out, {}};
   job.run();
+  return out;
+}
+
+std::vector<Eigen::Vector3d> world_positions(const Animation& anim, std::span<const int> joints) {
+  const Skeleton& sk = *anim.skeleton;
+  const int J = sk.joint_count();
+  std::vector<char> wanted(J, 0);
+  for (int j : joints) {
+    assert(j >= 0 && j < J);
+    for (int a = j; a >= 0 && !wanted[a]; a = sk.parent(a)) wanted[a] = 1;
+  }
+  // Depth-first order: a parent comes before its children, so ascending order is a
+  // valid evaluation order.
+  std::vector<int> order;
+  for (int j = 0; j < J; ++j)
+    if (wanted[j]) order.push_back(j);
+  std::vector<Eigen::Vector3d> out(static_cast<std::size_t>(anim.frame_count) * J,
+                                   Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  std::vector<Eigen::Matrix3d> rot(J);
+  for (int f = 0; f < anim.frame_count; ++f)
+    chain_transforms(anim, f, order, std::span<Eigen::Vector3d>(out.data() + static_cast<std::size_t>(f) * J, J), rot);
   return out;
 }
 

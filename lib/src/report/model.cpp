@@ -7,7 +7,7 @@
 
 #include "stylefill/base/label.hpp"
 #include "stylefill/corpus/coverage.hpp"
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 #include "stylefill/enhance/plan.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/generated/version.hpp"
@@ -126,7 +126,7 @@ Result<nlohmann::json> build_report(const corpus::Corpus& corpus, const ReportOp
 
   // Missing cells: fillable or not, per the plan with default settings.
   const transfer::TransferSettings settings;
-  SF_ASSIGN(const auto library, enhance::load_library(corpus, settings.motion));
+  SF_ASSIGN(const auto library, library::load_library(corpus, settings.motion));
   SF_ASSIGN(const enhance::Plan plan, enhance::make_plan(corpus, library, enhance::PlanFilter{}, settings));
   std::map<Cell, std::string> planned;  // cell -> "" (fillable) or why not
   for (const auto& c : plan.cells) planned[{c.action, c.style}] = c.unfillable;

@@ -103,8 +103,15 @@ void CoreTransferJob::run() const {
   assert(delta->bins == bins && static_cast<int>(delta->present.size()) == t.dof_count());
   // The target spectrum of one DOF at a time (sized once per run).
   std::vector<double> R(bins), A(bins), R0(bins);
+  assert(!target_spectrum || (target_spectrum->n == n && static_cast<int>(target_spectrum->present.size()) == t.dof_count()));
   for (int d = 0; d < t.dof_count(); ++d) {
-    spectral::analyze(*plan, *scratch, t.dof(d), R, A);
+    if (target_spectrum) {
+      const auto r = target_spectrum->amplitudes(d), a = target_spectrum->phases(d);
+      std::copy(r.begin(), r.end(), R.begin());
+      std::copy(a.begin(), a.end(), A.begin());
+    } else {
+      spectral::analyze(*plan, *scratch, t.dof(d), R, A);
+    }
     if (delta->present[d]) {
       if (settings->ac == AcPolicy::ratio) {
         // The posture through the DC policy, the motion around it as a scale.

@@ -10,7 +10,8 @@ namespace stylefill::transfer {
 
 Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> target, const TransferSettings& settings,
                                       const motion::RotationReferencePtr& reference,
-                                      std::shared_ptr<const motion::Motion> decomposed) {
+                                      std::shared_ptr<const motion::Motion> decomposed,
+                                      const spectral::FftPlans* plans) {
   PreparedTarget t;
   if (!decomposed) {
     SF_ASSIGN(motion::Motion m, motion::decompose(*target, settings.motion, reference));
@@ -18,7 +19,11 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
   }
   t.motion = std::move(decomposed);
   SF_ASSIGN(t.legs, find_legs(*target->skeleton, settings.feet));
-  const std::vector<Eigen::Vector3d> positions = motion::world_positions(*target);
+  // The joints read below: the feet (contacts, skate) and the motion root (its path).
+  std::vector<int> read;
+  for (const Leg& leg : t.legs) read.push_back(leg.foot);
+  if (t.motion->root_joint >= 0) read.push_back(t.motion->root_joint);
+  const std::vector<Eigen::Vector3d> positions = motion::world_positions(*target, read);
   t.contacts = detect_contacts(*target, t.legs, settings.feet, positions);
   t.height = motion::skeleton_height(*target);
   t.skate = foot_skate(*target, t.contacts, t.height, settings.feet.up_axis, positions);
@@ -27,7 +32,27 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
     for (int f = 0; f < target->frame_count; ++f) t.root_path.push_back(positions[static_cast<std::size_t>(f) * J + root]);
   t.skeleton = target->skeleton;
   t.frame_count = target->frame_count;
+  if (plans) {
+    const motion::Motion& m = *t.motion;
+    if (!plans->find(m.frame_count))
+      return make_error(ErrorCode::internal, "prepare_target: no FFT plan for the target's length");
+    spectral::FftScratch scratch(m.frame_count);
+    t.spectrum = clip_spectrum(m, m.dofs, *plans, scratch);
+    if (settings.method == Method::segmented &&
+        (settings.segment_by == SegmentBy::motion || settings.segments.fixed_seconds > 0)) {
+      t.change_points = motion::change_points(m, settings.segments);
+      t.segments = settings.segments;
+    }
+  }
   return t;
+}
+
+TargetAnalysis PreparedTarget::analysis() const {
+  TargetAnalysis a;
+  a.spectrum = spectrum ? &*spectrum : nullptr;
+  a.change_points = change_points ? &*change_points : nullptr;
+  a.segments = segments;
+  return a;
 }
 
 Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, const TransferSettings& settings,
@@ -36,7 +61,7 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
   if (m.reference != db.reference())
     return make_error(ErrorCode::internal, "the target was decomposed around another rotation reference than the "
                                            "style database for '" + db.style() + "'");
-  SF_ASSIGN(StylizeOutcome out, stylize(m, db, settings, plans, workspace));
+  SF_ASSIGN(StylizeOutcome out, stylize(m, db, settings, plans, workspace, t.analysis()));
   ClipResult r;
   r.usage = std::move(out.usage);
   double change = 0;
@@ -47,16 +72,20 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
       return make_error(ErrorCode::internal, "the transfer produced a non-finite value (please report this clip)");
   r.animation = motion::compose(out.motion);
 
-  // One FK per state of the output (raw, cleaned); the input's is prepared.
+  // One FK per state of the output (raw, cleaned), of the joints read after it: the
+  // feet (skate, foot locks) and the motion root (its path). The input's is prepared.
   const int up = settings.feet.up_axis;
   r.metrics.legs = static_cast<int>(t.legs.size());
   r.metrics.contact_frames = t.contacts.frames_planted();
   r.metrics.skate_input = t.skate;
-  std::vector<Eigen::Vector3d> pos_out = motion::world_positions(r.animation);
+  std::vector<int> read;
+  for (const Leg& leg : t.legs) read.push_back(leg.foot);
+  if (m.root_joint >= 0) read.push_back(m.root_joint);
+  std::vector<Eigen::Vector3d> pos_out = motion::world_positions(r.animation, read);
   r.metrics.skate_raw = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   if (settings.foot_cleanup) {
     r.metrics.legs_skipped = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
-    pos_out = motion::world_positions(r.animation);
+    pos_out = motion::world_positions(r.animation, read);
     r.metrics.skate_clean = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   } else {
     r.metrics.skate_clean = r.metrics.skate_raw;

@@ -7,12 +7,14 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "stylefill/motion/dtw.hpp"
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/spectrum_cache.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
@@ -50,7 +52,7 @@ std::vector<std::string> StyleDb::actions() const {
 
 Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
-                                                      spectral::FftPlans& plans) {
+                                                      spectral::FftPlans& plans, SpectrumCache* cache) {
   auto db = std::make_shared<StyleDb>();
   db->style_ = style;
   db->neutral_ = neutral;
@@ -104,12 +106,28 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     plans.prepare(c.motion->frame_count);
   }
 
-  // Whole-clip spectra and power.
+  // Whole-clip spectra (the neutral clips' from the cache when it has them) and power,
+  // clip by clip in parallel.
   {
-    spectral::FftScratch scratch(plans.max_length());
-    for (const auto& c : db->clips_) {
-      db->spectra_.push_back(clip_spectrum(*c.motion, db->layout_, plans, scratch));
-      db->clip_power_.push_back(transfer::clip_power(db->spectra_.back(), settings.power));
+    const int C = static_cast<int>(db->clips_.size());
+    db->spectra_.resize(C);
+    db->clip_power_.resize(C);
+#pragma omp parallel
+    {
+      std::optional<spectral::FftScratch> scratch;
+#pragma omp for schedule(dynamic)
+      for (int i = 0; i < C; ++i) {
+        const LibraryClip& c = db->clips_[i];
+        const bool shared = cache && c.style == neutral;
+        std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c, db->layout_) : nullptr;
+        if (!s) {
+          if (!scratch) scratch.emplace(plans.max_length());
+          s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, db->layout_, plans, *scratch));
+          if (shared) cache->put(c, db->layout_, s);
+        }
+        db->clip_power_[i] = transfer::clip_power(*s, settings.power);
+        db->spectra_[i] = std::move(s);
+      }
     }
   }
   // Per-frame signals and DTW paths only for what reads them: the window caches, and

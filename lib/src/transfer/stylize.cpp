@@ -14,12 +14,7 @@ namespace stylefill::transfer {
 
 namespace {
 
-bool same_layout(const std::vector<motion::DofInfo>& a, const std::vector<motion::DofInfo>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t d = 0; d < a.size(); ++d)
-    if (a[d].kind != b[d].kind || a[d].joint != b[d].joint || a[d].channel != b[d].channel) return false;
-  return true;
-}
+bool same_layout(const std::vector<motion::DofInfo>& a, const std::vector<motion::DofInfo>& b) { return a == b; }
 
 // The delta of pair p on the target's DOFs. The database caches whole-clip spectra on
 // its layout; a target with another layout gets them recomputed on its own.
@@ -36,10 +31,16 @@ StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, cons
 // Core (Eq. 5 on the whole clip) of `target` into `output`, a copy of it; `share` gets
 // each pair's share of the change. `plans` must hold the database's clip lengths (for
 // a target of another layout), `target_plans` the target's.
+// `own`, if given, is clip_spectrum(target, target.dofs): the power and Eq. 5's target
+// spectra are read from it instead of being computed again.
 Status run_core(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                 const spectral::FftPlans& plans, const spectral::FftPlans& target_plans, Workspace& workspace,
-                motion::Motion& output, std::vector<double>& share) {
-  const Eigen::VectorXd power = db.clip_power(target, target_plans, workspace.fft);
+                motion::Motion& output, std::vector<double>& share, const ClipSpectrum* own = nullptr) {
+  // The database's clip_power is clip_power(clip_spectrum(target, layout)), and
+  // check_settings made its power settings the job's.
+  const Eigen::VectorXd power = own && same_layout(target.dofs, db.layout())
+                                    ? clip_power(*own, settings.power)
+                                    : db.clip_power(target, target_plans, workspace.fft);
   share.assign(db.pairs().size(), 0.0);
   StyleDelta delta;
   if (settings.selection == SourceSelection::blend) {
@@ -101,7 +102,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
     share[ranked.front().first] = 1.0;
   }
-  CoreTransferJob{&target, &delta, &settings, &target_plans, &workspace.fft, &output}.run();
+  CoreTransferJob{&target, &delta, &settings, &target_plans, &workspace.fft, &output, own}.run();
   return {};
 }
 
@@ -111,14 +112,17 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
 // of one segment is core exactly. Segment lengths other than the target's get FFT plans
 // in the workspace (per thread, so preparing them is safe).
 Status run_segmented(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
-                     const spectral::FftPlans& plans, Workspace& ws, StylizeOutcome& out) {
-  const std::vector<int> cuts = settings.segment_by == SegmentBy::sources && !(settings.segments.fixed_seconds > 0)
-                                    ? source_change_points(target, db, settings)
-                                    : motion::change_points(target, settings.segments);
+                     const spectral::FftPlans& plans, Workspace& ws, const TargetAnalysis& analysis,
+                     StylizeOutcome& out) {
+  const bool by_sources = settings.segment_by == SegmentBy::sources && !(settings.segments.fixed_seconds > 0);
+  const bool given = !by_sources && analysis.change_points && analysis.segments == settings.segments;
+  const std::vector<int> cuts = by_sources ? source_change_points(target, db, settings)
+                                : given    ? *analysis.change_points
+                                           : motion::change_points(target, settings.segments);
   out.usage.segment_starts = {0};
   out.usage.segment_starts.insert(out.usage.segment_starts.end(), cuts.begin(), cuts.end());
   if (cuts.empty()) {
-    return run_core(target, db, settings, plans, plans, ws, out.motion, out.usage.pair_share);
+    return run_core(target, db, settings, plans, plans, ws, out.motion, out.usage.pair_share, analysis.spectrum);
   }
   const int T = target.frame_count;
   std::vector<int> b = out.usage.segment_starts;
@@ -169,15 +173,18 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
 }  // namespace
 
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
-                               const spectral::FftPlans& plans, Workspace& workspace) {
+                               const spectral::FftPlans& plans, Workspace& workspace, const TargetAnalysis& analysis) {
   SF_TRY(db.check_settings(settings));
   StylizeOutcome out{target, {}};
+  if (analysis.spectrum && (analysis.spectrum->n != target.frame_count ||
+                            analysis.spectrum->present.size() != target.dofs.size()))
+    return make_error(ErrorCode::internal, "stylize: the given target spectrum is not the target's");
   if (settings.method == Method::core) {
-    SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.pair_share));
+    SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.pair_share, analysis.spectrum));
     return out;
   }
   if (settings.method == Method::segmented) {
-    SF_TRY(run_segmented(target, db, settings, plans, workspace, out));
+    SF_TRY(run_segmented(target, db, settings, plans, workspace, analysis, out));
     return out;
   }
   WindowedTransferJob job{&target, &db, &settings, &workspace, &plans, &out.motion, &out.usage};

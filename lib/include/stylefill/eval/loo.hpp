@@ -1,7 +1,7 @@
 #pragma once
 // The held-out evaluation (paper §5.1, made honest): for each fold of a protocol
 // (eval/protocol.hpp) hide its clips, synthesize its cells from their actions' neutral
-// clips with what remains, exactly as `enhance` does (enhance::StyleSynthesizer), and
+// clips with what remains, exactly as `enhance` does (library::StyleSynthesizer), and
 // score the result against the hidden real clips with judges trained without them
 // (eval/judge.hpp). The stages, in order:
 //   split      which clips a fold hides, which the judge may see (Fold)

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "stylefill/corpus/corpus.hpp"
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 #include "stylefill/eval/protocol.hpp"
 
 namespace stylefill::eval {
@@ -17,7 +17,7 @@ namespace stylefill::eval {
 struct EvalCorpus {
   std::string neutral;  // the corpus's neutral style
   std::string source;   // the corpus path, for messages
-  std::vector<enhance::CapturedClip> captured;         // id order
+  std::vector<library::CapturedClip> captured;         // id order
   std::vector<Eigen::VectorXd> features;               // clip_features per captured clip
   std::map<std::string, Eigen::VectorXd> neutral_mean;  // per action: mean features of its neutral clips
   std::vector<std::string> styles, actions;            // sorted

@@ -38,6 +38,11 @@ void chain_transforms(const Animation& anim, int frame, std::span<const int> cha
 // World positions of all frames, frame-major (frame * joint_count + joint).
 std::vector<Eigen::Vector3d> world_positions(const Animation& anim);
 
+// The same layout, but only `joints` and their ancestors are computed (the same numbers
+// as for all joints); every other entry is NaN, so a reader of one shows up. For a
+// caller that reads a few joints (feet, root) of every frame.
+std::vector<Eigen::Vector3d> world_positions(const Animation& anim, std::span<const int> joints);
+
 // Per joint: true when its translation from the parent is not a bone but the moving
 // root path — the root, the first joint whose position channels vary, and its
 // ancestors. Bone lengths, heights and stick figures leave these segments out.

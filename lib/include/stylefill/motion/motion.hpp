@@ -78,6 +78,7 @@ struct DofInfo {
   int joint = -1;    // joint index in the skeleton
   int channel = -1;  // channel index for rotation/translation; tilt component (0/1) otherwise
   std::string label(const Skeleton& sk) const;  // "Hips.Zrotation", "Hips.tilt0", "Hips.height"
+  bool operator==(const DofInfo&) const = default;  // the same DOF (two layouts agree when their vectors are equal)
 };
 
 struct Motion {

@@ -36,6 +36,7 @@ struct SegmentSettings {
   // > 0: no detection; cut every fixed_seconds (the last segment takes the remainder,
   // merged into the previous one when it is shorter than half a segment).
   double fixed_seconds = 0.0;
+  bool operator==(const SegmentSettings&) const = default;
 };
 
 // The features change_points reads, [feature][frame], and each feature's group (0 pose,

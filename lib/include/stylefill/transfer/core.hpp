@@ -59,6 +59,9 @@ struct CoreTransferJob {
   const spectral::FftPlans* plans = nullptr;   // prepared for the target's length
   spectral::FftScratch* scratch = nullptr;
   motion::Motion* output = nullptr;            // a copy of *target, overwritten DOF by DOF
+  // Optional: clip_spectrum(*target, target->dofs), computed once by a caller that
+  // stylizes the target in many styles; run() then does no forward FFT (same numbers).
+  const ClipSpectrum* target_spectrum = nullptr;
   void run() const;
 };
 

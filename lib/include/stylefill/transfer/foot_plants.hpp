@@ -44,7 +44,8 @@ struct Contacts {
 
 // The functions below take the clip's world positions (motion::world_positions,
 // frame-major) when the caller has them, so that one FK serves every stage of the
-// per-clip pipeline; empty, they compute them.
+// per-clip pipeline; empty, they compute them. They read the legs' foot joints only,
+// so positions of the feet and their ancestors suffice (world_positions(anim, joints)).
 
 Contacts detect_contacts(const motion::Animation& anim, const std::vector<Leg>& legs, const FootSettings& settings,
                          std::span<const Eigen::Vector3d> positions = {});

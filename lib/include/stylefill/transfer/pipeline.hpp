@@ -3,6 +3,7 @@
 // into DOFs, stylize, rebuild channels, clean foot sliding, and measure what happened.
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "stylefill/motion/animation.hpp"
@@ -40,13 +41,23 @@ struct PreparedTarget {
   Contacts contacts;
   double height = 0;  // motion::skeleton_height
   double skate = 0;   // foot_skate of the input
+  // Style-independent analysis, when prepare_target was given FFT plans: the whole-clip
+  // spectra on its own DOFs and, for `segmented` by motion or on a grid, its change
+  // points (what stylize() would otherwise compute once per style; TargetAnalysis).
+  std::optional<ClipSpectrum> spectrum;
+  std::optional<std::vector<int>> change_points;
+  motion::SegmentSettings segments;  // the settings change_points were found with
+  TargetAnalysis analysis() const;
 };
 
 // Prepares `target`. `decomposed`, when given, must be the target decomposed with
 // `settings.motion` and `reference` (a library clip's motion); else it is computed.
+// With `plans` (prepared for the target's length) the style-independent analysis is
+// computed too; stylizing with other settings than these recomputes what differs.
 Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> target, const TransferSettings& settings,
                                       const motion::RotationReferencePtr& reference,
-                                      std::shared_ptr<const motion::Motion> decomposed = nullptr);
+                                      std::shared_ptr<const motion::Motion> decomposed = nullptr,
+                                      const spectral::FftPlans* plans = nullptr);
 
 // Stylizes a prepared target with `db`. Plans for the target's length must be
 // prepared. A target decomposed around another rotation reference than db's is refused.

@@ -63,15 +63,19 @@ struct Neighbour {
 inline constexpr int kMaxWindowFrames = 1 << 20;
 inline constexpr std::size_t kMaxWindowCacheBytes = std::size_t{4} << 30;
 
+class SpectrumCache;
+
 class StyleDb {
  public:
   // Builds the database for `style`. `clips` may hold any styles and actions; those
   // not usable are ignored. Prepares FFT plans for the clip and window lengths (not
   // thread safe: call outside parallel regions); window caches only for the windowed
-  // methods (core reads none). Fails if no action has both S and neutral.
+  // methods (core reads none). Fails if no action has both S and neutral. `spectra`, if
+  // given, serves the neutral clips' whole-clip spectra computed by an earlier build and
+  // keeps the new ones (the same numbers either way).
   static Result<std::shared_ptr<const StyleDb>> build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
-                                                      spectral::FftPlans& plans);
+                                                      spectral::FftPlans& plans, SpectrumCache* spectra = nullptr);
 
   const std::string& style() const { return style_; }
   const std::vector<motion::DofInfo>& layout() const { return layout_; }
@@ -109,7 +113,7 @@ class StyleDb {
   void nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vector<Neighbour>& out) const;
 
   // Whole-clip spectra of a clip on the layout (for the core method).
-  const ClipSpectrum& clip_spectrum_of(int clip) const { return spectra_[clip]; }
+  const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }
   // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
   const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
 
@@ -118,7 +122,7 @@ class StyleDb {
   std::vector<motion::DofInfo> layout_;
   motion::RotationReferencePtr reference_;
   std::vector<LibraryClip> clips_;
-  std::vector<ClipSpectrum> spectra_;
+  std::vector<std::shared_ptr<const ClipSpectrum>> spectra_;
   std::vector<Eigen::VectorXd> clip_power_;
   std::vector<StylePair> pairs_;
   Eigen::MatrixXd validation_;  // [source pair][validation pair] error, when selection = validated

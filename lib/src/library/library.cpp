@@ -1,11 +1,11 @@
-#include "stylefill/enhance/library.hpp"
+#include "stylefill/library/library.hpp"
 
 #include <algorithm>
 #include <optional>
 
 #include "stylefill/base/sha256.hpp"
 
-namespace stylefill::enhance {
+namespace stylefill::library {
 
 std::string topology_key(const motion::Skeleton& sk) {
   Sha256 h;
@@ -188,4 +188,4 @@ Result<std::string> neutral_style_of(const corpus::Corpus& corpus) {
   return n ? *n : std::string(corpus::kDefaultNeutralStyle);
 }
 
-}  // namespace stylefill::enhance
+}  // namespace stylefill::library

@@ -13,7 +13,7 @@
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
-namespace stylefill::enhance {
+namespace stylefill::library {
 
 // Skeletons are compatible for transfer when they have the same joints, parents and
 // channel layouts: DOFs then mean the same thing; bone lengths and End Sites may
@@ -73,4 +73,4 @@ Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& co
 // The corpus's neutral style (the stored one or the default).
 Result<std::string> neutral_style_of(const corpus::Corpus& corpus);
 
-}  // namespace stylefill::enhance
+}  // namespace stylefill::library

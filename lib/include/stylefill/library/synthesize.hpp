@@ -12,9 +12,10 @@
 #include <vector>
 
 #include "stylefill/transfer/pipeline.hpp"
+#include "stylefill/transfer/spectrum_cache.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
-namespace stylefill::enhance {
+namespace stylefill::library {
 
 class StyleSynthesizer {
  public:
@@ -22,12 +23,14 @@ class StyleSynthesizer {
   // and prepares plans for every length in `target_frames`. `threads` workspaces
   // (omp_get_max_threads() when 0). `plans`, if given, is shared with other
   // synthesizers built one after another (a fill plans each clip length once); none of
-  // them may be built while another runs.
+  // them may be built while another runs. `spectra`, if given, shares the neutral
+  // clips' spectra between them (transfer::SpectrumCache).
   static Result<std::unique_ptr<StyleSynthesizer>> build(std::vector<transfer::LibraryClip> clips,
                                                          const std::string& neutral, const std::string& style,
                                                          const transfer::TransferSettings& settings,
                                                          std::span<const int> target_frames, int threads = 0,
-                                                         std::shared_ptr<spectral::FftPlans> plans = nullptr);
+                                                         std::shared_ptr<spectral::FftPlans> plans = nullptr,
+                                                         transfer::SpectrumCache* spectra = nullptr);
 
   // Stylizes every target (the largest first, results in input order). `on_result`,
   // if set, runs on the worker thread right after clip i is done (encode, hash).
@@ -58,4 +61,4 @@ class StyleSynthesizer {
   mutable std::vector<std::unique_ptr<transfer::Workspace>> workspaces_;
 };
 
-}  // namespace stylefill::enhance
+}  // namespace stylefill::library

@@ -1,4 +1,4 @@
-#include "stylefill/enhance/synthesize.hpp"
+#include "stylefill/library/synthesize.hpp"
 
 #include <omp.h>
 
@@ -6,17 +6,18 @@
 #include <numeric>
 #include <optional>
 
-namespace stylefill::enhance {
+namespace stylefill::library {
 
 Result<std::unique_ptr<StyleSynthesizer>> StyleSynthesizer::build(std::vector<transfer::LibraryClip> clips,
                                                                   const std::string& neutral, const std::string& style,
                                                                   const transfer::TransferSettings& settings,
                                                                   std::span<const int> target_frames, int threads,
-                                                                  std::shared_ptr<spectral::FftPlans> plans) {
+                                                                  std::shared_ptr<spectral::FftPlans> plans,
+                                                                  transfer::SpectrumCache* spectra) {
   std::unique_ptr<StyleSynthesizer> s(new StyleSynthesizer());
   s->settings_ = settings;
   s->plans_ = plans ? std::move(plans) : std::make_shared<spectral::FftPlans>();
-  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_));
+  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_, spectra));
   for (int n : target_frames) s->plans_->prepare(n);
   const int n = threads > 0 ? threads : omp_get_max_threads();
   for (int t = 0; t < n; ++t)
@@ -75,4 +76,4 @@ std::vector<std::pair<std::string, double>> StyleSynthesizer::action_distances(c
   return db_->action_distances(db_->clip_power(target, *plans_, workspaces_.front()->fft));
 }
 
-}  // namespace stylefill::enhance
+}  // namespace stylefill::library

@@ -1,0 +1,101 @@
+#include "clip_sink.hpp"
+
+#include "jobs.hpp"
+
+namespace stylefill::enhance {
+
+namespace {
+
+class CorpusSink final : public ClipSink {
+ public:
+  CorpusSink(corpus::Corpus& corpus, const EnhanceOptions& o, const Plan& plan) : corpus_(corpus), o_(o), plan_(plan) {}
+
+  Status begin(EnhanceReport& report) override {
+    SF_ASSIGN(job_, start_job(corpus_, job_config(o_)));
+    report.job_id = job_;
+    if (!o_.filter.regenerate) return {};
+    // One transaction for the deletes, ended (committed or rolled back) before the job
+    // is recorded as failed.
+    SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
+    SF_ASSIGN(report.clips_replaced, delete_generated(corpus_, replaced_cells(plan_)));
+    return tx.commit();
+  }
+
+  Status write(GeneratedClip& g) override {
+    corpus::NewClip nc;
+    nc.animation = g.animation;
+    nc.labels = g.labels;
+    nc.origin = corpus::Origin::generated;
+    nc.provenance = std::move(g.provenance);
+    nc.job_id = job_;
+    nc.frames_blob = g.frames;
+    nc.content_hash = g.content_hash;
+    SF_ASSIGN(const corpus::InsertOutcome out, corpus_.insert_clip(nc));
+    if (out.duplicate)
+      return make_error(ErrorCode::conflict,
+                        "the clip generated for " + g.labels.action + "/" + g.labels.style + " from '" + g.source_name +
+                            "' has the same content as " + out.describe() + "; nothing was written for it",
+                        corpus_.path());
+    return {};
+  }
+
+  Status finish(const EnhanceReport& report) override {
+    if (job_ == 0) return {};  // nothing was to be done: no job
+    return finish_job(corpus_, job_, report.interrupted ? "interrupted" : "done", report);
+  }
+
+  void abandon(const EnhanceReport& report) override {
+    if (job_ != 0) (void)finish_job(corpus_, job_, "failed", report);
+  }
+
+ private:
+  corpus::Corpus& corpus_;
+  const EnhanceOptions& o_;
+  const Plan& plan_;
+  std::int64_t job_ = 0;
+};
+
+class ShardSink final : public ClipSink {
+ public:
+  explicit ShardSink(std::unique_ptr<ShardWriter> file) : file_(std::move(file)) {}
+
+  Status begin(EnhanceReport&) override { return {}; }  // no job, no deletes: the merge does those
+
+  Status write(GeneratedClip& g) override {
+    ShardClip sc;
+    sc.seq = g.seq;
+    sc.name = g.labels.name;
+    sc.action = g.labels.action;
+    sc.style = g.labels.style;
+    sc.take = g.labels.take;
+    sc.frame_time = g.animation->frame_time;
+    sc.frame_count = g.animation->frame_count;
+    sc.channel_count = g.animation->skeleton->channel_count();
+    sc.frames = std::move(*g.frames);
+    sc.hash = g.content_hash;
+    sc.provenance = g.provenance.dump();
+    return file_->add(sc);
+  }
+
+  // An interrupted shard leaves no file: it is simply run again.
+  Status finish(const EnhanceReport& report) override { return report.interrupted ? Status{} : file_->commit(); }
+
+  void abandon(const EnhanceReport&) override {}  // the temporary file goes with the writer
+
+ private:
+  std::unique_ptr<ShardWriter> file_;
+};
+
+}  // namespace
+
+std::unique_ptr<ClipSink> corpus_sink(corpus::Corpus& corpus, const EnhanceOptions& options, const Plan& plan) {
+  return std::make_unique<CorpusSink>(corpus, options, plan);
+}
+
+Result<std::unique_ptr<ClipSink>> shard_sink(const std::string& path, const ShardHeader& header,
+                                             const std::vector<ShardItem>& items) {
+  SF_ASSIGN(std::unique_ptr<ShardWriter> file, ShardWriter::create(path, header, items));
+  return std::unique_ptr<ClipSink>(std::make_unique<ShardSink>(std::move(file)));
+}
+
+}  // namespace stylefill::enhance

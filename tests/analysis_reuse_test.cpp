@@ -1,0 +1,152 @@
+// What a fill computes once and reuses across styles: partial FK (the feet and root of
+// every frame), the target's spectra and change points (TargetAnalysis), and the
+// neutral clips' spectra shared by the style databases (SpectrumCache). Each must give
+// the numbers of computing afresh, and be ignored where it does not apply.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "stylefill/motion/fk.hpp"
+#include "stylefill/motion/splice.hpp"
+#include "stylefill/transfer/pipeline.hpp"
+#include "stylefill/transfer/spectrum_cache.hpp"
+#include "transfer_support.hpp"
+
+namespace {
+
+bool same_bits(std::span<const double> a, std::span<const double> b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+std::vector<LibraryClip> reuse_clips() {
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  return {lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", styled(walk, "proud")),
+          lib(3, "squat", "neutral", squat), lib(4, "squat", "proud", styled(squat, "proud"))};
+}
+
+Animation walk_then_squat() {
+  auto j = splice(action("walk", 4.0), action("squat", 4.0), 6);
+  if (!j.ok()) FAIL(j.error().to_string());
+  return std::move(j).value();
+}
+
+}  // namespace
+
+TEST_CASE("fk: world positions of a few joints are those of all joints for them and their ancestors, NaN elsewhere") {
+  const Animation a = action("walk", 2.0);
+  const Skeleton& sk = *a.skeleton;
+  const int J = sk.joint_count(), foot = sk.find("LeftFoot");
+  REQUIRE(foot > 0);
+  const std::vector<Eigen::Vector3d> all = world_positions(a);
+  const int wanted[] = {foot};
+  const std::vector<Eigen::Vector3d> some = world_positions(a, wanted);
+  REQUIRE(some.size() == all.size());
+  std::vector<char> on_chain(J, 0);
+  for (int j : ancestor_chain(sk, foot)) on_chain[j] = 1;
+  int computed = 0, left_out = 0;
+  for (int f = 0; f < a.frame_count; ++f)
+    for (int j = 0; j < J; ++j) {
+      const Eigen::Vector3d& p = some[static_cast<std::size_t>(f) * J + j];
+      if (on_chain[j]) {
+        CHECK(p == all[static_cast<std::size_t>(f) * J + j]);  // bit for bit
+        computed += f == 0;
+      } else {
+        CHECK(std::isnan(p.x()));
+        left_out += f == 0;
+      }
+    }
+  CHECK(computed >= 3);
+  CHECK(left_out >= J / 3);  // the arms, spine and head are not computed
+}
+
+TEST_CASE("spectrum cache: a second database reads the neutral clips' spectra and gets the numbers of computing them") {
+  TransferSettings st;
+  spectral::FftPlans plans;
+  const std::vector<LibraryClip> clips = reuse_clips();
+  SpectrumCache cache;
+  auto fresh = StyleDb::build(clips, "neutral", "proud", st, plans);
+  auto first = StyleDb::build(clips, "neutral", "proud", st, plans, &cache);
+  REQUIRE(fresh.ok());
+  REQUIRE(first.ok());
+  CHECK(cache.size() == 2);  // the neutral clips only
+  auto second = StyleDb::build(clips, "neutral", "proud", st, plans, &cache);
+  REQUIRE(second.ok());
+  const StyleDb &a = **fresh, &b = **second;
+  REQUIRE(a.clips().size() == b.clips().size());
+  int shared = 0;
+  for (int c = 0; c < static_cast<int>(a.clips().size()); ++c) {
+    CHECK(same_bits(a.clip_spectrum_of(c).R, b.clip_spectrum_of(c).R));
+    CHECK(same_bits(a.clip_spectrum_of(c).A, b.clip_spectrum_of(c).A));
+    CHECK(a.clip_power_of(c) == b.clip_power_of(c));
+    shared += &b.clip_spectrum_of(c) == &(*first)->clip_spectrum_of(c);
+  }
+  CHECK(shared == 2);  // the second database holds the first one's neutral spectra
+
+  // The same id with another Motion object (decomposed again, other frames) misses.
+  std::vector<LibraryClip> changed = clips;
+  changed[0].motion = motion_of(action("walk", 3.0));
+  auto third = StyleDb::build(changed, "neutral", "proud", st, plans, &cache);
+  REQUIRE(third.ok());
+  int walk = -1;
+  for (int c = 0; c < static_cast<int>((*third)->clips().size()); ++c)
+    if ((*third)->clips()[c].id == 1) walk = c;
+  REQUIRE(walk >= 0);
+  CHECK((*third)->clip_spectrum_of(walk).n == changed[0].motion->frame_count);
+}
+
+TEST_CASE("target analysis: a prepared target stylizes to the bytes of an unprepared one, for core and segmented") {
+  for (const Method method : {Method::core, Method::segmented}) {
+    CAPTURE(static_cast<int>(method));
+    TransferSettings st;
+    st.method = method;
+    Engine e(reuse_clips(), "proud", st);
+    const Animation target = walk_then_squat();
+    e.plans.prepare(target.frame_count);
+    Workspace ws(*e.db, e.plans, st);
+    auto plain = stylize_clip(target, *e.db, st, e.plans, ws);
+    auto prepared = prepare_target(std::make_shared<const Animation>(target), st, e.db->reference(), nullptr, &e.plans);
+    REQUIRE(plain.ok());
+    REQUIRE(prepared.ok());
+    REQUIRE(prepared->spectrum.has_value());
+    CHECK(prepared->change_points.has_value() == (method == Method::segmented));
+    auto reused = stylize_clip(*prepared, *e.db, st, e.plans, ws);
+    REQUIRE(reused.ok());
+    CHECK(same_bits(plain->animation.values, reused->animation.values));
+    CHECK(plain->usage.segment_starts == reused->usage.segment_starts);
+    CHECK(plain->metrics.skate_clean == reused->metrics.skate_clean);
+    CHECK(plain->metrics.max_root_path_deviation == reused->metrics.max_root_path_deviation);
+  }
+}
+
+TEST_CASE("target analysis: given change points are used only with the settings they were found with") {
+  TransferSettings st;
+  st.method = Method::segmented;
+  Engine e(reuse_clips(), "proud", st);
+  const auto target = motion_of(action("walk", 4.0));  // one action: not cut
+  e.plans.prepare(target->frame_count);
+  Workspace ws(*e.db, e.plans, st);
+  const std::vector<int> planted = {40};
+  TargetAnalysis given;
+  given.change_points = &planted;
+  given.segments = st.segments;
+  auto used = stylize(*target, *e.db, st, e.plans, ws, given);
+  REQUIRE(used.ok());
+  CHECK(used->usage.segment_starts == std::vector<int>{0, 40});
+  given.segments.threshold = 0.5;  // found with other settings: recomputed
+  auto ignored = stylize(*target, *e.db, st, e.plans, ws, given);
+  REQUIRE(ignored.ok());
+  CHECK(ignored->usage.segment_starts == std::vector<int>{0});
+
+  // A spectrum of another clip is refused, not used.
+  const auto other = motion_of(action("walk", 3.0));
+  e.plans.prepare(other->frame_count);
+  spectral::FftScratch scratch(e.plans.max_length());
+  const ClipSpectrum wrong = clip_spectrum(*other, other->dofs, e.plans, scratch);
+  TargetAnalysis bad;
+  bad.spectrum = &wrong;
+  Workspace ws2(*e.db, e.plans, st);
+  auto refused = stylize(*target, *e.db, st, e.plans, ws2, bad);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().message.find("spectrum") != std::string::npos);
+}
