@@ -96,20 +96,33 @@ TEST_CASE("spectrum cache: a second database reads the neutral clips' spectra an
 }
 
 TEST_CASE("target analysis: a prepared target stylizes to the bytes of an unprepared one, for core and segmented") {
-  for (const Method method : {Method::core, Method::segmented}) {
-    CAPTURE(static_cast<int>(method));
+  // Core on a joined clip, segmented on it (cut: the change points are reused) and on a
+  // single walk (not cut: the whole-clip spectra are).
+  struct Case {
+    Method method;
+    bool joined;
+    std::size_t segments;  // segment_starts: none for core, 1 uncut, at least 2 cut
+  };
+  for (const Case k : {Case{Method::core, true, 0}, Case{Method::segmented, true, 2}, Case{Method::segmented, false, 1}}) {
+    CAPTURE(static_cast<int>(k.method));
+    CAPTURE(k.joined);
     TransferSettings st;
-    st.method = method;
+    st.method = k.method;
     Engine e(reuse_clips(), "proud", st);
-    const Animation target = walk_then_squat();
+    const Animation target = k.joined ? walk_then_squat() : action("walk", 4.0);
     e.plans.prepare(target.frame_count);
     Workspace ws(*e.db, e.plans, st);
     auto plain = stylize_clip(target, *e.db, st, e.plans, ws);
-    auto prepared = prepare_target(std::make_shared<const Animation>(target), st, e.db->reference(), nullptr, &e.plans);
+    SpectrumCache cache;
+    auto prepared =
+        prepare_target(std::make_shared<const Animation>(target), st, e.db->reference(), nullptr, &e.plans, &cache);
     REQUIRE(plain.ok());
     REQUIRE(prepared.ok());
-    REQUIRE(prepared->spectrum.has_value());
-    CHECK(prepared->change_points.has_value() == (method == Method::segmented));
+    REQUIRE(prepared->spectrum != nullptr);
+    CHECK(cache.find(prepared->motion, prepared->motion->dofs) == prepared->spectrum);  // kept for the databases
+    CHECK(prepared->change_points.has_value() == (k.method == Method::segmented));
+    if (k.segments < 2) CHECK(plain->usage.segment_starts.size() == k.segments);
+    else CHECK(plain->usage.segment_starts.size() >= k.segments);  // cut at least once
     auto reused = stylize_clip(*prepared, *e.db, st, e.plans, ws);
     REQUIRE(reused.ok());
     CHECK(same_bits(plain->animation.values, reused->animation.values));
@@ -117,6 +130,35 @@ TEST_CASE("target analysis: a prepared target stylizes to the bytes of an unprep
     CHECK(plain->metrics.skate_clean == reused->metrics.skate_clean);
     CHECK(plain->metrics.max_root_path_deviation == reused->metrics.max_root_path_deviation);
   }
+}
+
+TEST_CASE("target analysis: the given spectrum is what core reads, and a windowed fill prepares none") {
+  TransferSettings st;
+  Engine e(reuse_clips(), "proud", st);
+  const auto target = motion_of(action("walk", 4.0));
+  e.plans.prepare(target->frame_count);
+  Workspace ws(*e.db, e.plans, st);
+  spectral::FftScratch scratch(e.plans.max_length());
+  // The spectra of another walk of the same length and DOFs: core must follow them
+  // (Eq. 5 starts from the given amplitudes and phases), so the output changes.
+  const auto other = motion_of(styled(action("walk", 4.0), "proud"));
+  REQUIRE(other->frame_count == target->frame_count);
+  const ClipSpectrum decoy = clip_spectrum(*other, target->dofs, e.plans, scratch);
+  TargetAnalysis given;
+  given.spectrum = &decoy;
+  auto plain = stylize(*target, *e.db, st, e.plans, ws);
+  auto fooled = stylize(*target, *e.db, st, e.plans, ws, given);
+  REQUIRE(plain.ok());
+  REQUIRE(fooled.ok());
+  CHECK_FALSE(same_bits(plain->motion.values, fooled->motion.values));
+
+  TransferSettings win;
+  win.method = Method::windowed;
+  auto prepared = prepare_target(std::make_shared<const Animation>(action("walk", 4.0)), win, e.db->reference(), nullptr,
+                                 &e.plans);
+  REQUIRE(prepared.ok());
+  CHECK(prepared->spectrum == nullptr);
+  CHECK_FALSE(prepared->change_points.has_value());
 }
 
 TEST_CASE("target analysis: given change points are used only with the settings they were found with") {
@@ -148,5 +190,5 @@ TEST_CASE("target analysis: given change points are used only with the settings 
   Workspace ws2(*e.db, e.plans, st);
   auto refused = stylize(*target, *e.db, st, e.plans, ws2, bad);
   REQUIRE_FALSE(refused.ok());
-  CHECK(refused.error().message.find("spectrum") != std::string::npos);
+  CHECK(refused.error().message.find("target spectrum") != std::string::npos);
 }

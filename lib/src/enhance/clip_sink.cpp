@@ -17,8 +17,10 @@ class CorpusSink final : public ClipSink {
     // One transaction for the deletes, ended (committed or rolled back) before the job
     // is recorded as failed.
     SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
-    SF_ASSIGN(report.clips_replaced, delete_generated(corpus_, replaced_cells(plan_)));
-    return tx.commit();
+    SF_ASSIGN(const int replaced, delete_generated(corpus_, replaced_cells(plan_)));
+    SF_TRY(tx.commit());
+    report.clips_replaced = replaced;  // only once they are gone
+    return {};
   }
 
   Status write(GeneratedClip& g) override {

@@ -2,7 +2,8 @@
 // Where a fill's clips go (private to enhance/): the corpus, or the file of one shard.
 // The runner stylizes and calls the sink the same way for both; what differs (a job
 // record and --regenerate's deletes, or a shard file renamed into place when complete)
-// is here. Every call runs on the writer thread, except begin().
+// is here. write() runs on the writer thread, the others on the caller's (the writer
+// is not running then).
 
 #include <memory>
 #include <nlohmann/json.hpp>

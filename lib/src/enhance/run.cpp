@@ -55,9 +55,10 @@ struct Round {
   std::shared_ptr<const transfer::StyleDb> db;
 };
 
-// A fill, stage by stage: open (lock, library, plan), schedule, then per style group
-// build its database and stylize its items in rounds, each round written by the writer
-// thread while the next one is stylized. The report's timings follow the stages.
+// A fill, stage by stage: open (lock, library, plan), schedule, count the work, then per
+// style group build its database and stylize its items in rounds, each round written by
+// the writer thread into the sink while the next one is stylized. The report's timings
+// follow the stages.
 class Fill {
  public:
   Fill(corpus::Corpus& corpus, const EnhanceOptions& o) : corpus_(corpus), o_(o), sharded_(o.shard.has_value()) {}
@@ -74,6 +75,7 @@ class Fill {
       if (sink) SF_TRY(sink->finish(report_));  // an empty shard still counts towards the set
       return std::move(report_);
     }
+    count_work();
     if (!sink) sink = corpus_sink(corpus_, o_, report_.plan);
     if (Status st = sink->begin(report_); !st.ok()) return failed(*sink, st.take_error());
     if (Status st = stylize_and_write(*sink); !st.ok()) return failed(*sink, st.take_error());
@@ -129,7 +131,6 @@ class Fill {
   }
 
   // Stage 2: the work items, grouped and numbered (schedule.hpp); a shard keeps its own.
-  // Then what the progress callback counts: cells and frames still to write.
   void schedule() {
     const Plan& plan = report_.plan;
     if (sharded_) shard_of_ = assign_shards(plan, o_.shard->count);
@@ -139,6 +140,12 @@ class Fill {
         if (it.shard == o_.shard->index) report_.shard_items.push_back(it);
       keep_shard(work_, shard_of_, o_.shard->index);
     }
+  }
+
+  // What the progress callback and the report count: cells and frames still to write,
+  // clips already written by an earlier run.
+  void count_work() {
+    const Plan& plan = report_.plan;
     remaining_.assign(plan.cells.size(), 0);
     for (const WorkGroup& g : work_.groups)
       for (const WorkItem& it : g.items) ++remaining_[it.cell];
@@ -203,9 +210,10 @@ class Fill {
     return writer.finish();
   }
 
-  // The writer's first error wins over `e` (it came first, or `e` came back from push()).
+  // Joins the writer (it writes what was queued) and returns `e`: the error that stopped
+  // the loop, which is the writer's own when it came back from push().
   static Status finish_writer(RoundWriter& writer, Error e) {
-    if (Status w = writer.finish(); !w.ok()) return w;
+    (void)writer.finish();
     return e;
   }
 
@@ -236,7 +244,7 @@ class Fill {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
     for (int k = 0; k < static_cast<int>(fresh.size()); ++k)
       made[k] = transfer::prepare_target(loaded[k], o_.settings, fresh[k]->motion->reference, fresh[k]->motion,
-                                         plans_.get());
+                                         plans_.get(), &spectra_);
     for (std::size_t k = 0; k < fresh.size(); ++k) {
       if (!made[k]->ok()) return made[k]->take_error();
       prepared_.emplace(fresh[k]->id, std::move(**made[k]));
@@ -335,7 +343,7 @@ class Fill {
   // root path, contacts and skate are prepared once, on first use, and reused.
   std::map<std::int64_t, transfer::PreparedTarget> prepared_;
   // One set of FFT plans for every group (each clip length is planned once), and the
-  // neutral clips' spectra, which every style's database reads.
+  // neutral clips' spectra, which every style's database and every target reads.
   std::shared_ptr<spectral::FftPlans> plans_ = std::make_shared<spectral::FftPlans>();
   transfer::SpectrumCache spectra_;
 };

@@ -11,7 +11,7 @@ namespace stylefill::transfer {
 Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> target, const TransferSettings& settings,
                                       const motion::RotationReferencePtr& reference,
                                       std::shared_ptr<const motion::Motion> decomposed,
-                                      const spectral::FftPlans* plans) {
+                                      const spectral::FftPlans* plans, SpectrumCache* spectra) {
   PreparedTarget t;
   if (!decomposed) {
     SF_ASSIGN(motion::Motion m, motion::decompose(*target, settings.motion, reference));
@@ -32,12 +32,17 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
     for (int f = 0; f < target->frame_count; ++f) t.root_path.push_back(positions[static_cast<std::size_t>(f) * J + root]);
   t.skeleton = target->skeleton;
   t.frame_count = target->frame_count;
-  if (plans) {
+  // Only core and segmented read whole-clip target spectra (TargetAnalysis).
+  if (plans && (settings.method == Method::core || settings.method == Method::segmented)) {
     const motion::Motion& m = *t.motion;
     if (!plans->find(m.frame_count))
       return make_error(ErrorCode::internal, "prepare_target: no FFT plan for the target's length");
-    spectral::FftScratch scratch(m.frame_count);
-    t.spectrum = clip_spectrum(m, m.dofs, *plans, scratch);
+    if (spectra) t.spectrum = spectra->find(t.motion, m.dofs);
+    if (!t.spectrum) {
+      spectral::FftScratch scratch(m.frame_count);
+      t.spectrum = std::make_shared<const ClipSpectrum>(clip_spectrum(m, m.dofs, *plans, scratch));
+      if (spectra) spectra->put(t.motion, m.dofs, t.spectrum);
+    }
     if (settings.method == Method::segmented &&
         (settings.segment_by == SegmentBy::motion || settings.segments.fixed_seconds > 0)) {
       t.change_points = motion::change_points(m, settings.segments);
@@ -49,7 +54,7 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
 
 TargetAnalysis PreparedTarget::analysis() const {
   TargetAnalysis a;
-  a.spectrum = spectrum ? &*spectrum : nullptr;
+  a.spectrum = spectrum.get();
   a.change_points = change_points ? &*change_points : nullptr;
   a.segments = segments;
   return a;

@@ -119,11 +119,11 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       for (int i = 0; i < C; ++i) {
         const LibraryClip& c = db->clips_[i];
         const bool shared = cache && c.style == neutral;
-        std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c, db->layout_) : nullptr;
+        std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c.motion, db->layout_) : nullptr;
         if (!s) {
           if (!scratch) scratch.emplace(plans.max_length());
           s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, db->layout_, plans, *scratch));
-          if (shared) cache->put(c, db->layout_, s);
+          if (shared) cache->put(c.motion, db->layout_, s);
         }
         db->clip_power_[i] = transfer::clip_power(*s, settings.power);
         db->spectra_[i] = std::move(s);

@@ -74,16 +74,16 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     // The clips' spectra on the target's DOFs: the database's cache, or recomputed
     // for a target with another layout.
     std::vector<const ClipSpectrum*> spectra(db.clips().size());
-    std::vector<ClipSpectrum> own;
+    std::vector<ClipSpectrum> recomputed;
     const bool same = same_layout(target.dofs, db.layout());
-    if (!same) own.resize(db.clips().size());
+    if (!same) recomputed.resize(db.clips().size());
     std::vector<std::array<int, 2>> pairs;
     for (const StylePair& pair : db.pairs()) {
       pairs.push_back({pair.styled, pair.neutral});
       for (int c : {pair.styled, pair.neutral}) {
         if (spectra[c]) continue;
-        if (!same) own[c] = clip_spectrum(*db.clips()[c].motion, target.dofs, plans, workspace.fft);
-        spectra[c] = same ? &db.clip_spectrum_of(c) : &own[c];
+        if (!same) recomputed[c] = clip_spectrum(*db.clips()[c].motion, target.dofs, plans, workspace.fft);
+        spectra[c] = same ? &db.clip_spectrum_of(c) : &recomputed[c];
       }
     }
     delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior);
@@ -176,9 +176,10 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
                                const spectral::FftPlans& plans, Workspace& workspace, const TargetAnalysis& analysis) {
   SF_TRY(db.check_settings(settings));
   StylizeOutcome out{target, {}};
+  // A spectrum of another shape cannot be the target's (its content is the caller's word).
   if (analysis.spectrum && (analysis.spectrum->n != target.frame_count ||
                             analysis.spectrum->present.size() != target.dofs.size()))
-    return make_error(ErrorCode::internal, "stylize: the given target spectrum is not the target's");
+    return make_error(ErrorCode::internal, "stylize: the given target spectrum does not have the target's length and DOFs");
   if (settings.method == Method::core) {
     SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.pair_share, analysis.spectrum));
     return out;

@@ -8,6 +8,7 @@
 
 #include "stylefill/motion/animation.hpp"
 #include "stylefill/transfer/foot_plants.hpp"
+#include "stylefill/transfer/spectrum_cache.hpp"
 #include "stylefill/transfer/stylize.hpp"
 
 namespace stylefill::transfer {
@@ -44,7 +45,7 @@ struct PreparedTarget {
   // Style-independent analysis, when prepare_target was given FFT plans: the whole-clip
   // spectra on its own DOFs and, for `segmented` by motion or on a grid, its change
   // points (what stylize() would otherwise compute once per style; TargetAnalysis).
-  std::optional<ClipSpectrum> spectrum;
+  std::shared_ptr<const ClipSpectrum> spectrum;
   std::optional<std::vector<int>> change_points;
   motion::SegmentSettings segments;  // the settings change_points were found with
   TargetAnalysis analysis() const;
@@ -52,12 +53,13 @@ struct PreparedTarget {
 
 // Prepares `target`. `decomposed`, when given, must be the target decomposed with
 // `settings.motion` and `reference` (a library clip's motion); else it is computed.
-// With `plans` (prepared for the target's length) the style-independent analysis is
-// computed too; stylizing with other settings than these recomputes what differs.
+// With `plans` (prepared for the target's length) the style-independent analysis that
+// settings.method reads is computed too, its spectra taken from and kept in `spectra`
+// when given; stylizing with other settings than these recomputes what differs.
 Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> target, const TransferSettings& settings,
                                       const motion::RotationReferencePtr& reference,
                                       std::shared_ptr<const motion::Motion> decomposed = nullptr,
-                                      const spectral::FftPlans* plans = nullptr);
+                                      const spectral::FftPlans* plans = nullptr, SpectrumCache* spectra = nullptr);
 
 // Stylizes a prepared target with `db`. Plans for the target's length must be
 // prepared. A target decomposed around another rotation reference than db's is refused.

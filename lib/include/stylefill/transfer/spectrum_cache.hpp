@@ -1,38 +1,37 @@
 #pragma once
-// Whole-clip spectra of library clips, computed once and shared by the style databases
-// of one run: a fill builds one database per style, and every one of them reads the
-// same neutral clips. An entry belongs to the clip's Motion object (immutable; a clip
-// decomposed again, or released and loaded again, misses) and to the layout it was
-// computed on; a lookup on another layout misses.
+// Whole-clip spectra of decomposed clips, computed once and shared within one run: a
+// fill builds one style database per style, every one of them reads the same neutral
+// clips, and the fill's targets are neutral clips too. An entry belongs to a Motion
+// object (immutable; a clip decomposed again, or released and loaded again, misses) and
+// to the layout it was computed on; a lookup on another layout misses.
 
-#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <vector>
 
 #include "stylefill/transfer/core.hpp"
-#include "stylefill/transfer/style_db.hpp"
 
 namespace stylefill::transfer {
 
 class SpectrumCache {
  public:
-  // The spectra of `clip` on `layout`, or null. Thread safe.
-  std::shared_ptr<const ClipSpectrum> find(const LibraryClip& clip, const std::vector<motion::DofInfo>& layout) const;
-  // Keeps `spectrum` (of `clip` on `layout`), replacing an entry on another layout. Thread safe.
-  void put(const LibraryClip& clip, const std::vector<motion::DofInfo>& layout,
+  // The spectra of `motion` on `layout`, or null. Thread safe.
+  std::shared_ptr<const ClipSpectrum> find(const std::shared_ptr<const motion::Motion>& motion,
+                                           const std::vector<motion::DofInfo>& layout) const;
+  // Keeps `spectrum` (of `motion` on `layout`), replacing an entry on another layout. Thread safe.
+  void put(const std::shared_ptr<const motion::Motion>& motion, const std::vector<motion::DofInfo>& layout,
            std::shared_ptr<const ClipSpectrum> spectrum);
   std::size_t size() const;
 
  private:
   struct Entry {
-    std::weak_ptr<const motion::Motion> motion;
+    std::weak_ptr<const motion::Motion> motion;  // expired: the address may be another Motion's now
     std::vector<motion::DofInfo> layout;
     std::shared_ptr<const ClipSpectrum> spectrum;
   };
   mutable std::mutex mutex_;
-  std::map<std::int64_t, Entry> entries_;
+  std::map<const motion::Motion*, Entry> entries_;
 };
 
 }  // namespace stylefill::transfer

@@ -14,7 +14,9 @@ struct StylizeOutcome {
 
 // What a caller may have computed once for a target it stylizes in many styles (a
 // fill's prepared targets). Each is used only where stylize() would compute the same
-// thing itself, so results do not change; null members are computed.
+// thing itself (spectra: core, and segmented on an uncut clip; change points: with the
+// same segment settings), so results do not change; null members are computed. They
+// must be of this target: only a spectrum's shape is checked.
 struct TargetAnalysis {
   const ClipSpectrum* spectrum = nullptr;  // clip_spectrum(target, target.dofs)
   // motion::change_points(target, segments), for `segmented` by motion or on a grid.
