@@ -240,3 +240,37 @@ TEST_CASE("motion: Bandai root path and heading are kept aside, untouched by DOF
     REQUIRE(std::abs(m2->dof(0)[f] - edited.dof(0)[f]) < 1e-7);
   }
 }
+
+TEST_CASE("motion (Bandai): a fixed channel holding one value is stored once, one that varies below epsilon per frame, both composed back exactly") {
+  const auto files = test::bandai_files();
+  if (files.empty()) return;
+  Animation a = load(files.front().string());
+  const Skeleton& sk = *a.skeleton;
+  const int knee = sk.find("LowerLeg_L");
+  REQUIRE_MESSAGE(knee > 0, "no LowerLeg_L joint in " << files.front());
+  // The knee's X position channel (a bone offset, constant in every Bandai clip), nudged
+  // by far less than constant_epsilon: still fixed, but no longer one value.
+  int nudged = -1;
+  for (std::size_t k = 0; k < sk.channels(knee).size(); ++k)
+    if (sk.channels(knee)[k] == bvh::Channel::Xposition) nudged = sk.channel_begin(knee) + static_cast<int>(k);
+  REQUIRE(nudged >= 0);
+  for (int f = 0; f < a.frame_count; ++f) a.channel(nudged)[f] += 1e-12 * f;
+  auto m = decompose(a, {}, nullptr);
+  REQUIRE(m.ok());
+  const int F = a.frame_count;
+  std::size_t per_frame = 0, once = 0;
+  for (std::size_t k = 0; k < m->fixed_channels.size(); ++k) {
+    const std::size_t n = m->fixed_begin[k + 1] - m->fixed_begin[k];
+    CHECK((n == 1 || n == static_cast<std::size_t>(F)));
+    (n == 1 ? once : per_frame) += 1;
+    if (m->fixed_channels[k] == nudged) CHECK(n == static_cast<std::size_t>(F));
+  }
+  CHECK(per_frame >= 1);
+  CHECK(once >= 40);  // the other 20 joints' bone offsets, 3 channels each
+  CHECK(m->fixed_values.size() == once + per_frame * F);
+  const Animation back = compose(*m);
+  for (std::size_t k = 0; k < m->fixed_channels.size(); ++k) {
+    const int c = m->fixed_channels[k];
+    for (int f = 0; f < F; ++f) REQUIRE(back.at(c, f) == a.at(c, f));  // bit for bit
+  }
+}

@@ -175,9 +175,9 @@ TEST_CASE("slice_motion keeps the frames from begin to end of every signal") {
   REQUIRE(s.dof_count() == m->dof_count());
   for (int d = 0; d < m->dof_count(); ++d)
     for (int t = 0; t < 40; ++t) REQUIRE(s.dof(d)[t] == m->dof(d)[t + 10]);
-  REQUIRE(s.fixed_values.size() == s.fixed_channels.size() * 40);
+  REQUIRE(s.fixed_channels == m->fixed_channels);
   for (std::size_t k = 0; k < s.fixed_channels.size(); ++k)
-    for (int t = 0; t < 40; ++t) REQUIRE(s.fixed_values[k * 40 + t] == m->fixed_values[k * m->frame_count + t + 10]);
+    for (int t = 0; t < 40; ++t) REQUIRE(s.fixed_value(k, t) == m->fixed_value(k, t + 10));
   for (int t = 0; t < 40; ++t) {
     REQUIRE(s.path_a[t] == m->path_a[t + 10]);
     REQUIRE(s.heading[t] == m->heading[t + 10]);

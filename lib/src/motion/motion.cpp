@@ -1,6 +1,7 @@
 #include "stylefill/motion/motion.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numbers>
 
@@ -81,6 +82,17 @@ Eigen::Matrix3d join_heading(int up, double heading_deg, const Eigen::Vector2d& 
 }
 
 }  // namespace
+
+void Motion::add_fixed(int channel, std::span<const double> v) {
+  assert(static_cast<int>(v.size()) == frame_count && fixed_begin.size() == fixed_channels.size() + 1);
+  fixed_channels.push_back(channel);
+  const bool constant = std::all_of(v.begin(), v.end(), [&](double x) { return x == v.front(); });
+  if (constant && !v.empty())
+    fixed_values.push_back(v.front());
+  else
+    fixed_values.insert(fixed_values.end(), v.begin(), v.end());
+  fixed_begin.push_back(fixed_values.size());
+}
 
 std::string DofInfo::label(const Skeleton& sk) const {
   const std::string& name = sk.joint(joint).name;
@@ -207,11 +219,7 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, 
       }
   }
   for (int c = 0; c < C; ++c)
-    if (!is_dof_channel[c]) {
-      m.fixed_channels.push_back(c);
-      const auto s = anim.channel(c);
-      m.fixed_values.insert(m.fixed_values.end(), s.begin(), s.end());
-    }
+    if (!is_dof_channel[c]) m.add_fixed(c, anim.channel(c));
 
   m.values.assign(static_cast<std::size_t>(m.dofs.size()) * F, 0.0);
   // Root path, height and tilt.
@@ -331,9 +339,10 @@ Animation compose(const Motion& m) {
   anim.frame_time = m.frame_time;
   anim.frame_count = F;
   anim.values.assign(static_cast<std::size_t>(sk.channel_count()) * F, 0.0);
-  for (std::size_t k = 0; k < m.fixed_channels.size(); ++k)
-    std::copy_n(m.fixed_values.begin() + static_cast<std::ptrdiff_t>(k * F), F,
-                anim.channel(m.fixed_channels[k]).begin());
+  for (std::size_t k = 0; k < m.fixed_channels.size(); ++k) {
+    const auto out = anim.channel(m.fixed_channels[k]);
+    for (int f = 0; f < F; ++f) out[f] = m.fixed_value(k, f);
+  }
   int height_dof = -1, tilt_dof = -1;
   for (int d = 0; d < m.dof_count(); ++d) {
     const DofInfo& info = m.dofs[d];

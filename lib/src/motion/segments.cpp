@@ -168,7 +168,14 @@ Motion slice_motion(const Motion& m, int begin, int end) {
     return r;
   };
   out.values = cut(m.values, m.dofs.size());
-  out.fixed_values = cut(m.fixed_values, m.fixed_channels.size());
+  out.fixed_channels.clear();
+  out.fixed_values.clear();
+  out.fixed_begin = {0};
+  std::vector<double> frames(out.frame_count);
+  for (std::size_t k = 0; k < m.fixed_channels.size(); ++k) {
+    for (int f = 0; f < out.frame_count; ++f) frames[f] = m.fixed_value(k, begin + f);
+    out.add_fixed(m.fixed_channels[k], frames);
+  }
   for (std::vector<double>* path : {&out.path_a, &out.path_b, &out.heading})
     if (!path->empty()) *path = std::vector<double>(path->begin() + begin, path->begin() + end);
   return out;

@@ -29,7 +29,7 @@ bool dof_signal(const Motion& m, const DofInfo& key, std::span<double> out) {
   if (key.kind == DofKind::rotation || key.kind == DofKind::translation)
     for (std::size_t k = 0; k < m.fixed_channels.size(); ++k)
       if (m.fixed_channels[k] == key.channel) {
-        std::fill(out.begin(), out.end(), m.fixed_values[k * m.frame_count]);
+        std::fill(out.begin(), out.end(), m.fixed_value(k, 0));
         return true;
       }
   return false;

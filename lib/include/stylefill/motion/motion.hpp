@@ -97,7 +97,17 @@ struct Motion {
   std::vector<double> path_a, path_b; // world ground-plane coordinates per frame
   std::vector<double> heading;        // yaw about up, degrees, unwrapped, per frame
   std::vector<int> fixed_channels;    // channels copied verbatim
-  std::vector<double> fixed_values;   // [k][frame] for fixed_channels[k]
+  // Their values: fixed_channels[k]'s are fixed_values[fixed_begin[k], fixed_begin[k + 1]),
+  // one per frame, or a single one when every frame holds exactly it (a bone offset
+  // written out per frame: most fixed channels, about half of a clip's numbers).
+  std::vector<double> fixed_values;
+  std::vector<std::size_t> fixed_begin{0};  // fixed_channels.size() + 1 entries
+  double fixed_value(std::size_t k, int frame) const {
+    const std::size_t b = fixed_begin[k];
+    return fixed_values[fixed_begin[k + 1] - b == 1 ? b : b + static_cast<std::size_t>(frame)];
+  }
+  // Appends fixed channel `channel` with its per-frame `values` (stored once if constant).
+  void add_fixed(int channel, std::span<const double> values);
   std::vector<double> raw_first_frame;  // channel values at frame 0 (seeds the Euler filter)
   RotationReferencePtr reference;       // for rotation_log DOFs
 
