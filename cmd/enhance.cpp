@@ -25,6 +25,7 @@ struct EnhanceOptions {
   std::vector<std::string> styles, actions;
   int threads = 0;
   int max_clips_per_cell = 0;
+  int batch_clips = enhance::EnhanceOptions{}.batch_clips;
   bool dry_run = false, regenerate = false, quiet = false, timings = false;
 };
 
@@ -47,9 +48,11 @@ void draw_progress(const enhance::Progress& p, bool tty) {
 }
 
 // Test hook (test_hook.hpp) for the crash and concurrency tests:
-//   kill-after-clip:N  SIGKILL right after this run's N-th clip is committed;
-//   kill-in-clip:N     SIGKILL while the next write transaction (clip N+1, or the job
-//                      record after the last clip) commits, before any of it is durable;
+//   kill-after-clip:N  SIGKILL right after this run's N-th clip is committed (with the
+//                      rest of its round: clips are committed a round at a time);
+//   kill-in-clip:N     SIGKILL while the next write transaction (the round after clip
+//                      N's, or the job record after the last clip) commits, before any
+//                      of it is durable;
 //   stop-after-clip:N  SIGSTOP after the N-th clip (holding the lock, job running), for
 //                      a test to act on a paused run and SIGCONT it.
 // In a shard, "committed" means written to the shard's temporary file.
@@ -130,6 +133,7 @@ int run_enhance(const EnhanceOptions& o) {
   if (!o.config.empty()) eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
   eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
   eo.threads = o.threads;
+  eo.batch_clips = o.batch_clips;
   // --threads is the process's choice: every OpenMP region of the run (library loading
   // and style databases too, not only the synthesis) uses it.
   if (o.threads > 0) omp_set_num_threads(o.threads);
@@ -194,6 +198,10 @@ void setup_enhance(CLI::App& app) {
   sub->add_option("--method", o->method, "core, windowed, generalized or segmented");
   sub->add_option("--threads", o->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 256));
   sub->add_option("--config", o->config, "Transfer settings JSON (schemas/transfer-config.schema.json)")->check(CLI::ExistingFile);
+  sub->add_option("--batch-clips", o->batch_clips,
+                  "Clips stylized, then committed together, per round (default 32): a crash loses at most one "
+                  "round, which a rerun redoes; any value gives the same bytes")
+      ->check(CLI::Range(1, 100000));
   sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);
   sub->add_flag("--dry-run", o->dry_run, "Plan only; write nothing (with --shard: list the shard's items)");
   sub->add_option("--shard", o->shard, "Run only shard K of N (K/N, 1-based); the corpus is only read");

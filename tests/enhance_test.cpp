@@ -428,7 +428,10 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     std::vector<std::string> env;
   };
   const Kill kills[] = {{"early", {}},
+                        // Rounds of one clip, so that a commit can fall inside a cell.
                         {"mid-cell", test::test_hook_env("kill-in-clip:" + std::to_string(mid))},
+                        // The default rounds: the kill falls inside the commit of the round after clip `mid`'s.
+                        {"mid-round", test::test_hook_env("kill-in-clip:" + std::to_string(mid))},
                         {"late", test::test_hook_env("kill-after-clip:" + std::to_string(generated.size()))}};
   for (const Kill& kill : kills) {
     const std::string kill_name = kill.name;
@@ -436,7 +439,9 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     const fs::path db = dir.path / (std::string(kill.name) + ".db");
     fs::copy_file(k, db);
     {
-      test::Background bg({"enhance", db.string(), "--quiet", "--threads", "2"}, dir.path / kill.name, {kill.env});
+      std::vector<std::string> args = {"enhance", db.string(), "--quiet", "--threads", "2"};
+      if (std::string(kill.name) == "mid-cell") args.insert(args.end(), {"--batch-clips", "1"});
+      test::Background bg(args, dir.path / kill.name, {kill.env});
       if (kill.env.empty()) {
         wait_for_rows(db, "SELECT count(*) FROM jobs", 1, bg);
         bg.signal(SIGKILL);
@@ -452,6 +457,13 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
       CHECK(in_cell(db) > 0);
       CHECK(in_cell(db) < in_cell(a));
     }
+    if (std::string(kill.name) == "mid-round") {
+      // Whole rounds only: the first round (of the first style group, at most 32 clips)
+      // is durable, the one being committed is not.
+      CHECK(partial > static_cast<int>(mid));
+      CHECK(partial <= 32);
+      CHECK(partial < static_cast<int>(generated.size()));
+    }
     if (std::string(kill.name) == "late") CHECK(partial == static_cast<int>(generated.size()));
     test::Background rerun({"enhance", db.string(), "--quiet"}, dir.path / (std::string(kill.name) + "-rerun"));
     CHECK(rerun.wait() == 0);
@@ -461,4 +473,49 @@ TEST_CASE("enhance (Bandai): plans and fills the 84 missing cells, deterministic
     CHECK(check_provenance(db) == reference_provenance);
     CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'interrupted'") == 1);
   }
+}
+
+TEST_CASE("enhance (procedural): a generated clip whose content is already stored stops the fill, keeps the round's clips before it, and marks the job failed") {
+  test::TempDir dir("enhance-duplicate");
+  const fs::path ref = dir.path / "ref.db", db = dir.path / "c.db";
+  make_procedural_corpus(ref, 1);  // kick and march: 2 takes each
+  fs::copy_file(ref, db);
+  enhance_in_process(ref, 1);
+  // The write order of the reference fill, and the content of its third clip.
+  const auto order = test::sql_column(ref, "SELECT hash FROM clips WHERE origin = 'generated' ORDER BY id");
+  REQUIRE(order.size() >= 4);
+  const std::string victim = order[2];
+  std::int64_t victim_id = 0;
+  {
+    corpus::Corpus r = open_rw(ref);
+    corpus::ClipFilter f;
+    f.origin = corpus::Origin::generated;
+    const auto records = r.list_clips(f);
+    REQUIRE(records.ok());
+    for (const auto& rec : *records)
+      if (rec.hash == victim) victim_id = rec.id;
+  }
+  REQUIRE(victim_id > 0);
+  {
+    // Plant that content in `db` as a generated clip of a full cell, where it changes
+    // neither the library (captured clips only) nor the plan.
+    corpus::Corpus r = open_rw(ref);
+    auto anim = r.load_animation(victim_id);
+    REQUIRE(anim.ok());
+    corpus::Corpus c = open_rw(db);
+    corpus::NewClip nc{&*anim, {"walk_neutral_planted", "walk", "neutral", "planted"}, corpus::Origin::generated, "", nlohmann::json::object(), {}};
+    REQUIRE(c.insert_clip(nc).ok());
+  }
+  corpus::Corpus c = open_rw(db);
+  enhance::EnhanceOptions o;
+  o.threads = 1;
+  const auto r = enhance::run_enhance(c, o);
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().code == ErrorCode::conflict);
+  CHECK(r.error().message.find("has the same content as") != std::string::npos);
+  // The clips before it in its round were committed with it, whole; it and those after it were not.
+  const auto written = test::sql_column(db, "SELECT hash FROM clips WHERE origin = 'generated' AND take != 'planted' ORDER BY id");
+  CHECK(written == std::vector<std::string>(order.begin(), order.begin() + 2));
+  CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE status = 'failed'") == 1);
+  test::check_corpus_consistent(db);
 }

@@ -1,5 +1,7 @@
 #include "clip_sink.hpp"
 
+#include <optional>
+
 #include "jobs.hpp"
 
 namespace stylefill::enhance {
@@ -23,21 +25,34 @@ class CorpusSink final : public ClipSink {
     return {};
   }
 
-  Status write(GeneratedClip& g) override {
-    corpus::NewClip nc;
-    nc.animation = g.animation;
-    nc.labels = g.labels;
-    nc.origin = corpus::Origin::generated;
-    nc.provenance = std::move(g.provenance);
-    nc.job_id = job_;
-    nc.frames_blob = g.frames;
-    nc.content_hash = g.content_hash;
-    SF_ASSIGN(const corpus::InsertOutcome out, corpus_.insert_clip(nc));
-    if (out.duplicate)
-      return make_error(ErrorCode::conflict,
-                        "the clip generated for " + g.labels.action + "/" + g.labels.style + " from '" + g.source_name +
-                            "' has the same content as " + out.describe() + "; nothing was written for it",
-                        corpus_.path());
+  Status write(std::span<GeneratedClip> clips, std::size_t& stored) override {
+    stored = 0;
+    SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
+    std::optional<Error> duplicate;
+    std::size_t n = 0;
+    for (GeneratedClip& g : clips) {
+      corpus::NewClip nc;
+      nc.animation = g.animation;
+      nc.labels = g.labels;
+      nc.origin = corpus::Origin::generated;
+      nc.provenance = std::move(g.provenance);
+      nc.job_id = job_;
+      nc.frames_blob = g.frames;
+      nc.content_hash = g.content_hash;
+      SF_ASSIGN(const corpus::InsertOutcome out, corpus_.insert_clip_in(tx, nc));  // an error rolls the round back
+      if (out.duplicate) {
+        duplicate = make_error(ErrorCode::conflict,
+                               "the clip generated for " + g.labels.action + "/" + g.labels.style + " from '" +
+                                   g.source_name + "' has the same content as " + out.describe() +
+                                   "; nothing was written for it",
+                               corpus_.path());
+        break;
+      }
+      ++n;
+    }
+    SF_TRY(tx.commit());
+    stored = n;
+    if (duplicate) return *duplicate;
     return {};
   }
 
@@ -63,7 +78,18 @@ class ShardSink final : public ClipSink {
 
   Status begin(EnhanceReport&) override { return {}; }  // no job, no deletes: the merge does those
 
-  Status write(GeneratedClip& g) override {
+  // The shard file is a temporary file until commit(): no durability per round to buy.
+  Status write(std::span<GeneratedClip> clips, std::size_t& stored) override {
+    stored = 0;
+    for (GeneratedClip& g : clips) {
+      SF_TRY(add(g));
+      ++stored;
+    }
+    return {};
+  }
+
+ private:
+  Status add(GeneratedClip& g) {
     ShardClip sc;
     sc.seq = g.seq;
     sc.name = g.labels.name;
@@ -79,6 +105,7 @@ class ShardSink final : public ClipSink {
     return file_->add(sc);
   }
 
+ public:
   // An interrupted shard leaves no file: it is simply run again.
   Status finish(const EnhanceReport& report) override { return report.interrupted ? Status{} : file_->commit(); }
 

@@ -6,6 +6,7 @@
 // is not running then).
 
 #include <memory>
+#include <span>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -33,8 +34,11 @@ class ClipSink {
   // Before the first clip: records the run (a corpus job; `report.job_id`) and makes
   // room for it (--regenerate; `report.clips_replaced`).
   virtual Status begin(EnhanceReport& report) = 0;
-  // Stores one clip, whole or not at all.
-  virtual Status write(GeneratedClip& clip) = 0;
+  // Stores a round of clips in one commit, each whole or not at all: `stored` of them, a
+  // prefix, are durable when it returns (all of them unless it fails; on a duplicate the
+  // ones before it). One commit per round instead of one per clip: a crash loses at most
+  // the round being written, which a rerun redoes.
+  virtual Status write(std::span<GeneratedClip> clips, std::size_t& stored) = 0;
   // After the last clip (or with nothing to do, without begin()): the corpus job is
   // marked done or interrupted; a shard file appears unless interrupted.
   virtual Status finish(const EnhanceReport& report) = 0;

@@ -266,11 +266,14 @@ class Fill {
     return round;
   }
 
-  // On the writer thread: each result of the round, with its provenance, to the sink;
-  // then the counts and the progress callback.
+  // On the writer thread: the round's results, with their provenance, to the sink in
+  // one commit (up to the first failed result or an interrupt: it stops between clips);
+  // then, for the clips stored, the counts and the progress callback.
   Status write_round(Round& round, ClipSink& sink) {
     const auto w0 = Clock::now();
     const Plan& plan = report_.plan;
+    std::vector<GeneratedClip> clips;
+    std::optional<Error> failed_result;
     for (std::size_t i = 0; i < round.items.size() && !interrupted(); ++i) {
       auto& res = round.results[i];
       const WorkItem& it = round.items[i];
@@ -279,7 +282,8 @@ class Fill {
       if (!res.ok()) {
         Error e = res.take_error();
         e.message = "stylizing clip " + std::to_string(in.id) + " (" + in.name + ") as '" + cell.style + "': " + e.message;
-        return e;
+        failed_result = std::move(e);
+        break;
       }
       const transfer::ClipResult& r = *res;
       ProvenanceInput pin;
@@ -298,7 +302,7 @@ class Fill {
       pin.captured_clips = captured_count_;
       pin.job_id = report_.job_id;
       pin.created_at = utc_now();
-      GeneratedClip g;
+      GeneratedClip& g = clips.emplace_back();
       g.seq = it.seq;
       g.labels = {pin.name, pin.action, pin.style, pin.take};
       g.animation = &r.animation;
@@ -306,10 +310,15 @@ class Fill {
       g.content_hash = pin.content_hash;
       g.provenance = provenance_document(pin);
       g.source_name = in.name;
-      SF_TRY(sink.write(g));
+    }
+    std::size_t stored = 0;
+    const Status written = clips.empty() ? Status{} : sink.write(clips, stored);
+    for (std::size_t i = 0; i < stored; ++i) {
+      const WorkItem& it = round.items[i];
+      const int frames = clips[i].animation->frame_count;
       ++report_.clips_written;
-      report_.frames_written += r.animation.frame_count;
-      progress_.frames_done += r.animation.frame_count;
+      report_.frames_written += frames;
+      progress_.frames_done += frames;
       if (--remaining_[it.cell] == 0) {
         ++progress_.cells_done;
         ++report_.cells_filled;
@@ -320,6 +329,8 @@ class Fill {
     round.results.clear();  // the round's clips are written: free them now
     round.blobs.clear();
     report_.t_write += std::chrono::duration<double>(Clock::now() - w0).count();
+    if (!written.ok()) return written;
+    if (failed_result) return *failed_result;
     return {};
   }
 

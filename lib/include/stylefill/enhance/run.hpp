@@ -1,9 +1,9 @@
 #pragma once
 // The enhancement job: fill every planned cell and write the clips back. Work items
 // are (cell, neutral clip) pairs. Per style (and skeleton) the StyleDb is built once
-// and shared read-only; items are stylized in parallel (OpenMP) in chunks and written
-// in plan order, one transaction per clip, so ids, frames and hashes do not depend on
-// the thread count, and a crash leaves only whole clips (a rerun resumes).
+// and shared read-only; items are stylized in parallel (OpenMP) in rounds and written
+// in plan order, one transaction per round, so ids, frames and hashes do not depend on
+// the thread count or the round size, and a crash leaves only whole clips (a rerun resumes).
 
 #include <atomic>
 #include <functional>
@@ -30,8 +30,9 @@ struct EnhanceOptions {
   const std::atomic<bool>* interrupt = nullptr;  // set by a signal handler; checked between clips
   std::function<void(const Progress&)> progress;  // called from the writing thread
   std::string job_config_extra;  // JSON text of anything else worth recording (e.g. config file path)
-  // Clips stylized, then written, per round: a round's results (animation and encoded
-  // frames, about 1 MB per Bandai clip) are held at once. Any value gives the same bytes.
+  // Clips stylized, then written in one commit, per round: a round's results (animation
+  // and encoded frames, about 1 MB per Bandai clip) are held at once, and a crash loses
+  // at most the round being committed. Any value gives the same bytes.
   int batch_clips = 32;
   // Run only shard K of N (shard.hpp): the corpus is only read (it may be opened
   // read_only), no lock is taken, and the clips go to the shard file `shard_output`
