@@ -39,7 +39,8 @@ TEST_CASE("concurrency: while an enhance holds the corpus, a second enhance and 
   const auto expected = enhanced_alone(db, dir.path);
   REQUIRE(expected.size() == 16);
 
-  // The run pauses itself after its first clip: lock held, job running, 1 of 3 written.
+  // The run pauses itself after its first clip: lock held, job running, 1 of 3 written
+  // (its three cells are of three styles, so each round holds one clip).
   test::Background first({"enhance", db.string(), "--quiet"}, dir.path / "first", {test::test_hook_env("stop-after-clip:1")});
   REQUIRE(first.wait_stopped());
   const std::string before = test::slurp(db);

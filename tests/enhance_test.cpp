@@ -316,6 +316,8 @@ TEST_CASE("enhance: the test hook does nothing unless STYLEFILL_TEST_MODE=1 conf
                                            {{"STYLEFILL_TEST_HOOK=kill-after-clip:1", "STYLEFILL_TEST_MODE=yes"}});
   CHECK_MESSAGE(stray.code == 0, stray.err);  // not killed: the hook was not confirmed
   CHECK(count_rows(db, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 3);
+  // The synth corpus's three cells are of three styles, so each round holds one clip and
+  // "after clip 1's round" is after clip 1.
   const fs::path db2 = test::synth_corpus(dir.path / "armed");
   const test::CliRun killed = test::run_cli({"enhance", db2.string(), "--quiet"}, dir.path / "armed",
                                             {test::test_hook_env("kill-after-clip:1")});
@@ -337,7 +339,8 @@ TEST_CASE("enhance (procedural): SIGKILL at several points, then a rerun, ends a
     const fs::path db = dir.path / ("k" + std::to_string(kill_after) + ".db");
     fs::copy_file(pristine, db);
     {
-      test::Background bg({"enhance", db.string(), "--quiet", "--threads", "1"}, dir.path / "killed");
+      // Rounds of 5 clips, so that commits (and kills) fall inside a cell of 8 takes.
+      test::Background bg({"enhance", db.string(), "--quiet", "--threads", "1", "--batch-clips", "5"}, dir.path / "killed");
       if (kill_after > 0) wait_for_generated(db, kill_after, bg);
       bg.signal(SIGKILL);
       bg.wait();
@@ -356,7 +359,8 @@ TEST_CASE("enhance (procedural): SIGINT stops between clips with exit 130 and a 
   test::TempDir dir("enhance-int");
   const fs::path db = dir.path / "c.db";
   make_procedural_corpus(db, 7, 6.0);
-  test::Background bg({"enhance", db.string(), "--quiet", "--threads", "1"}, dir.path / "int");
+  // Rounds of 5 clips: the interrupt can leave a cell of 8 takes partly written.
+  test::Background bg({"enhance", db.string(), "--quiet", "--threads", "1", "--batch-clips", "5"}, dir.path / "int");
   wait_for_generated(db, 2, bg);
   bg.signal(SIGINT);
   CHECK(bg.wait() == 130);

@@ -2,7 +2,9 @@
 // CMU fixture and on every Bandai-Namco clip.
 #include <doctest/doctest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <random>
 
 #include "stylefill/bvh/reader.hpp"
@@ -241,7 +243,7 @@ TEST_CASE("motion: Bandai root path and heading are kept aside, untouched by DOF
   }
 }
 
-TEST_CASE("motion (Bandai): a fixed channel holding one value is stored once, one that varies below epsilon per frame, both composed back exactly") {
+TEST_CASE("motion (Bandai): a fixed channel holding one value is stored once, one that varies below epsilon or in the sign of zero per frame, all composed back bit for bit") {
   const auto files = test::bandai_files();
   if (files.empty()) return;
   Animation a = load(files.front().string());
@@ -255,6 +257,12 @@ TEST_CASE("motion (Bandai): a fixed channel holding one value is stored once, on
     if (sk.channels(knee)[k] == bvh::Channel::Xposition) nudged = sk.channel_begin(knee) + static_cast<int>(k);
   REQUIRE(nudged >= 0);
   for (int f = 0; f < a.frame_count; ++f) a.channel(nudged)[f] += 1e-12 * f;
+  // The knee's Z offset as +0.0 with one frame of -0.0: equal as values, not as bits.
+  int signed_zero = -1;
+  for (std::size_t k = 0; k < sk.channels(knee).size(); ++k)
+    if (sk.channels(knee)[k] == bvh::Channel::Zposition) signed_zero = sk.channel_begin(knee) + static_cast<int>(k);
+  REQUIRE(signed_zero >= 0);
+  for (int f = 0; f < a.frame_count; ++f) a.channel(signed_zero)[f] = f == 3 ? -0.0 : 0.0;
   auto m = decompose(a, {}, nullptr);
   REQUIRE(m.ok());
   const int F = a.frame_count;
@@ -263,14 +271,14 @@ TEST_CASE("motion (Bandai): a fixed channel holding one value is stored once, on
     const std::size_t n = m->fixed_begin[k + 1] - m->fixed_begin[k];
     CHECK((n == 1 || n == static_cast<std::size_t>(F)));
     (n == 1 ? once : per_frame) += 1;
-    if (m->fixed_channels[k] == nudged) CHECK(n == static_cast<std::size_t>(F));
+    if (m->fixed_channels[k] == nudged || m->fixed_channels[k] == signed_zero) CHECK(n == static_cast<std::size_t>(F));
   }
-  CHECK(per_frame >= 1);
+  CHECK(per_frame >= 2);
   CHECK(once >= 40);  // the other 20 joints' bone offsets, 3 channels each
   CHECK(m->fixed_values.size() == once + per_frame * F);
   const Animation back = compose(*m);
   for (std::size_t k = 0; k < m->fixed_channels.size(); ++k) {
     const int c = m->fixed_channels[k];
-    for (int f = 0; f < F; ++f) REQUIRE(back.at(c, f) == a.at(c, f));  // bit for bit
+    for (int f = 0; f < F; ++f) REQUIRE(std::bit_cast<std::uint64_t>(back.at(c, f)) == std::bit_cast<std::uint64_t>(a.at(c, f)));
   }
 }

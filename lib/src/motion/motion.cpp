@@ -1,7 +1,9 @@
 #include "stylefill/motion/motion.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
 
@@ -86,7 +88,9 @@ Eigen::Matrix3d join_heading(int up, double heading_deg, const Eigen::Vector2d& 
 void Motion::add_fixed(int channel, std::span<const double> v) {
   assert(static_cast<int>(v.size()) == frame_count && fixed_begin.size() == fixed_channels.size() + 1);
   fixed_channels.push_back(channel);
-  const bool constant = std::all_of(v.begin(), v.end(), [&](double x) { return x == v.front(); });
+  // The same bits, not the same value: -0.0 == +0.0, and compose must give back each.
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  const bool constant = std::all_of(v.begin(), v.end(), [&](double x) { return bits(x) == bits(v.front()); });
   if (constant && !v.empty())
     fixed_values.push_back(v.front());
   else

@@ -98,7 +98,7 @@ struct Motion {
   std::vector<double> heading;        // yaw about up, degrees, unwrapped, per frame
   std::vector<int> fixed_channels;    // channels copied verbatim
   // Their values: fixed_channels[k]'s are fixed_values[fixed_begin[k], fixed_begin[k + 1]),
-  // one per frame, or a single one when every frame holds exactly it (a bone offset
+  // one per frame, or a single one when every frame holds exactly its bits (a bone offset
   // written out per frame: most fixed channels, about half of a clip's numbers).
   std::vector<double> fixed_values;
   std::vector<std::size_t> fixed_begin{0};  // fixed_channels.size() + 1 entries
