@@ -233,38 +233,49 @@ TEST_CASE("library: the staged library gives the eager library's numbers, and lo
   REQUIRE(captured.ok());
   const auto eager = library::build_library(*captured, {}, {}, c->path());
   REQUIRE(eager.ok());
-  auto staged = library::StagedLibrary::open(*c, {}, "neutral");
-  REQUIRE_MESSAGE(staged.ok(), staged.error().to_string());
-  library::StagedLibrary& lib = **staged;
-  REQUIRE(lib.clips().size() == eager->size());
-  const auto loaded = [&](const std::string& style) {
-    int n = 0;
-    for (const auto& x : lib.clips()) n += x.style == style && x.motion ? 1 : 0;
-    return n;
-  };
-  CHECK(loaded("neutral") == 10);  // walk, wave, squat x 2 takes; kick, march x 2
-  CHECK(loaded("tired") == 0);
-  REQUIRE(lib.load("tired").ok());
-  CHECK(loaded("tired") == 6);
-  CHECK(loaded("proud") == 0);
-  REQUIRE(lib.load_all().ok());
-  for (std::size_t i = 0; i < eager->size(); ++i) {
-    const auto& e = (*eager)[i];
-    const auto& s = lib.clips()[i];
-    CAPTURE(e.name);
-    CHECK(s.id == e.id);
-    CHECK(s.skeleton == e.skeleton);
-    REQUIRE(s.motion);
-    CHECK(s.motion->values == e.motion->values);  // bit for bit: same reference, same order
-    CHECK(s.motion->fixed_values == e.motion->fixed_values);
-    for (std::size_t j = 0; j < e.motion->reference->joint.size(); ++j)
-      CHECK(s.motion->reference->joint[j].coeffs() == e.motion->reference->joint[j].coeffs());
+  // The corpus fits the default budget: its channels are read once and kept; with no
+  // budget every clip is read again by load(). The numbers are the same either way.
+  for (const std::size_t budget : {library::StagedLibrary::kDefaultKeepBytes, std::size_t{0}}) {
+    CAPTURE(budget);
+    auto staged = library::StagedLibrary::open(*c, {}, "neutral", budget);
+    REQUIRE_MESSAGE(staged.ok(), staged.error().to_string());
+    library::StagedLibrary& lib = **staged;
+    const std::size_t all = lib.clips().size();
+    REQUIRE(lib.clips().size() == eager->size());
+    const auto loaded = [&](const std::string& style) {
+      int n = 0;
+      for (const auto& x : lib.clips()) n += x.style == style && x.motion ? 1 : 0;
+      return n;
+    };
+    CHECK(loaded("neutral") == 10);  // walk, wave, squat x 2 takes; kick, march x 2
+    CHECK(loaded("tired") == 0);
+    CHECK(lib.kept_clips() == (budget > 0 ? all - 10 : 0));
+    REQUIRE(lib.load("tired").ok());
+    CHECK(loaded("tired") == 6);
+    CHECK(lib.kept_clips() == (budget > 0 ? all - 16 : 0));
+    CHECK(loaded("proud") == 0);
+    REQUIRE(lib.load_all().ok());
+    for (std::size_t i = 0; i < eager->size(); ++i) {
+      const auto& e = (*eager)[i];
+      const auto& s = lib.clips()[i];
+      CAPTURE(e.name);
+      CHECK(s.id == e.id);
+      CHECK(s.skeleton == e.skeleton);
+      REQUIRE(s.motion);
+      CHECK(s.motion->values == e.motion->values);  // bit for bit: same reference, same order
+      CHECK(s.motion->fixed_values == e.motion->fixed_values);
+      for (std::size_t j = 0; j < e.motion->reference->joint.size(); ++j)
+        CHECK(s.motion->reference->joint[j].coeffs() == e.motion->reference->joint[j].coeffs());
+    }
+    lib.release("tired");
+    lib.release("neutral");  // every style needs them: kept
+    CHECK(loaded("tired") == 0);
+    CHECK(loaded("proud") == 6);
+    CHECK(loaded("neutral") == 10);
+    CHECK(lib.kept_clips() == 0);
+    REQUIRE(lib.load("tired").ok());  // released, then loaded again: read from the corpus
+    CHECK(loaded("tired") == 6);
   }
-  lib.release("tired");
-  lib.release("neutral");  // every style needs them: kept
-  CHECK(loaded("tired") == 0);
-  CHECK(loaded("proud") == 6);
-  CHECK(loaded("neutral") == 10);
 }
 
 TEST_CASE("enhance: --regenerate replaces generated clips only, and the job record says how many") {

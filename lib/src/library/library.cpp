@@ -99,7 +99,7 @@ Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>&
 
 Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus& corpus,
                                                            const motion::MotionSettings& settings,
-                                                           const std::string& neutral) {
+                                                           const std::string& neutral, std::size_t keep_bytes) {
   std::unique_ptr<StagedLibrary> lib(new StagedLibrary());
   lib->corpus_ = &corpus;
   lib->settings_ = settings;
@@ -114,12 +114,18 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   std::map<std::string, motion::RotationReferenceBuilder> builders;
   std::vector<std::string> topology(records.size());
   std::vector<motion::Animation> chunk;
+  lib->kept_.resize(ids.size());
+  std::size_t total = 0;
+  for (const auto& r : records) total += static_cast<std::size_t>(r.frame_count) * r.channel_count * sizeof(double);
+  const bool keep = total <= keep_bytes;  // all or nothing: a large corpus keeps its memory bound
   for (std::size_t begin = 0; begin < ids.size(); begin += kChunk) {
     const std::size_t end = std::min(ids.size(), begin + kChunk);
     SF_TRY(read_chunk(corpus, ids, begin, end, chunk));
     for (std::size_t i = begin; i < end; ++i) {
-      topology[i] = topology_key(*chunk[i - begin].skeleton);
-      builders[topology[i]].add(chunk[i - begin]);
+      motion::Animation& a = chunk[i - begin];
+      topology[i] = topology_key(*a.skeleton);
+      builders[topology[i]].add(a);
+      if (keep) lib->kept_[i] = std::move(a);
     }
   }
   for (const auto& [key, b] : builders) lib->references_[key] = b.finish();
@@ -132,17 +138,34 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
 }
 
 Status StagedLibrary::decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which) {
-  std::vector<std::size_t> todo;
+  // The clips kept from open() first (no read), then the others in chunks.
+  std::vector<std::size_t> todo, kept;
   std::vector<std::int64_t> ids;
   for (std::size_t i = 0; i < clips_.size(); ++i)
     if (!clips_[i].motion && which(clips_[i])) {
-      todo.push_back(i);
-      ids.push_back(clips_[i].id);
+      if (kept_[i]) {
+        kept.push_back(i);
+      } else {
+        todo.push_back(i);
+        ids.push_back(clips_[i].id);
+      }
     }
+  const std::size_t from_memory = kept.size();
+  todo.insert(todo.begin(), kept.begin(), kept.end());
+  ids.insert(ids.begin(), from_memory, 0);
   std::vector<motion::Animation> chunk;
-  for (std::size_t begin = 0; begin < todo.size(); begin += kChunk) {
-    const std::size_t end = std::min(todo.size(), begin + kChunk);
-    SF_TRY(read_chunk(*corpus_, ids, begin, end, chunk));
+  for (std::size_t begin = 0, end = 0; begin < todo.size(); begin = end) {
+    // Chunks of kept clips, then chunks read from the corpus.
+    end = std::min(begin < from_memory ? from_memory : todo.size(), begin + kChunk);
+    if (begin < from_memory) {
+      chunk.clear();
+      for (std::size_t k = begin; k < end; ++k) {
+        chunk.push_back(std::move(*kept_[todo[k]]));
+        kept_[todo[k]].reset();
+      }
+    } else {
+      SF_TRY(read_chunk(*corpus_, ids, begin, end, chunk));
+    }
     std::vector<std::optional<Result<motion::Motion>>> motions(end - begin);
 #pragma omp parallel for schedule(dynamic)
     for (int k = 0; k < static_cast<int>(end - begin); ++k)
@@ -159,6 +182,10 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
     }
   }
   return {};
+}
+
+std::size_t StagedLibrary::kept_clips() const {
+  return static_cast<std::size_t>(std::count_if(kept_.begin(), kept_.end(), [](const auto& k) { return k.has_value(); }));
 }
 
 Status StagedLibrary::load(const std::string& style) {

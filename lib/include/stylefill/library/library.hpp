@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <memory>
 #include <span>
 #include <string>
@@ -43,16 +44,24 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
 // the calling thread, hash checks and decoding in parallel) to build the rotation
 // references, and decomposes the neutral clips, which every style uses. load(style)
 // decomposes that style's clips; release(style) drops them. The numbers are those of
-// build_library over every captured clip.
+// build_library over every captured clip. When the captured clips' channels take at
+// most `keep_bytes`, open() keeps them, so that load() decomposes them without reading
+// and checking them again (Bandai-1, 32 MB of channels, is read once); a kept clip's
+// channels go once it is decomposed. A larger corpus keeps none: memory stays bounded
+// by the work, and every clip is read twice.
 class StagedLibrary {
  public:
+  static constexpr std::size_t kDefaultKeepBytes = std::size_t{64} << 20;
   static Result<std::unique_ptr<StagedLibrary>> open(const corpus::Corpus& corpus,
                                                      const motion::MotionSettings& settings,
-                                                     const std::string& neutral);
+                                                     const std::string& neutral,
+                                                     std::size_t keep_bytes = kDefaultKeepBytes);
   // Every captured clip in id order; `motion` is set for neutral clips and loaded styles.
   const std::vector<transfer::LibraryClip>& clips() const { return clips_; }
   Status load(const std::string& style);
   void release(const std::string& style);
+  // Clips whose channels open() kept and no load() has decomposed yet.
+  std::size_t kept_clips() const;
   // Every clip (the eager library of load_library).
   Status load_all();
 
@@ -63,6 +72,7 @@ class StagedLibrary {
   motion::MotionSettings settings_;
   std::string neutral_;
   std::vector<transfer::LibraryClip> clips_;
+  std::vector<std::optional<motion::Animation>> kept_;  // per clip: channels read by open(), until decomposed
   std::map<std::string, motion::RotationReferencePtr> references_;  // by topology key
 };
 
