@@ -19,11 +19,9 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
   }
   t.motion = std::move(decomposed);
   SF_ASSIGN(t.legs, find_legs(*target->skeleton, settings.feet));
-  // The joints read below: the feet (contacts, skate) and the motion root (its path).
-  std::vector<int> read;
-  for (const Leg& leg : t.legs) read.push_back(leg.foot);
-  if (t.motion->root_joint >= 0) read.push_back(t.motion->root_joint);
-  const std::vector<Eigen::Vector3d> positions = motion::world_positions(*target, read);
+  for (const Leg& leg : t.legs) t.fk_joints.push_back(leg.foot);
+  if (t.motion->root_joint >= 0) t.fk_joints.push_back(t.motion->root_joint);
+  const std::vector<Eigen::Vector3d> positions = motion::world_positions(*target, t.fk_joints);
   t.contacts = detect_contacts(*target, t.legs, settings.feet, positions);
   t.height = motion::skeleton_height(*target);
   t.skate = foot_skate(*target, t.contacts, t.height, settings.feet.up_axis, positions);
@@ -77,20 +75,17 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
       return make_error(ErrorCode::internal, "the transfer produced a non-finite value (please report this clip)");
   r.animation = motion::compose(out.motion);
 
-  // One FK per state of the output (raw, cleaned), of the joints read after it: the
-  // feet (skate, foot locks) and the motion root (its path). The input's is prepared.
+  // One FK per state of the output (raw, cleaned), of the joints read after it (the
+  // feet and the motion root: fk_joints). The input's is prepared.
   const int up = settings.feet.up_axis;
   r.metrics.legs = static_cast<int>(t.legs.size());
   r.metrics.contact_frames = t.contacts.frames_planted();
   r.metrics.skate_input = t.skate;
-  std::vector<int> read;
-  for (const Leg& leg : t.legs) read.push_back(leg.foot);
-  if (m.root_joint >= 0) read.push_back(m.root_joint);
-  std::vector<Eigen::Vector3d> pos_out = motion::world_positions(r.animation, read);
+  std::vector<Eigen::Vector3d> pos_out = motion::world_positions(r.animation, t.fk_joints);
   r.metrics.skate_raw = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   if (settings.foot_cleanup) {
     r.metrics.legs_skipped = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
-    pos_out = motion::world_positions(r.animation, read);
+    pos_out = motion::world_positions(r.animation, t.fk_joints);
     r.metrics.skate_clean = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   } else {
     r.metrics.skate_clean = r.metrics.skate_raw;

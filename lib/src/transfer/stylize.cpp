@@ -14,14 +14,12 @@ namespace stylefill::transfer {
 
 namespace {
 
-bool same_layout(const std::vector<motion::DofInfo>& a, const std::vector<motion::DofInfo>& b) { return a == b; }
-
 // The delta of pair p on the target's DOFs. The database caches whole-clip spectra on
 // its layout; a target with another layout gets them recomputed on its own.
 StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, const TransferSettings& settings,
                     const spectral::FftPlans& plans, Workspace& ws) {
   const StylePair& pair = db.pairs()[p];
-  if (same_layout(target.dofs, db.layout()))
+  if (target.dofs == db.layout())
     return pair_delta(db.clip_spectrum_of(pair.styled), db.clip_spectrum_of(pair.neutral), target, settings.ratio_prior);
   const ClipSpectrum src = clip_spectrum(*db.clips()[pair.styled].motion, target.dofs, plans, ws.fft);
   const ClipSpectrum ref = clip_spectrum(*db.clips()[pair.neutral].motion, target.dofs, plans, ws.fft);
@@ -38,7 +36,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
                 motion::Motion& output, std::vector<double>& share, const ClipSpectrum* own = nullptr) {
   // The database's clip_power is clip_power(clip_spectrum(target, layout)), and
   // check_settings made its power settings the job's.
-  const Eigen::VectorXd power = own && same_layout(target.dofs, db.layout())
+  const Eigen::VectorXd power = own && target.dofs == db.layout()
                                     ? clip_power(*own, settings.power)
                                     : db.clip_power(target, target_plans, workspace.fft);
   share.assign(db.pairs().size(), 0.0);
@@ -75,7 +73,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     // for a target with another layout.
     std::vector<const ClipSpectrum*> spectra(db.clips().size());
     std::vector<ClipSpectrum> recomputed;
-    const bool same = same_layout(target.dofs, db.layout());
+    const bool same = target.dofs == db.layout();
     if (!same) recomputed.resize(db.clips().size());
     std::vector<std::array<int, 2>> pairs;
     for (const StylePair& pair : db.pairs()) {

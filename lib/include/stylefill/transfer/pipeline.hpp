@@ -42,6 +42,9 @@ struct PreparedTarget {
   Contacts contacts;
   double height = 0;  // motion::skeleton_height
   double skate = 0;   // foot_skate of the input
+  // The joints whose world positions the pipeline reads: the legs' feet (contacts,
+  // skate, foot locks) and the motion root (its path); FK computes only their chains.
+  std::vector<int> fk_joints;
   // Style-independent analysis, when prepare_target was given FFT plans: the whole-clip
   // spectra on its own DOFs and, for `segmented` by motion or on a grid, its change
   // points (what stylize() would otherwise compute once per style; TargetAnalysis).
