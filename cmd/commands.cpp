@@ -32,6 +32,7 @@ void register_all(CLI::App& app) {
   setup_synth(app);
   setup_eval(app);
   setup_report(app);
+  setup_cache(app);
 }
 
 }  // namespace stylefill::cli

@@ -37,5 +37,6 @@ void setup_merge(CLI::App& app);
 void setup_synth(CLI::App& app);
 void setup_eval(CLI::App& app);
 void setup_report(CLI::App& app);
+void setup_cache(CLI::App& app);
 
 }  // namespace stylefill::cli

@@ -26,7 +26,7 @@ struct EnhanceOptions {
   int threads = 0;
   int max_clips_per_cell = 0;
   int batch_clips = enhance::EnhanceOptions{}.batch_clips;
-  bool dry_run = false, regenerate = false, quiet = false, timings = false;
+  bool dry_run = false, regenerate = false, quiet = false, timings = false, no_cache = false;
 };
 
 void draw_progress(const enhance::Progress& p, bool tty) {
@@ -98,6 +98,11 @@ void arm_test_hook(enhance::EnhanceOptions& eo, corpus::Corpus& corpus, const Te
 void print_timings(const enhance::EnhanceReport& r) {
   std::cout << "timings (s): library " << r.t_library << ", plan " << r.t_plan << ", style databases " << r.t_style_db
             << ", stylize " << r.t_stylize << ", write " << r.t_write << '\n';
+  const library::CacheCounts& c = r.cache;
+  std::cout << "analysis cache: DOFs of " << c.dofs_hits << " clips reused, " << c.dofs_computed << " computed ("
+            << c.dofs_stale << " stale, " << c.dofs_damaged << " damaged), " << c.dofs_staged
+            << " stored; rotation references: " << c.reference_clips_reused << " clips' sums reused, "
+            << c.reference_clips_read << " clips read\n";
 }
 
 int print_shard(const enhance::EnhanceReport& r, const enhance::ShardSpec& spec, bool dry_run, bool timings) {
@@ -134,6 +139,7 @@ int run_enhance(const EnhanceOptions& o) {
   eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
   eo.threads = o.threads;
   eo.batch_clips = o.batch_clips;
+  eo.analysis_cache = !o.no_cache;
   // --threads is the process's choice: every OpenMP region of the run (library loading
   // and style databases too, not only the synthesis) uses it.
   if (o.threads > 0) omp_set_num_threads(o.threads);
@@ -208,7 +214,9 @@ void setup_enhance(CLI::App& app) {
   sub->add_option("--output", o->output, "The shard file to write (with --shard); merge them with stylefill merge");
   sub->add_flag("--regenerate", o->regenerate, "Replace the generated clips of the selected cells");
   sub->add_flag("--quiet", o->quiet, "No progress output");
-  sub->add_flag("--timings", o->timings, "Print where the wall time went");
+  sub->add_flag("--timings", o->timings, "Print where the wall time went, and what the analysis cache gave");
+  sub->add_flag("--no-cache", o->no_cache,
+                "Neither read nor write the corpus's analysis cache (stylefill cache); the bytes are the same");
   sub->callback([o] { set_exit_code(run_enhance(*o)); });
 }
 

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "corpus_support.hpp"
+#include "db_support.hpp"
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/corpus/coverage.hpp"
@@ -30,18 +31,6 @@ Error open_error(const fs::path& p, OpenMode mode) {
   auto c = Corpus::open(p.string(), mode);
   REQUIRE(!c.ok());
   return c.error();
-}
-
-// Runs SQL on a file with the plain SQLite API, behind the corpus's back.
-void raw_sql(const fs::path& p, const std::string& sql) {
-  sqlite3* db = nullptr;
-  REQUIRE(sqlite3_open(p.string().c_str(), &db) == SQLITE_OK);
-  char* err = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
-  const std::string msg = err ? err : "";
-  sqlite3_free(err);
-  sqlite3_close(db);
-  REQUIRE_MESSAGE(rc == SQLITE_OK, msg);
 }
 
 NewClip clip_of(const motion::Animation& a, std::string action, std::string style, std::string take,
@@ -117,7 +106,7 @@ TEST_CASE("corpus encoding: content hash follows the documented bytes and sees o
   CHECK(content_hash(d) != h);
 }
 
-TEST_CASE("corpus schema: a new file gets version 1, WAL, the format mark, and reopens in every mode") {
+TEST_CASE("corpus schema: a new file gets the newest version, WAL, the format mark, and reopens in every mode") {
   test::TempDir dir("schema-new");
   const fs::path p = dir.path / "c.db";
   CHECK(migrations().size() == static_cast<std::size_t>(kSchemaVersion));
@@ -126,7 +115,8 @@ TEST_CASE("corpus schema: a new file gets version 1, WAL, the format mark, and r
     Corpus c = open_ok(p);
     auto state = inspect_schema(c.database());
     REQUIRE(state.ok());
-    CHECK(state->version == 1);
+    CHECK(state->version == kSchemaVersion);
+    CHECK(state->version == 2);
     CHECK(state->ours);
     CHECK(*c.meta("format") == std::optional<std::string>("stylefill-corpus"));
     CHECK(!c.neutral_style()->has_value());
@@ -158,14 +148,14 @@ TEST_CASE("corpus schema: missing, newer, foreign, empty and garbage files are r
   // Newer schema version.
   const fs::path newer = dir.path / "newer.db";
   { open_ok(newer); }
-  raw_sql(newer, "PRAGMA user_version = 2");
+  test::exec_sql(newer, "PRAGMA user_version = 3");
   for (OpenMode m : {OpenMode::read_only, OpenMode::read_write, OpenMode::create}) {
     const Error e = open_error(newer, m);
-    CHECK(e.to_string() == newer.string() + ": written by a newer stylefill: schema version 2, this build knows up to 1");
+    CHECK(e.to_string() == newer.string() + ": written by a newer stylefill: schema version 3, this build knows up to 2");
   }
   // Another program's SQLite database, with and without a user_version.
   const fs::path foreign = dir.path / "foreign.db";
-  raw_sql(foreign, "CREATE TABLE songs (title TEXT); INSERT INTO songs VALUES ('x')");
+  test::exec_sql(foreign, "CREATE TABLE songs (title TEXT); INSERT INTO songs VALUES ('x')");
   const std::string foreign_bytes = test::slurp(foreign);
   for (OpenMode m : {OpenMode::read_only, OpenMode::read_write, OpenMode::create}) {
     const Error e = open_error(foreign, m);
@@ -173,12 +163,12 @@ TEST_CASE("corpus schema: missing, newer, foreign, empty and garbage files are r
     CHECK(e.message.find("not a stylefill corpus: a SQLite database of another program") == 0);
   }
   CHECK(test::slurp(foreign) == foreign_bytes);  // refused without touching it
-  raw_sql(foreign, "PRAGMA user_version = 1");
+  test::exec_sql(foreign, "PRAGMA user_version = 1");
   CHECK(open_error(foreign, OpenMode::read_write).message.find("another program") != std::string::npos);
   // Tables of ours but no format mark.
   const fs::path unmarked = dir.path / "unmarked.db";
   { open_ok(unmarked); }
-  raw_sql(unmarked, "DELETE FROM meta WHERE key = 'format'");
+  test::exec_sql(unmarked, "DELETE FROM meta WHERE key = 'format'");
   CHECK(open_error(unmarked, OpenMode::read_only).message.find("not a stylefill corpus") == 0);
   // Garbage and an empty file.
   const fs::path garbage = dir.path / "garbage.db";
@@ -350,7 +340,7 @@ TEST_CASE("corpus load: damaged frames or skeletons are caught by their hashes")
   test::TempDir dir("damage");
   const fs::path p = corpus_with_one_clip(dir);
   // Same length, other bytes: only the content hash can tell.
-  raw_sql(p, "UPDATE clips SET frames = randomblob(length(frames))");
+  test::exec_sql(p, "UPDATE clips SET frames = randomblob(length(frames))");
   {
     Corpus c = open_ok(p, OpenMode::read_only);
     const auto r = c.load_animation(1);
@@ -358,7 +348,7 @@ TEST_CASE("corpus load: damaged frames or skeletons are caught by their hashes")
     CHECK(r.error().message.find("content hash") != std::string::npos);
     CHECK(r.error().file == p.string());
   }
-  raw_sql(p, "UPDATE skeletons SET hierarchy = replace(hierarchy, 'Leg', 'Arm')");
+  test::exec_sql(p, "UPDATE skeletons SET hierarchy = replace(hierarchy, 'Leg', 'Arm')");
   Corpus c = open_ok(p, OpenMode::read_only);
   const auto r = c.load_animation(1);
   REQUIRE(!r.ok());

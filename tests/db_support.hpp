@@ -36,6 +36,19 @@ inline std::vector<std::string> sql_column(const fs::path& db, const std::string
   return out;
 }
 
+// Runs SQL (several statements allowed) on a file with the plain SQLite API, behind the
+// corpus's back; fails the test with SQLite's message.
+inline void exec_sql(const fs::path& db, const std::string& sql) {
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
+  char* err = nullptr;
+  const int rc = sqlite3_exec(h, sql.c_str(), nullptr, nullptr, &err);
+  const std::string msg = err ? err : "";
+  sqlite3_free(err);
+  sqlite3_close(h);
+  REQUIRE_MESSAGE(rc == SQLITE_OK, sql << ": " << msg);
+}
+
 // The first row's first column as a number (a count).
 inline long long sql_count(const fs::path& db, const std::string& sql) {
   const auto rows = sql_column(db, sql);

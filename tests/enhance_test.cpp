@@ -237,7 +237,7 @@ TEST_CASE("library: the staged library gives the eager library's numbers, and lo
   // budget every clip is read again by load(). The numbers are the same either way.
   for (const std::size_t budget : {library::StagedLibrary::kDefaultKeepBytes, std::size_t{0}}) {
     CAPTURE(budget);
-    auto staged = library::StagedLibrary::open(*c, {}, "neutral", budget);
+    auto staged = library::StagedLibrary::open(*c, {}, "neutral", library::CacheMode::off, budget);
     REQUIRE_MESSAGE(staged.ok(), staged.error().to_string());
     library::StagedLibrary& lib = **staged;
     const std::size_t all = lib.clips().size();

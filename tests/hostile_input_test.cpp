@@ -38,7 +38,7 @@ std::array<int, 3> summary(const test::CliRun& r) {
 // The tables are all there and hold exactly the given clip labels.
 void check_only_clips(const fs::path& db, const std::vector<std::string>& labels) {
   CHECK(test::sql_column(db, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name") ==
-        std::vector<std::string>{"clips", "jobs", "meta", "provenance", "skeletons"});
+        std::vector<std::string>{"analysis_cache", "analysis_reference", "clips", "jobs", "meta", "provenance", "skeletons"});
   CHECK(test::sql_column(db, "SELECT action || '/' || style || '/' || take FROM clips ORDER BY id") == labels);
 }
 

@@ -63,17 +63,6 @@ std::string file_bytes(const fs::path& db) {
   return sha256_hex(test::slurp(db)) + " " + sha256_hex(test::slurp(db.string() + "-wal"));
 }
 
-void exec_sql(const fs::path& db, const std::string& sql) {
-  sqlite3* h = nullptr;
-  REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
-  char* err = nullptr;
-  const int rc = sqlite3_exec(h, sql.c_str(), nullptr, nullptr, &err);
-  const std::string msg = err ? err : "";
-  sqlite3_free(err);
-  sqlite3_close(h);
-  REQUIRE_MESSAGE(rc == SQLITE_OK, sql << ": " << msg);
-}
-
 // Flips one bit in the middle of the frames of the shard's first clip (sqlite3 blob I/O).
 void flip_frame_byte(const fs::path& shard) {
   const auto seq = test::sql_column(shard, "SELECT seq FROM clips ORDER BY seq LIMIT 1");
@@ -228,7 +217,7 @@ TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and th
   auto edited = [&](std::size_t k, const std::string& name, const std::string& sql) {
     const fs::path s = dir.path / name;
     fs::copy_file(files[k], s);
-    if (!sql.empty()) exec_sql(s, sql);
+    if (!sql.empty()) test::exec_sql(s, sql);
     std::vector<std::string> set = files;
     set[k] = s.string();
     return set;

@@ -151,7 +151,7 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
   if (state.empty && mode != OpenMode::create)
     return make_error(ErrorCode::database, "not a stylefill corpus: the database is empty", path);
   if (mode == OpenMode::read_only) {
-    if (state.version < kSchemaVersion)
+    if (state.version < kOldestReadableVersion)
       return make_error(ErrorCode::database,
                         "schema version " + std::to_string(state.version) +
                             " is older than this build's; open it for writing once to upgrade it",
@@ -162,7 +162,9 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
     if (!state.empty) SF_TRY(quick_check(db));
   }
   SF_TRY(db.exec("PRAGMA foreign_keys = ON"));
-  return Corpus(std::move(db), mode);
+  Corpus c(std::move(db), mode);
+  c.schema_version_ = mode == OpenMode::read_only ? state.version : kSchemaVersion;
+  return c;
 }
 
 Status Corpus::require_writable() const {
@@ -366,11 +368,16 @@ Result<StoredFrames> Corpus::read_frames(std::int64_t clip_id) const {
   return out;
 }
 
-Result<motion::Animation> StoredFrames::decode() const {
+Status StoredFrames::check() const {
   if (content_hash(skeleton_hash, frame_time, frame_count, channel_count, blob) != hash)
     return make_error(ErrorCode::database,
                       "clip " + std::to_string(clip_id) + ": stored frames do not match the content hash (the file is damaged)",
                       database);
+  return {};
+}
+
+Result<motion::Animation> StoredFrames::decode() const {
+  SF_TRY(check());
   motion::Animation anim;
   anim.skeleton = skeleton;
   anim.frame_time = frame_time;

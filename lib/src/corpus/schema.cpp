@@ -17,8 +17,11 @@ Status create_v1(sql::Database& db) {
   return st.run();
 }
 
+Status add_analysis_cache(sql::Database& db) { return db.exec(schemas::corpus_v2_sql); }
+
 constexpr Migration kMigrations[] = {
     {0, "create the version 1 schema (meta, skeletons, jobs, clips, provenance)", create_v1},
+    {1, "add the analysis cache (analysis_cache, analysis_reference)", add_analysis_cache},
 };
 static_assert(std::size(kMigrations) == kSchemaVersion, "one migration step per schema version");
 

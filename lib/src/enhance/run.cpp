@@ -70,10 +70,11 @@ class Fill {
     if (sharded_ && !o_.dry_run) {
       SF_ASSIGN(sink, open_shard_file());
     }
-    if (o_.dry_run) return std::move(report_);
+    if (o_.dry_run) return done();
     if (report_.cells_planned == 0 || work_.groups.empty()) {
       if (sink) SF_TRY(sink->finish(report_));  // an empty shard still counts towards the set
-      return std::move(report_);
+      SF_TRY(write_cache_rows());  // what open() analysed serves the next run
+      return done();
     }
     count_work();
     if (!sink) sink = corpus_sink(corpus_, o_, report_.plan);
@@ -82,11 +83,21 @@ class Fill {
     report_.seconds = elapsed();
     report_.interrupted = interrupted();
     SF_TRY(sink->finish(report_));
-    return std::move(report_);
+    return done();
   }
 
  private:
   bool interrupted() const { return o_.interrupt && o_.interrupt->load(); }
+  EnhanceReport done() {
+    report_.cache = library_->cache_counts();
+    return std::move(report_);
+  }
+  // The analysis-cache rows the library computed since the last call, written in one
+  // transaction (none unless this run may write the cache).
+  Status write_cache_rows() {
+    const std::vector<library::CacheRow> rows = library_->take_cache_rows();
+    return library::write_cache_rows(corpus_, rows);
+  }
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
   // Seconds since the last lap.
   double lap() {
@@ -122,7 +133,10 @@ class Fill {
       snapshot_.emplace(std::move(tx));
     }
     SF_ASSIGN(const std::string neutral, library::neutral_style_of(corpus_));
-    SF_ASSIGN(library_, library::StagedLibrary::open(corpus_, o_.settings.motion, neutral));
+    const library::CacheMode cache = !o_.analysis_cache           ? library::CacheMode::off
+                                     : o_.dry_run || sharded_ ? library::CacheMode::read
+                                                              : library::CacheMode::read_write;
+    SF_ASSIGN(library_, library::StagedLibrary::open(corpus_, o_.settings.motion, neutral, cache));
     report_.t_library = lap();
     SF_ASSIGN(report_.plan, make_plan(corpus_, library_->clips(), o_.filter, o_.settings));
     report_.t_plan = lap();
@@ -183,12 +197,21 @@ class Fill {
     // change the process's OpenMP default (cmd/ may).
     threads_ = o_.threads > 0 ? o_.threads : omp_get_max_threads();
     RoundWriter writer;  // joined before the state its rounds read goes
+    // The analysis-cache rows of the library, each batch committed by the writer
+    // between rounds (derived data: a crash loses at most a batch, recomputed next time).
+    auto queue_cache_rows = [&]() -> Status {
+      auto rows = std::make_shared<const std::vector<library::CacheRow>>(library_->take_cache_rows());
+      if (rows->empty()) return {};
+      return writer.push([this, rows]() { return library::write_cache_rows(corpus_, *rows); });
+    };
+    if (Status st = queue_cache_rows(); !st.ok()) return finish_writer(writer, st.take_error());
     std::string loaded_style;
     for (const WorkGroup& group : work_.groups) {
       lap();
       if (group.style != loaded_style) {  // one style's groups are consecutive
         if (!loaded_style.empty()) library_->release(loaded_style);
         if (Status st = library_->load(group.style); !st.ok()) return finish_writer(writer, st.take_error());
+        if (Status st = queue_cache_rows(); !st.ok()) return finish_writer(writer, st.take_error());
         loaded_style = group.style;
         report_.t_library += lap();
       }

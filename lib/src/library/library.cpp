@@ -75,9 +75,11 @@ namespace {
 // the frames held at once.
 constexpr std::size_t kChunk = 64;
 
-// Reads and decodes clips[begin, end) in parallel; decoded[i - begin] for clip i.
+// Reads clips[begin, end) and checks their content hashes in parallel; decoded[k -
+// begin] is clip k decoded when `decode` is empty or decode[k] holds, and left empty
+// otherwise (checked only).
 Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>& ids, std::size_t begin,
-                  std::size_t end, std::vector<motion::Animation>& decoded) {
+                  std::size_t end, std::vector<motion::Animation>& decoded, const std::vector<char>& decode = {}) {
   std::vector<corpus::StoredFrames> stored;
   stored.reserve(end - begin);
   for (std::size_t i = begin; i < end; ++i) {
@@ -86,7 +88,14 @@ Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>&
   }
   std::vector<std::optional<Result<motion::Animation>>> out(stored.size());
 #pragma omp parallel for schedule(dynamic)
-  for (int i = 0; i < static_cast<int>(stored.size()); ++i) out[i] = stored[i].decode();
+  for (int i = 0; i < static_cast<int>(stored.size()); ++i) {
+    if (decode.empty() || decode[begin + i]) {
+      out[i] = stored[i].decode();
+    } else {
+      Status st = stored[i].check();
+      out[i] = st.ok() ? Result<motion::Animation>(motion::Animation{}) : Result<motion::Animation>(st.take_error());
+    }
+  }
   decoded.clear();
   for (auto& r : out) {
     if (!r->ok()) return r->take_error();
@@ -99,60 +108,149 @@ Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>&
 
 Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus& corpus,
                                                            const motion::MotionSettings& settings,
-                                                           const std::string& neutral, std::size_t keep_bytes) {
+                                                           const std::string& neutral, CacheMode cache,
+                                                           std::size_t keep_bytes) {
   std::unique_ptr<StagedLibrary> lib(new StagedLibrary());
   lib->corpus_ = &corpus;
   lib->settings_ = settings;
   lib->neutral_ = neutral;
+  if (cache != CacheMode::off) lib->cache_.emplace(corpus, cache);
+  AnalysisCache* ac = lib->cache_ && lib->cache_->mode() != CacheMode::off ? &*lib->cache_ : nullptr;
   corpus::ClipFilter filter;
   filter.origin = corpus::Origin::captured;
   SF_ASSIGN(const std::vector<corpus::ClipRecord> records, corpus.list_clips(filter));
+  // Each clip's topology, from its stored skeleton (no frames read).
+  std::vector<std::string> topology(records.size());
+  std::map<std::int64_t, std::string> topology_of_skeleton;
+  std::map<std::string, std::vector<std::size_t>> by_topology;  // clip indices, id order
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    auto [it, fresh] = topology_of_skeleton.try_emplace(records[i].skeleton_id);
+    if (fresh) {
+      SF_ASSIGN(const motion::SkeletonPtr sk, corpus.load_skeleton(records[i].skeleton_id));
+      it->second = topology_key(*sk);
+    }
+    topology[i] = it->second;
+    by_topology[topology[i]].push_back(i);
+  }
+  // Pass 1: the rotation reference of each topology, clip by clip in id order (the
+  // order build_library averages in), so the bits are the same. Cached sums over the
+  // same first clips are taken as they are, and only the clips after them are read.
+  std::map<std::string, motion::RotationReferenceBuilder> builders;
+  std::vector<char> read(records.size(), 1);
+  for (const auto& [key, members] : by_topology) {
+    std::optional<CachedReference> cached;
+    if (ac) {
+      SF_ASSIGN(cached, ac->find_reference(key));
+    }
+    std::size_t prefix = 0;
+    if (cached) {
+      while (prefix < members.size() && records[members[prefix]].id <= cached->last_id) ++prefix;
+      std::vector<std::pair<std::int64_t, std::string>> list;
+      for (std::size_t k = 0; k < prefix; ++k) list.emplace_back(records[members[k]].id, records[members[k]].hash);
+      if (static_cast<std::int64_t>(prefix) != cached->clips || reference_digest(list) != cached->digest) prefix = 0;
+    }
+    if (prefix > 0) builders.emplace(key, motion::RotationReferenceBuilder(std::move(cached->state)));
+    for (std::size_t k = 0; k < prefix; ++k) read[members[k]] = 0;
+    if (ac) ac->note_reference(static_cast<int>(members.size() - prefix), static_cast<int>(prefix));
+  }
+  // Every clip is read and its content hash checked, as without the cache (a damaged
+  // file fails here, before anything is written); only the clips the sums lack are
+  // decoded and added.
   std::vector<std::int64_t> ids;
   for (const auto& r : records) ids.push_back(r.id);
-  // Pass 1: the rotation reference of each topology, clip by clip in id order (the
-  // order build_library averages in), so the bits are the same.
-  std::map<std::string, motion::RotationReferenceBuilder> builders;
-  std::vector<std::string> topology(records.size());
   std::vector<motion::Animation> chunk;
-  lib->kept_.resize(ids.size());
+  lib->kept_.resize(records.size());
   std::size_t total = 0;
   for (const auto& r : records) total += static_cast<std::size_t>(r.frame_count) * r.channel_count * sizeof(double);
   const bool keep = total <= keep_bytes;  // all or nothing: a large corpus keeps its memory bound
   for (std::size_t begin = 0; begin < ids.size(); begin += kChunk) {
     const std::size_t end = std::min(ids.size(), begin + kChunk);
-    SF_TRY(read_chunk(corpus, ids, begin, end, chunk));
+    SF_TRY(read_chunk(corpus, ids, begin, end, chunk, read));
     for (std::size_t i = begin; i < end; ++i) {
+      if (!read[i]) continue;
       motion::Animation& a = chunk[i - begin];
-      topology[i] = topology_key(*a.skeleton);
       builders[topology[i]].add(a);
       if (keep) lib->kept_[i] = std::move(a);
     }
   }
-  for (const auto& [key, b] : builders) lib->references_[key] = b.finish();
+  for (const auto& [key, b] : builders) {
+    lib->references_[key] = b.finish();
+    const std::vector<std::size_t>& members = by_topology.at(key);
+    const bool extended = std::any_of(members.begin(), members.end(), [&](std::size_t i) { return read[i] != 0; });
+    if (ac && ac->writes() && extended) {
+      std::vector<std::pair<std::int64_t, std::string>> list;
+      for (std::size_t i : members) list.emplace_back(records[i].id, records[i].hash);
+      ac->stage_reference(key, {records[members.back()].id, static_cast<std::int64_t>(members.size()),
+                                reference_digest(list), b.state()});
+    }
+  }
   for (std::size_t i = 0; i < records.size(); ++i) {
     const corpus::ClipRecord& rec = records[i];
     lib->clips_.push_back({rec.id, rec.name, rec.action, rec.style, rec.hash, nullptr, topology[i], rec.take});
+    lib->skeleton_ids_.push_back(rec.skeleton_id);
   }
   SF_TRY(lib->decompose_where([&](const transfer::LibraryClip& c) { return c.style == neutral; }));
   return lib;
 }
 
 Status StagedLibrary::decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which) {
+  std::vector<std::size_t> wanted;
+  for (std::size_t i = 0; i < clips_.size(); ++i)
+    if (!clips_[i].motion && which(clips_[i])) wanted.push_back(i);
+  // The clips whose DOFs are cached: rows read here in chunks, checked and decoded in
+  // parallel. A damaged row joins the clips to decompose.
+  std::vector<std::size_t> remaining;
+  std::vector<std::string> keys(clips_.size());
+  AnalysisCache* ac = cache_ && cache_->mode() != CacheMode::off ? &*cache_ : nullptr;
+  if (ac) {
+    for (std::size_t begin = 0; begin < wanted.size(); begin += kChunk) {
+      const std::size_t end = std::min(wanted.size(), begin + kChunk);
+      std::vector<std::optional<CacheRow>> rows(end - begin);
+      std::vector<motion::SkeletonPtr> skeletons(end - begin);
+      for (std::size_t k = begin; k < end; ++k) {
+        transfer::LibraryClip& c = clips_[wanted[k]];
+        keys[wanted[k]] = dofs_key(c.hash, settings_, references_.at(c.skeleton).get());
+        SF_ASSIGN(rows[k - begin], ac->find_dofs(c.id, keys[wanted[k]]));
+        if (rows[k - begin]) {
+          SF_ASSIGN(skeletons[k - begin], corpus_->load_skeleton(skeleton_ids_[wanted[k]]));
+        }
+      }
+      std::vector<std::optional<motion::Motion>> decoded(end - begin);
+#pragma omp parallel for schedule(dynamic)
+      for (int k = 0; k < static_cast<int>(end - begin); ++k) {
+        if (!rows[k] || !AnalysisCache::verify(*rows[k])) continue;
+        auto m = decode_motion(rows[k]->payload, skeletons[k], references_.at(clips_[wanted[begin + k]].skeleton));
+        if (m.ok()) decoded[k] = std::move(m).value();
+      }
+      for (std::size_t k = begin; k < end; ++k) {
+        if (decoded[k - begin]) {
+          ac->note_hit();
+          clips_[wanted[k]].motion = std::make_shared<const motion::Motion>(std::move(*decoded[k - begin]));
+          kept_[wanted[k]].reset();  // channels kept by open() are not needed any more
+        } else {
+          if (rows[k - begin]) ac->note_damaged();
+          remaining.push_back(wanted[k]);
+        }
+      }
+    }
+  } else {
+    remaining = wanted;
+  }
   // The clips kept from open() first (no read), then the others in chunks.
   std::vector<std::size_t> todo, kept;
   std::vector<std::int64_t> ids;
-  for (std::size_t i = 0; i < clips_.size(); ++i)
-    if (!clips_[i].motion && which(clips_[i])) {
-      if (kept_[i]) {
-        kept.push_back(i);
-      } else {
-        todo.push_back(i);
-        ids.push_back(clips_[i].id);
-      }
+  for (std::size_t i : remaining) {
+    if (kept_[i]) {
+      kept.push_back(i);
+    } else {
+      todo.push_back(i);
+      ids.push_back(clips_[i].id);
     }
+  }
   const std::size_t from_memory = kept.size();
   todo.insert(todo.begin(), kept.begin(), kept.end());
   ids.insert(ids.begin(), from_memory, 0);
+  const bool stage = ac && ac->writes();
   std::vector<motion::Animation> chunk;
   for (std::size_t begin = 0, end = 0; begin < todo.size(); begin = end) {
     // Chunks of kept clips, then chunks read from the corpus.
@@ -167,9 +265,16 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
       SF_TRY(read_chunk(*corpus_, ids, begin, end, chunk));
     }
     std::vector<std::optional<Result<motion::Motion>>> motions(end - begin);
+    std::vector<std::vector<unsigned char>> payloads(end - begin);
+    std::vector<std::string> checksums(end - begin);
 #pragma omp parallel for schedule(dynamic)
-    for (int k = 0; k < static_cast<int>(end - begin); ++k)
+    for (int k = 0; k < static_cast<int>(end - begin); ++k) {
       motions[k] = motion::decompose(chunk[k], settings_, references_.at(clips_[todo[begin + k]].skeleton));
+      if (stage && motions[k]->ok()) {
+        payloads[k] = encode_motion(motions[k]->value());
+        checksums[k] = AnalysisCache::checksum(payloads[k]);
+      }
+    }
     for (std::size_t k = 0; k < motions.size(); ++k) {
       transfer::LibraryClip& c = clips_[todo[begin + k]];
       if (!motions[k]->ok()) {
@@ -179,6 +284,7 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
         return e;
       }
       c.motion = std::make_shared<const motion::Motion>(std::move(*motions[k]).value());
+      if (stage) ac->stage_dofs(c.id, keys[todo[begin + k]], std::move(payloads[k]), std::move(checksums[k]));
     }
   }
   return {};
@@ -203,9 +309,10 @@ Status StagedLibrary::load_all() {
 }
 
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
-                                                        const motion::MotionSettings& settings) {
+                                                        const motion::MotionSettings& settings, CacheMode cache) {
   SF_ASSIGN(const std::string neutral, neutral_style_of(corpus));
-  SF_ASSIGN(std::unique_ptr<StagedLibrary> lib, StagedLibrary::open(corpus, settings, neutral));
+  SF_ASSIGN(std::unique_ptr<StagedLibrary> lib,
+            StagedLibrary::open(corpus, settings, neutral, cache == CacheMode::off ? cache : CacheMode::read));
   SF_TRY(lib->load_all());
   return lib->clips();
 }

@@ -112,35 +112,35 @@ std::string DofInfo::label(const Skeleton& sk) const {
 
 void RotationReferenceBuilder::add(const Animation& clip) {
   const int J = clip.skeleton->joint_count();
-  if (joints_ < 0) {
-    joints_ = J;
-    sum_.assign(J, Eigen::Vector4d::Zero());
-    first_.assign(J, Eigen::Vector4d::Zero());
-    have_first_.assign(J, 0);
+  if (s_.joints < 0) {
+    s_.joints = J;
+    s_.sum.assign(J, Eigen::Vector4d::Zero());
+    s_.first.assign(J, Eigen::Vector4d::Zero());
+    s_.have_first.assign(J, 0);
   }
-  if (J != joints_) return;
+  if (J != s_.joints) return;
   // Joints are independent; each sums its frames in clip order, so any thread count
   // gives the same bits.
 #pragma omp parallel for schedule(dynamic)
   for (int j = 0; j < J; ++j) {
     for (int f = 0; f < clip.frame_count; ++f) {
       Eigen::Vector4d q = Eigen::Quaterniond(local_rotation(clip, j, f)).coeffs();
-      if (!have_first_[j]) {
-        first_[j] = q;
-        have_first_[j] = 1;
+      if (!s_.have_first[j]) {
+        s_.first[j] = q;
+        s_.have_first[j] = 1;
       }
-      if (q.dot(first_[j]) < 0) q = -q;  // one hemisphere
-      sum_[j] += q;
+      if (q.dot(s_.first[j]) < 0) q = -q;  // one hemisphere
+      s_.sum[j] += q;
     }
   }
 }
 
 RotationReferencePtr RotationReferenceBuilder::finish() const {
   auto ref = std::make_shared<RotationReference>();
-  if (joints_ < 0) return ref;
-  ref->joint.assign(joints_, Eigen::Quaterniond::Identity());
-  for (int j = 0; j < joints_; ++j)
-    if (sum_[j].norm() > 0) ref->joint[j] = Eigen::Quaterniond(Eigen::Vector4d(sum_[j] / sum_[j].norm()));
+  if (s_.joints < 0) return ref;
+  ref->joint.assign(s_.joints, Eigen::Quaterniond::Identity());
+  for (int j = 0; j < s_.joints; ++j)
+    if (s_.sum[j].norm() > 0) ref->joint[j] = Eigen::Quaterniond(Eigen::Vector4d(s_.sum[j] / s_.sum[j].norm()));
   return ref;
 }
 

@@ -97,7 +97,9 @@ struct StoredFrames {
   std::vector<unsigned char> blob;
   std::string hash, skeleton_hash;  // the stored content hash and the skeleton's
   std::string database;             // the corpus path, for errors
-  // Re-computes the content hash (it must match the stored one) and decodes.
+  // Re-computes the content hash: it must match the stored one (a damaged file fails).
+  Status check() const;
+  // check(), then decodes.
   Result<motion::Animation> decode() const;
 };
 
@@ -116,6 +118,11 @@ class Corpus {
 
   const std::string& path() const { return db_.path(); }
   OpenMode mode() const { return mode_; }
+  // The schema version of the open file: kSchemaVersion once opened for writing (open
+  // migrates), possibly kOldestReadableVersion when opened read_only.
+  int schema_version() const { return schema_version_; }
+  // Whether the file has the analysis cache's tables (schema version 2).
+  bool has_analysis_cache() const { return schema_version_ >= 2; }
 
   // Inserts one clip in its own transaction. A clip whose content hash is present is
   // a duplicate (not an error); the same labels (action, style, take) or export name
@@ -163,6 +170,7 @@ class Corpus {
 
   sql::Database db_;
   OpenMode mode_;
+  int schema_version_ = 0;
   mutable std::unordered_map<std::int64_t, motion::SkeletonPtr> skeletons_;
 };
 

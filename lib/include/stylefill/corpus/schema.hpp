@@ -1,6 +1,6 @@
 #pragma once
 // The corpus schema's versions and the migrations between them. The version lives in
-// PRAGMA user_version; schemas/corpus.sql is version 1. A future version N+1 adds one
+// PRAGMA user_version; schemas/corpus.sql is version 1, corpus-v2.sql the step to 2. A future version N+1 adds one
 // step to migrations() and never changes what an earlier step does.
 
 #include <span>
@@ -10,8 +10,11 @@
 
 namespace stylefill::corpus {
 
-// The newest schema version this build knows.
-inline constexpr int kSchemaVersion = 1;
+// The newest schema version this build knows. Version 2 (schemas/corpus-v2.sql) adds
+// the analysis cache only, so a read-only open accepts version 1 too: a reader treats
+// the missing cache as empty (Corpus::has_analysis_cache).
+inline constexpr int kSchemaVersion = 2;
+inline constexpr int kOldestReadableVersion = 1;
 // meta.format of every stylefill corpus.
 inline constexpr std::string_view kCorpusFormat = "stylefill-corpus";
 

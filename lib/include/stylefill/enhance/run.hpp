@@ -13,6 +13,7 @@
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/enhance/plan.hpp"
 #include "stylefill/enhance/shard.hpp"
+#include "stylefill/library/analysis_cache.hpp"
 
 namespace stylefill::enhance {
 
@@ -34,6 +35,10 @@ struct EnhanceOptions {
   // and encoded frames, about 1 MB per Bandai clip) are held at once, and a crash loses
   // at most the round being committed. Any value gives the same bytes.
   int batch_clips = 32;
+  // The persistent analysis cache (library/analysis_cache.hpp): a fill that writes the
+  // corpus reads and updates it; a dry run or a shard only reads it; `false` neither
+  // reads nor writes it. The bytes written are the same either way.
+  bool analysis_cache = true;
   // Run only shard K of N (shard.hpp): the corpus is only read (it may be opened
   // read_only), no lock is taken, and the clips go to the shard file `shard_output`
   // (required unless dry_run), which appears only when complete.
@@ -51,6 +56,7 @@ struct EnhanceReport {
   // building style databases, stylizing (parallel), writing to SQLite.
   double t_library = 0, t_plan = 0, t_style_db = 0, t_stylize = 0, t_write = 0;
   bool interrupted = false;
+  library::CacheCounts cache;  // what the analysis cache gave (all zero when off)
   Plan plan;
   std::vector<ShardItem> shard_items;  // with `shard`: this shard's items (also for a dry run)
   std::string shard_path;              // the shard file written, or ""

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "stylefill/corpus/corpus.hpp"
+#include "stylefill/library/analysis_cache.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
 namespace stylefill::library {
@@ -49,12 +50,16 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
 // and checking them again (Bandai-1, 32 MB of channels, is read once); a kept clip's
 // channels go once it is decomposed. A larger corpus keeps none: memory stays bounded
 // by the work, and every clip is read twice.
+// With the analysis cache (analysis_cache.hpp), open() reads only the clips imported
+// since the cached reference sums (none on a rerun), and a clip whose DOFs are cached
+// is not read at all; what was computed is staged for take_cache_rows(). The Motions
+// are the same bits either way.
 class StagedLibrary {
  public:
   static constexpr std::size_t kDefaultKeepBytes = std::size_t{64} << 20;
   static Result<std::unique_ptr<StagedLibrary>> open(const corpus::Corpus& corpus,
                                                      const motion::MotionSettings& settings,
-                                                     const std::string& neutral,
+                                                     const std::string& neutral, CacheMode cache = CacheMode::off,
                                                      std::size_t keep_bytes = kDefaultKeepBytes);
   // Every captured clip in id order; `motion` is set for neutral clips and loaded styles.
   const std::vector<transfer::LibraryClip>& clips() const { return clips_; }
@@ -64,6 +69,10 @@ class StagedLibrary {
   std::size_t kept_clips() const;
   // Every clip (the eager library of load_library).
   Status load_all();
+  // The cache rows computed since the last call (CacheMode::read_write only), for
+  // write_cache_rows, and what the cache gave so far.
+  std::vector<CacheRow> take_cache_rows() { return cache_ ? cache_->take_staged() : std::vector<CacheRow>{}; }
+  CacheCounts cache_counts() const { return cache_ ? cache_->counts() : CacheCounts{}; }
 
  private:
   StagedLibrary() = default;
@@ -72,13 +81,17 @@ class StagedLibrary {
   motion::MotionSettings settings_;
   std::string neutral_;
   std::vector<transfer::LibraryClip> clips_;
+  std::vector<std::int64_t> skeleton_ids_;  // per clip: corpus::ClipRecord::skeleton_id
   std::vector<std::optional<motion::Animation>> kept_;  // per clip: channels read by open(), until decomposed
   std::map<std::string, motion::RotationReferencePtr> references_;  // by topology key
+  std::optional<AnalysisCache> cache_;
 };
 
-// Every captured clip of `corpus`, decomposed (StagedLibrary::load_all).
+// Every captured clip of `corpus`, decomposed (StagedLibrary::load_all); reads the
+// analysis cache unless `cache` is off, never writes it.
 Result<std::vector<transfer::LibraryClip>> load_library(const corpus::Corpus& corpus,
-                                                        const motion::MotionSettings& settings);
+                                                        const motion::MotionSettings& settings,
+                                                        CacheMode cache = CacheMode::read);
 
 // The corpus's neutral style (the stored one or the default).
 Result<std::string> neutral_style_of(const corpus::Corpus& corpus);

@@ -56,13 +56,22 @@ RotationReferencePtr rotation_reference(std::span<const Animation* const> clips)
 // the same bits. Clips whose joint count differs from the first one's are skipped.
 class RotationReferenceBuilder {
  public:
+  // The running sums after some add()s: a builder made from a saved State and given the
+  // clips that follow gives the bits of one that saw every clip (the analysis cache
+  // keeps it, so a fill after an import reads only the new clips).
+  struct State {
+    int joints = -1;  // -1: no clip added yet
+    std::vector<Eigen::Vector4d> sum, first;  // per joint: hemisphere-aligned sum, first quaternion
+    std::vector<char> have_first;
+  };
+  RotationReferenceBuilder() = default;
+  explicit RotationReferenceBuilder(State state) : s_(std::move(state)) {}
   void add(const Animation& clip);
   RotationReferencePtr finish() const;
+  const State& state() const { return s_; }
 
  private:
-  int joints_ = -1;
-  std::vector<Eigen::Vector4d> sum_, first_;
-  std::vector<char> have_first_;
+  State s_;
 };
 
 enum class DofKind {

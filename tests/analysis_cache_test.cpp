@@ -1,0 +1,317 @@
+// The persistent analysis cache (library/analysis_cache.hpp, schema version 2): a rerun
+// reuses what did not change, a damaged or stale row is recomputed, an import extends
+// the cached reference sums, and the bytes of a fill are the same with and without it.
+#include <doctest/doctest.h>
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli_support.hpp"
+#include "db_support.hpp"
+#include "enhance_support.hpp"
+#include "stylefill/corpus/schema.hpp"
+#include "stylefill/enhance/run.hpp"
+#include "stylefill/library/analysis_cache.hpp"
+#include "stylefill/library/library.hpp"
+
+namespace cache_test {
+
+using namespace stylefill;
+namespace fs = std::filesystem;
+
+// Content hash per generated clip, by labels.
+std::map<std::string, std::string> generated(const fs::path& db) {
+  std::map<std::string, std::string> out;
+  for (const auto& line : test::sql_column(db, "SELECT action || '/' || style || '/' || take || ' ' || hash FROM clips "
+                                               "WHERE origin = 'generated'"))
+    out[line.substr(0, line.find(' '))] = line.substr(line.find(' ') + 1);
+  return out;
+}
+
+struct Fill {
+  bool cache = true;
+  bool regenerate = false;
+  int threads = 2;
+  double constant_epsilon = motion::MotionSettings{}.constant_epsilon;
+  double blend_width = transfer::TransferSettings{}.blend_width;
+};
+
+enhance::EnhanceReport fill(const fs::path& db, const Fill& f = {}) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);
+  REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+  enhance::EnhanceOptions o;
+  o.threads = f.threads;
+  o.analysis_cache = f.cache;
+  o.filter.regenerate = f.regenerate;
+  o.settings.motion.constant_epsilon = f.constant_epsilon;
+  o.settings.blend_width = f.blend_width;
+  auto r = enhance::run_enhance(*c, o);
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+  return std::move(r).value();
+}
+
+long long rows(const fs::path& db, const std::string& table) {
+  return test::sql_count(db, "SELECT count(*) FROM " + table);
+}
+
+long long captured(const fs::path& db) { return test::sql_count(db, "SELECT count(*) FROM clips WHERE origin = 'captured'"); }
+
+// One more neutral take of kick, stored as a captured clip (three new work items).
+void import_extra_kick(const fs::path& db) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);
+  REQUIRE(c.ok());
+  const motion::Animation a = *motion::procedural_action("kick", 3.2, 30, 9);
+  corpus::NewClip clip{&a, {"kick_neutral_009", "kick", "neutral", "009"}, corpus::Origin::captured, "", {}, {}};
+  const auto r = c->insert_clip(clip);
+  REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+}
+
+TEST_CASE("analysis cache: a rerun reuses every clip's DOFs and reference sums, and the bytes equal a fill without it") {
+  test::TempDir dir("cache-rerun");
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  make_procedural_corpus(a, 1, 3.0, 2);
+  fs::copy_file(a, b);
+  const int n = static_cast<int>(captured(a));
+
+  const auto cold = fill(a);
+  CHECK(cold.cache.dofs_hits == 0);
+  CHECK(cold.cache.dofs_computed == n);  // every style of the corpus has a hole to fill
+  CHECK(cold.cache.dofs_staged == n);
+  CHECK(cold.cache.reference_clips_read == n);
+  CHECK(rows(a, "analysis_cache") == n);
+  CHECK(rows(a, "analysis_reference") == 1);
+
+  const auto off = fill(b, {.cache = false});
+  CHECK(off.cache.dofs_computed == 0);  // off: not even looked at
+  CHECK(off.cache.dofs_staged == 0);
+  CHECK(rows(b, "analysis_cache") == 0);
+  CHECK(generated(a) == generated(b));
+  CHECK(generated(a).size() == 12);
+
+  const auto warm = fill(a, {.regenerate = true, .threads = 1});
+  CHECK(warm.clips_replaced == 12);
+  CHECK(warm.cache.dofs_hits == n);
+  CHECK(warm.cache.dofs_computed == 0);
+  CHECK(warm.cache.dofs_staged == 0);
+  CHECK(warm.cache.reference_clips_read == 0);
+  CHECK(warm.cache.reference_clips_reused == n);
+  CHECK(generated(a) == generated(b));
+
+  // A fill with nothing to do still stores what it analysed, for the next one.
+  test::exec_sql(b, "DELETE FROM analysis_cache");
+  const auto idle = fill(b);
+  CHECK(idle.clips_written == 0);
+  CHECK(rows(b, "analysis_cache") == 10);  // the neutral clips, which every plan reads
+}
+
+TEST_CASE("analysis cache: damaged rows are detected, recomputed and replaced, and the bytes do not change") {
+  test::TempDir dir("cache-damage");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  const int n = static_cast<int>(captured(db));
+  fill(db);
+  const auto before = generated(db);
+  const auto ids = test::sql_column(db, "SELECT clip_id FROM analysis_cache ORDER BY clip_id");
+  REQUIRE(ids.size() >= 3);
+  // A truncated payload, a payload with one byte changed (same length), a wrong checksum.
+  test::exec_sql(db, "UPDATE analysis_cache SET payload = substr(payload, 1, length(payload) - 8) WHERE clip_id = " + ids[0]);
+  test::exec_sql(db, "UPDATE analysis_cache SET payload = CAST(substr(payload, 1, 40) || "
+              "CASE WHEN substr(payload, 41, 1) = x'00' THEN x'01' ELSE x'00' END || substr(payload, 42) AS BLOB) "
+              "WHERE clip_id = " + ids[1]);
+  CHECK(test::sql_count(db, "SELECT count(*) FROM analysis_cache WHERE typeof(payload) = 'blob'") == n);
+  test::exec_sql(db, "UPDATE analysis_cache SET checksum = '" + std::string(64, '0') + "' WHERE clip_id = " + ids[2]);
+  // The reference sums: a changed byte makes the row read as absent, so every clip is read.
+  test::exec_sql(db, "UPDATE analysis_reference SET state = CAST(substr(state, 1, 20) || "
+              "CASE WHEN substr(state, 21, 1) = x'00' THEN x'01' ELSE x'00' END || substr(state, 22) AS BLOB)");
+  const auto r = fill(db, {.regenerate = true});
+  CHECK(r.cache.dofs_damaged == 3);
+  CHECK(r.cache.dofs_computed == 3);
+  CHECK(r.cache.dofs_hits == n - 3);
+  CHECK(r.cache.reference_clips_read == n);
+  CHECK(generated(db) == before);
+  // Replaced by good rows: the next run uses them all.
+  const auto again = fill(db, {.regenerate = true});
+  CHECK(again.cache.dofs_hits == n);
+  CHECK(again.cache.dofs_damaged == 0);
+  CHECK(again.cache.reference_clips_reused == n);
+  CHECK(generated(db) == before);
+}
+
+TEST_CASE("analysis cache: a setting the decomposition reads recomputes every row, and one it does not read reuses them") {
+  test::TempDir dir("cache-settings");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  const int n = static_cast<int>(captured(db));
+  fill(db);
+  const auto transfer_only = fill(db, {.regenerate = true, .blend_width = 0.75});
+  CHECK(transfer_only.cache.dofs_hits == n);
+  CHECK(transfer_only.cache.dofs_stale == 0);
+  const auto motion_setting = fill(db, {.regenerate = true, .constant_epsilon = 1e-7});
+  CHECK(motion_setting.cache.dofs_hits == 0);
+  CHECK(motion_setting.cache.dofs_stale == n);
+  CHECK(motion_setting.cache.dofs_staged == n);
+  CHECK(motion_setting.cache.reference_clips_reused == n);  // the sums read no setting
+  // The rows now hold the new setting's analysis; going back recomputes again.
+  const auto back = fill(db, {.regenerate = true});
+  CHECK(back.cache.dofs_stale == n);
+}
+
+TEST_CASE("analysis cache: an import adds its clip to the cached reference sums, with the bits of a cold fill") {
+  test::TempDir dir("cache-import");
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  make_procedural_corpus(a);
+  fs::copy_file(a, b);
+  const int n = static_cast<int>(captured(a));
+  fill(a);
+  fill(b, {.cache = false});
+  import_extra_kick(a);
+  import_extra_kick(b);
+  const auto r = fill(a);
+  CHECK(r.clips_written == 3);
+  CHECK(r.cache.reference_clips_reused == n);  // only the new clip is read for the sums
+  CHECK(r.cache.reference_clips_read == 1);
+  CHECK(r.cache.dofs_stale == n);  // the reference moved, so every clip's DOFs did
+  CHECK(r.cache.dofs_computed == n + 1);
+  CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == n + 1);
+  fill(b, {.cache = false});
+  CHECK(generated(a) == generated(b));
+  // A captured clip gone from below the cached sums: they no longer describe the corpus.
+  for (const fs::path& db : {a, b})
+    test::exec_sql(db, "PRAGMA foreign_keys = ON; DELETE FROM clips WHERE origin = 'captured' AND name = 'march_neutral_001'");
+  const auto gone = fill(a, {.regenerate = true});
+  CHECK(gone.cache.reference_clips_reused == 0);
+  CHECK(gone.cache.reference_clips_read == n);
+  CHECK(rows(a, "analysis_cache") == n);  // the deleted clip's row went with it (ON DELETE CASCADE)
+  fill(b, {.cache = false, .regenerate = true});
+  CHECK(generated(a) == generated(b));
+}
+
+TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and refuses what does not fit") {
+  const motion::Animation anim = *motion::procedural_action("walk", 1.0, 30, 3);
+  const motion::Motion m = *motion::decompose(anim, {});
+  const auto bytes = library::encode_motion(m);
+  const auto back = library::decode_motion(bytes, m.skeleton, m.reference);
+  REQUIRE_MESSAGE(back.ok(), back.error().to_string());
+  CHECK(back->values == m.values);
+  CHECK(back->dofs == m.dofs);
+  CHECK(back->fixed_channels == m.fixed_channels);
+  CHECK(back->fixed_begin == m.fixed_begin);
+  CHECK(back->fixed_values == m.fixed_values);
+  CHECK(back->path_a == m.path_a);
+  CHECK(back->path_b == m.path_b);
+  CHECK(back->heading == m.heading);
+  CHECK(back->raw_first_frame == m.raw_first_frame);
+  CHECK(back->root_joint == m.root_joint);
+  CHECK(back->root_has_rotation == m.root_has_rotation);
+  CHECK(back->root_has_translation == m.root_has_translation);
+  CHECK(back->frame_time == m.frame_time);
+  CHECK(back->frame_count == m.frame_count);
+  CHECK(library::encode_motion(*back) == bytes);
+  // Truncated anywhere, or one byte too long: refused.
+  for (std::size_t cut : {std::size_t{0}, std::size_t{5}, std::size_t{8}, bytes.size() / 2, bytes.size() - 1}) {
+    CAPTURE(cut);
+    CHECK_FALSE(library::decode_motion(std::span(bytes).first(cut), m.skeleton, m.reference).ok());
+  }
+  auto longer = bytes;
+  longer.push_back(0);
+  CHECK_FALSE(library::decode_motion(longer, m.skeleton, m.reference).ok());
+  // A DOF naming a joint the skeleton lacks.
+  motion::Motion bad = m;
+  bad.dofs[0].joint = m.skeleton->joint_count();
+  const auto e = library::decode_motion(library::encode_motion(bad), m.skeleton, m.reference);
+  REQUIRE_FALSE(e.ok());
+  CHECK(e.error().message.find("names no joint") != std::string::npos);
+  // The reference sums.
+  motion::RotationReferenceBuilder builder;
+  builder.add(anim);
+  const auto state = library::encode_reference_state(builder.state());
+  const auto decoded = library::decode_reference_state(state);
+  REQUIRE(decoded.ok());
+  motion::RotationReferenceBuilder again(*decoded);
+  const motion::Animation more = *motion::procedural_action("walk", 1.5, 30, 4);
+  again.add(more);
+  builder.add(more);
+  for (int j = 0; j < anim.skeleton->joint_count(); ++j)
+    CHECK(again.finish()->joint[j].coeffs() == builder.finish()->joint[j].coeffs());
+  CHECK_FALSE(library::decode_reference_state(std::span(state).first(state.size() - 1)).ok());
+}
+
+TEST_CASE("analysis cache: a version 1 corpus is read without a cache and upgraded to version 2 when written") {
+  test::TempDir dir("cache-v1");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  test::exec_sql(db, "DROP TABLE analysis_cache; DROP TABLE analysis_reference; PRAGMA user_version = 1");
+  {
+    auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+    REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+    CHECK(c->schema_version() == 1);
+    CHECK_FALSE(c->has_analysis_cache());
+    // A reader of a version 1 file: the library loads without the cache.
+    const auto lib = library::load_library(*c, {});
+    REQUIRE_MESSAGE(lib.ok(), lib.error().to_string());
+    CHECK(lib->size() == static_cast<std::size_t>(captured(db)));
+    const auto stats = library::cache_stats(*c);
+    REQUIRE(stats.ok());
+    CHECK(stats->dofs_rows == 0);
+  }
+  const auto r = fill(db);
+  CHECK(r.clips_written == 6);
+  CHECK(test::sql_count(db, "PRAGMA user_version") == corpus::kSchemaVersion);
+  CHECK(rows(db, "analysis_cache") == captured(db));
+}
+
+TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after --clear writes the same bytes") {
+  test::TempDir dir("cache-cli");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  fill(db);
+  const auto before = generated(db);
+  const auto n = captured(db);
+  const auto stats = test::run_cli({"cache", db.string(), "--json"}, dir.path / "stats");
+  REQUIRE_MESSAGE(stats.code == 0, stats.err);
+  const auto j = nlohmann::json::parse(stats.out);
+  CHECK(j["dofs"]["rows"] == n);
+  CHECK(j["dofs"]["bytes"].get<long long>() > 0);
+  CHECK(j["references"]["rows"] == 1);
+  CHECK(j["captured_clips"] == n);
+  const auto cleared = test::run_cli({"cache", db.string(), "--clear"}, dir.path / "clear");
+  REQUIRE_MESSAGE(cleared.code == 0, cleared.err);
+  CHECK(cleared.out.find("cleared the analysis cache") != std::string::npos);
+  CHECK(cleared.out.find("DOFs of 0 of " + std::to_string(n) + " captured clips") != std::string::npos);
+  CHECK(rows(db, "analysis_cache") == 0);
+  CHECK(rows(db, "analysis_reference") == 0);
+  const auto text = test::run_cli({"enhance", db.string(), "--regenerate", "--timings", "--quiet"}, dir.path / "fill");
+  REQUIRE_MESSAGE(text.code == 0, text.err);
+  CHECK(text.out.find("analysis cache: DOFs of 0 clips reused, " + std::to_string(n) + " computed") != std::string::npos);
+  CHECK(generated(db) == before);
+  const auto none = test::run_cli({"enhance", db.string(), "--regenerate", "--no-cache", "--timings", "--quiet"},
+                                  dir.path / "nocache");
+  REQUIRE_MESSAGE(none.code == 0, none.err);
+  CHECK(none.out.find("analysis cache: DOFs of 0 clips reused, 0 computed") != std::string::npos);
+  CHECK(generated(db) == before);
+  // A missing corpus is an error naming it, exit 1.
+  const auto missing = test::run_cli({"cache", (dir.path / "missing.db").string()}, dir.path / "missing");
+  CHECK(missing.code == 1);
+  CHECK(missing.err.find("missing.db") != std::string::npos);
+}
+
+TEST_CASE("analysis cache (Bandai): with and without the cache, cold and warm, the fill writes the same bytes") {
+  test::TempDir dir("cache-bandai");
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  if (!import_bandai(a)) return;  // bandai_dir() reported the skip (or failed under STYLEFILL_REQUIRE_DATA=1)
+  fs::copy_file(a, b);
+  const auto cold = fill(a);
+  CHECK(cold.cache.dofs_computed == 174);
+  CHECK(cold.cache.dofs_staged == 174);
+  fill(b, {.cache = false});
+  CHECK(generated(a) == generated(b));
+  CHECK(generated(a).size() == 126);
+  const auto warm = fill(a, {.regenerate = true, .threads = 1});
+  CHECK(warm.cache.dofs_hits == 174);
+  CHECK(warm.cache.reference_clips_read == 0);
+  CHECK(generated(a) == generated(b));
+}
+
+}  // namespace cache_test
