@@ -66,8 +66,9 @@ stylefill_embed(${CMAKE_SOURCE_DIR}/lib/src/report/assets report_assets.hpp styl
 add_custom_target(stylefill_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DIN=${CMAKE_SOURCE_DIR}/lib/version.hpp.in
           -DOUT=${GEN_DIR}/stylefill/generated/version.hpp -DPROJECT_VERSION=${PROJECT_VERSION}
+          -DIN2=${CMAKE_SOURCE_DIR}/lib/source_state.hpp.in -DOUT2=${GEN_DIR}/stylefill/generated/source_state.hpp
           -P ${CMAKE_SOURCE_DIR}/scripts/stamp-version.cmake
-  BYPRODUCTS ${GEN_DIR}/stylefill/generated/version.hpp
+  BYPRODUCTS ${GEN_DIR}/stylefill/generated/version.hpp ${GEN_DIR}/stylefill/generated/source_state.hpp
   COMMENT "Stamping the git commit")
 
 file(GLOB_RECURSE LIB_SOURCES CONFIGURE_DEPENDS lib/src/*.cpp)

@@ -3,6 +3,7 @@
 // fill recomputes what is missing and writes the same bytes.
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -35,13 +36,21 @@ void print_stats(const library::CacheStats& s, bool cleared, bool json) {
 }
 
 int run_cache(const CacheOptions& o) {
-  auto corpus = corpus::Corpus::open(o.db, o.clear ? corpus::OpenMode::read_write : corpus::OpenMode::read_only);
+  auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
   if (!corpus.ok()) return report(corpus.error());
-  if (o.clear) {
+  std::optional<corpus::WriterLock> lock;
+  if (o.clear && corpus->has_analysis_cache()) {  // a version 1 file has no cache to drop: left as it is
     // A fill holds the lock while it writes the cache: clear between fills, not under one.
-    auto lock = corpus::WriterLock::acquire(corpus->path(), "cache --clear");
-    if (!lock.ok()) return report(lock.error());
+    auto held = corpus::WriterLock::acquire(o.db, "cache --clear");
+    if (!held.ok()) return report(held.error());
+    lock.emplace(std::move(held).value());
+    corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_write);
+    if (!corpus.ok()) return report(corpus.error());
     if (Status st = library::clear_cache(*corpus); !st.ok()) return report(st.error());
+  }
+  if (o.clear && !o.stats && !o.json) {
+    std::cout << "cleared the analysis cache\n";
+    return kExitOk;
   }
   auto stats = library::cache_stats(*corpus);
   if (!stats.ok()) return report(stats.error());
@@ -56,7 +65,7 @@ void setup_cache(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "cache", "Show (--stats, the default) or drop (--clear) the corpus's analysis cache, which fills reuse");
   sub->add_option("db", o->db, "Corpus database")->required();
-  sub->add_flag("--stats", o->stats, "What the cache holds (the default; also printed after --clear)");
+  sub->add_flag("--stats", o->stats, "What the cache holds (the default without --clear)");
   sub->add_flag("--clear", o->clear, "Drop every cached row; the next fill recomputes them (same bytes)");
   sub->add_flag("--json", o->json, "Print the figures as JSON");
   sub->callback([o] { set_exit_code(run_cache(*o)); });

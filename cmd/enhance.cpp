@@ -158,8 +158,10 @@ int run_enhance(const EnhanceOptions& o) {
   const bool tty = ::isatty(STDERR_FILENO);
   if (!o.quiet) eo.progress = [tty](const enhance::Progress& p) { draw_progress(p, tty); };
 
-  // A shard only reads the corpus: it may sit on a read-only (network) filesystem.
-  auto corpus = corpus::Corpus::open(o.db, eo.shard ? corpus::OpenMode::read_only : corpus::OpenMode::read_write);
+  // A shard only reads the corpus: it may sit on a read-only (network) filesystem. A dry
+  // run only reads it too (an older file is not upgraded, and is read without its cache).
+  auto corpus = corpus::Corpus::open(o.db, eo.shard || o.dry_run ? corpus::OpenMode::read_only
+                                                                  : corpus::OpenMode::read_write);
   if (!corpus.ok()) return report(corpus.error());
   // STYLEFILL_TEST_HOOK_SHARD=K confines the hook to shard K of a sharded fill (one
   // array task of a Slurm test dies, the others finish).

@@ -1,7 +1,7 @@
 # Writes OUT (stylefill/generated/version.hpp) from IN (lib/version.hpp.in) with the
 # git commit of SRC, plus "-dirty" when the working tree differs from it (a tracked
 # file changed, or an untracked file that git does not ignore); "unknown" outside a
-# checkout. Run at every build (target stylefill_version); OUT is rewritten only when
+# checkout; and STYLEFILL_SOURCE_STATE (below). Run at every build (target stylefill_version); OUT is rewritten only when
 # the text changes, so an unchanged stamp recompiles nothing.
 execute_process(COMMAND git rev-parse --short=12 HEAD
   WORKING_DIRECTORY ${SRC} OUTPUT_VARIABLE STYLEFILL_GIT_COMMIT
@@ -16,5 +16,32 @@ else()
     string(APPEND STYLEFILL_GIT_COMMIT "-dirty")
   endif()
 endif()
+# The source state: the commit, and for a dirty tree a digest of its differences
+# (tracked changes and the untracked files' names and contents), so two builds of
+# different dirty trees are told apart (the analysis cache keys on it).
+set(STYLEFILL_SOURCE_STATE "${STYLEFILL_GIT_COMMIT}")
+if(STYLEFILL_GIT_COMMIT MATCHES "-dirty$")
+  execute_process(COMMAND git --no-optional-locks diff HEAD --binary
+    WORKING_DIRECTORY ${SRC} OUTPUT_VARIABLE diff ERROR_QUIET)
+  execute_process(COMMAND git --no-optional-locks ls-files --others --exclude-standard
+    WORKING_DIRECTORY ${SRC} OUTPUT_VARIABLE untracked ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(state "${diff}")
+  if(untracked)
+    string(REPLACE "\n" ";" untracked "${untracked}")
+    foreach(f ${untracked})
+      if(EXISTS "${SRC}/${f}" AND NOT IS_DIRECTORY "${SRC}/${f}")
+        file(SHA256 "${SRC}/${f}" h)
+        string(APPEND state "${f} ${h}\n")
+      endif()
+    endforeach()
+  endif()
+  string(SHA256 digest "${state}")
+  string(SUBSTRING "${digest}" 0 16 digest)
+  string(APPEND STYLEFILL_SOURCE_STATE "-${digest}")
+endif()
 configure_file(${IN} ${OUT}.tmp @ONLY)
 file(COPY_FILE ${OUT}.tmp ${OUT} ONLY_IF_DIFFERENT)
+if(IN2)
+  configure_file(${IN2} ${OUT2}.tmp @ONLY)
+  file(COPY_FILE ${OUT2}.tmp ${OUT2} ONLY_IF_DIFFERENT)
+endif()

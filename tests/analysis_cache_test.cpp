@@ -58,6 +58,16 @@ long long rows(const fs::path& db, const std::string& table) {
 
 long long captured(const fs::path& db) { return test::sql_count(db, "SELECT count(*) FROM clips WHERE origin = 'captured'"); }
 
+std::string hex(std::span<const unsigned char> bytes) {
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned char b : bytes) {
+    out += digits[b >> 4];
+    out += digits[b & 15];
+  }
+  return out;
+}
+
 // One more neutral take of kick, stored as a captured clip (three new work items).
 void import_extra_kick(const fs::path& db) {
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);
@@ -68,83 +78,107 @@ void import_extra_kick(const fs::path& db) {
   REQUIRE_MESSAGE(r.ok(), r.error().to_string());
 }
 
-TEST_CASE("analysis cache: a rerun reuses every clip's DOFs and reference sums, and the bytes equal a fill without it") {
+TEST_CASE("analysis cache: the first fill stores the reference sums, the second the DOFs, the third reuses both, and the bytes never change") {
   test::TempDir dir("cache-rerun");
   const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
   make_procedural_corpus(a, 1, 3.0, 2);
   fs::copy_file(a, b);
   const int n = static_cast<int>(captured(a));
 
-  const auto cold = fill(a);
-  CHECK(cold.cache.dofs_hits == 0);
-  CHECK(cold.cache.dofs_computed == n);  // every style of the corpus has a hole to fill
-  CHECK(cold.cache.dofs_staged == n);
-  CHECK(cold.cache.reference_clips_read == n);
-  CHECK(rows(a, "analysis_cache") == n);
+  const auto first = fill(a);
+  CHECK(first.cache.dofs_hits == 0);
+  CHECK(first.cache.dofs_computed == n);  // every style of the corpus has a hole to fill
+  CHECK(first.cache.dofs_staged == 0);    // a corpus seen for the first time: the sums only
+  CHECK(first.cache.reference_clips_read == n);
+  CHECK(rows(a, "analysis_cache") == 0);
   CHECK(rows(a, "analysis_reference") == 1);
 
   const auto off = fill(b, {.cache = false});
   CHECK(off.cache.dofs_computed == 0);  // off: not even looked at
-  CHECK(off.cache.dofs_staged == 0);
-  CHECK(rows(b, "analysis_cache") == 0);
+  CHECK(off.cache.reference_clips_read == 0);
+  CHECK(rows(b, "analysis_reference") == 0);
   CHECK(generated(a) == generated(b));
   CHECK(generated(a).size() == 12);
 
-  const auto warm = fill(a, {.regenerate = true, .threads = 1});
-  CHECK(warm.clips_replaced == 12);
-  CHECK(warm.cache.dofs_hits == n);
-  CHECK(warm.cache.dofs_computed == 0);
-  CHECK(warm.cache.dofs_staged == 0);
-  CHECK(warm.cache.reference_clips_read == 0);
-  CHECK(warm.cache.reference_clips_reused == n);
+  const auto second = fill(a, {.regenerate = true});
+  CHECK(second.clips_replaced == 12);
+  CHECK(second.cache.reference_clips_reused == n);
+  CHECK(second.cache.reference_clips_read == 0);
+  CHECK(second.cache.dofs_computed == n);
+  CHECK(second.cache.dofs_staged == n);  // the clips as the last fill left them: worth storing
+  CHECK(rows(a, "analysis_cache") == n);
   CHECK(generated(a) == generated(b));
 
-  // A fill with nothing to do still stores what it analysed, for the next one.
-  test::exec_sql(b, "DELETE FROM analysis_cache");
+  const auto third = fill(a, {.regenerate = true, .threads = 1});
+  CHECK(third.cache.dofs_hits == n);
+  CHECK(third.cache.dofs_computed == 0);
+  CHECK(third.cache.dofs_staged == 0);
+  CHECK(third.cache.reference_clips_reused == n);
+  CHECK(generated(a) == generated(b));
+
+  // A fill with nothing to do stores what it analysed too: the sums, then the neutral
+  // clips' DOFs (the clips every plan reads).
   const auto idle = fill(b);
   CHECK(idle.clips_written == 0);
-  CHECK(rows(b, "analysis_cache") == 10);  // the neutral clips, which every plan reads
+  CHECK(rows(b, "analysis_reference") == 1);
+  CHECK(rows(b, "analysis_cache") == 0);
+  fill(b);
+  CHECK(rows(b, "analysis_cache") == 10);
 }
 
-TEST_CASE("analysis cache: damaged rows are detected, recomputed and replaced, and the bytes do not change") {
+TEST_CASE("analysis cache: damaged or forged rows are detected, recomputed and replaced, and the bytes do not change") {
   test::TempDir dir("cache-damage");
   const fs::path db = dir.path / "c.db";
   make_procedural_corpus(db);
   const int n = static_cast<int>(captured(db));
   fill(db);
+  fill(db, {.regenerate = true});
+  REQUIRE(rows(db, "analysis_cache") == n);
   const auto before = generated(db);
   const auto ids = test::sql_column(db, "SELECT clip_id FROM analysis_cache ORDER BY clip_id");
-  REQUIRE(ids.size() >= 3);
+  REQUIRE(ids.size() >= 4);
   // A truncated payload, a payload with one byte changed (same length), a wrong checksum.
   test::exec_sql(db, "UPDATE analysis_cache SET payload = substr(payload, 1, length(payload) - 8) WHERE clip_id = " + ids[0]);
   test::exec_sql(db, "UPDATE analysis_cache SET payload = CAST(substr(payload, 1, 40) || "
-              "CASE WHEN substr(payload, 41, 1) = x'00' THEN x'01' ELSE x'00' END || substr(payload, 42) AS BLOB) "
-              "WHERE clip_id = " + ids[1]);
-  CHECK(test::sql_count(db, "SELECT count(*) FROM analysis_cache WHERE typeof(payload) = 'blob'") == n);
+                     "CASE WHEN substr(payload, 41, 1) = x'00' THEN x'01' ELSE x'00' END || substr(payload, 42) AS BLOB) "
+                     "WHERE clip_id = " + ids[1]);
   test::exec_sql(db, "UPDATE analysis_cache SET checksum = '" + std::string(64, '0') + "' WHERE clip_id = " + ids[2]);
+  // A forged row: another clip's DOFs under this clip's key, with a checksum that holds.
+  // Only the codec's checks against the clip's record can refuse it.
+  const motion::Motion other = *motion::decompose(*motion::procedural_action("wave", 1.7, 30, 5), {});
+  const auto forged = library::encode_motion(other);
+  test::exec_sql(db, "UPDATE analysis_cache SET payload = x'" + hex(forged) + "', checksum = '" +
+                     library::AnalysisCache::checksum(forged) + "' WHERE clip_id = " + ids[3]);
   // The reference sums: a changed byte makes the row read as absent, so every clip is read.
   test::exec_sql(db, "UPDATE analysis_reference SET state = CAST(substr(state, 1, 20) || "
-              "CASE WHEN substr(state, 21, 1) = x'00' THEN x'01' ELSE x'00' END || substr(state, 22) AS BLOB)");
+                     "CASE WHEN substr(state, 21, 1) = x'00' THEN x'01' ELSE x'00' END || substr(state, 22) AS BLOB)");
   const auto r = fill(db, {.regenerate = true});
-  CHECK(r.cache.dofs_damaged == 3);
-  CHECK(r.cache.dofs_computed == 3);
-  CHECK(r.cache.dofs_hits == n - 3);
+  CHECK(r.cache.dofs_damaged == 4);
+  CHECK(r.cache.dofs_computed == 4);
+  CHECK(r.cache.dofs_hits == n - 4);
   CHECK(r.cache.reference_clips_read == n);
   CHECK(generated(db) == before);
-  // Replaced by good rows: the next run uses them all.
+  // The sums were rebuilt (stored again); the damaged rows are replaced once the next
+  // fill finds the sums as this one left them.
   const auto again = fill(db, {.regenerate = true});
-  CHECK(again.cache.dofs_hits == n);
-  CHECK(again.cache.dofs_damaged == 0);
   CHECK(again.cache.reference_clips_reused == n);
+  CHECK(again.cache.dofs_hits == n - 4);
+  CHECK(again.cache.dofs_damaged == 4);
+  CHECK(again.cache.dofs_staged == 4);
+  const auto third = fill(db, {.regenerate = true});
+  CHECK(third.cache.dofs_hits == n);
+  CHECK(third.cache.dofs_damaged == 0);
   CHECK(generated(db) == before);
 }
 
 TEST_CASE("analysis cache: a setting the decomposition reads recomputes every row, and one it does not read reuses them") {
   test::TempDir dir("cache-settings");
-  const fs::path db = dir.path / "c.db";
+  const fs::path db = dir.path / "c.db", fresh = dir.path / "fresh.db";
   make_procedural_corpus(db);
+  fs::copy_file(db, fresh);
   const int n = static_cast<int>(captured(db));
   fill(db);
+  fill(db, {.regenerate = true});
   const auto transfer_only = fill(db, {.regenerate = true, .blend_width = 0.75});
   CHECK(transfer_only.cache.dofs_hits == n);
   CHECK(transfer_only.cache.dofs_stale == 0);
@@ -153,6 +187,8 @@ TEST_CASE("analysis cache: a setting the decomposition reads recomputes every ro
   CHECK(motion_setting.cache.dofs_stale == n);
   CHECK(motion_setting.cache.dofs_staged == n);
   CHECK(motion_setting.cache.reference_clips_reused == n);  // the sums read no setting
+  fill(fresh, {.cache = false, .constant_epsilon = 1e-7});
+  CHECK(generated(db) == generated(fresh));  // the same bytes as without any cache
   // The rows now hold the new setting's analysis; going back recomputes again.
   const auto back = fill(db, {.regenerate = true});
   CHECK(back.cache.dofs_stale == n);
@@ -165,6 +201,7 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
   fs::copy_file(a, b);
   const int n = static_cast<int>(captured(a));
   fill(a);
+  fill(a, {.regenerate = true});
   fill(b, {.cache = false});
   import_extra_kick(a);
   import_extra_kick(b);
@@ -174,25 +211,43 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
   CHECK(r.cache.reference_clips_read == 1);
   CHECK(r.cache.dofs_stale == n);  // the reference moved, so every clip's DOFs did
   CHECK(r.cache.dofs_computed == n + 1);
+  CHECK(r.cache.dofs_staged == 0);  // just imported into: the sums only
   CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == n + 1);
   fill(b, {.cache = false});
   CHECK(generated(a) == generated(b));
+  // The extended sums give the reference of summing every clip again, bit for bit.
+  {
+    auto ca = corpus::Corpus::open(a.string(), corpus::OpenMode::read_only);
+    auto cb = corpus::Corpus::open(b.string(), corpus::OpenMode::read_only);
+    REQUIRE(ca.ok());
+    REQUIRE(cb.ok());
+    auto la = library::StagedLibrary::open(*ca, {}, "neutral", library::CacheMode::read);
+    auto lb = library::StagedLibrary::open(*cb, {}, "neutral", library::CacheMode::off);
+    REQUIRE(la.ok());
+    REQUIRE(lb.ok());
+    CHECK((*la)->cache_counts().reference_clips_reused == n + 1);
+    const auto& ra = *(*la)->clips().front().motion->reference;
+    const auto& rb = *(*lb)->clips().front().motion->reference;
+    REQUIRE(ra.joint.size() == rb.joint.size());
+    for (std::size_t j = 0; j < ra.joint.size(); ++j) CHECK(ra.joint[j].coeffs() == rb.joint[j].coeffs());
+  }
   // A captured clip gone from below the cached sums: they no longer describe the corpus.
   for (const fs::path& db : {a, b})
     test::exec_sql(db, "PRAGMA foreign_keys = ON; DELETE FROM clips WHERE origin = 'captured' AND name = 'march_neutral_001'");
+  CHECK(rows(a, "analysis_cache") == n - 1);  // the deleted clip's row went with it (ON DELETE CASCADE)
   const auto gone = fill(a, {.regenerate = true});
   CHECK(gone.cache.reference_clips_reused == 0);
   CHECK(gone.cache.reference_clips_read == n);
-  CHECK(rows(a, "analysis_cache") == n);  // the deleted clip's row went with it (ON DELETE CASCADE)
   fill(b, {.cache = false, .regenerate = true});
   CHECK(generated(a) == generated(b));
 }
 
-TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and refuses what does not fit") {
+TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and refuses what does not fit the clip") {
   const motion::Animation anim = *motion::procedural_action("walk", 1.0, 30, 3);
   const motion::Motion m = *motion::decompose(anim, {});
+  const library::MotionHeader header{m.skeleton, m.frame_count, m.frame_time, m.settings, m.reference};
   const auto bytes = library::encode_motion(m);
-  const auto back = library::decode_motion(bytes, m.skeleton, m.reference);
+  const auto back = library::decode_motion(bytes, header);
   REQUIRE_MESSAGE(back.ok(), back.error().to_string());
   CHECK(back->values == m.values);
   CHECK(back->dofs == m.dofs);
@@ -208,21 +263,89 @@ TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and r
   CHECK(back->root_has_translation == m.root_has_translation);
   CHECK(back->frame_time == m.frame_time);
   CHECK(back->frame_count == m.frame_count);
+  CHECK(back->settings.up_axis == m.settings.up_axis);
+  CHECK(back->reference == m.reference);
+  CHECK(back->skeleton == m.skeleton);
   CHECK(library::encode_motion(*back) == bytes);
+  CHECK(motion::validate(m).ok());
   // Truncated anywhere, or one byte too long: refused.
   for (std::size_t cut : {std::size_t{0}, std::size_t{5}, std::size_t{8}, bytes.size() / 2, bytes.size() - 1}) {
     CAPTURE(cut);
-    CHECK_FALSE(library::decode_motion(std::span(bytes).first(cut), m.skeleton, m.reference).ok());
+    CHECK_FALSE(library::decode_motion(std::span(bytes).first(cut), header).ok());
   }
   auto longer = bytes;
   longer.push_back(0);
-  CHECK_FALSE(library::decode_motion(longer, m.skeleton, m.reference).ok());
-  // A DOF naming a joint the skeleton lacks.
+  CHECK_FALSE(library::decode_motion(longer, header).ok());
+  // Not this clip's: another frame count or time, other settings.
+  auto other = header;
+  other.frame_count += 1;
+  CHECK_FALSE(library::decode_motion(bytes, other).ok());
+  other = header;
+  other.frame_time *= 2;
+  CHECK_FALSE(library::decode_motion(bytes, other).ok());
+  other = header;
+  other.settings.constant_epsilon = 1e-6;
+  CHECK_FALSE(library::decode_motion(bytes, other).ok());
+  // Layouts compose would index out of bounds with: each refused by validate.
+  const auto refused = [&](motion::Motion bad, const std::string& why) {
+    CAPTURE(why);
+    const auto e = library::decode_motion(library::encode_motion(bad), header);
+    REQUIRE_FALSE(e.ok());
+    CHECK(e.error().message.find(why) != std::string::npos);
+  };
   motion::Motion bad = m;
   bad.dofs[0].joint = m.skeleton->joint_count();
-  const auto e = library::decode_motion(library::encode_motion(bad), m.skeleton, m.reference);
-  REQUIRE_FALSE(e.ok());
-  CHECK(e.error().message.find("names no joint") != std::string::npos);
+  refused(bad, "the DOFs are not those");
+  bad = m;
+  for (auto& d : bad.dofs)
+    if (d.kind == motion::DofKind::rotation_log && d.channel == 2) {
+      d.channel = 1;  // a broken triple
+      break;
+    }
+  refused(bad, "the DOFs are not those");
+  bad = m;
+  bad.heading.pop_back();
+  refused(bad, "heading");
+  bad = m;
+  bad.fixed_channels.push_back(0);
+  bad.fixed_begin.push_back(bad.fixed_values.size() + 1);
+  bad.fixed_values.push_back(0.0);
+  refused(bad, "fixed channels");
+  bad = m;
+  bad.values.pop_back();
+  refused(bad, "DOF values");
+  bad = m;
+  bad.root_joint = -1;
+  refused(bad, "an animated root without a root");
+  // A clip where nothing moves has no DOFs and, as decompose leaves it, no reference.
+  motion::Animation still = anim;
+  for (int c = 0; c < still.skeleton->channel_count(); ++c) {
+    const double v = still.at(c, 0);
+    for (double& x : still.channel(c)) x = v;
+  }
+  const motion::Motion s = *motion::decompose(still, {}, m.reference);
+  REQUIRE(s.root_joint == -1);
+  CHECK(s.reference == nullptr);
+  const auto sb = library::decode_motion(library::encode_motion(s), header);
+  REQUIRE_MESSAGE(sb.ok(), sb.error().to_string());
+  CHECK(sb->reference == nullptr);
+  CHECK(sb->fixed_values == s.fixed_values);
+  // Euler DOFs carry no reference either; every procedural action passes validate in
+  // both rotation modes, and gives itself back.
+  for (const std::string action : {"walk", "wave", "squat", "kick", "march"})
+    for (const motion::RotationDofs mode : {motion::RotationDofs::log_map, motion::RotationDofs::euler}) {
+      CAPTURE(action);
+      motion::MotionSettings settings;
+      settings.rotations = mode;
+      const motion::Animation a = *motion::procedural_action(action, 1.2, 30, 7);
+      const motion::Motion x = *motion::decompose(a, settings, m.reference);
+      CHECK(motion::validate(x).ok());
+      const auto y = library::decode_motion(library::encode_motion(x),
+                                            {x.skeleton, x.frame_count, x.frame_time, settings, m.reference});
+      REQUIRE_MESSAGE(y.ok(), y.error().to_string());
+      CHECK(y->reference == x.reference);
+      CHECK(y->values == x.values);
+    }
   // The reference sums.
   motion::RotationReferenceBuilder builder;
   builder.add(anim);
@@ -236,9 +359,13 @@ TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and r
   for (int j = 0; j < anim.skeleton->joint_count(); ++j)
     CHECK(again.finish()->joint[j].coeffs() == builder.finish()->joint[j].coeffs());
   CHECK_FALSE(library::decode_reference_state(std::span(state).first(state.size() - 1)).ok());
+  // A header claiming a million joints in 16 bytes is refused before anything is allocated.
+  std::vector<unsigned char> huge(state.begin(), state.begin() + 8);
+  for (int i = 0; i < 8; ++i) huge.push_back(static_cast<unsigned char>((std::int64_t{1} << 20) >> (8 * i)));
+  CHECK_FALSE(library::decode_reference_state(huge).ok());
 }
 
-TEST_CASE("analysis cache: a version 1 corpus is read without a cache and upgraded to version 2 when written") {
+TEST_CASE("analysis cache: a version 1 corpus is read without a cache, left untouched by readers, and upgraded when written") {
   test::TempDir dir("cache-v1");
   const fs::path db = dir.path / "c.db";
   make_procedural_corpus(db);
@@ -256,10 +383,20 @@ TEST_CASE("analysis cache: a version 1 corpus is read without a cache and upgrad
     REQUIRE(stats.ok());
     CHECK(stats->dofs_rows == 0);
   }
+  // A dry run, the cache's stats and --clear only read it: the file stays version 1, byte for byte.
+  const std::string bytes = test::slurp(db);
+  for (const auto& args : {std::vector<std::string>{"enhance", db.string(), "--dry-run", "--quiet"},
+                           std::vector<std::string>{"cache", db.string()},
+                           std::vector<std::string>{"cache", db.string(), "--clear"}}) {
+    const auto run = test::run_cli(args, dir.path / "reader");
+    CHECK_MESSAGE(run.code == 0, args[0] << ": " << run.err);
+  }
+  CHECK(test::slurp(db) == bytes);
+  CHECK(test::sql_count(db, "PRAGMA user_version") == 1);
   const auto r = fill(db);
   CHECK(r.clips_written == 6);
   CHECK(test::sql_count(db, "PRAGMA user_version") == corpus::kSchemaVersion);
-  CHECK(rows(db, "analysis_cache") == captured(db));
+  CHECK(rows(db, "analysis_reference") == 1);
 }
 
 TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after --clear writes the same bytes") {
@@ -267,6 +404,7 @@ TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after
   const fs::path db = dir.path / "c.db";
   make_procedural_corpus(db);
   fill(db);
+  fill(db, {.regenerate = true});
   const auto before = generated(db);
   const auto n = captured(db);
   const auto stats = test::run_cli({"cache", db.string(), "--json"}, dir.path / "stats");
@@ -276,7 +414,7 @@ TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after
   CHECK(j["dofs"]["bytes"].get<long long>() > 0);
   CHECK(j["references"]["rows"] == 1);
   CHECK(j["captured_clips"] == n);
-  const auto cleared = test::run_cli({"cache", db.string(), "--clear"}, dir.path / "clear");
+  const auto cleared = test::run_cli({"cache", db.string(), "--clear", "--stats"}, dir.path / "clear");
   REQUIRE_MESSAGE(cleared.code == 0, cleared.err);
   CHECK(cleared.out.find("cleared the analysis cache") != std::string::npos);
   CHECK(cleared.out.find("DOFs of 0 of " + std::to_string(n) + " captured clips") != std::string::npos);
@@ -304,10 +442,13 @@ TEST_CASE("analysis cache (Bandai): with and without the cache, cold and warm, t
   fs::copy_file(a, b);
   const auto cold = fill(a);
   CHECK(cold.cache.dofs_computed == 174);
-  CHECK(cold.cache.dofs_staged == 174);
+  CHECK(cold.cache.reference_clips_read == 174);
   fill(b, {.cache = false});
   CHECK(generated(a) == generated(b));
   CHECK(generated(a).size() == 126);
+  const auto second = fill(a, {.regenerate = true});
+  CHECK(second.cache.dofs_staged == 174);
+  CHECK(generated(a) == generated(b));
   const auto warm = fill(a, {.regenerate = true, .threads = 1});
   CHECK(warm.cache.dofs_hits == 174);
   CHECK(warm.cache.reference_clips_read == 0);

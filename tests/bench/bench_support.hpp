@@ -31,7 +31,7 @@ inline std::optional<BenchCorpus> open_bench_corpus(const char* path) {
   BenchCorpus b;
   b.corpus = std::make_unique<corpus::Corpus>(std::move(c).value());
   auto neutral = library::neutral_style_of(*b.corpus);
-  auto lib = library::load_library(*b.corpus, {});
+  auto lib = library::load_library(*b.corpus, {}, library::CacheMode::off);  // the benchmark times the decomposition
   if (!neutral.ok() || !lib.ok()) {
     std::fprintf(stderr, "%s: cannot load the library\n", path);
     return std::nullopt;

@@ -157,9 +157,10 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
                             " is older than this build's; open it for writing once to upgrade it",
                         path);
   } else {
+    // A damaged file is refused before anything, a migration included, writes to it.
+    if (!state.empty) SF_TRY(quick_check(db));
     SF_TRY(db.exec("PRAGMA journal_mode = WAL"));
     if (state.version < kSchemaVersion) SF_TRY(migrate(db));
-    if (!state.empty) SF_TRY(quick_check(db));
   }
   SF_TRY(db.exec("PRAGMA foreign_keys = ON"));
   Corpus c(std::move(db), mode);

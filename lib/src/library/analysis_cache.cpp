@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "stylefill/base/sha256.hpp"
+#include "stylefill/generated/source_state.hpp"
 #include "stylefill/generated/version.hpp"
 
 namespace stylefill::library {
@@ -96,7 +97,28 @@ class Reader {
   bool ok_ = true;
 };
 
-std::string tool_stamp() { return std::string(kToolName) + " " + kVersion + " (" + kGitCommit + ")\n"; }
+// What built this binary, as far as it can change an analysis's bits: the version, the
+// source state (a dirty tree's differences included), the compiler and the target.
+std::string tool_stamp() {
+  std::string s = std::string(kToolName) + " " + kVersion + " (" + kSourceState + ")";
+#if defined(__VERSION__)
+  s += " compiler " __VERSION__;
+#endif
+#if defined(__x86_64__)
+  s += " x86_64";
+#elif defined(__aarch64__)
+  s += " aarch64";
+#else
+  s += " other-arch";
+#endif
+#if defined(__OPTIMIZE__)
+  s += " optimized";
+#endif
+#if defined(__FAST_MATH__)
+  s += " fast-math";
+#endif
+  return s + "\n";
+}
 
 void hash_double(Sha256& h, double v) {
   unsigned char b[8];
@@ -139,34 +161,39 @@ std::vector<unsigned char> encode_motion(const motion::Motion& m) {
   return w.take();
 }
 
-Result<motion::Motion> decode_motion(std::span<const unsigned char> bytes, motion::SkeletonPtr skeleton,
-                                     motion::RotationReferencePtr reference) {
+Result<motion::Motion> decode_motion(std::span<const unsigned char> bytes, const MotionHeader& expected) {
   Reader r(bytes);
   if (!r.magic(kMotionMagic)) return damaged("not a DOF payload of this format");
-  const int J = skeleton->joint_count(), C = skeleton->channel_count();
   motion::Motion m;
-  m.skeleton = std::move(skeleton);
-  m.reference = std::move(reference);
+  m.skeleton = expected.skeleton;
   m.frame_time = r.f64();
   const std::int64_t frames = r.i64();
   m.settings.up_axis = static_cast<int>(r.i64());
   m.settings.constant_epsilon = r.f64();
   const std::int64_t rotations = r.i64();
+  if (!r.ok() || frames != expected.frame_count || std::bit_cast<std::uint64_t>(m.frame_time) !=
+                                                       std::bit_cast<std::uint64_t>(expected.frame_time))
+    return damaged("the DOF payload is not of this clip (frame count or time differs)");
+  if (m.settings.up_axis != expected.settings.up_axis ||
+      std::bit_cast<std::uint64_t>(m.settings.constant_epsilon) !=
+          std::bit_cast<std::uint64_t>(expected.settings.constant_epsilon) ||
+      rotations != static_cast<int>(expected.settings.rotations))
+    return damaged("the DOF payload was made with other motion settings");
+  m.frame_count = expected.frame_count;
+  m.settings = expected.settings;
   const std::size_t dofs = r.count();
-  if (!r.ok() || frames <= 0 || frames > (std::int64_t{1} << 31) || rotations < 0 || rotations > 1)
-    return damaged("bad DOF payload header");
-  m.frame_count = static_cast<int>(frames);
-  m.settings.rotations = static_cast<motion::RotationDofs>(rotations);
   m.dofs.resize(dofs);
   for (motion::DofInfo& d : m.dofs) {
     const std::int64_t kind = r.i64(), joint = r.i64(), channel = r.i64();
-    if (kind < 0 || kind > static_cast<int>(motion::DofKind::root_tilt) || joint < 0 || joint >= J || channel < -1 ||
-        channel >= C)
-      return damaged("a DOF names no joint or channel of the skeleton");
+    if (kind < 0 || kind > static_cast<int>(motion::DofKind::root_tilt) || joint < -1 || joint > 1 << 20 ||
+        channel < -1 || channel > 1 << 20)
+      return damaged("a DOF of the payload is out of range");
     d = {static_cast<motion::DofKind>(kind), static_cast<int>(joint), static_cast<int>(channel)};
   }
   m.values = r.doubles();
-  m.root_joint = static_cast<int>(r.i64());
+  const std::int64_t root = r.i64();
+  if (root < -1 || root > 1 << 20) return damaged("the payload's motion root is out of range");
+  m.root_joint = static_cast<int>(root);
   const std::int64_t flags = r.i64();
   m.root_has_rotation = flags & 1;
   m.root_has_translation = flags & 2;
@@ -177,23 +204,19 @@ Result<motion::Motion> decode_motion(std::span<const unsigned char> bytes, motio
   m.fixed_channels.resize(fixed);
   for (int& c : m.fixed_channels) {
     const std::int64_t v = r.i64();
-    if (v < 0 || v >= C) return damaged("a fixed channel is not a channel of the skeleton");
+    if (v < 0 || v > 1 << 20) return damaged("a fixed channel of the payload is out of range");
     c = static_cast<int>(v);
   }
   m.fixed_begin.resize(fixed + 1);
   for (std::size_t& b : m.fixed_begin) b = static_cast<std::size_t>(r.i64());
   m.fixed_values = r.doubles();
   m.raw_first_frame = r.doubles();
-  const auto F = static_cast<std::size_t>(m.frame_count);
-  bool sizes = r.ok() && r.at_end() && m.values.size() == dofs * F && m.root_joint >= -1 && m.root_joint < J &&
-               (m.path_a.empty() || m.path_a.size() == F) && m.path_b.size() == m.path_a.size() &&
-               (m.heading.empty() || m.heading.size() == F) && m.raw_first_frame.size() == static_cast<std::size_t>(C) &&
-               m.fixed_begin.front() == 0 && m.fixed_begin.back() == m.fixed_values.size();
-  for (std::size_t k = 0; sizes && k < fixed; ++k) {
-    const std::size_t n = m.fixed_begin[k + 1] - m.fixed_begin[k];
-    sizes = m.fixed_begin[k + 1] >= m.fixed_begin[k] && (n == 1 || n == F);
-  }
-  if (!sizes) return damaged("DOF payload sizes do not agree");
+  if (!r.ok() || !r.at_end() || (flags & ~std::int64_t{3}) != 0) return damaged("DOF payload sizes do not agree");
+  // The reference goes where decompose puts it: on a Motion with log-map DOFs only.
+  for (const motion::DofInfo& d : m.dofs)
+    if (d.kind == motion::DofKind::rotation_log) m.reference = expected.reference;
+  // Everything compose and the transfer index by must agree with the skeleton.
+  if (Status st = motion::validate(m); !st.ok()) return damaged(st.error().message);
   return m;
 }
 
@@ -217,6 +240,7 @@ Result<motion::RotationReferenceBuilder::State> decode_reference_state(std::span
   if (!r.ok() || joints < -1 || joints > 1 << 20) return damaged("bad reference payload header");
   s.joints = static_cast<int>(joints);
   const auto J = static_cast<std::size_t>(std::max(0, s.joints));
+  if (J * 9 * 8 != bytes.size() - kStateMagic.size() - 8) return damaged("reference payload sizes do not agree");
   s.sum.resize(J);
   s.first.resize(J);
   s.have_first.resize(J);
@@ -231,12 +255,10 @@ Result<motion::RotationReferenceBuilder::State> decode_reference_state(std::span
   return s;
 }
 
-std::string dofs_key(std::string_view clip_hash, const motion::MotionSettings& settings,
-                     const motion::RotationReference* reference) {
+std::string dofs_key_prefix(const motion::MotionSettings& settings, const motion::RotationReference* reference) {
   Sha256 h;
   h.update("stylefill-dofs-key-v1\n" + tool_stamp());
-  h.update(clip_hash);
-  h.update("\nup " + std::to_string(settings.up_axis) + " rotations " +
+  h.update("up " + std::to_string(settings.up_axis) + " rotations " +
            std::to_string(static_cast<int>(settings.rotations)) + " epsilon ");
   hash_double(h, settings.constant_epsilon);
   h.update("\nreference ");
@@ -247,6 +269,14 @@ std::string dofs_key(std::string_view clip_hash, const motion::MotionSettings& s
   } else {
     h.update("none\n");
   }
+  return h.hex();
+}
+
+std::string dofs_key(std::string_view clip_hash, std::string_view prefix) {
+  Sha256 h;
+  h.update(prefix);
+  h.update(" ");
+  h.update(clip_hash);
   return h.hex();
 }
 
@@ -307,8 +337,7 @@ Result<std::optional<CachedReference>> AnalysisCache::find_reference(const std::
   SF_ASSIGN(const bool row, st.step());
   if (!row || st.column_text(0) != reference_key()) return out;
   const auto blob = st.column_blob(5);
-  if (sha256_hex(std::string_view(reinterpret_cast<const char*>(blob.data()), blob.size())) != st.column_text(4))
-    return out;
+  if (checksum(blob) != st.column_text(4)) return out;
   auto state = decode_reference_state(blob);
   if (!state.ok()) return out;
   out = CachedReference{st.column_int(1), st.column_int(2), st.column_text(3), std::move(state).value()};

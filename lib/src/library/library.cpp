@@ -143,6 +143,8 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
       SF_ASSIGN(cached, ac->find_reference(key));
     }
     std::size_t prefix = 0;
+    SF_ASSIGN(const motion::SkeletonPtr sk, corpus.load_skeleton(records[members.front()].skeleton_id));
+    if (cached && cached->state.joints != sk->joint_count()) cached.reset();  // not sums of this skeleton
     if (cached) {
       while (prefix < members.size() && records[members[prefix]].id <= cached->last_id) ++prefix;
       std::vector<std::pair<std::int64_t, std::string>> list;
@@ -150,6 +152,10 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
       if (static_cast<std::int64_t>(prefix) != cached->clips || reference_digest(list) != cached->digest) prefix = 0;
     }
     if (prefix > 0) builders.emplace(key, motion::RotationReferenceBuilder(std::move(cached->state)));
+    // DOF rows are stored once a fill finds the topology's clips as the last one left
+    // them (the sums reused whole): a fresh corpus, or one just imported into, stores
+    // only the sums, since the next import would make its DOF rows stale anyway.
+    if (prefix == members.size()) lib->admit_dofs_.insert(key);
     for (std::size_t k = 0; k < prefix; ++k) read[members[k]] = 0;
     if (ac) ac->note_reference(static_cast<int>(members.size() - prefix), static_cast<int>(prefix));
   }
@@ -175,6 +181,7 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   }
   for (const auto& [key, b] : builders) {
     lib->references_[key] = b.finish();
+    lib->reference_keys_[key] = dofs_key_prefix(settings, lib->references_[key].get());
     const std::vector<std::size_t>& members = by_topology.at(key);
     const bool extended = std::any_of(members.begin(), members.end(), [&](std::size_t i) { return read[i] != 0; });
     if (ac && ac->writes() && extended) {
@@ -187,7 +194,7 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   for (std::size_t i = 0; i < records.size(); ++i) {
     const corpus::ClipRecord& rec = records[i];
     lib->clips_.push_back({rec.id, rec.name, rec.action, rec.style, rec.hash, nullptr, topology[i], rec.take});
-    lib->skeleton_ids_.push_back(rec.skeleton_id);
+    lib->records_.push_back({rec.skeleton_id, rec.frame_count, rec.frame_time});
   }
   SF_TRY(lib->decompose_where([&](const transfer::LibraryClip& c) { return c.style == neutral; }));
   return lib;
@@ -209,17 +216,19 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
       std::vector<motion::SkeletonPtr> skeletons(end - begin);
       for (std::size_t k = begin; k < end; ++k) {
         transfer::LibraryClip& c = clips_[wanted[k]];
-        keys[wanted[k]] = dofs_key(c.hash, settings_, references_.at(c.skeleton).get());
+        keys[wanted[k]] = dofs_key(c.hash, reference_keys_.at(c.skeleton));
         SF_ASSIGN(rows[k - begin], ac->find_dofs(c.id, keys[wanted[k]]));
         if (rows[k - begin]) {
-          SF_ASSIGN(skeletons[k - begin], corpus_->load_skeleton(skeleton_ids_[wanted[k]]));
+          SF_ASSIGN(skeletons[k - begin], corpus_->load_skeleton(records_[wanted[k]].skeleton_id));
         }
       }
       std::vector<std::optional<motion::Motion>> decoded(end - begin);
 #pragma omp parallel for schedule(dynamic)
       for (int k = 0; k < static_cast<int>(end - begin); ++k) {
         if (!rows[k] || !AnalysisCache::verify(*rows[k])) continue;
-        auto m = decode_motion(rows[k]->payload, skeletons[k], references_.at(clips_[wanted[begin + k]].skeleton));
+        const std::size_t i = wanted[begin + k];
+        auto m = decode_motion(rows[k]->payload, {skeletons[k], records_[i].frame_count, records_[i].frame_time,
+                                                  settings_, references_.at(clips_[i].skeleton)});
         if (m.ok()) decoded[k] = std::move(m).value();
       }
       for (std::size_t k = begin; k < end; ++k) {
@@ -250,7 +259,7 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
   const std::size_t from_memory = kept.size();
   todo.insert(todo.begin(), kept.begin(), kept.end());
   ids.insert(ids.begin(), from_memory, 0);
-  const bool stage = ac && ac->writes();
+  const bool writes = ac && ac->writes();
   std::vector<motion::Animation> chunk;
   for (std::size_t begin = 0, end = 0; begin < todo.size(); begin = end) {
     // Chunks of kept clips, then chunks read from the corpus.
@@ -269,8 +278,9 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
     std::vector<std::string> checksums(end - begin);
 #pragma omp parallel for schedule(dynamic)
     for (int k = 0; k < static_cast<int>(end - begin); ++k) {
-      motions[k] = motion::decompose(chunk[k], settings_, references_.at(clips_[todo[begin + k]].skeleton));
-      if (stage && motions[k]->ok()) {
+      const transfer::LibraryClip& c = clips_[todo[begin + k]];
+      motions[k] = motion::decompose(chunk[k], settings_, references_.at(c.skeleton));
+      if (writes && admit_dofs_.count(c.skeleton) && motions[k]->ok()) {
         payloads[k] = encode_motion(motions[k]->value());
         checksums[k] = AnalysisCache::checksum(payloads[k]);
       }
@@ -284,7 +294,7 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
         return e;
       }
       c.motion = std::make_shared<const motion::Motion>(std::move(*motions[k]).value());
-      if (stage) ac->stage_dofs(c.id, keys[todo[begin + k]], std::move(payloads[k]), std::move(checksums[k]));
+      if (!payloads[k].empty()) ac->stage_dofs(c.id, keys[todo[begin + k]], std::move(payloads[k]), std::move(checksums[k]));
     }
   }
   return {};

@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cstdint>
 #include <cmath>
+#include <functional>
 #include <numbers>
 
 #include "stylefill/motion/euler.hpp"
@@ -150,6 +151,113 @@ RotationReferencePtr rotation_reference(std::span<const Animation* const> clips)
   return b.finish();
 }
 
+namespace {
+
+// A motion root with animated positions needs all three; with animated rotations, three
+// on distinct axes (the root path and the tilt are built from them).
+Status check_root(const Skeleton& sk, int r, bool translation, bool rotation) {
+  if (r < 0) return {};
+  const JointChannels jc = joint_channels(sk, r);
+  if (translation && jc.position_count != 3)
+    return make_error(ErrorCode::validation, "motion root '" + sk.joint(r).name + "' must have all three position channels");
+  if (rotation && !jc.euler3)
+    return make_error(ErrorCode::validation,
+                      "motion root '" + sk.joint(r).name + "' must have three rotation channels on distinct axes");
+  return {};
+}
+
+// The DOFs of a clip whose motion root is `r` (-1: nothing moves), in decompose's order:
+// the root's height and tilt when its positions / rotations are animated, then every
+// joint below the root: all rotation channels (constant ones too, so every clip of a
+// skeleton has the same rotation DOFs and a style can move a joint the target holds
+// still), as a log map or Euler angles, and its position channels that `animated` says
+// vary. `covered[c]` is set for every channel the DOFs or the root path reproduce.
+std::vector<DofInfo> dof_layout(const Skeleton& sk, int r, bool root_translation, bool root_rotation,
+                                RotationDofs rotations, const std::function<bool(int)>& animated,
+                                std::vector<bool>& covered) {
+  std::vector<DofInfo> dofs;
+  covered.assign(static_cast<std::size_t>(sk.channel_count()), false);
+  if (r >= 0) {
+    const JointChannels jc = joint_channels(sk, r);
+    if (root_translation) {
+      for (int a = 0; a < 3; ++a) covered[jc.position[a]] = true;
+      dofs.push_back({DofKind::root_height, r, 0});
+    }
+    if (root_rotation) {
+      for (int c : jc.rotations) covered[c] = true;
+      dofs.push_back({DofKind::root_tilt, r, 0});
+      dofs.push_back({DofKind::root_tilt, r, 1});
+    }
+  }
+  std::vector<bool> above_root(sk.joint_count(), false);
+  for (int a = r; a >= 0; a = sk.parent(a)) above_root[a] = true;
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    if (above_root[j]) continue;
+    const JointChannels jc = joint_channels(sk, j);
+    if (r >= 0 && jc.euler3 && rotations == RotationDofs::log_map) {
+      for (int c : jc.rotations) covered[c] = true;
+      for (int k = 0; k < 3; ++k) dofs.push_back({DofKind::rotation_log, j, k});
+    } else if (r >= 0) {
+      for (int c : jc.rotations) {
+        covered[c] = true;
+        dofs.push_back({DofKind::rotation, j, c});
+      }
+    }
+    for (int a = 0; a < 3; ++a)
+      if (jc.position[a] >= 0 && animated(jc.position[a])) {
+        covered[jc.position[a]] = true;
+        dofs.push_back({DofKind::translation, j, jc.position[a]});
+      }
+  }
+  return dofs;
+}
+
+}  // namespace
+
+Status validate(const Motion& m) {
+  auto bad = [](const std::string& why) { return make_error(ErrorCode::validation, "motion: " + why); };
+  if (!m.skeleton) return bad("no skeleton");
+  const Skeleton& sk = *m.skeleton;
+  const int J = sk.joint_count(), C = sk.channel_count(), F = m.frame_count;
+  if (F <= 0 || !(m.frame_time > 0) || !std::isfinite(m.frame_time)) return bad("no frames, or a bad frame time");
+  if (m.settings.up_axis < 0 || m.settings.up_axis > 2) return bad("up axis must be 0, 1 or 2");
+  if (m.settings.rotations != RotationDofs::log_map && m.settings.rotations != RotationDofs::euler)
+    return bad("unknown rotation DOFs");
+  if (m.root_joint < -1 || m.root_joint >= J) return bad("the motion root is not a joint of the skeleton");
+  if (m.root_joint < 0 && (m.root_has_translation || m.root_has_rotation)) return bad("an animated root without a root");
+  SF_TRY(check_root(sk, m.root_joint, m.root_has_translation, m.root_has_rotation));
+  std::vector<bool> translated(static_cast<std::size_t>(C), false);
+  for (const DofInfo& d : m.dofs)
+    if (d.kind == DofKind::translation && d.channel >= 0 && d.channel < C) translated[d.channel] = true;
+  std::vector<bool> covered;
+  const std::vector<DofInfo> layout = dof_layout(sk, m.root_joint, m.root_has_translation, m.root_has_rotation,
+                                                 m.settings.rotations, [&](int c) { return translated[c]; }, covered);
+  if (m.dofs != layout) return bad("the DOFs are not those of the skeleton and its motion root");
+  std::vector<int> fixed;
+  for (int c = 0; c < C; ++c)
+    if (!covered[c]) fixed.push_back(c);
+  if (m.fixed_channels != fixed) return bad("the fixed channels are not the channels the DOFs leave");
+  if (m.fixed_begin.size() != fixed.size() + 1 || m.fixed_begin.front() != 0 ||
+      m.fixed_begin.back() != m.fixed_values.size())
+    return bad("the fixed values do not match the fixed channels");
+  for (std::size_t k = 0; k < fixed.size(); ++k) {
+    if (m.fixed_begin[k + 1] < m.fixed_begin[k]) return bad("the fixed values do not match the fixed channels");
+    const std::size_t n = m.fixed_begin[k + 1] - m.fixed_begin[k];
+    if (n != 1 && n != static_cast<std::size_t>(F)) return bad("a fixed channel has neither one value nor one per frame");
+  }
+  const auto frames = static_cast<std::size_t>(F);
+  if (m.values.size() != m.dofs.size() * frames) return bad("the DOF values are not one per DOF and frame");
+  if (m.path_a.size() != (m.root_has_translation ? frames : 0) || m.path_b.size() != m.path_a.size())
+    return bad("the root path does not match the root's translation");
+  if (m.heading.size() != (m.root_has_rotation ? frames : 0)) return bad("the heading does not match the root's rotation");
+  if (m.raw_first_frame.size() != static_cast<std::size_t>(C)) return bad("the first frame is not one value per channel");
+  const bool any_log =
+      std::any_of(m.dofs.begin(), m.dofs.end(), [](const DofInfo& d) { return d.kind == DofKind::rotation_log; });
+  if (any_log && (!m.reference || static_cast<int>(m.reference->joint.size()) != J))
+    return bad("log-map DOFs without a rotation reference of the skeleton");
+  return {};
+}
+
 Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, RotationReferencePtr reference) {
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count;
@@ -170,58 +278,18 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, 
     for (int c = sk.channel_begin(j); c < sk.channel_begin(j) + static_cast<int>(sk.channels(j).size()); ++c)
       if (!constant[c]) m.root_joint = j;
 
-  std::vector<bool> is_dof_channel(C, false);  // channels reproduced from DOFs or the path
-  auto add_dof = [&](DofInfo info) { m.dofs.push_back(info); };
-
   if (m.root_joint >= 0) {
     const int r = m.root_joint;
     const JointChannels jc = joint_channels(sk, r);
-    bool pos_varies = false, rot_varies = false;
     for (int a = 0; a < 3; ++a)
-      if (jc.position[a] >= 0 && !constant[jc.position[a]]) pos_varies = true;
+      if (jc.position[a] >= 0 && !constant[jc.position[a]]) m.root_has_translation = true;
     for (int c : jc.rotations)
-      if (!constant[c]) rot_varies = true;
-    if (pos_varies && jc.position_count != 3)
-      return make_error(ErrorCode::validation,
-                        "motion root '" + sk.joint(r).name + "' must have all three position channels");
-    if (rot_varies && !jc.euler3)
-      return make_error(ErrorCode::validation, "motion root '" + sk.joint(r).name +
-                                                   "' must have three rotation channels on distinct axes");
-    m.root_has_translation = pos_varies;
-    m.root_has_rotation = rot_varies;
-    if (pos_varies) {
-      for (int a = 0; a < 3; ++a) is_dof_channel[jc.position[a]] = true;
-      add_dof({DofKind::root_height, r, 0});
-    }
-    if (rot_varies) {
-      for (int c : jc.rotations) is_dof_channel[c] = true;
-      add_dof({DofKind::root_tilt, r, 0});
-      add_dof({DofKind::root_tilt, r, 1});
-    }
+      if (!constant[c]) m.root_has_rotation = true;
   }
-  // Every joint below the motion root: all rotation channels as continuous angles
-  // (constant ones too, so every clip of a skeleton has the same rotation DOFs and a
-  // style can move a joint the target holds still), varying positions as-is.
-  std::vector<bool> above_root(sk.joint_count(), false);
-  for (int a = m.root_joint; a >= 0; a = sk.parent(a)) above_root[a] = true;
-  for (int j = 0; j < sk.joint_count(); ++j) {
-    if (above_root[j]) continue;
-    const JointChannels jc = joint_channels(sk, j);
-    if (m.root_joint >= 0 && jc.euler3 && settings.rotations == RotationDofs::log_map) {
-      for (int c : jc.rotations) is_dof_channel[c] = true;
-      for (int k = 0; k < 3; ++k) add_dof({DofKind::rotation_log, j, k});
-    } else if (m.root_joint >= 0) {
-      for (int c : jc.rotations) {
-        is_dof_channel[c] = true;
-        add_dof({DofKind::rotation, j, c});
-      }
-    }
-    for (int a = 0; a < 3; ++a)
-      if (jc.position[a] >= 0 && !constant[jc.position[a]]) {
-        is_dof_channel[jc.position[a]] = true;
-        add_dof({DofKind::translation, j, jc.position[a]});
-      }
-  }
+  SF_TRY(check_root(sk, m.root_joint, m.root_has_translation, m.root_has_rotation));
+  std::vector<bool> is_dof_channel;  // channels reproduced from DOFs or the path
+  m.dofs = dof_layout(sk, m.root_joint, m.root_has_translation, m.root_has_rotation, settings.rotations,
+                      [&](int c) { return !constant[c]; }, is_dof_channel);
   for (int c = 0; c < C; ++c)
     if (!is_dof_channel[c]) m.add_fixed(c, anim.channel(c));
 

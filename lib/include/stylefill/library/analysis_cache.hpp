@@ -1,8 +1,9 @@
 #pragma once
 // The persistent analysis cache (schema version 2, schemas/corpus-v2.sql): each
 // captured clip's decomposed DOFs and each skeleton topology's rotation-reference sums,
-// kept in the corpus so that a second fill, a --regenerate, a plan or a report skips
-// reading and decomposing what has not changed. It is derived data: a row is used only
+// kept in the corpus so that a later fill, a --regenerate, a plan or a report skips
+// decoding and decomposing what has not changed (the clips' frames are still read and
+// their content hashes checked). It is derived data: a row is used only
 // when its key (everything the analysis read: tool version, settings, the reference's
 // bits) and its checksum match; anything else is recomputed and replaced. A fill writes
 // the same bytes with the cache, without it, and with a damaged one.
@@ -55,18 +56,30 @@ struct CachedReference {
   motion::RotationReferenceBuilder::State state;
 };
 
-// Binary codecs (little-endian, versioned). decode_motion checks every size and index
-// against `skeleton`, and gives the Motion `skeleton` and `reference` (not stored).
+// What a clip's DOF payload must agree with: the clip's skeleton, frame count and time
+// (its corpus record), the run's motion settings and the rotation reference it is for.
+struct MotionHeader {
+  motion::SkeletonPtr skeleton;
+  int frame_count = 0;
+  double frame_time = 0.0;
+  motion::MotionSettings settings;
+  motion::RotationReferencePtr reference;
+};
+
+// Binary codecs (little-endian, versioned). decode_motion refuses a payload whose frame
+// count, frame time or settings differ from `expected` (bit for bit), or that fails
+// motion::validate; it gives the Motion the skeleton, and the reference when the Motion
+// has log-map DOFs, as decompose does (neither is stored).
 std::vector<unsigned char> encode_motion(const motion::Motion& m);
-Result<motion::Motion> decode_motion(std::span<const unsigned char> bytes, motion::SkeletonPtr skeleton,
-                                     motion::RotationReferencePtr reference);
+Result<motion::Motion> decode_motion(std::span<const unsigned char> bytes, const MotionHeader& expected);
 std::vector<unsigned char> encode_reference_state(const motion::RotationReferenceBuilder::State& s);
 Result<motion::RotationReferenceBuilder::State> decode_reference_state(std::span<const unsigned char> bytes);
 
-// The key of a clip's DOFs: SHA-256 of the tool version, the clip's content hash, the
-// motion settings and the reference's bits (null: none).
-std::string dofs_key(std::string_view clip_hash, const motion::MotionSettings& settings,
-                     const motion::RotationReference* reference);
+// The key of a clip's DOFs: SHA-256 of the clip's content hash and a prefix, itself the
+// SHA-256 of the tool stamp (version, source state, compiler, target), the motion
+// settings and the reference's bits (null: none), computed once per reference.
+std::string dofs_key_prefix(const motion::MotionSettings& settings, const motion::RotationReference* reference);
+std::string dofs_key(std::string_view clip_hash, std::string_view prefix);
 // The key of the reference rows: the tool version (the sums depend on the code only).
 std::string reference_key();
 // SHA-256 of a topology's clip list, "id hash\n" per clip in id order.

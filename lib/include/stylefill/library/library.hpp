@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <memory>
+#include <set>
 #include <span>
 #include <string>
 #include <vector>
@@ -50,10 +51,12 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
 // and checking them again (Bandai-1, 32 MB of channels, is read once); a kept clip's
 // channels go once it is decomposed. A larger corpus keeps none: memory stays bounded
 // by the work, and every clip is read twice.
-// With the analysis cache (analysis_cache.hpp), open() reads only the clips imported
-// since the cached reference sums (none on a rerun), and a clip whose DOFs are cached
-// is not read at all; what was computed is staged for take_cache_rows(). The Motions
-// are the same bits either way.
+// With the analysis cache (analysis_cache.hpp), open() still reads every clip and checks
+// its content hash, but decodes and sums only the clips imported since the cached
+// reference sums (none on a rerun); a clip whose DOFs are cached is not decomposed. What
+// was computed is staged for take_cache_rows(): the sums whenever they changed, the DOFs
+// once a fill finds the clips as the previous one left them. The Motions are the same
+// bits either way.
 class StagedLibrary {
  public:
   static constexpr std::size_t kDefaultKeepBytes = std::size_t{64} << 20;
@@ -81,10 +84,17 @@ class StagedLibrary {
   motion::MotionSettings settings_;
   std::string neutral_;
   std::vector<transfer::LibraryClip> clips_;
-  std::vector<std::int64_t> skeleton_ids_;  // per clip: corpus::ClipRecord::skeleton_id
+  struct Record {  // per clip: what its cached DOFs must agree with
+    std::int64_t skeleton_id = 0;
+    int frame_count = 0;
+    double frame_time = 0.0;
+  };
+  std::vector<Record> records_;
   std::vector<std::optional<motion::Animation>> kept_;  // per clip: channels read by open(), until decomposed
   std::map<std::string, motion::RotationReferencePtr> references_;  // by topology key
   std::optional<AnalysisCache> cache_;
+  std::map<std::string, std::string> reference_keys_;  // by topology: dofs_key_prefix
+  std::set<std::string> admit_dofs_;  // topologies whose DOF rows are stored (open())
 };
 
 // Every captured clip of `corpus`, decomposed (StagedLibrary::load_all); reads the

@@ -136,6 +136,12 @@ struct Motion {
 Result<Motion> decompose(const Animation& anim, const MotionSettings& settings = {},
                          RotationReferencePtr reference = nullptr);
 
+// Whether a Motion's parts agree with its skeleton as decompose makes them: the DOF
+// layout, the fixed channels, every size compose and the transfer index by, and the
+// reference when there are log-map DOFs. For a Motion read from elsewhere (the analysis
+// cache); decompose's own output always passes.
+Status validate(const Motion& m);
+
 // Rebuilds channel values from (possibly transformed) DOF signals and the kept-aside
 // parts. Rotation channels come out continuous (not wrapped to ±180°).
 Animation compose(const Motion& motion);
