@@ -67,6 +67,7 @@ add_custom_target(stylefill_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DIN=${CMAKE_SOURCE_DIR}/lib/version.hpp.in
           -DOUT=${GEN_DIR}/stylefill/generated/version.hpp -DPROJECT_VERSION=${PROJECT_VERSION}
           -DIN2=${CMAKE_SOURCE_DIR}/lib/source_state.hpp.in -DOUT2=${GEN_DIR}/stylefill/generated/source_state.hpp
+          -DBIN=${CMAKE_BINARY_DIR}
           -P ${CMAKE_SOURCE_DIR}/scripts/stamp-version.cmake
   BYPRODUCTS ${GEN_DIR}/stylefill/generated/version.hpp ${GEN_DIR}/stylefill/generated/source_state.hpp
   COMMENT "Stamping the git commit")

@@ -39,7 +39,12 @@ int run_cache(const CacheOptions& o) {
   auto corpus = corpus::Corpus::open(o.db, corpus::OpenMode::read_only);
   if (!corpus.ok()) return report(corpus.error());
   std::optional<corpus::WriterLock> lock;
-  if (o.clear && corpus->has_analysis_cache()) {  // a version 1 file has no cache to drop: left as it is
+  if (o.clear && !corpus->has_analysis_cache()) {  // a version 1 file has no cache to drop: left as it is
+    std::cout << "no analysis cache to clear: the corpus is schema version " << corpus->schema_version()
+              << " (a fill upgrades it)\n";
+    return kExitOk;
+  }
+  if (o.clear) {
     // A fill holds the lock while it writes the cache: clear between fills, not under one.
     auto held = corpus::WriterLock::acquire(o.db, "cache --clear");
     if (!held.ok()) return report(held.error());

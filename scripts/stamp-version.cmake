@@ -21,14 +21,23 @@ endif()
 # different dirty trees are told apart (the analysis cache keys on it).
 set(STYLEFILL_SOURCE_STATE "${STYLEFILL_GIT_COMMIT}")
 if(STYLEFILL_GIT_COMMIT MATCHES "-dirty$")
-  execute_process(COMMAND git --no-optional-locks diff HEAD --binary
+  # A build folder inside the tree that git does not ignore is left out: its files
+  # (this header among them) change at every build.
+  set(exclude "")
+  if(BIN)
+    file(RELATIVE_PATH rel "${SRC}" "${BIN}")
+    if(NOT rel MATCHES "^\\.\\." AND NOT rel STREQUAL "")
+      set(exclude ":(exclude)${rel}")
+    endif()
+  endif()
+  execute_process(COMMAND git --no-optional-locks diff HEAD --binary --no-ext-diff --no-textconv
     WORKING_DIRECTORY ${SRC} OUTPUT_VARIABLE diff ERROR_QUIET)
-  execute_process(COMMAND git --no-optional-locks ls-files --others --exclude-standard
+  execute_process(COMMAND git --no-optional-locks ls-files --others --exclude-standard -- . ${exclude}
     WORKING_DIRECTORY ${SRC} OUTPUT_VARIABLE untracked ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
   set(state "${diff}")
-  if(untracked)
+  if(NOT untracked STREQUAL "")
     string(REPLACE "\n" ";" untracked "${untracked}")
-    foreach(f ${untracked})
+    foreach(f IN LISTS untracked)
       if(EXISTS "${SRC}/${f}" AND NOT IS_DIRECTORY "${SRC}/${f}")
         file(SHA256 "${SRC}/${f}" h)
         string(APPEND state "${f} ${h}\n")

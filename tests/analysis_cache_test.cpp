@@ -3,6 +3,7 @@
 // the cached reference sums, and the bytes of a fill are the same with and without it.
 #include <doctest/doctest.h>
 
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -317,6 +318,12 @@ TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and r
   bad = m;
   bad.root_joint = -1;
   refused(bad, "an animated root without a root");
+  bad = m;
+  bad.values[bad.values.size() / 2] = std::numeric_limits<double>::quiet_NaN();
+  refused(bad, "not finite");
+  bad = m;
+  bad.heading.back() = std::numeric_limits<double>::infinity();
+  refused(bad, "not finite");
   // A clip where nothing moves has no DOFs and, as decompose leaves it, no reference.
   motion::Animation still = anim;
   for (int c = 0; c < still.skeleton->channel_count(); ++c) {

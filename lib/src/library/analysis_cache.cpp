@@ -1,6 +1,10 @@
 #include "stylefill/library/analysis_cache.hpp"
 
+#include <gnu/libc-version.h>
+
+#include <Eigen/Core>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <utility>
 
@@ -117,6 +121,29 @@ std::string tool_stamp() {
 #if defined(__FAST_MATH__)
   s += " fast-math";
 #endif
+  // The instruction sets a build may use change how Eigen groups its sums and whether
+  // multiply-adds fuse; the math library's version changes atan2 and acos.
+#if defined(__SSE4_2__)
+  s += " sse4.2";
+#endif
+#if defined(__AVX__)
+  s += " avx";
+#endif
+#if defined(__AVX2__)
+  s += " avx2";
+#endif
+#if defined(__FMA__)
+  s += " fma";
+#endif
+#if defined(__AVX512F__)
+  s += " avx512f";
+#endif
+#if defined(__ARM_FEATURE_FMA)
+  s += " arm-fma";
+#endif
+  s += " eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+       std::to_string(EIGEN_MINOR_VERSION);
+  s += std::string(" libc ") + gnu_get_libc_version();
   return s + "\n";
 }
 
@@ -252,6 +279,8 @@ Result<motion::RotationReferenceBuilder::State> decode_reference_state(std::span
     s.have_first[j] = static_cast<char>(have);
   }
   if (!r.ok() || !r.at_end()) return damaged("reference payload sizes do not agree");
+  for (std::size_t j = 0; j < J; ++j)
+    if (!s.sum[j].allFinite() || !s.first[j].allFinite()) return damaged("a reference sum is not finite");
   return s;
 }
 

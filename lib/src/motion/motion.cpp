@@ -225,6 +225,8 @@ Status validate(const Motion& m) {
     return bad("unknown rotation DOFs");
   if (m.root_joint < -1 || m.root_joint >= J) return bad("the motion root is not a joint of the skeleton");
   if (m.root_joint < 0 && (m.root_has_translation || m.root_has_rotation)) return bad("an animated root without a root");
+  // decompose's motion root is the first joint with an animated channel: it always moves.
+  if (m.root_joint >= 0 && !m.root_has_translation && !m.root_has_rotation) return bad("a motion root that moves nothing");
   SF_TRY(check_root(sk, m.root_joint, m.root_has_translation, m.root_has_rotation));
   std::vector<bool> translated(static_cast<std::size_t>(C), false);
   for (const DofInfo& d : m.dofs)
@@ -251,6 +253,12 @@ Status validate(const Motion& m) {
     return bad("the root path does not match the root's translation");
   if (m.heading.size() != (m.root_has_rotation ? frames : 0)) return bad("the heading does not match the root's rotation");
   if (m.raw_first_frame.size() != static_cast<std::size_t>(C)) return bad("the first frame is not one value per channel");
+  const auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  };
+  if (!finite(m.values) || !finite(m.path_a) || !finite(m.path_b) || !finite(m.heading) || !finite(m.fixed_values) ||
+      !finite(m.raw_first_frame))
+    return bad("a value is not finite");
   const bool any_log =
       std::any_of(m.dofs.begin(), m.dofs.end(), [](const DofInfo& d) { return d.kind == DofKind::rotation_log; });
   if (any_log && (!m.reference || static_cast<int>(m.reference->joint.size()) != J))
