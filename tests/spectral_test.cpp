@@ -2,9 +2,13 @@
 // identity when source equals reference, known magnitude differences, phase kept.
 #include <doctest/doctest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
@@ -113,4 +117,24 @@ TEST_CASE("core transfer: Eq. 5 with known magnitudes") {
   transfer::apply_eq5(R2, A2, d2, 0, st);
   CHECK(R2[0] == doctest::Approx(95));              // s[0] = 1
   CHECK(R2[3] == doctest::Approx(2 + 2.0 / 90 * 4));  // s ≈ 0: the DC-max problem
+}
+
+TEST_CASE("spectral: BinResampler gives resample_bins's values bit for bit, for longer, shorter and equal lengths") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (const auto& [n_src, n_dst] : std::vector<std::pair<int, int>>{{100, 100}, {100, 37}, {37, 100}, {2, 9}, {9, 2},
+                                                                      {301, 300}, {300, 301}, {1, 1}, {64, 1000}})
+    for (const double beyond : {0.0, 1.0, 0.5}) {
+      CAPTURE(n_src);
+      CAPTURE(n_dst);
+      std::vector<double> src(stylefill::spectral::bin_count(n_src));
+      for (double& v : src) v = u(rng);
+      std::vector<double> a(stylefill::spectral::bin_count(n_dst)), b(a.size(), -7.0);
+      stylefill::spectral::resample_bins(src, n_src, a, n_dst, beyond);
+      const stylefill::spectral::BinResampler r(n_src, n_dst, beyond);
+      r.apply(src, b);
+      for (std::size_t k = 0; k < a.size(); ++k) CHECK(std::bit_cast<std::uint64_t>(a[k]) == std::bit_cast<std::uint64_t>(b[k]));
+      r.apply(src, b);  // reusable
+      CHECK(a == b);
+    }
 }

@@ -48,6 +48,25 @@ double synthesize_sample(std::span<const double> R, std::span<const double> A, i
   return v;
 }
 
+namespace {
+
+// Destination bin k's position on the source bin axis: false above the source's last bin,
+// otherwise the bin below it and the fraction past it.
+inline bool bin_position(int k, int n_src, int n_dst, int bs, int& i, double& frac) {
+  const double x = static_cast<double>(k) * n_src / n_dst;
+  if (x > bs - 1) return false;
+  i = static_cast<int>(x);
+  frac = x - i;
+  return true;
+}
+
+// The value at that position (the one formula resample_bins and BinResampler share).
+inline double bin_value(std::span<const double> src, int bs, int i, double frac) {
+  return i + 1 < bs ? src[i] * (1 - frac) + src[i + 1] * frac : src[i];
+}
+
+}  // namespace
+
 void resample_bins(std::span<const double> src, int n_src, std::span<double> dst, int n_dst, double beyond) {
   const int bs = bin_count(n_src), bd = bin_count(n_dst);
   assert(static_cast<int>(src.size()) == bs && static_cast<int>(dst.size()) == bd);
@@ -56,15 +75,29 @@ void resample_bins(std::span<const double> src, int n_src, std::span<double> dst
     return;
   }
   for (int k = 0; k < bd; ++k) {
-    const double x = static_cast<double>(k) * n_src / n_dst;  // position on the source bin axis
-    if (x > bs - 1) {
-      dst[k] = src[bs - 1] * beyond;
-      continue;
-    }
-    const int i = static_cast<int>(x);
-    const double frac = x - i;
-    dst[k] = i + 1 < bs ? src[i] * (1 - frac) + src[i + 1] * frac : src[i];
+    int i = 0;
+    double frac = 0;
+    dst[k] = bin_position(k, n_src, n_dst, bs, i, frac) ? bin_value(src, bs, i, frac) : src[bs - 1] * beyond;
   }
+}
+
+BinResampler::BinResampler(int n_src, int n_dst, double beyond)
+    : bs_(bin_count(n_src)), bd_(bin_count(n_dst)), same_(n_src == n_dst), beyond_(beyond) {
+  if (same_) return;
+  index_.assign(bd_, -1);
+  frac_.assign(bd_, 0.0);
+  for (int k = 0; k < bd_; ++k)
+    if (!bin_position(k, n_src, n_dst, bs_, index_[k], frac_[k])) index_[k] = -1;
+}
+
+void BinResampler::apply(std::span<const double> src, std::span<double> dst) const {
+  assert(static_cast<int>(src.size()) == bs_ && static_cast<int>(dst.size()) == bd_);
+  if (same_) {
+    for (int k = 0; k < bd_; ++k) dst[k] = src[k];
+    return;
+  }
+  for (int k = 0; k < bd_; ++k)
+    dst[k] = index_[k] >= 0 ? bin_value(src, bs_, index_[k], frac_[k]) : src[bs_ - 1] * beyond_;
 }
 
 }  // namespace stylefill::spectral

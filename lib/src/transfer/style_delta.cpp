@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <optional>
 
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/power.hpp"
@@ -174,14 +175,17 @@ StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   out.bins = bins;
   out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
   std::vector<double> x(bins);
-  for (std::size_t c = 0; c < clips.size(); ++c)
+  for (std::size_t c = 0; c < clips.size(); ++c) {
+    std::optional<spectral::BinResampler> onto_target;  // made for the first DOF that needs it
     for (int d = 0; d < D; ++d) {
       const double k = coef[c * D + d];
       if (k == 0.0) continue;
-      spectral::resample_bins(clips[c]->amplitudes(d), clips[c]->n, x, n);
+      if (!onto_target) onto_target.emplace(clips[c]->n, n);
+      onto_target->apply(clips[c]->amplitudes(d), x);
       double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
       for (int b = 0; b < bins; ++b) dst[b] += k * x[b];
     }
+  }
   for (int d = 0; d < D; ++d) {
     if (!out.present[d] || !(wsum[d] > 0)) continue;
     double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;

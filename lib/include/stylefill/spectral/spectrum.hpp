@@ -6,6 +6,7 @@
 // — Eq. 2 as printed would double it, which only matters through s = R/max R.
 
 #include <span>
+#include <vector>
 
 #include "stylefill/spectral/fft.hpp"
 
@@ -40,5 +41,21 @@ double synthesize_sample(std::span<const double> R, std::span<const double> A, i
 // Nyquist frequency get the source's last value times `beyond` (0: nothing there).
 void resample_bins(std::span<const double> src, int n_src, std::span<double> dst, int n_dst,
                    double beyond = 0.0);
+
+// resample_bins for many signals of one length pair (blend_pairs resamples every DOF of
+// a clip onto the target's bins): each bin's source position is worked out once, and
+// apply() gives resample_bins's values bit for bit.
+class BinResampler {
+ public:
+  BinResampler(int n_src, int n_dst, double beyond = 0.0);
+  void apply(std::span<const double> src, std::span<double> dst) const;
+
+ private:
+  int bs_ = 0, bd_ = 0;
+  bool same_ = false;
+  double beyond_ = 0.0;
+  std::vector<int> index_;     // per destination bin: the source bin below, or -1 above Nyquist
+  std::vector<double> frac_;  // and the position's fraction past it
+};
 
 }  // namespace stylefill::spectral
