@@ -56,13 +56,13 @@ endif
 # honest evaluation); `core` is the shipped default (the blend). Then the same with
 # disjoint judges into docs/EVALUATION-disjoint.md.
 EVAL_DATA ?= ../shared/data/bandai-namco-1/bvh
-EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+bw=0.75,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+bw=0.5,core+bw=1.0,core+bw=3.0,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,segmented,windowed,generalized,windowed+ds=0,generalized+ds=0,windowed+win=2.0,generalized+win=2.0
+EVAL_METHODS ?= identity,core+sel=power+ac=eq5,core,core+bw=0.75,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+bw=0.5,core+bw=1.0,core+bw=3.0,core+nofoot,core+sel=validated+ac=eq5,core+sel=power+ac=eq5+dc=magnitude,segmented,windowed,generalized,windowed+wsel=nearest,generalized+wsel=nearest,windowed+wsel=nearest+ds=0,generalized+wsel=nearest+ds=0,windowed+win=2.0,generalized+win=2.0
 EVAL_PROTOCOLS ?= cell,action,family
 # Disjoint judges (styles from one half of the actions, judges trained on the other).
-EVAL_DISJOINT_METHODS ?= identity,core+sel=power+ac=eq5,core,core+parts=limbs,core+pg=descriptors,core+pg=descriptors+plam=10,core+bw=0.5,core+bw=0.75,core+bw=1.0,core+bw=2.0,core+bw=3.0,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+nofoot,segmented,windowed,windowed+ds=0,windowed+win=2.0,windowed+win=2.0+ds=0,generalized+win=2.0,generalized+win=2.0+ds=0
+EVAL_DISJOINT_METHODS ?= identity,core+sel=power+ac=eq5,core,core+parts=limbs,core+pg=descriptors,core+pg=descriptors+plam=10,core+bw=0.5,core+bw=0.75,core+bw=1.0,core+bw=2.0,core+bw=3.0,core+ac=ratio+bw=0.75,core+ac=ratio+bw=0.75+rp=0,core+ac=eq5_then_ratio+bw=0.75+rp=0,core+sel=power+ac=ratio,core+nofoot,segmented,windowed,generalized,windowed+wbw=0.5,windowed+wbw=0.75,windowed+wbw=1.0,windowed+wbw=2.0,windowed+wbw=3.0,windowed+wsel=nearest,windowed+wsel=nearest+ds=0,windowed+wsel=nearest+win=2.0,windowed+wsel=nearest+win=2.0+ds=0,generalized+wsel=nearest+win=2.0,generalized+wsel=nearest+win=2.0+ds=0
 # The heterogeneous benchmark (two actions joined, each segment scored), appended to
 # docs/EVALUATION.md.
-EVAL_HETERO_METHODS ?= identity,core+sel=power+ac=eq5,core,segmented,segmented+segfix=1.0,windowed,generalized,windowed+ds=0,generalized+ds=0,windowed+win=2.0,generalized+win=2.0
+EVAL_HETERO_METHODS ?= identity,core+sel=power+ac=eq5,core,segmented,segmented+segfix=1.0,windowed,generalized,windowed+wbw=0.75,windowed+wsel=nearest,generalized+wsel=nearest,windowed+wsel=nearest+ds=0,windowed+wsel=nearest+win=2.0
 # docs/EVALUATION.md names the commit the binary was built from; from a tree that
 # differs from it (stamp "-dirty") it would name code that did not run, so make eval
 # refuses unless FORCE=1.

@@ -1,7 +1,8 @@
 // Temporal coherence of the windowed and generalized transfer (delta_smoothing_seconds):
 // on a database built to tempt it, two actions whose styles change the posture in
 // opposite directions, the per-frame nearest window keeps switching and the change a
-// frame gets jumps; smoothed over time it does not. Identity still holds.
+// frame gets jumps; smoothed over time it does not. Identity still holds. Then the window
+// blend (window_selection: every pair's nearest window, kernel-weighted).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -59,6 +60,15 @@ Animation spliced(const Animation& a, const Animation& b, int block) {
   return out;
 }
 
+// Settings of a windowed method with one window of `seconds` and no foot cleanup.
+TransferSettings window_settings(Method m, double seconds) {
+  TransferSettings st;
+  st.method = m;
+  st.window_seconds = {seconds};
+  st.foot_cleanup = false;
+  return st;
+}
+
 }  // namespace
 
 TEST_CASE("windowed: smoothing the style difference over time stops the per-frame jumps of a tempting database") {
@@ -75,6 +85,7 @@ TEST_CASE("windowed: smoothing the style difference over time stops the per-fram
     st.window_seconds = {0.2};
     st.foot_cleanup = false;
     st.delta_smoothing_seconds = 0;  // the paper: per frame
+    st.window_selection = WindowSelection::nearest;  // the paper's pick, which switches
     Engine raw(clips, "lean", st);
     const double jumpy = jumpiness(raw.run(*target), *target);
     st.delta_smoothing_seconds = 0.5;
@@ -97,19 +108,19 @@ TEST_CASE("windowed: with smoothing, a source equal to its reference still gives
   std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk),
                                  lib(3, "wave", "neutral", wave), lib(4, "wave", "copy", wave)};
   const auto target = motion_of(action("squat", 3.7));
-  for (Method m : {Method::windowed, Method::generalized}) {
-    CAPTURE(to_string(m));
-    TransferSettings st;
-    st.method = m;
-    st.window_seconds = {0.5};
-    st.foot_cleanup = false;
-    st.delta_smoothing_seconds = 0.5;
-    Engine e(clips, "copy", st);
-    const Motion out = e.run(*target);
-    double worst = 0;
-    for (std::size_t i = 0; i < out.values.size(); ++i) worst = std::max(worst, std::abs(out.values[i] - target->values[i]));
-    CHECK(worst < 1e-6);
-  }
+  for (Method m : {Method::windowed, Method::generalized})
+    for (WindowSelection sel : {WindowSelection::blend, WindowSelection::nearest}) {
+      CAPTURE(to_string(m));
+      CAPTURE(to_string(sel));
+      TransferSettings st = window_settings(m, 0.5);
+      st.delta_smoothing_seconds = 0.5;
+      st.window_selection = sel;
+      Engine e(clips, "copy", st);
+      const Motion out = e.run(*target);
+      double worst = 0;
+      for (std::size_t i = 0; i < out.values.size(); ++i) worst = std::max(worst, std::abs(out.values[i] - target->values[i]));
+      CHECK(worst < 1e-6);
+    }
 }
 
 TEST_CASE("generalized: the phase targets of Eq. 8 are smoothed over time too") {
@@ -126,6 +137,7 @@ TEST_CASE("generalized: the phase targets of Eq. 8 are smoothed over time too") 
   st.window_seconds = {0.5};
   st.foot_cleanup = false;
   st.delta_smoothing_seconds = 0;
+  st.window_selection = WindowSelection::nearest;  // the paper's pick, which switches
   Engine raw(clips, "late", st);
   const double jumpy = jumpiness(raw.run(*target), *target);
   st.delta_smoothing_seconds = 0.5;
@@ -135,4 +147,101 @@ TEST_CASE("generalized: the phase targets of Eq. 8 are smoothed over time too") 
                                                                                      << " smoothed");
   CHECK(jumpy > 0.5);
   CHECK(calm < 0.2 * jumpy);  // measured: 0.09 of it; with the magnitudes smoothed but not the phases, 0.30
+}
+
+namespace window_blend_test {
+
+// The size of the mean change (output − target) over the DOFs of `joint`'s rotation.
+double posture_change(const Motion& out, const Motion& target, const std::string& joint) {
+  const int j = target.skeleton->find(joint);
+  REQUIRE(j >= 0);
+  double s2 = 0;
+  for (int d = 0; d < target.dof_count(); ++d) {
+    const stylefill::motion::DofKind k = target.dofs[d].kind;
+    if (target.dofs[d].joint != j || (k != stylefill::motion::DofKind::rotation && k != stylefill::motion::DofKind::rotation_log))
+      continue;
+    double m = 0;
+    for (int t = 0; t < target.frame_count; ++t) m += out.dof(d)[t] - target.dof(d)[t];
+    m /= target.frame_count;
+    s2 += m * m;
+  }
+  return std::sqrt(s2);
+}
+
+}  // namespace window_blend_test
+
+TEST_CASE("windowed: nearest_per_pair gives every pair's nearest window, nearest first, the first as nearest()'s") {
+  const Animation walk = action("walk"), squat = action("squat", 3.7), wave = action("wave", 3.3);
+  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk),   lib(2, "walk", "s", offset(walk, "Spine", 10)),
+                                 lib(3, "squat", "neutral", squat), lib(4, "squat", "s", offset(squat, "Spine", 20)),
+                                 lib(5, "wave", "neutral", wave),   lib(6, "wave", "s", offset(wave, "Spine", 30))};
+  Engine e(clips, "s", window_settings(Method::windowed, 0.3));
+  const ScaleIndex& sc = e.db->scales().front();
+  Eigen::MatrixXd q(3, sc.features.cols());
+  q.row(0) = sc.features.row(5);
+  q.row(1) = sc.features.row(static_cast<Eigen::Index>(sc.features.rows()) - 3) * 1.1;
+  q.row(2).setConstant(0.37);
+  std::vector<Neighbour> per_pair, one;
+  e.db->nearest_per_pair(0, q, per_pair);
+  e.db->nearest(0, q, 1, one);
+  const int P = static_cast<int>(e.db->pairs().size());
+  REQUIRE(P == 3);
+  REQUIRE(per_pair.size() == static_cast<std::size_t>(3 * P));
+  for (int r = 0; r < 3; ++r) {
+    CAPTURE(r);
+    CHECK(per_pair[r * P].window == one[r].window);
+    std::vector<int> seen;
+    for (int i = 0; i < P; ++i) {
+      const Neighbour& nb = per_pair[r * P + i];
+      const int pair = sc.owner[nb.window].first;
+      seen.push_back(pair);
+      if (i > 0) CHECK(per_pair[r * P + i - 1].distance2 <= nb.distance2);
+      // No window of this pair is nearer.
+      for (Eigen::Index w = 0; w < sc.features.rows(); ++w)
+        if (sc.owner[w].first == pair) CHECK((sc.features.row(w) - q.row(r)).squaredNorm() >= nb.distance2 - 1e-9);
+    }
+    std::sort(seen.begin(), seen.end());
+    CHECK(seen == std::vector<int>{0, 1, 2});
+  }
+}
+
+TEST_CASE("windowed: window_selection blend averages the pairs' posture changes by direction, and a narrow kernel is nearest") {
+  // Two actions whose styles change different joints: walk bends the spine by 10°, squat
+  // the left shoulder by 30°. With weights alike (a very wide kernel) the direction-averaged
+  // change gives both joints the same size (a plain mean would give the spine a third of
+  // the shoulder's); nearest (k = 1) gives one joint all and the other nothing.
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "s", offset(walk, "Spine", 10)),
+                                 lib(3, "squat", "neutral", squat),
+                                 lib(4, "squat", "s", offset(squat, "LeftShoulder", 30))};
+  const auto target = motion_of(action("wave", 3.5));
+  for (Method m : {Method::windowed, Method::generalized}) {
+    CAPTURE(to_string(m));
+    TransferSettings st = window_settings(m, 0.5);
+    st.window_selection = WindowSelection::blend;
+    st.window_blend_width = 1000;
+    Engine wide(clips, "s", st);
+    const Motion out = wide.run(*target);
+    const double spine = window_blend_test::posture_change(out, *target, "Spine");
+    const double shoulder = window_blend_test::posture_change(out, *target, "LeftShoulder");
+    MESSAGE(to_string(m) << ", wide kernel: spine " << spine << ", shoulder " << shoulder);
+    // Equal weights: direction (e_spine + e_shoulder)/2, length (10 + 30)/2 = 20, so each
+    // joint gets 20/√2 (measured 14.1429); the plain mean would give 5 and 15.
+    CHECK(spine == doctest::Approx(20 / std::sqrt(2.0)).epsilon(0.02));
+    CHECK(shoulder == doctest::Approx(20 / std::sqrt(2.0)).epsilon(0.02));
+    // Narrow: only each frame's nearest pair counts, as nearest with k = 1.
+    st.window_blend_width = 1e-3;
+    Engine narrow(clips, "s", st);
+    st.window_selection = WindowSelection::nearest;
+    st.k_neighbours = 1;
+    Engine nearest(clips, "s", st);
+    const Motion a = narrow.run(*target), b = nearest.run(*target);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.values.size(); ++i) worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
+    CHECK(worst < 1e-6);
+    const double nspine = window_blend_test::posture_change(b, *target, "Spine");
+    const double nshoulder = window_blend_test::posture_change(b, *target, "LeftShoulder");
+    MESSAGE(to_string(m) << ", nearest: spine " << nspine << ", shoulder " << nshoulder);
+    CHECK(std::abs(nspine - nshoulder) > 0.5 * std::max(nspine, nshoulder));  // measured: 0 and 30
+  }
 }

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
 #endif
               __VERSION__);
   // The shipped settings of each method, and the windowed variants the README compares:
-  // no temporal smoothing (the paper) and one 2 s window.
+  // the paper's nearest window (with and without temporal smoothing) and one 2 s window.
   struct Variant {
     std::string label;
     transfer::TransferSettings st;
@@ -61,9 +61,12 @@ int main(int argc, char** argv) {
   {
     transfer::TransferSettings st;
     st.method = transfer::Method::windowed;
+    st.window_selection = transfer::WindowSelection::nearest;
+    variants.push_back({"windowed, nearest window", st});
     st.delta_smoothing_seconds = 0;
-    variants.push_back({"windowed, no smoothing", st});
+    variants.push_back({"windowed, nearest, no smoothing", st});
     st.delta_smoothing_seconds = 0.5;
+    st.window_selection = transfer::WindowSelection::blend;
     st.window_seconds = {2.0};
     variants.push_back({"windowed, 2 s window", st});
   }

@@ -375,6 +375,8 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "dc") j["dc_policy"] = value;
     else if (key == "pair") j["pairing"] = value;
     else if (key == "sel") j["selection"] = value;
+    else if (key == "wsel") j["window_selection"] = value;
+    else if (key == "wbw") { SF_ASSIGN(j["window_blend_width"], strict_number<double>(value, what)); }
     else if (key == "phase") j["phase_term"] = value;
     else if (key == "parts") j["blend_parts"] = value;
     else if (key == "pg") j["posture_goal"] = value;
@@ -400,7 +402,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -48,6 +48,7 @@ std::string to_string(PostureGoal p) {
 }
 
 std::string to_string(SegmentBy b) { return b == SegmentBy::sources ? "sources" : "motion"; }
+std::string to_string(WindowSelection w) { return w == WindowSelection::blend ? "blend" : "nearest"; }
 
 std::string to_string(BlendParts p) {
   switch (p) {

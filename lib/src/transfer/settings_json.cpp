@@ -56,7 +56,7 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
+                                              "pairing", "window_selection", "window_blend_width", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
                                               "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "segment_by", "segment_source_threshold", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
@@ -73,6 +73,14 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   }
   if (j.contains("pairing")) {
     SF_ASSIGN(s.pairing, enum_value<Pairing>(j["pairing"], "pairing", source, {{"dtw", Pairing::dtw}, {"nearest", Pairing::nearest}}));
+  }
+  if (j.contains("window_selection")) {
+    SF_ASSIGN(s.window_selection, enum_value<WindowSelection>(j["window_selection"], "window_selection", source,
+                                                              {{"nearest", WindowSelection::nearest},
+                                                               {"blend", WindowSelection::blend}}));
+  }
+  if (j.contains("window_blend_width")) {
+    SF_ASSIGN(s.window_blend_width, number(j["window_blend_width"], "window_blend_width", source, 1e-3, 1e3));
   }
   if (j.contains("selection")) {
     SF_ASSIGN(s.selection, enum_value<SourceSelection>(j["selection"], "selection", source,
@@ -217,6 +225,8 @@ json to_json(const TransferSettings& s) {
       {"window_seconds", s.window_seconds},
       {"k_neighbours", s.k_neighbours},
       {"pairing", to_string(s.pairing)},
+      {"window_selection", to_string(s.window_selection)},
+      {"window_blend_width", s.window_blend_width},
       {"selection", to_string(s.selection)},
       {"blend_width", s.blend_width},
       {"blend_parts", to_string(s.blend_parts)},

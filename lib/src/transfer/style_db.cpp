@@ -146,6 +146,13 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       p.neutral = n;
       p.styled = s;
       p.action = db->clips_[n].action;
+      const ClipSpectrum& src = *db->spectra_[s];
+      const ClipSpectrum& ref = *db->spectra_[n];
+      p.dmu.assign(D, 0.0);
+      for (int d = 0; d < D; ++d)
+        if (src.present[d] && ref.present[d])
+          p.dmu[d] = db->layout_[d].kind == motion::DofKind::rotation ? motion::unwrap_near(src.mean[d] - ref.mean[d], 0.0)
+                                                                      : src.mean[d] - ref.mean[d];
       db->pairs_.push_back(std::move(p));
     }
   }
@@ -415,6 +422,31 @@ void StyleDb::nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vec
     std::nth_element(idx.begin(), idx.begin() + (k - 1), idx.end(), closer);
     std::sort(idx.begin(), idx.begin() + k, closer);
     for (int i = 0; i < k; ++i) out[static_cast<std::size_t>(q) * k + i] = {idx[i], dist[idx[i]]};
+  }
+}
+
+void StyleDb::nearest_per_pair(int scale, const Eigen::MatrixXd& queries, std::vector<Neighbour>& out) const {
+  const ScaleIndex& sc = scales_[scale];
+  const int W = static_cast<int>(sc.features.rows());
+  // Column of each pair in a row, or -1 for a pair without windows at this scale.
+  std::vector<int> column(pairs_.size(), -1);
+  int K = 0;
+  for (int w = 0; w < W; ++w)
+    if (column[sc.owner[w].first] < 0) column[sc.owner[w].first] = K++;
+  out.assign(static_cast<std::size_t>(queries.rows()) * K, Neighbour{});
+  // The squared distances as nearest() computes them (same products, same bits).
+  const Eigen::MatrixXd cross = queries * sc.features.transpose();
+  const Eigen::VectorXd qn = queries.rowwise().squaredNorm();
+  for (int q = 0; q < queries.rows(); ++q) {
+    Neighbour* row = out.data() + static_cast<std::size_t>(q) * K;
+    for (int w = 0; w < W; ++w) {
+      const double d2 = std::max(0.0, qn[q] + sc.norms2[w] - 2.0 * cross(q, w));
+      Neighbour& best = row[column[sc.owner[w].first]];
+      if (best.window < 0 || d2 < best.distance2) best = {w, d2};  // w ascends: ties keep the lower index
+    }
+    std::sort(row, row + K, [](const Neighbour& a, const Neighbour& b) {
+      return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.window < b.window);
+    });
   }
 }
 

@@ -64,14 +64,21 @@ StyleDelta pair_delta(const ClipSpectrum& source, const ClipSpectrum& reference,
 }
 
 std::vector<double> blend_weights(std::span<const double> distances, double width) {
-  std::vector<double> w(distances.size(), 1.0);
-  if (distances.empty()) return w;
-  std::vector<double> sorted(distances.begin(), distances.end());
+  std::vector<double> w(distances.size()), sorted(distances.size());
+  blend_weights(distances, width, w, sorted);
+  return w;
+}
+
+void blend_weights(std::span<const double> distances, double width, std::span<double> w, std::span<double> sorted) {
+  assert(w.size() == distances.size() && sorted.size() == distances.size());
+  std::fill(w.begin(), w.end(), 1.0);
+  if (distances.empty()) return;
+  std::copy(distances.begin(), distances.end(), sorted.begin());
   std::sort(sorted.begin(), sorted.end());
   const std::size_t m = sorted.size();
   const double median = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
   const double sigma = width * median;
-  if (!(sigma > 0)) return w;
+  if (!(sigma > 0)) return;
   for (std::size_t p = 0; p < w.size(); ++p) w[p] = std::exp(-distances[p] * distances[p] / (2 * sigma * sigma));
   // A narrow kernel can underflow every weight to 0. Every use of the weights divides by
   // their sum, so the same weights times exp(d_min²/2σ²) (the nearest pair at 1) mean
@@ -81,7 +88,6 @@ std::vector<double> blend_weights(std::span<const double> distances, double widt
     for (std::size_t p = 0; p < w.size(); ++p)
       w[p] = std::exp(-(distances[p] - d0) * (distances[p] + d0) / (2 * sigma * sigma));
   }
-  return w;
 }
 
 StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,

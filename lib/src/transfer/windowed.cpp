@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
 
@@ -86,9 +87,16 @@ void WindowedTransferJob::run() const {
       std::copy(win.A.begin(), win.A.end(), ws.target_A.begin() + static_cast<std::ptrdiff_t>(t * per));
       std::copy(win.mean.begin(), win.mean.end(), ws.target_mu.begin() + static_cast<std::ptrdiff_t>(t) * D);
     }
-    const int k = std::max(1, st.k_neighbours);
-    sdb.nearest(s, ws.features, k, ws.neighbours);
+    const bool blend = st.window_selection == WindowSelection::blend;
+    if (blend)
+      sdb.nearest_per_pair(s, ws.features, ws.neighbours);
+    else
+      sdb.nearest(s, ws.features, std::max(1, st.k_neighbours), ws.neighbours);
     const int kk = static_cast<int>(ws.neighbours.size()) / T;
+    ws.blend_d.resize(kk);
+    ws.blend_w.resize(kk);
+    ws.blend_sorted.resize(kk);
+    ws.blend_dir.resize(D);
 
     ws.R.resize(per);
     ws.A.resize(per);
@@ -98,24 +106,55 @@ void WindowedTransferJob::run() const {
     ws.dmu.resize(D);
     ws.dR0.resize(D);
 
-    // The neighbours' differences at frame t, blended by inverse distance (k = 1:
-    // weight 1), into dR [dof][bin], dmu and dR0 [dof].
+    // The neighbours' differences at frame t into dR [dof][bin], dmu and dR0 [dof]:
+    // nearest, blended by inverse distance (k = 1: weight 1); blend, by the kernel on the
+    // pairs' distances, and the posture change is each pair's whole-clip Δμ (a window's
+    // own Δμ is mostly the pose mismatch of its matched frames: 50-200° on Bandai),
+    // direction and length averaged apart as blend_deltas does.
     auto blend_at = [&](int t, double* dR_out, double* dmu_out, double* dR0_out, bool record) {
       std::fill(dR_out, dR_out + per, 0.0);
       std::fill(dmu_out, dmu_out + D, 0.0);
       std::fill(dR0_out, dR0_out + D, 0.0);
+      const Neighbour* nbs = ws.neighbours.data() + static_cast<std::size_t>(t) * kk;
       double wsum = 0;
-      for (int i = 0; i < kk; ++i) wsum += 1.0 / (std::sqrt(ws.neighbours[t * kk + i].distance2) + 1e-9);
+      if (blend) {
+        for (int i = 0; i < kk; ++i) ws.blend_d[i] = std::sqrt(nbs[i].distance2);
+        blend_weights(ws.blend_d, st.window_blend_width, ws.blend_w, ws.blend_sorted);
+      } else {
+        for (int i = 0; i < kk; ++i) ws.blend_w[i] = 1.0 / (std::sqrt(nbs[i].distance2) + 1e-9);
+      }
+      for (int i = 0; i < kk; ++i) wsum += ws.blend_w[i];
+      double length = 0, length_w = 0;
+      if (blend) std::fill(ws.blend_dir.begin(), ws.blend_dir.end(), 0.0);
       for (int i = 0; i < kk; ++i) {
-        const Neighbour& nb = ws.neighbours[t * kk + i];
-        const double wgt = (1.0 / (std::sqrt(nb.distance2) + 1e-9)) / wsum;
+        const Neighbour& nb = nbs[i];
+        const double wgt = ws.blend_w[i] / wsum;
         const float* dR = sc.dR.data() + static_cast<std::size_t>(nb.window) * per;
         for (std::size_t x = 0; x < per; ++x) dR_out[x] += wgt * dR[x];
-        for (int d = 0; d < D; ++d) {
-          dmu_out[d] += wgt * sc.dmu[static_cast<std::size_t>(nb.window) * D + d];
-          dR0_out[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
+        for (int d = 0; d < D; ++d) dR0_out[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
+        if (!blend) {
+          const float* dmu = sc.dmu.data() + static_cast<std::size_t>(nb.window) * D;
+          for (int d = 0; d < D; ++d) dmu_out[d] += wgt * dmu[d];
+        } else {
+          const std::vector<double>& dmu = sdb.pairs()[sc.owner[nb.window].first].dmu;
+          double norm2 = 0;
+          for (int d = 0; d < D; ++d) norm2 += dmu[d] * dmu[d];
+          if (norm2 > 0) {
+            const double norm = std::sqrt(norm2);
+            length += wgt * norm;
+            length_w += wgt;
+            for (int d = 0; d < D; ++d) ws.blend_dir[d] += wgt * dmu[d] / norm;
+          }
         }
         if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt * sc.weight / T;
+      }
+      if (blend) {
+        double dir2 = 0;
+        for (int d = 0; d < D; ++d) dir2 += ws.blend_dir[d] * ws.blend_dir[d];
+        if (dir2 > 0 && length_w > 0) {
+          const double scale = (length / length_w) / std::sqrt(dir2);
+          for (int d = 0; d < D; ++d) dmu_out[d] = ws.blend_dir[d] * scale;
+        }
       }
     };
     // Smoothing over time: every frame's blend first, then a Gaussian along t (three box

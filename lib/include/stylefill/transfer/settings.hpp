@@ -77,6 +77,14 @@ enum class PostureGoal {
                 // average; least squares through the FK Jacobian, ridge toward spectral
 };
 
+// Windowed/generalized: which neutral windows a target window draws its style difference from.
+enum class WindowSelection {
+  nearest,  // the k_neighbours nearest windows of any pair, by inverse distance (paper: k = 1)
+  blend,    // each pair's nearest window, weighted by blend_weights of their power distances
+            // (width window_blend_width): ΔR from those windows, the posture change from the
+            // pairs' whole clips, direction-averaged as core's blend (default)
+};
+
 // Method::segmented: what decides the cuts (segments.fixed_seconds > 0 overrides both).
 enum class SegmentBy {
   motion,   // where the pose and speed change (motion/segments.hpp)
@@ -95,7 +103,7 @@ struct TransferSettings {
   // Window lengths for windowed/generalized, in seconds (paper: 17, 19, 21 frames at
   // 120 fps). Each frame's result is the mean over the scales.
   std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
-  int k_neighbours = 1;            // reference windows blended per target window
+  int k_neighbours = 1;            // WindowSelection::nearest: reference windows blended per target window
   // Windowed/generalized: σ in seconds of a Gaussian over time applied to each frame's
   // blended style difference (ΔR, Δμ) before Eq. 5, and (generalized) to Eq. 8's phase
   // targets; three box filters (spectral/smoothing.hpp). 0 leaves it per frame (the paper),
@@ -104,6 +112,14 @@ struct TransferSettings {
   // How the transfer works): jerk of the paper windows' output 793 -> 61.5 (real 60.3).
   double delta_smoothing_seconds = 0.5;
   Pairing pairing = Pairing::dtw;
+  // blend, width 1.5: chosen on the dev split with disjoint judges by the rule that chose
+  // core's blend (the mean over action and family of the smallest gain over the paper's
+  // core across the four judges): 0.0 against nearest's −7.45, among widths {0.5, 0.75,
+  // 1, 1.5, 2, 3} (−2.7, −1.5, −0.6, 0.0, −0.3, −0.3). README, How the transfer works.
+  WindowSelection window_selection = WindowSelection::blend;
+  // WindowSelection::blend: kernel width as a multiple of the median of the pairs' nearest
+  // window distances to the target window (as blend_width is for whole clips).
+  double window_blend_width = 1.5;
   // Default blend, width 1.5, with ac = eq5: chosen on the dev splits with disjoint
   // judges (docs/EVALUATION-disjoint.md): the best mean, over the action and family
   // protocols, of the smallest gain over the paper's core across the four judges, among
@@ -158,6 +174,7 @@ std::string to_string(AcPolicy p);
 std::string to_string(BlendParts p);
 std::string to_string(PostureGoal p);
 std::string to_string(SegmentBy b);
+std::string to_string(WindowSelection w);
 Result<Method> parse_method(const std::string& s);
 
 }  // namespace stylefill::transfer

@@ -36,6 +36,10 @@ struct StylePair {
   int styled = -1;
   std::string action;
   std::vector<int> match;  // neutral frame -> styled frame (DTW); built only for windowed methods with Pairing::dtw
+  // [dof of the layout]: the whole clips' posture change μ^s − μ^r (rotations the shorter
+  // way round, as pair_delta), 0 where either clip lacks the DOF; what a window of this
+  // pair contributes to the posture under WindowSelection::blend.
+  std::vector<double> dmu;
 };
 
 // Per scale: one row per neutral window.
@@ -111,6 +115,10 @@ class StyleDb {
   // The k nearest neutral windows (squared power distance) of each query row, exact,
   // nearest first with ties broken by window index, so results never depend on threads.
   void nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vector<Neighbour>& out) const;
+  // Each pair's nearest neutral window to each query row (WindowSelection::blend): out is
+  // [query][pair with windows at this scale], every row sorted nearest first with ties by
+  // window index, so its first entry is nearest(scale, queries, 1)'s.
+  void nearest_per_pair(int scale, const Eigen::MatrixXd& queries, std::vector<Neighbour>& out) const;
 
   // Whole-clip spectra of a clip on the layout (for the core method).
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }

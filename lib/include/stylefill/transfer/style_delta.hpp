@@ -49,6 +49,11 @@ std::vector<double> dof_powers(const ClipSpectrum& cs);
 // to 0 they are scaled so that the nearest pair has 1 (only their ratios matter).
 std::vector<double> blend_weights(std::span<const double> distances, double width);
 
+// The same into caller-owned storage (no allocation: the windowed job calls it per frame):
+// `weights` and `scratch` have distances.size() elements.
+void blend_weights(std::span<const double> distances, double width, std::span<double> weights,
+                   std::span<double> scratch);
+
 // The direction-averaged blend: Δμ points along the weighted mean of the pairs' unit
 // posture changes Δμ_p/|Δμ_p| and has the weighted mean length Σw|Δμ_p|/Σw (a plain
 // mean shrinks the change where the pairs disagree); ΔR is the weighted mean and the

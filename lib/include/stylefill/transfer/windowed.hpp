@@ -5,7 +5,9 @@
 // differences, apply Eq. 5 (windowed) or Eq. 8 (generalized), and keep only the
 // window's centre sample, g'[t_f] = f'[t_f] / w[t_f] with w[t_f] = 1. The mean
 // posture of each window is handled by the DC policy (see settings.hpp). The scales
-// are averaged. With delta_smoothing_seconds > 0 the neighbours' blended differences
+// are averaged. With WindowSelection::blend every pair's nearest window contributes,
+// by a kernel on the power distances, the posture change direction-averaged as in
+// core's blend (transfer/style_delta.hpp). With delta_smoothing_seconds > 0 the neighbours' blended differences
 // (ΔR, Δμ) are smoothed over time with a Gaussian before Eq. 5 (and, for generalized,
 // Eq. 8's phase targets too), so the change a frame gets cannot jump when its nearest
 // window does. The job allocates only in its
@@ -40,6 +42,9 @@ class Workspace {
   std::vector<Neighbour> neighbours;
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
   std::vector<double> dmu, dR0, mu_prev;
+  // WindowSelection::blend: one frame's pair distances, kernel weights, a sort scratch,
+  // and the direction sum of the posture change [dof].
+  std::vector<double> blend_d, blend_w, blend_sorted, blend_dir;
   // delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...];
   // for generalized one bin's phase targets as (cos, sin) [frame][edge][2], smoothed in
   // place over time, and Eq. 8's solved phase changes [frame][AC bin][dof].
