@@ -269,5 +269,8 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
   CHECK(!eval::parse_method_spec("fancy").ok());
   CHECK(!eval::parse_method_spec("windowed+k=4x").ok());
   CHECK(!eval::parse_method_spec("core+bw=0.7.5").ok());
+  CHECK(eval::parse_method_spec("windowed+wsel=nearest+wbw=0.5")->settings.window_selection == transfer::WindowSelection::nearest);
+  CHECK(eval::parse_method_spec("windowed+wbw=0.5")->settings.window_blend_width == 0.5);
+  CHECK(!eval::parse_method_spec("windowed+wsel=closest").ok());
   CHECK(eval::parse_method_spec("default")->settings.selection == transfer::SourceSelection::blend);
 }

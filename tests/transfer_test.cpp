@@ -182,6 +182,22 @@ TEST_CASE("transfer: ground truth between actions (style given on walk only, sty
   }
 }
 
+TEST_CASE("settings JSON: window_selection and window_blend_width load, round-trip and are checked") {
+  auto st = settings_from_json(nlohmann::json::parse(R"({"window_selection": "nearest", "window_blend_width": 0.75})"), "t.json");
+  REQUIRE(st.ok());
+  CHECK(st->window_selection == WindowSelection::nearest);
+  CHECK(st->window_blend_width == 0.75);
+  const nlohmann::json j = to_json(*st);
+  CHECK(j["window_selection"] == "nearest");
+  auto back = settings_from_json(j, "round trip");
+  REQUIRE(back.ok());
+  CHECK(back->window_selection == WindowSelection::nearest);
+  CHECK(back->window_blend_width == 0.75);
+  CHECK(TransferSettings{}.window_selection == WindowSelection::blend);  // the default chosen on dev
+  for (const char* text : {R"({"window_selection": "nearst"})", R"({"window_blend_width": 0})", R"({"window_blend_width": "1"})"})
+    CHECK(!settings_from_json(nlohmann::json::parse(text), "t.json").ok());
+}
+
 TEST_CASE("settings JSON: whole numbers out of range are refused, not wrapped into range (fuzz finding)") {
   // 4294967299 = 2^32 + 3 used to become k_neighbours = 3.
   for (const char* text : {R"({"k_neighbours": 4294967299})", R"({"up_axis": 4294967297})",
@@ -290,6 +306,16 @@ TEST_CASE("transfer jobs validate: a database built for other settings, or a tar
   TransferSettings power = core_st;
   power.power.include_dc = true;
   refused(**core, power, "power include_dc");
+  // k nearest windows under the window blend, which takes one window per pair: refused,
+  // not silently ignored.
+  other = (*windowed)->built_with();
+  other.k_neighbours = 4;
+  refused(**windowed, other, "k_neighbours is 4, but window_selection blend");
+  other.window_selection = WindowSelection::nearest;
+  {
+    Workspace wsk(**windowed, plans, other);
+    CHECK(stylize(*target, **windowed, other, plans, wsk).ok());
+  }
   // The job itself: a target that shares no DOF with the database, an output of
   // another shape.
   const TransferSettings ok = (*windowed)->built_with();
@@ -313,7 +339,9 @@ TEST_CASE("style delta: blend weights follow the median distance, and the blend 
   CHECK(w[0] == doctest::Approx(std::exp(-1.0 / 8)));
   CHECK(w[1] == doctest::Approx(std::exp(-4.0 / 8)));
   CHECK(w[2] == doctest::Approx(std::exp(-9.0 / 8)));
-  for (double x : blend_weights(std::vector<double>{0.0, 0.0}, 0.75)) CHECK(x == 1.0);  // σ = 0: all alike
+  for (double x : blend_weights(std::vector<double>{0.0, 0.0}, 0.75)) CHECK(x == 1.0);  // σ = 0: all nearest
+  // Median 0 (σ = 0): the limit σ → 0 keeps the pairs at the smallest distance only.
+  CHECK(blend_weights(std::vector<double>{0.0, 5.0, 0.0}, 1.5) == std::vector<double>{1.0, 0.0, 1.0});
   // σ = 0.002: exp(−1/8e-6) underflows for every pair; scaled, the nearest keeps weight 1.
   const auto narrow = blend_weights(d, 1e-3);
   CHECK(narrow[0] == 1.0);

@@ -149,10 +149,13 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       const ClipSpectrum& src = *db->spectra_[s];
       const ClipSpectrum& ref = *db->spectra_[n];
       p.dmu.assign(D, 0.0);
+      p.dR0.assign(D, 0.0);
       for (int d = 0; d < D; ++d)
-        if (src.present[d] && ref.present[d])
+        if (src.present[d] && ref.present[d]) {
           p.dmu[d] = db->layout_[d].kind == motion::DofKind::rotation ? motion::unwrap_near(src.mean[d] - ref.mean[d], 0.0)
                                                                       : src.mean[d] - ref.mean[d];
+          p.dR0[d] = std::abs(src.mean[d]) - std::abs(ref.mean[d]);
+        }
       db->pairs_.push_back(std::move(p));
     }
   }

@@ -78,7 +78,11 @@ void blend_weights(std::span<const double> distances, double width, std::span<do
   const std::size_t m = sorted.size();
   const double median = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
   const double sigma = width * median;
-  if (!(sigma > 0)) return;
+  if (!(sigma > 0)) {
+    // Half or more of the distances are 0: σ → 0, whose limit keeps the nearest only.
+    for (std::size_t p = 0; p < w.size(); ++p) w[p] = distances[p] == sorted.front() ? 1.0 : 0.0;
+    return;
+  }
   for (std::size_t p = 0; p < w.size(); ++p) w[p] = std::exp(-distances[p] * distances[p] / (2 * sigma * sigma));
   // A narrow kernel can underflow every weight to 0. Every use of the weights divides by
   // their sum, so the same weights times exp(d_min²/2σ²) (the nearest pair at 1) mean

@@ -30,6 +30,11 @@ Status WindowedTransferJob::validate() const {
     return make_error(ErrorCode::validation,
                       "the windowed transfer job was given settings for method " + to_string(settings->method));
   SF_TRY(db->check_settings(*settings));
+  if (settings->window_selection == WindowSelection::blend && settings->k_neighbours != 1)
+    return make_error(ErrorCode::validation,
+                      "k_neighbours is " + std::to_string(settings->k_neighbours) +
+                          ", but window_selection blend takes every pair's nearest window; set window_selection "
+                          "nearest to blend the k nearest");
   // Layouts may differ (a DOF one clip animates and another holds still): DOFs are
   // matched by key, and the target must share at least one with the database.
   int shared = 0;
@@ -110,7 +115,10 @@ void WindowedTransferJob::run() const {
     // nearest, blended by inverse distance (k = 1: weight 1); blend, by the kernel on the
     // pairs' distances, and the posture change is each pair's whole-clip Δμ (a window's
     // own Δμ is mostly the pose mismatch of its matched frames: 50-200° on Bandai),
-    // direction and length averaged apart as blend_deltas does.
+    // direction and length averaged apart as blend_deltas does; DcPolicy::magnitude's
+    // |μ^s| − |μ^r| is the whole clips' too. ΔR is divided by the total weight, not per
+    // DOF: a pair whose clip lacks a DOF votes −R^r on it (one skeleton per database
+    // makes that rare; blend_deltas keeps per-DOF sums).
     auto blend_at = [&](int t, double* dR_out, double* dmu_out, double* dR0_out, bool record) {
       std::fill(dR_out, dR_out + per, 0.0);
       std::fill(dmu_out, dmu_out + D, 0.0);
@@ -131,12 +139,16 @@ void WindowedTransferJob::run() const {
         const double wgt = ws.blend_w[i] / wsum;
         const float* dR = sc.dR.data() + static_cast<std::size_t>(nb.window) * per;
         for (std::size_t x = 0; x < per; ++x) dR_out[x] += wgt * dR[x];
-        for (int d = 0; d < D; ++d) dR0_out[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
         if (!blend) {
           const float* dmu = sc.dmu.data() + static_cast<std::size_t>(nb.window) * D;
-          for (int d = 0; d < D; ++d) dmu_out[d] += wgt * dmu[d];
+          for (int d = 0; d < D; ++d) {
+            dmu_out[d] += wgt * dmu[d];
+            dR0_out[d] += wgt * sc.dR0[static_cast<std::size_t>(nb.window) * D + d];
+          }
         } else {
-          const std::vector<double>& dmu = sdb.pairs()[sc.owner[nb.window].first].dmu;
+          const StylePair& pair = sdb.pairs()[sc.owner[nb.window].first];
+          for (int d = 0; d < D; ++d) dR0_out[d] += wgt * pair.dR0[d];
+          const std::vector<double>& dmu = pair.dmu;
           double norm2 = 0;
           for (int d = 0; d < D; ++d) norm2 += dmu[d] * dmu[d];
           if (norm2 > 0) {

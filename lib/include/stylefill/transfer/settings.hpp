@@ -109,7 +109,8 @@ struct TransferSettings {
   // targets; three box filters (spectral/smoothing.hpp). 0 leaves it per frame (the paper),
   // where the nearest window, and so the change, may switch from frame to frame. 0.5
   // was chosen on the dev split with disjoint judges among {0, 0.25, 0.5, 1} (README,
-  // How the transfer works): jerk of the paper windows' output 793 -> 61.5 (real 60.3).
+  // How the transfer works): jerk of the paper windows' output 793 -> 61.5 (real 60.3),
+  // measured with the nearest-window pick, the default then.
   double delta_smoothing_seconds = 0.5;
   Pairing pairing = Pairing::dtw;
   // blend, width 1.5: chosen on the dev split with disjoint judges by the rule that chose

@@ -44,9 +44,10 @@ StyleDelta pair_delta(const ClipSpectrum& source, std::span<const double> source
 std::vector<double> dof_powers(const ClipSpectrum& cs);
 
 // Kernel weights of the blend: w_p = exp(−d_p² / (2σ²)) with σ = width · median(d),
-// where d are the pairs' skeletal-power distances to the target (not squared). All
-// weights are 1 when σ is 0. They are not normalised; when every one would underflow
-// to 0 they are scaled so that the nearest pair has 1 (only their ratios matter).
+// where d are the pairs' skeletal-power distances to the target (not squared). When σ
+// is 0 (half the distances or more are 0) only the nearest pairs get a weight, 1, as in
+// the limit σ → 0. They are not normalised; when every one would underflow to 0 they
+// are scaled so that the nearest pair has 1 (only their ratios matter).
 std::vector<double> blend_weights(std::span<const double> distances, double width);
 
 // The same into caller-owned storage (no allocation: the windowed job calls it per frame):

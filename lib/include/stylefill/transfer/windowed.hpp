@@ -1,8 +1,8 @@
 #pragma once
 // Windowed (§3.2) and generalized (§3.3, Eq. 8) transfer of one target clip with a
 // StyleDb. For every frame and every window scale: analyse the target's window,
-// find the k nearest neutral windows by skeletal power, take their cached style
-// differences, apply Eq. 5 (windowed) or Eq. 8 (generalized), and keep only the
+// find neutral windows by skeletal power (every pair's nearest, or the k nearest of
+// any pair: WindowSelection), take their style differences, apply Eq. 5 (windowed) or Eq. 8 (generalized), and keep only the
 // window's centre sample, g'[t_f] = f'[t_f] / w[t_f] with w[t_f] = 1. The mean
 // posture of each window is handled by the DC policy (see settings.hpp). The scales
 // are averaged. With WindowSelection::blend every pair's nearest window contributes,
@@ -10,8 +10,8 @@
 // core's blend (transfer/style_delta.hpp). With delta_smoothing_seconds > 0 the neighbours' blended differences
 // (ΔR, Δμ) are smoothed over time with a Gaussian before Eq. 5 (and, for generalized,
 // Eq. 8's phase targets too), so the change a frame gets cannot jump when its nearest
-// window does. The job allocates only in its
-// caller-owned Workspace.
+// window does. Scratch lives in the caller-owned Workspace (the neighbour search and the
+// target's DOF signals still allocate per job, not per frame).
 
 #include <vector>
 
