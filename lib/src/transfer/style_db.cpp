@@ -156,6 +156,9 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
                                                                       : src.mean[d] - ref.mean[d];
           p.dR0[d] = std::abs(src.mean[d]) - std::abs(ref.mean[d]);
         }
+      double norm2 = 0;
+      for (int d = 0; d < D; ++d) norm2 += p.dmu[d] * p.dmu[d];
+      p.dmu_norm = std::sqrt(norm2);
       db->pairs_.push_back(std::move(p));
     }
   }

@@ -149,10 +149,8 @@ void WindowedTransferJob::run() const {
           const StylePair& pair = sdb.pairs()[sc.owner[nb.window].first];
           for (int d = 0; d < D; ++d) dR0_out[d] += wgt * pair.dR0[d];
           const std::vector<double>& dmu = pair.dmu;
-          double norm2 = 0;
-          for (int d = 0; d < D; ++d) norm2 += dmu[d] * dmu[d];
-          if (norm2 > 0) {
-            const double norm = std::sqrt(norm2);
+          if (pair.dmu_norm > 0) {
+            const double norm = pair.dmu_norm;
             length += wgt * norm;
             length_w += wgt;
             for (int d = 0; d < D; ++d) ws.blend_dir[d] += wgt * dmu[d] / norm;

@@ -40,6 +40,7 @@ struct StylePair {
   // way round, as pair_delta), 0 where either clip lacks the DOF; what a window of this
   // pair contributes to the posture under WindowSelection::blend.
   std::vector<double> dmu;
+  double dmu_norm = 0;      // |dmu|, for the direction average
   std::vector<double> dR0;  // [dof]: |μ^s| − |μ^r| of the whole clips (DcPolicy::magnitude under blend)
 };
 
