@@ -136,3 +136,43 @@ TEST_CASE("smoothing: at the clip's ends the kernel is cut and renormalised") {
     CHECK(e[t] == doctest::Approx(k[mid + t] / mass).epsilon(1e-9));
   }
 }
+
+TEST_CASE("smoothing: the streaming form gives BoxGaussian's bits, row by row, with lag() rows in flight") {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 3.0);
+  // Lengths around the cascade's reach, a one-row clip, and a sigma that is the identity.
+  for (const auto& [rows, sigma] : std::vector<std::pair<int, double>>{
+           {200, 15.0}, {40, 15.0}, {7, 15.0}, {1, 5.0}, {90, 0.3}, {300, 1e300}, {33, 2.0}}) {
+    CAPTURE(rows);
+    CAPTURE(sigma);
+    const std::size_t width = 5;
+    std::vector<double> data(static_cast<std::size_t>(rows) * width);
+    for (double& x : data) x = g(rng);
+    std::vector<double> whole = data;
+    BoxGaussian batch;
+    batch.run(whole, rows, width, sigma);
+    StreamingBoxGaussian stream;
+    stream.begin(rows, width, sigma);
+    std::vector<double> out;
+    int pushed = 0;
+    auto drain = [&] {
+      for (auto r = stream.pop(); !r.empty(); r = stream.pop()) {
+        const int t = static_cast<int>(out.size() / width);
+        // Row t is out once row t + lag() is in (or the stream has finished).
+        CHECK((pushed == rows || pushed >= t + 1 + stream.lag()));
+        out.insert(out.end(), r.begin(), r.end());
+      }
+    };
+    for (int t = 0; t < rows; ++t) {
+      stream.push(std::span<const double>(data.data() + static_cast<std::size_t>(t) * width, width));
+      ++pushed;
+      drain();
+    }
+    stream.finish();
+    drain();
+    REQUIRE(out.size() == whole.size());
+    int differ = 0;
+    for (std::size_t i = 0; i < out.size(); ++i) differ += out[i] != whole[i];
+    CHECK(differ == 0);
+  }
+}

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <bit>
+#include <complex>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "stylefill/spectral/power.hpp"
+#include "stylefill/spectral/sliding.hpp"
 #include "stylefill/spectral/spectrum.hpp"
 #include "stylefill/transfer/core.hpp"
 
@@ -137,4 +139,48 @@ TEST_CASE("spectral: BinResampler gives resample_bins's values bit for bit, for 
       r.apply(src, b);  // reusable
       CHECK(a == b);
     }
+}
+
+TEST_CASE("sliding spectra: every Hann window's spectrum and mean match an FFT of (x - mu)·w, whatever was analysed before") {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int n : {3, 5, 21, 61}) {
+    CAPTURE(n);
+    // A long signal with an offset (as root positions have) and a drift.
+    const int L = 700;
+    std::vector<double> x(L);
+    for (int i = 0; i < L; ++i) x[i] = 150.0 + 0.05 * i + g(rng);
+    SlidingHann sl(n);
+    const int B = sl.bins(), J = sl.state_size();
+    std::vector<double> re(J), im(J), Xr(B), Xi(B), fresh_re(J), fresh_im(J);
+    FftPlans plans;
+    const FftPlanPair& plan = plans.prepare(n);
+    FftScratch scratch(n);
+    const std::vector<double> w = [&] {
+      std::vector<double> v(n);
+      for (int u = 0; u < n; ++u) v[u] = 0.5 * (1.0 - std::cos(2.0 * kPi * u / (n - 1)));
+      return v;
+    }();
+    sl.start(x.data(), re.data(), im.data());
+    double worst = 0, worst_mu = 0;
+    for (int p = 0; p + n <= L; ++p) {
+      if (p > 0) sl.slide(x.data() + p, re.data(), im.data());
+      const double mu = sl.spectrum(re.data(), im.data(), Xr.data(), Xi.data());
+      double ws = 0, wx = 0;
+      for (int u = 0; u < n; ++u) ws += w[u], wx += w[u] * x[p + u];
+      worst_mu = std::max(worst_mu, std::abs(mu - wx / ws));
+      auto in = scratch.real(n);
+      for (int u = 0; u < n; ++u) in[u] = (x[p + u] - wx / ws) * w[u];
+      forward(plan, scratch);
+      const auto c = scratch.complex(n);
+      for (int k = 0; k < B; ++k) worst = std::max(worst, std::abs(std::complex<double>(Xr[k], Xi[k]) - c[k]));
+    }
+    MESSAGE("n " << n << ": largest |X - FFT| " << worst << ", largest |mu - mu_direct| " << worst_mu
+                 << " after up to " << L - n << " slides (signal near 150)");
+    CHECK(worst < 1e-9);
+    CHECK(worst_mu < 1e-11);
+    // A restart at a later window gives the slid state's values to rounding.
+    sl.start(x.data() + (L - n), fresh_re.data(), fresh_im.data());
+    for (int j = 0; j < J; ++j) CHECK(std::abs(fresh_re[j] - re[j]) < 1e-9);
+  }
 }

@@ -264,6 +264,15 @@ TEST_CASE("style database: core builds no window caches, and windows too long or
     CHECK(big.error().code == ErrorCode::validation);
     CHECK_MESSAGE(big.error().message.find(seconds < 1e5 ? "MiB" : "longer than") != std::string::npos, big.error().message);
   }
+  // A window whose caches fit (one short neutral clip) but whose per-thread sliding sums
+  // would not: refused by the scratch bound, naming it.
+  const Animation short_walk = action("walk", 0.5), short_proud = styled(short_walk, "proud");
+  st.window_seconds = {1e4};
+  auto wide = StyleDb::build({lib(1, "walk", "neutral", short_walk), lib(2, "walk", "proud", short_proud)}, "neutral",
+                             "proud", st, plans);
+  REQUIRE(!wide.ok());
+  CHECK(wide.error().code == ErrorCode::validation);
+  CHECK_MESSAGE(wide.error().message.find("window scratch") != std::string::npos, wide.error().message);
 }
 
 TEST_CASE("transfer jobs validate: a database built for other settings, or a target of another shape, is refused by name") {

@@ -245,3 +245,72 @@ TEST_CASE("windowed: window_selection blend averages the pairs' posture changes 
     CHECK(std::abs(nspine - nshoulder) > 0.5 * std::max(nspine, nshoulder));  // measured: 0 and 30
   }
 }
+
+TEST_CASE("windowed: a window's analysis has the same bits whichever frames came before it") {
+  const auto mp = motion_of(action("walk", 3.1, 30.0, 4));
+  const Motion& m = *mp;
+  const auto& layout = m.dofs;
+  const DofSignals sig = dof_signals(m, layout);
+  const int D = static_cast<int>(layout.size());
+  for (int N : {5, 61}) {
+    CAPTURE(N);
+    WindowScratch in_order(N, D), jumping(N, D);
+    in_order.bind(sig);
+    jumping.bind(sig);
+    std::vector<std::vector<double>> R(m.frame_count), C(m.frame_count), mu(m.frame_count);
+    for (int t = 0; t < m.frame_count; ++t) {
+      analyze_window(in_order, t, {.centre = true});
+      R[t] = in_order.R, C[t] = in_order.centre, mu[t] = in_order.mean;
+    }
+    // Backwards, and in strides that cross the restarts.
+    int differ = 0;
+    for (int t = m.frame_count - 1; t >= 0; t -= 7) {
+      analyze_window(jumping, t, {.centre = true});
+      differ += jumping.R != R[t] || jumping.centre != C[t] || jumping.mean != mu[t];
+    }
+    CHECK(differ == 0);
+    // The centre shares sum to the centre sample minus mu: the signal itself.
+    for (int t : {0, 17, m.frame_count - 1}) {
+      analyze_window(in_order, t, {.centre = true});
+      for (int d = 0; d < D; ++d) {
+        double v = in_order.mean[d];
+        for (int k = 1; k < in_order.bins; ++k) v += in_order.centre[static_cast<std::size_t>(d) * in_order.bins + k];
+        CHECK(v == doctest::Approx(sig.dof(d)[t]).epsilon(1e-9).scale(1.0));
+      }
+    }
+  }
+}
+
+TEST_CASE("windowed: the search in blocks of rows gives the whole search's bits, and generalized needs a generalized database") {
+  const Animation walk = action("walk"), squat = action("squat", 3.7);
+  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "s", offset(walk, "Spine", 10)),
+                                 lib(3, "squat", "neutral", squat), lib(4, "squat", "s", offset(squat, "Spine", 20))};
+  Engine e(clips, "s", window_settings(Method::windowed, 0.3));
+  const ScaleIndex& sc = e.db->scales().front();
+  REQUIRE(sc.dA.empty());  // windowed keeps no window phases
+  FeatureRows q(150, sc.features.cols());
+  for (Eigen::Index r = 0; r < q.rows(); ++r) q.row(r) = sc.features.row(r % sc.features.rows()) * (1.0 + 0.01 * (r % 5));
+  WindowSearch whole, rows;
+  std::vector<Neighbour> a, b;
+  whole.nearest_per_pair(sc, q, a);
+  b.resize(a.size());
+  for (int q0 = 0; q0 < 150; q0 += WindowSearch::kQueryBlock)
+    rows.nearest_per_pair_rows(sc, q, q0, std::min(WindowSearch::kQueryBlock, 150 - q0), b);
+  int differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i].window != b[i].window || a[i].distance2 != b[i].distance2;
+  CHECK(differ == 0);
+  whole.nearest(sc, q, 3, a);
+  b.assign(a.size(), Neighbour{});
+  for (int q0 = 0; q0 < 150; q0 += WindowSearch::kQueryBlock)
+    rows.nearest_rows(sc, q, 3, q0, std::min(WindowSearch::kQueryBlock, 150 - q0), b);
+  differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i].window != b[i].window || a[i].distance2 != b[i].distance2;
+  CHECK(differ == 0);
+
+  // A generalized job on this (windowed) database is refused by name.
+  TransferSettings gen = e.st;
+  gen.method = Method::generalized;
+  const Status s = e.db->check_settings(gen);
+  REQUIRE(!s.ok());
+  CHECK(s.error().message.find("no window phases") != std::string::npos);
+}

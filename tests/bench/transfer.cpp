@@ -1,6 +1,8 @@
 // Benchmark (not a test): frames/s of each transfer method on a corpus, stylizing
 // every clip of the actions that have only the neutral style, in one style.
-// usage: bench_transfer DB [STYLE] [THREADS] [RUNS]
+// usage: bench_transfer DB [STYLE] [THREADS] [RUNS] [VARIANT]
+// VARIANT: run only the variants whose label contains it, or is it with a leading '='
+// (for a profile of one).
 #include <omp.h>
 
 #include <algorithm>
@@ -17,12 +19,13 @@ using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s DB [STYLE] [THREADS] [RUNS]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s DB [STYLE] [THREADS] [RUNS] [VARIANT]\n", argv[0]);
     return 2;
   }
   const std::string style = argc > 2 ? argv[2] : "angry";
   const int threads = argc > 3 ? std::atoi(argv[3]) : omp_get_max_threads();
   const int runs = argc > 4 ? std::atoi(argv[4]) : 3;
+  const std::string only = argc > 5 ? argv[5] : "";
   omp_set_num_threads(threads);
   auto bc = bench::open_bench_corpus(argv[1]);
   if (!bc) return 1;
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
     variants.push_back({"windowed, 2 s window", st});
   }
   for (const Variant& v : variants) {
+    if (only.starts_with('=') ? v.label != only.substr(1) : v.label.find(only) == std::string::npos) continue;
     const transfer::TransferSettings& st = v.st;
     std::vector<double> t_db, t_run;
     for (int r = 0; r < runs; ++r) {

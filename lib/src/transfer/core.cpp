@@ -75,18 +75,22 @@ void apply_eq5(std::span<double> R, std::span<double> A, std::span<const double>
   for (int k = first; k < bins; ++k) peak = std::max(peak, R[k]);
   const double inv_peak = peak > 0 ? 1.0 / peak : 0.0;
   for (int k = 1; k < bins; ++k) R[k] = std::max(0.0, R[k] + R[k] * inv_peak * dR[k]);
+  apply_eq5_dc(R[0], A[0], inv_peak, dR[0], dmean, st);
+}
+
+void apply_eq5_dc(double& R0, double& A0, double inv_peak, double dR0, double dmean, const TransferSettings& st) {
   switch (st.dc) {
     case DcPolicy::signed_mean: {
-      const double mean = spectral::signed_dc(R[0], A[0]) + dmean;
-      R[0] = std::abs(mean);
-      A[0] = mean < 0 ? std::numbers::pi : 0.0;
+      const double mean = spectral::signed_dc(R0, A0) + dmean;
+      R0 = std::abs(mean);
+      A0 = mean < 0 ? std::numbers::pi : 0.0;
       break;
     }
     case DcPolicy::magnitude: {
       // s[0] = R[0]/max R as printed; with the max over AC bins only, DC is not part
       // of the normalisation and gets the full difference (s[0] = 1).
-      const double s0 = st.s_over_ac ? 1.0 : R[0] * inv_peak;
-      R[0] = std::max(0.0, R[0] + s0 * dR[0]);
+      const double s0 = st.s_over_ac ? 1.0 : R0 * inv_peak;
+      R0 = std::max(0.0, R0 + s0 * dR0);
       break;
     }
     case DcPolicy::keep: break;

@@ -16,6 +16,7 @@
 #include "stylefill/spectral/spectrum.hpp"
 #include "stylefill/transfer/spectrum_cache.hpp"
 #include "stylefill/transfer/style_delta.hpp"
+#include "stylefill/transfer/window_search.hpp"
 
 namespace stylefill::transfer {
 
@@ -234,7 +235,8 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   for (const StylePair& p : db->pairs_) windows += static_cast<std::size_t>(signals[p.neutral].frames);
   for (const auto& [N, count] : lengths) {
     longest = std::max(longest, N);
-    const std::size_t per_window = static_cast<std::size_t>(D) * (3 * sizeof(float) * spectral::bin_count(N) +
+    const std::size_t spectra = settings.method == Method::generalized ? 3 : 1;  // dR (and dA, As)
+    const std::size_t per_window = static_cast<std::size_t>(D) * (spectra * sizeof(float) * spectral::bin_count(N) +
                                                                   2 * sizeof(float) + sizeof(double)) +
                                    sizeof(double) + sizeof(std::pair<int, int>);
     bytes += windows * per_window;
@@ -245,13 +247,18 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
                           std::to_string(windows) + " neutral windows, " + std::to_string(D) + " DOFs, windows of up to " +
                           std::to_string(longest) + " frames), more than " +
                           std::to_string(kMaxWindowCacheBytes >> 20) + " MiB: use shorter window_seconds");
-  for (const auto& [N, count] : lengths) plans.prepare(N);
+  // Each thread's window scratch (sliding sums, spectra and tables) grows with the
+  // window and the DOFs, not with the clips: bounded on its own.
+  if (const std::size_t scratch = WindowScratch::bytes(longest, D); scratch > kMaxWindowScratchBytes)
+    return make_error(ErrorCode::validation,
+                      "a thread's window scratch would need " + std::to_string(scratch >> 20) + " MiB (" +
+                          std::to_string(D) + " DOFs, windows of " + std::to_string(longest) + " frames), more than " +
+                          std::to_string(kMaxWindowScratchBytes >> 20) + " MiB: use shorter window_seconds");
   for (const auto& [N, count] : lengths) {
     ScaleIndex sc;
     sc.N = N;
     sc.weight = static_cast<double>(count) / settings.window_seconds.size();
     sc.bins = spectral::bin_count(sc.N);
-    const spectral::FftPlanPair& plan = *plans.find(sc.N);
     std::vector<int> offset(db->pairs_.size() + 1, 0);
     for (std::size_t k = 0; k < db->pairs_.size(); ++k)
       offset[k + 1] = offset[k] + signals[db->pairs_[k].neutral].frames;
@@ -259,14 +266,15 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     sc.features.resize(W, D);
     sc.owner.resize(W);
     const std::size_t per = static_cast<std::size_t>(D) * sc.bins;
+    // Phases only for generalized (Eq. 8's phase terms); windowed changes magnitudes.
+    const bool phases = settings.method == Method::generalized;
     sc.dR.resize(W * per);
-    sc.dA.resize(W * per);
-    sc.As.resize(W * per);
+    sc.dA.resize(phases ? W * per : 0);
+    sc.As.resize(phases ? W * per : 0);
     sc.dmu.resize(static_cast<std::size_t>(W) * D);
     sc.dR0.resize(static_cast<std::size_t>(W) * D);
 #pragma omp parallel
     {
-      spectral::FftScratch fft(plans.max_length());
       WindowScratch ref(sc.N, D), src(sc.N, D);
       std::vector<double> pw(D);
       Eigen::MatrixXd styled_features;
@@ -275,17 +283,19 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
         const StylePair& p = db->pairs_[k];
         const DofSignals& ns = signals[p.neutral];
         const DofSignals& ss = signals[p.styled];
+        ref.bind(ns);
+        src.bind(ss);
         if (settings.pairing == Pairing::nearest) {
           styled_features.resize(ss.frames, D);
           for (int j = 0; j < ss.frames; ++j) {
-            analyze_window(ss, j, plan, fft, src);
+            analyze_window(src, j, {});
             window_power(src, settings.power, pw);
             for (int d = 0; d < D; ++d) styled_features(j, d) = pw[d];
           }
         }
         for (int i = 0; i < ns.frames; ++i) {
           const int w = offset[k] + i;
-          analyze_window(ns, i, plan, fft, ref);
+          analyze_window(ref, i, {.phases = phases});
           window_power(ref, settings.power, pw);
           for (int d = 0; d < D; ++d) sc.features(w, d) = pw[d];
           int j = settings.pairing == Pairing::dtw ? p.match[i] : 0;  // nearest: found below
@@ -299,7 +309,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
               }
             }
           }
-          analyze_window(ss, j, plan, fft, src);
+          analyze_window(src, j, {.phases = phases});
           sc.owner[w] = {k, i};
           for (int d = 0; d < D; ++d) {
             // A posture difference of a rotation is an angle: the shorter way round.
@@ -309,17 +319,17 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
             sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(dmu);
             sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(src.mean[d]) - std::abs(ref.mean[d]));
             const auto Rr = ref.amplitudes(d), Ar = ref.phases(d), Rs = src.amplitudes(d), As = src.phases(d);
-            for (int b = 0; b < sc.bins; ++b) {
-              const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins + b;
-              sc.dR[at] = static_cast<float>(Rs[b] - Rr[b]);
-              sc.dA[at] = static_cast<float>(spectral::wrap_phase(As[b] - Ar[b]));
-              sc.As[at] = static_cast<float>(As[b]);
-            }
+            const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins;
+            for (int b = 0; b < sc.bins; ++b) sc.dR[at + b] = static_cast<float>(Rs[b] - Rr[b]);
+            if (phases)
+              for (int b = 0; b < sc.bins; ++b) {
+                sc.dA[at + b] = static_cast<float>(spectral::wrap_phase(As[b] - Ar[b]));
+                sc.As[at + b] = static_cast<float>(As[b]);
+              }
           }
         }
       }
     }
-    sc.norms2 = sc.features.rowwise().squaredNorm();
     db->scales_.push_back(std::move(sc));
   }
   return std::shared_ptr<const StyleDb>(std::move(db));
@@ -358,6 +368,8 @@ Status StyleDb::check_settings(const TransferSettings& job) const {
     if (job.window_seconds != built_.window_seconds)
       return mismatch("windows of", seconds(built_.window_seconds) + " s", seconds(job.window_seconds) + " s");
     if (job.pairing != built_.pairing) return mismatch("pairing", to_string(built_.pairing), to_string(job.pairing));
+    if (job.method == Method::generalized && built_.method != Method::generalized)
+      return mismatch("method", to_string(built_.method) + " (no window phases)", to_string(job.method));
   }
   if (!uses_windows(job.method) && job.selection == SourceSelection::validated) {
     if (validation_.rows() != static_cast<Eigen::Index>(pairs_.size()) || built_.selection != SourceSelection::validated)
@@ -403,57 +415,14 @@ std::vector<std::pair<std::string, double>> StyleDb::action_distances(const Eige
   return out;
 }
 
-void StyleDb::nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vector<Neighbour>& out) const {
-  const ScaleIndex& sc = scales_[scale];
-  const int W = static_cast<int>(sc.features.rows());
-  k = std::max(1, std::min(k, W));
-  out.resize(static_cast<std::size_t>(queries.rows()) * k);
-  // d² = |q|² + |f|² − 2 q·f, one matrix product for the whole batch (Eigen runs it
-  // single-threaded here: EIGEN_DONT_PARALLELIZE keeps the sums order-independent).
-  const Eigen::MatrixXd cross = queries * sc.features.transpose();
-  const Eigen::VectorXd qn = queries.rowwise().squaredNorm();
-  std::vector<double> dist(W);
-  std::vector<int> idx(W);
-  for (int q = 0; q < queries.rows(); ++q) {
-    for (int w = 0; w < W; ++w) dist[w] = std::max(0.0, qn[q] + sc.norms2[w] - 2.0 * cross(q, w));
-    auto closer = [&](int a, int b) { return dist[a] < dist[b] || (dist[a] == dist[b] && a < b); };
-    if (k == 1) {
-      int best = 0;
-      for (int w = 1; w < W; ++w)
-        if (closer(w, best)) best = w;
-      out[static_cast<std::size_t>(q)] = {best, dist[best]};
-      continue;
-    }
-    for (int w = 0; w < W; ++w) idx[w] = w;
-    std::nth_element(idx.begin(), idx.begin() + (k - 1), idx.end(), closer);
-    std::sort(idx.begin(), idx.begin() + k, closer);
-    for (int i = 0; i < k; ++i) out[static_cast<std::size_t>(q) * k + i] = {idx[i], dist[idx[i]]};
-  }
+void StyleDb::nearest(int scale, const FeatureRows& queries, int k, std::vector<Neighbour>& out) const {
+  WindowSearch search;
+  search.nearest(scales_[scale], queries, k, out);
 }
 
-void StyleDb::nearest_per_pair(int scale, const Eigen::MatrixXd& queries, std::vector<Neighbour>& out) const {
-  const ScaleIndex& sc = scales_[scale];
-  const int W = static_cast<int>(sc.features.rows());
-  // Column of each pair in a row, or -1 for a pair without windows at this scale.
-  std::vector<int> column(pairs_.size(), -1);
-  int K = 0;
-  for (int w = 0; w < W; ++w)
-    if (column[sc.owner[w].first] < 0) column[sc.owner[w].first] = K++;
-  out.assign(static_cast<std::size_t>(queries.rows()) * K, Neighbour{});
-  // The squared distances as nearest() computes them (same products, same bits).
-  const Eigen::MatrixXd cross = queries * sc.features.transpose();
-  const Eigen::VectorXd qn = queries.rowwise().squaredNorm();
-  for (int q = 0; q < queries.rows(); ++q) {
-    Neighbour* row = out.data() + static_cast<std::size_t>(q) * K;
-    for (int w = 0; w < W; ++w) {
-      const double d2 = std::max(0.0, qn[q] + sc.norms2[w] - 2.0 * cross(q, w));
-      Neighbour& best = row[column[sc.owner[w].first]];
-      if (best.window < 0 || d2 < best.distance2) best = {w, d2};  // w ascends: ties keep the lower index
-    }
-    std::sort(row, row + K, [](const Neighbour& a, const Neighbour& b) {
-      return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.window < b.window);
-    });
-  }
+void StyleDb::nearest_per_pair(int scale, const FeatureRows& queries, std::vector<Neighbour>& out) const {
+  WindowSearch search;
+  search.nearest_per_pair(scales_[scale], queries, out);
 }
 
 }  // namespace stylefill::transfer

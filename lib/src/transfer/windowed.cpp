@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/transfer/core.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
@@ -47,10 +48,6 @@ Status WindowedTransferJob::validate() const {
   if (target->frame_count < 1) return make_error(ErrorCode::validation, "the target has no frames");
   if (output->dof_count() != target->dof_count() || output->frame_count != target->frame_count)
     return make_error(ErrorCode::internal, "windowed transfer job: the output is not shaped like the target");
-  for (const ScaleIndex& sc : db->scales())
-    if (!plans->find(sc.N))
-      return make_error(ErrorCode::internal, "windowed transfer job: no FFT plan for " + std::to_string(sc.N) +
-                                                 "-frame windows (prepare the plans with the database)");
   if (workspace->windows.size() < db->scales().size())
     return make_error(ErrorCode::internal, "windowed transfer job: the workspace was made for another database");
   return {};
@@ -75,28 +72,34 @@ void WindowedTransferJob::run() const {
     const int N = sc.N, bins = sc.bins, h = N / 2;
     const std::size_t per = static_cast<std::size_t>(D) * bins;
     WindowScratch& win = ws.windows[s];
-    const spectral::FftPlanPair& plan = *plans->find(N);
 
-    // Pass 1: every target window, its power feature and spectra.
+    // Generalized: pass 1 takes every target window's power feature and spectra, then
+    // the neighbours of all. Windowed does both in its single pass below.
     ws.features.resize(T, D);
-    ws.target_R.resize(T * per);
-    ws.target_A.resize(T * per);
-    ws.target_mu.resize(static_cast<std::size_t>(T) * D);
     std::vector<double>& pw = ws.dmu;  // reused as a D-vector here
     pw.resize(D);
-    for (int t = 0; t < T; ++t) {
-      analyze_window(sig, t, plan, ws.fft, win);
-      window_power(win, st.power, pw);
-      for (int d = 0; d < D; ++d) ws.features(t, d) = pw[d];
-      std::copy(win.R.begin(), win.R.end(), ws.target_R.begin() + static_cast<std::ptrdiff_t>(t * per));
-      std::copy(win.A.begin(), win.A.end(), ws.target_A.begin() + static_cast<std::ptrdiff_t>(t * per));
-      std::copy(win.mean.begin(), win.mean.end(), ws.target_mu.begin() + static_cast<std::ptrdiff_t>(t) * D);
-    }
+    win.bind(sig);
     const bool blend = st.window_selection == WindowSelection::blend;
-    if (blend)
-      sdb.nearest_per_pair(s, ws.features, ws.neighbours);
-    else
-      sdb.nearest(s, ws.features, std::max(1, st.k_neighbours), ws.neighbours);
+    if (generalized) {
+      ws.target_R.resize(T * per);
+      ws.target_A.resize(T * per);
+      ws.target_mu.resize(static_cast<std::size_t>(T) * D);
+      for (int t = 0; t < T; ++t) {
+        analyze_window(win, t, {.phases = true});
+        window_power(win, st.power, pw);
+        for (int d = 0; d < D; ++d) ws.features(t, d) = pw[d];
+        std::copy(win.R.begin(), win.R.end(), ws.target_R.begin() + static_cast<std::ptrdiff_t>(t * per));
+        std::copy(win.A.begin(), win.A.end(), ws.target_A.begin() + static_cast<std::ptrdiff_t>(t * per));
+        std::copy(win.mean.begin(), win.mean.end(), ws.target_mu.begin() + static_cast<std::ptrdiff_t>(t) * D);
+      }
+      if (blend)
+        ws.search.nearest_per_pair(sc, ws.features, ws.neighbours);
+      else
+        ws.search.nearest(sc, ws.features, std::max(1, st.k_neighbours), ws.neighbours);
+    } else {
+      const int columns = blend ? ws.search.pair_columns(sc) : WindowSearch::nearest_columns(sc, st.k_neighbours);
+      ws.neighbours.resize(static_cast<std::size_t>(T) * columns);
+    }
     const int kk = static_cast<int>(ws.neighbours.size()) / T;
     ws.blend_d.resize(kk);
     ws.blend_w.resize(kk);
@@ -132,13 +135,30 @@ void WindowedTransferJob::run() const {
         for (int i = 0; i < kk; ++i) ws.blend_w[i] = 1.0 / (std::sqrt(nbs[i].distance2) + 1e-9);
       }
       for (int i = 0; i < kk; ++i) wsum += ws.blend_w[i];
+      // ΔR = Σ_i w_i·ΔR_i, added in pair order; four pairs per sweep of dR_out (the same
+      // additions in the same order, so the same bits, with a quarter of the traffic).
+      for (int i0 = 0; i0 < kk; i0 += 4) {
+        const int m = std::min(4, kk - i0);
+        const float* src[4];
+        double wg[4];
+        for (int j = 0; j < 4; ++j) {
+          const int i = i0 + std::min(j, m - 1);
+          src[j] = sc.dR.data() + static_cast<std::size_t>(nbs[i].window) * per;
+          wg[j] = j < m ? ws.blend_w[i] / wsum : 0.0;
+        }
+        if (m == 4) {
+          for (std::size_t x = 0; x < per; ++x)
+            dR_out[x] = (((dR_out[x] + wg[0] * src[0][x]) + wg[1] * src[1][x]) + wg[2] * src[2][x]) + wg[3] * src[3][x];
+        } else {
+          for (int j = 0; j < m; ++j)
+            for (std::size_t x = 0; x < per; ++x) dR_out[x] += wg[j] * src[j][x];
+        }
+      }
       double length = 0, length_w = 0;
       if (blend) std::fill(ws.blend_dir.begin(), ws.blend_dir.end(), 0.0);
       for (int i = 0; i < kk; ++i) {
         const Neighbour& nb = nbs[i];
         const double wgt = ws.blend_w[i] / wsum;
-        const float* dR = sc.dR.data() + static_cast<std::size_t>(nb.window) * per;
-        for (std::size_t x = 0; x < per; ++x) dR_out[x] += wgt * dR[x];
         if (!blend) {
           const float* dmu = sc.dmu.data() + static_cast<std::size_t>(nb.window) * D;
           for (int d = 0; d < D; ++d) {
@@ -176,6 +196,69 @@ void WindowedTransferJob::run() const {
     const double sigma = st.delta_smoothing_seconds / target->frame_time;
     const bool smooth =
         T > 1 && spectral::box_widths_for_gaussian(std::min(sigma, static_cast<double>(T))) != std::array<int, 3>{1, 1, 1};
+    if (!generalized) {
+      // One pass over the windows, as a stream: frame t is analysed, its feature joins
+      // the search block, and once a block's neighbours are known its frames' ΔR, Δμ and
+      // DC ΔR (one row [per | D | D]) go through the smoother (the bits of smoothing the
+      // three arrays whole; the identity when not smoothing). A frame comes out lag()
+      // rows later and is synthesized from its window kept in a ring: Eq. 5 changes
+      // magnitudes only, R'[k] = max(0, 1 + ΔR[k]/max R)·R[k], so the centre sample is μ'
+      // plus each AC bin's share scaled by that gain. Memory holds a block and a few σ of
+      // rows, not the clip.
+      const std::size_t width = per + 2 * static_cast<std::size_t>(D);
+      ws.row.resize(width);
+      ws.stream.begin(T, width, smooth ? sigma : 0.0);
+      const int slots = WindowSearch::kQueryBlock + ws.stream.lag() + 1;
+      ws.ring_C.resize(static_cast<std::size_t>(slots) * per);
+      ws.ring_peak.resize(static_cast<std::size_t>(slots) * D);
+      ws.ring_mu.resize(static_cast<std::size_t>(slots) * D);
+      auto synthesize = [&](int t, const double* row) {
+        const std::size_t slot = static_cast<std::size_t>(t % slots);
+        const double *dR = row, *dmu = row + per, *dR0 = row + per + D;
+        for (int d = 0; d < D; ++d) {
+          if (!sig.present[d]) continue;  // not written back
+          const double mu = ws.ring_mu[slot * D + d], peak_ac = ws.ring_peak[slot * D + d];
+          double R0 = std::abs(mu), A0 = mu < 0 ? std::numbers::pi : 0.0;
+          const double peak = st.s_over_ac ? peak_ac : std::max(peak_ac, R0);
+          const double inv_peak = peak > 0 ? 1.0 / peak : 0.0;
+          apply_eq5_dc(R0, A0, inv_peak, dR0[d], dmu[d], st);
+          const double* C = ws.ring_C.data() + slot * per + static_cast<std::size_t>(d) * bins;
+          const double* dRd = dR + static_cast<std::size_t>(d) * bins;
+          double v = spectral::signed_dc(R0, A0);
+          for (int b = 1; b < bins; ++b) v += std::max(0.0, 1.0 + inv_peak * dRd[b]) * C[b];
+          ws.out[static_cast<std::size_t>(d) * T + t] += v * sc.weight;
+        }
+      };
+      int next = 0;  // the next frame to come out of the smoother
+      auto drain = [&] {
+        for (auto r = ws.stream.pop(); !r.empty(); r = ws.stream.pop()) synthesize(next++, r.data());
+      };
+      for (int b0 = 0; b0 < T; b0 += WindowSearch::kQueryBlock) {
+        const int n = std::min(WindowSearch::kQueryBlock, T - b0);
+        for (int t = b0; t < b0 + n; ++t) {
+          analyze_window(win, t, {.centre = true});
+          window_power(win, st.power, pw);
+          for (int d = 0; d < D; ++d) ws.features(t, d) = pw[d];
+          const std::size_t slot = static_cast<std::size_t>(t % slots);
+          std::copy(win.centre.begin(), win.centre.end(), ws.ring_C.begin() + static_cast<std::ptrdiff_t>(slot * per));
+          std::copy(win.mean.begin(), win.mean.end(), ws.ring_mu.begin() + static_cast<std::ptrdiff_t>(slot * D));
+          for (int d = 0; d < D; ++d) ws.ring_peak[slot * D + d] = win.peak_ac(d);
+        }
+        if (blend)
+          ws.search.nearest_per_pair_rows(sc, ws.features, b0, n, ws.neighbours);
+        else
+          ws.search.nearest_rows(sc, ws.features, st.k_neighbours, b0, n, ws.neighbours);
+        for (int t = b0; t < b0 + n; ++t) {
+          blend_at(t, ws.row.data(), ws.row.data() + per, ws.row.data() + per + D, true);
+          ws.stream.push(ws.row);
+          drain();
+        }
+      }
+      ws.stream.finish();
+      drain();
+      assert(next == T);
+      continue;
+    }
     if (smooth) {
       ws.frame_dR.resize(static_cast<std::size_t>(T) * per);
       ws.frame_dmu.resize(static_cast<std::size_t>(T) * D);
@@ -217,18 +300,6 @@ void WindowedTransferJob::run() const {
         for (int b = 1; b < bins; ++b) Dm[b] = R[b] - tR[d * bins + b];
       }
     };
-
-    if (!generalized) {
-      for (int t = 0; t < T; ++t) {
-        eq5_frame(t, true);
-        for (int d = 0; d < D; ++d) {
-          std::span<const double> R(ws.R.data() + static_cast<std::size_t>(d) * bins, bins);
-          std::span<const double> A(ws.A.data() + static_cast<std::size_t>(d) * bins, bins);
-          ws.out[static_cast<std::size_t>(d) * T + t] += spectral::synthesize_sample(R, A, N, h) * sc.weight;
-        }
-      }
-      continue;
-    }
 
     // Generalized (Eq. 8). Magnitudes: the smoothness term acts on the modification,
     // D(t) = (D̂(t) + λs·D(t−1)) / (1 + λs), so an unchanged target stays unchanged.

@@ -1,5 +1,6 @@
 #include "stylefill/transfer/windows.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <numbers>
@@ -43,35 +44,78 @@ DofSignals dof_signals(const motion::Motion& m, const std::vector<motion::DofInf
 }
 
 WindowScratch::WindowScratch(int N_, int dofs_)
-    : N(N_), bins(spectral::bin_count(N_)), dofs(dofs_), w(hann_window(N_)), segment(N_),
-      mean(dofs_), R(static_cast<std::size_t>(dofs_) * bins), A(R.size()) {}
+    : N(N_), bins(spectral::bin_count(N_)), dofs(dofs_), sliding(N_), w(hann_window(N_)), mean(dofs_),
+      R(static_cast<std::size_t>(dofs_) * bins), A(R.size()), centre(R.size()), cos_h(bins), sin_h(bins), scale(bins),
+      present(dofs_, 0), state_re(static_cast<std::size_t>(dofs_) * sliding.state_size()), state_im(state_re.size()),
+      Xre(bins), Xim(bins) {
+  for (int k = 0; k < bins; ++k) {
+    const double a = 2.0 * std::numbers::pi * k * (N / 2) / N;
+    cos_h[k] = std::cos(a);
+    sin_h[k] = std::sin(a);
+    scale[k] = spectral::amplitude_scale(k, N);
+  }
+}
 
-void analyze_window(const DofSignals& sig, int t, const spectral::FftPlanPair& plan, spectral::FftScratch& fft,
-                    WindowScratch& ws) {
-  assert(plan.n == ws.N && sig.dofs == ws.dofs);
-  const int h = ws.N / 2;
-  double wsum = 0;
-  for (double v : ws.w) wsum += v;
-  for (int d = 0; d < sig.dofs; ++d) {
-    auto R = ws.amplitudes(d);
-    auto A = ws.phases(d);
-    if (!sig.present[d]) {
+double WindowScratch::peak_ac(int d) const {
+  double peak = 0;
+  const double* r = R.data() + static_cast<std::size_t>(d) * bins;
+  for (int k = 1; k < bins; ++k) peak = std::max(peak, r[k]);
+  return peak;
+}
+
+void WindowScratch::bind(const DofSignals& sig) {
+  assert(sig.dofs == dofs);
+  frames = sig.frames;
+  present = sig.present;
+  const int h = N / 2, L = frames + N - 1;
+  ext.resize(static_cast<std::size_t>(dofs) * L);
+  for (int d = 0; d < dofs; ++d) {
+    if (!present[d]) continue;
+    const auto g = sig.dof(d);
+    double* e = ext.data() + static_cast<std::size_t>(d) * L;
+    for (int j = 0; j < L; ++j) e[j] = g[mirror_index(j - h, frames)];
+  }
+  position = -1;
+}
+
+void analyze_window(WindowScratch& ws, int t, WindowParts parts) {
+  assert(t >= 0 && t < ws.frames);
+  const int L = ws.frames + ws.N - 1, J = ws.sliding.state_size(), B = ws.bins;
+  // Restart at the last multiple of the period at or before t unless the state is between.
+  const int t0 = t - t % ws.restart_period();
+  const bool restart = ws.position < t0 || ws.position > t;
+  for (int d = 0; d < ws.dofs; ++d) {
+    double* R = ws.R.data() + static_cast<std::size_t>(d) * B;
+    double* A = ws.A.data() + static_cast<std::size_t>(d) * B;
+    double* C = ws.centre.data() + static_cast<std::size_t>(d) * B;
+    if (!ws.present[d]) {
       ws.mean[d] = 0;
-      std::fill(R.begin(), R.end(), 0.0);
-      std::fill(A.begin(), A.end(), 0.0);
+      std::fill(R, R + B, 0.0);
+      if (parts.centre) std::fill(C, C + B, 0.0);
+      if (parts.phases) std::fill(A, A + B, 0.0);
       continue;
     }
-    const auto g = sig.dof(d);
-    double mu = 0;
-    for (int u = 0; u < ws.N; ++u) {
-      ws.segment[u] = g[mirror_index(t - h + u, sig.frames)];
-      mu += ws.w[u] * ws.segment[u];
+    const double* e = ws.ext.data() + static_cast<std::size_t>(d) * L;
+    double* sr = ws.state_re.data() + static_cast<std::size_t>(d) * J;
+    double* si = ws.state_im.data() + static_cast<std::size_t>(d) * J;
+    int p = ws.position;
+    if (restart) {
+      ws.sliding.start(e + t0, sr, si);
+      p = t0;
     }
-    mu /= wsum;
-    for (int u = 0; u < ws.N; ++u) ws.segment[u] = (ws.segment[u] - mu) * ws.w[u];
-    ws.mean[d] = mu;
-    spectral::analyze(plan, fft, ws.segment, R, A);
+    for (; p < t; ++p) ws.sliding.slide(e + p + 1, sr, si);
+    const double* Xr = ws.Xre.data();
+    const double* Xi = ws.Xim.data();
+    ws.mean[d] = ws.sliding.spectrum(sr, si, ws.Xre.data(), ws.Xim.data());
+    for (int k = 0; k < B; ++k) R[k] = std::sqrt(Xr[k] * Xr[k] + Xi[k] * Xi[k]) * ws.scale[k];
+    if (parts.centre) {
+      C[0] = 0;
+      for (int k = 1; k < B; ++k) C[k] = (Xr[k] * ws.cos_h[k] - Xi[k] * ws.sin_h[k]) * ws.scale[k];
+    }
+    if (parts.phases)
+      for (int k = 0; k < B; ++k) A[k] = std::atan2(Xi[k], Xr[k]);
   }
+  ws.position = t;
 }
 
 void window_power(const WindowScratch& ws, const spectral::PowerSettings& settings, std::span<double> out) {

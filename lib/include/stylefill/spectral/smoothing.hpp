@@ -30,4 +30,37 @@ class BoxGaussian {
   std::vector<double> a_, b_, acc_, mass_a_, mass_b_;
 };
 
+// BoxGaussian::run for rows that arrive one at a time, with the same bits, holding only
+// the cascade's reach (a few σ of rows) instead of the whole signal: begin(), then push()
+// rows 0..rows−1 in order and finish(); after every push() and after finish(), pop() the
+// smoothed rows that became final, in order (row t once row t + lag() has arrived).
+// Scratch is kept between streams; a stream allocates only when it is wider or longer.
+class StreamingBoxGaussian {
+ public:
+  void begin(int rows, std::size_t width, double sigma);
+  void push(std::span<const double> row);
+  void finish();
+  // The next smoothed row, or an empty span if none is ready. Valid until the next push().
+  std::span<const double> pop();
+  int lag() const { return pad_; }
+
+ private:
+  struct Stage {
+    int r = 0;              // box radius
+    std::vector<double> ring;  // the last 2r + 2 inputs
+    std::vector<double> acc;
+    long long got = 0, emitted = 0;
+  };
+  void feed(int s, const double* row);
+  void emit(int s, long long t);
+  int rows_ = 0, pad_ = 0;
+  bool identity_ = false;
+  long long n_ = 0;  // rows + 2·pad: the padded domain, zero outside the data
+  std::size_t width_ = 0;
+  std::vector<Stage> stages_;
+  std::vector<double> zero_, mass_, mass_b_, acc1_;
+  std::vector<double> out_;  // ring of final rows, [slot][x]
+  long long out_head_ = 0, out_tail_ = 0, next_row_ = 0;
+};
+
 }  // namespace stylefill::spectral

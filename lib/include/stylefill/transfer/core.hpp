@@ -47,6 +47,11 @@ Eigen::VectorXd clip_power(const ClipSpectrum& spectrum, const spectral::PowerSe
 void apply_eq5(std::span<double> R, std::span<double> A, std::span<const double> dR, double dmean,
                const TransferSettings& settings);
 
+// The DC part of apply_eq5 alone, on the DC slot (R0 = |μ|, A0 ∈ {0, π} its sign):
+// inv_peak is 1 / max R over the bins Eq. 5 normalises by (0 for a flat spectrum), dR0
+// the DC slot's ΔR (DcPolicy::magnitude), dmean the signed mean change (signed_mean).
+void apply_eq5_dc(double& R0, double& A0, double inv_peak, double dR0, double dmean, const TransferSettings& settings);
+
 struct StyleDelta;
 
 // A job: stylize every DOF of `target` with a style difference (Eq. 5 per DOF; with

@@ -44,15 +44,19 @@ struct StylePair {
   std::vector<double> dR0;  // [dof]: |μ^s| − |μ^r| of the whole clips (DcPolicy::magnitude under blend)
 };
 
+// Skeletal power features, one row per window (row-major: a window's values are
+// contiguous for the distance loop).
+using FeatureRows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
 // Per scale: one row per neutral window.
 struct ScaleIndex {
   int N = 0;
   int bins = 0;
   double weight = 1;  // share of this length among the configured scales (they may round alike)
-  Eigen::MatrixXd features;                // windows × dofs, skeletal power
-  Eigen::VectorXd norms2;                  // squared row norms
+  FeatureRows features;                    // windows × dofs, skeletal power
   std::vector<std::pair<int, int>> owner;  // (pair, neutral frame)
   std::vector<float> dR, dA, As;           // [window][dof][bin]: R^s − R^r, wrap(A^s − A^r), A^s
+                                           // (dA and As empty unless built for generalized)
   std::vector<float> dmu;                  // [window][dof]: μ^s − μ^r
   std::vector<float> dR0;                  // [window][dof]: |μ^s| − |μ^r| (DcPolicy::magnitude)
 };
@@ -64,18 +68,21 @@ struct Neighbour {
 };
 
 // What StyleDb::build may allocate for the windowed methods: windows of at most
-// kMaxWindowFrames frames, and window caches (three spectra per neutral window) of at
-// most kMaxWindowCacheBytes. Settings or clips beyond that are refused up front.
+// kMaxWindowFrames frames, and window caches (one spectrum per neutral window, three for generalized) of at
+// most kMaxWindowCacheBytes, with window scratch of at most kMaxWindowScratchBytes per
+// thread. Settings or clips beyond that are refused up front.
 inline constexpr int kMaxWindowFrames = 1 << 20;
 inline constexpr std::size_t kMaxWindowCacheBytes = std::size_t{4} << 30;
+// And one thread's WindowScratch for the longest window (WindowScratch::bytes).
+inline constexpr std::size_t kMaxWindowScratchBytes = std::size_t{256} << 20;
 
 class SpectrumCache;
 
 class StyleDb {
  public:
   // Builds the database for `style`. `clips` may hold any styles and actions; those
-  // not usable are ignored. Prepares FFT plans for the clip and window lengths (not
-  // thread safe: call outside parallel regions); window caches only for the windowed
+  // not usable are ignored. Prepares FFT plans for the clip lengths (windows need
+  // none: transfer/windows.hpp slides their spectra) (not thread safe: call outside parallel regions); window caches only for the windowed
   // methods (core reads none). Fails if no action has both S and neutral. `spectra`, if
   // given, serves the neutral clips' whole-clip spectra computed by an earlier build and
   // keeps the new ones (the same numbers either way).
@@ -116,11 +123,12 @@ class StyleDb {
 
   // The k nearest neutral windows (squared power distance) of each query row, exact,
   // nearest first with ties broken by window index, so results never depend on threads.
-  void nearest(int scale, const Eigen::MatrixXd& queries, int k, std::vector<Neighbour>& out) const;
+  // (WindowSearch with its own scratch; the windowed job keeps one per thread.)
+  void nearest(int scale, const FeatureRows& queries, int k, std::vector<Neighbour>& out) const;
   // Each pair's nearest neutral window to each query row (WindowSelection::blend): out is
   // [query][pair with windows at this scale], every row sorted nearest first with ties by
   // window index, so its first entry is nearest(scale, queries, 1)'s.
-  void nearest_per_pair(int scale, const Eigen::MatrixXd& queries, std::vector<Neighbour>& out) const;
+  void nearest_per_pair(int scale, const FeatureRows& queries, std::vector<Neighbour>& out) const;
 
   // Whole-clip spectra of a clip on the layout (for the core method).
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }

@@ -10,14 +10,17 @@
 // core's blend (transfer/style_delta.hpp). With delta_smoothing_seconds > 0 the neighbours' blended differences
 // (ΔR, Δμ) are smoothed over time with a Gaussian before Eq. 5 (and, for generalized,
 // Eq. 8's phase targets too), so the change a frame gets cannot jump when its nearest
-// window does. Scratch lives in the caller-owned Workspace (the neighbour search and the
-// target's DOF signals still allocate per job, not per frame).
+// window does. Windowed runs as one streamed pass (analysis, search in blocks, blend,
+// smoothing, synthesis: see run()); no angle is taken, since Eq. 5 changes magnitudes
+// only. Scratch lives in the caller-owned Workspace and grows only for a longer clip
+// (the target's DOF signals still allocate per job, not per frame).
 
 #include <vector>
 
 #include "stylefill/spectral/smoothing.hpp"
 #include "stylefill/transfer/phase_graph.hpp"
 #include "stylefill/transfer/style_db.hpp"
+#include "stylefill/transfer/window_search.hpp"
 
 namespace stylefill::transfer {
 
@@ -36,16 +39,24 @@ class Workspace {
   std::vector<WindowScratch> windows;          // one per scale
   PhaseGraph graph;
   // Grown on demand, reused across jobs.
-  std::vector<double> target_R, target_A, target_mu;  // [frame][dof][bin] / [frame][dof]
+  std::vector<double> target_R, target_A, target_mu;  // generalized: [frame][dof][bin] / [frame][dof]
+  // Windowed: one frame's blended ΔR, Δμ and DC ΔR, [per | dofs | dofs], and their
+  // smoothing as a stream (a few σ of rows, not the clip); the windows of the frames
+  // analysed but not yet synthesized, in a ring of a search block plus the smoother's
+  // lag: centre shares [slot][dof][bin], AC peaks and μ [slot][dof].
+  std::vector<double> row;
+  spectral::StreamingBoxGaussian stream;
+  std::vector<double> ring_C, ring_peak, ring_mu;
   std::vector<double> out;                            // [dof][frame]
-  Eigen::MatrixXd features;
+  FeatureRows features;  // the target's windows, [frame][dof]
+  WindowSearch search;
   std::vector<Neighbour> neighbours;
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
   std::vector<double> dmu, dR0, mu_prev;
   // WindowSelection::blend: one frame's pair distances, kernel weights, a sort scratch,
   // and the direction sum of the posture change [dof].
   std::vector<double> blend_d, blend_w, blend_sorted, blend_dir;
-  // delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...];
+  // Generalized with delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...];
   // for generalized one bin's phase targets as (cos, sin) [frame][edge][2], smoothed in
   // place over time, and Eq. 8's solved phase changes [frame][AC bin][dof].
   std::vector<double> frame_dR, frame_dmu, frame_dR0, frame_phase, phase_delta;
@@ -66,8 +77,9 @@ struct WindowedTransferJob {
   // Checks the job before run(), as ozz's Validate(): every pointer set, settings of a
   // windowed method that the database was built for (StyleDb::check_settings: a core
   // database has no window index), a target of at least one frame that shares DOFs
-  // with the database's layout, an output of the target's shape, plans for every window
-  // length, and a workspace for every scale. The error names the mismatch.
+  // with the database's layout, an output of the target's shape, and a workspace for
+  // every scale. The error names the mismatch. A generalized job needs a database built
+  // for generalized (the window phases, which windowed does not keep).
   Status validate() const;
   void run() const;  // validate() must have passed
 };

@@ -5,12 +5,14 @@
 // f = (g − μ)·w. Frames past the clip's ends are mirrored, so every frame has a full
 // window and clips shorter than a window need no special case.
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
 #include "stylefill/motion/motion.hpp"
 #include "stylefill/spectral/fft.hpp"
 #include "stylefill/spectral/power.hpp"
+#include "stylefill/spectral/sliding.hpp"
 
 namespace stylefill::transfer {
 
@@ -36,22 +38,57 @@ struct DofSignals {
 };
 DofSignals dof_signals(const motion::Motion& m, const std::vector<motion::DofInfo>& layout);
 
-// Caller-owned scratch for one window length, made before any parallel region.
+// Caller-owned scratch for one window length, made before any parallel region: the
+// clip it is bound to, mirrored past both ends, and the sliding spectra of its windows
+// (spectral::SlidingHann), restarted every restart_period() frames at fixed frames so
+// that a window's spectrum has the same bits whichever frames were analysed before it.
 struct WindowScratch {
   explicit WindowScratch(int N, int dofs);
+  // What one scratch holds for windows of N frames (the bound clip's signals apart):
+  // per DOF the sliding sums, R, A and centre; the tables per bin and per frame.
+  static std::size_t bytes(int N, int dofs) {
+    const std::size_t b = static_cast<std::size_t>(N / 2 + 1);
+    return sizeof(double) * (static_cast<std::size_t>(dofs) * b * 9 + b * 20 + static_cast<std::size_t>(N) * 5);
+  }
   int N, bins, dofs;
-  std::vector<double> w;        // Hann weights
-  std::vector<double> segment;  // N samples
-  // Per DOF: μ, and R/A of the mean-removed windowed signal, [dof][bin].
+  spectral::SlidingHann sliding;
+  std::vector<double> w;  // Hann weights
+  // Per DOF: μ, and R/A of the mean-removed windowed signal, [dof][bin] (A only when
+  // analyze_window was asked for phases).
   std::vector<double> mean, R, A;
+  // Per DOF and bin, [dof][bin]: bin k's share of the window's centre sample,
+  // R[k]·cos(2πk·h/N + A[k]), read from the complex bin without its angle; their sum
+  // over the AC bins is the centre sample minus μ. Slot 0 is 0 (the DC is μ's).
+  std::vector<double> centre;
+  std::vector<double> cos_h, sin_h;  // per bin: cos and sin of 2πk·h/N
+  std::vector<double> scale;         // per bin: spectral::amplitude_scale
+  // Slides between restarts: at least N, so a restart (O(N·bins)) costs no more than the
+  // slides it serves (O(bins) each); 256 keeps the sums' drift near 1e-14 of their size.
+  int restart_period() const { return std::max(N, 256); }
+  double peak_ac(int d) const;       // max over the AC bins of R for DOF d (0 without AC bins)
   std::span<double> amplitudes(int d) { return {R.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
   std::span<double> phases(int d) { return {A.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
+
+  // Binds the clip whose windows analyze_window reads (copied, mirrored by N/2 frames at
+  // both ends, [dof][frames + N − 1]). Allocates only when a longer clip arrives.
+  void bind(const DofSignals& sig);
+  int frames = 0;
+  std::vector<char> present;
+  std::vector<double> ext;
+  std::vector<double> state_re, state_im;  // [dof][3·bins], valid for the window of frame `position`
+  int position = -1;
+  std::vector<double> Xre, Xim;  // one DOF's complex bins
 };
 
-// Fills ws.mean/R/A for the window centred on frame `t` of `sig`. Needs a plan for
-// ws.N. Absent DOFs get zeros. Does not allocate.
-void analyze_window(const DofSignals& sig, int t, const spectral::FftPlanPair& plan, spectral::FftScratch& fft,
-                    WindowScratch& ws);
+// What analyze_window fills besides μ and R.
+struct WindowParts {
+  bool centre = false;  // WindowScratch::centre
+  bool phases = false;  // A (an angle per bin; the windowed method needs none, Eq. 5 changes magnitudes)
+};
+
+// Fills ws.mean and R (and what `parts` asks for) for the window centred on frame `t`
+// of the bound clip. Absent DOFs get zeros. Does not allocate.
+void analyze_window(WindowScratch& ws, int t, WindowParts parts);
 
 // Skeletal power (Eq. 6) of the window last analysed into `ws`, one value per DOF.
 void window_power(const WindowScratch& ws, const spectral::PowerSettings& settings, std::span<double> out);
