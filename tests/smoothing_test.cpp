@@ -167,6 +167,8 @@ TEST_CASE("smoothing: the streaming form gives BoxGaussian's bits, row by row, w
       stream.push(std::span<const double>(data.data() + static_cast<std::size_t>(t) * width, width));
       ++pushed;
       drain();
+      // Exactly the rows whose lag has passed are out: none early, none late.
+      CHECK(static_cast<int>(out.size() / width) == std::max(0, pushed - stream.lag()));
     }
     stream.finish();
     drain();

@@ -247,12 +247,13 @@ TEST_CASE("windowed: window_selection blend averages the pairs' posture changes 
 }
 
 TEST_CASE("windowed: a window's analysis has the same bits whichever frames came before it") {
-  const auto mp = motion_of(action("walk", 3.1, 30.0, 4));
+  // 25 s at 30 fps: 750 frames, past the restarts at 256 and 512 (and at 301 and 602).
+  const auto mp = motion_of(action("walk", 25.0, 30.0, 4));
   const Motion& m = *mp;
   const auto& layout = m.dofs;
   const DofSignals sig = dof_signals(m, layout);
   const int D = static_cast<int>(layout.size());
-  for (int N : {5, 61}) {
+  for (int N : {5, 61, 301}) {
     CAPTURE(N);
     WindowScratch in_order(N, D), jumping(N, D);
     in_order.bind(sig);
@@ -265,6 +266,11 @@ TEST_CASE("windowed: a window's analysis has the same bits whichever frames came
     // Backwards, and in strides that cross the restarts.
     int differ = 0;
     for (int t = m.frame_count - 1; t >= 0; t -= 7) {
+      analyze_window(jumping, t, {.centre = true});
+      differ += jumping.R != R[t] || jumping.centre != C[t] || jumping.mean != mu[t];
+    }
+    // Forwards in strides: slides on from the last window within a period, restarts past it.
+    for (int t = 3; t < m.frame_count; t += 37) {
       analyze_window(jumping, t, {.centre = true});
       differ += jumping.R != R[t] || jumping.centre != C[t] || jumping.mean != mu[t];
     }

@@ -278,6 +278,9 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       WindowScratch ref(sc.N, D), src(sc.N, D);
       std::vector<double> pw(D);
       Eigen::MatrixXd styled_features;
+      // Pairing::nearest: every styled window's R, A and μ, kept from the in-order pass
+      // (a matched window is then read, not analysed out of order: a restart each).
+      std::vector<double> styled_R, styled_A, styled_mu;
 #pragma omp for schedule(dynamic)
       for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
         const StylePair& p = db->pairs_[k];
@@ -287,10 +290,16 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
         src.bind(ss);
         if (settings.pairing == Pairing::nearest) {
           styled_features.resize(ss.frames, D);
+          styled_R.resize(static_cast<std::size_t>(ss.frames) * per);
+          styled_A.resize(phases ? static_cast<std::size_t>(ss.frames) * per : 0);
+          styled_mu.resize(static_cast<std::size_t>(ss.frames) * D);
           for (int j = 0; j < ss.frames; ++j) {
-            analyze_window(src, j, {});
+            analyze_window(src, j, {.phases = phases});
             window_power(src, settings.power, pw);
             for (int d = 0; d < D; ++d) styled_features(j, d) = pw[d];
+            std::copy(src.R.begin(), src.R.end(), styled_R.begin() + static_cast<std::ptrdiff_t>(j * per));
+            if (phases) std::copy(src.A.begin(), src.A.end(), styled_A.begin() + static_cast<std::ptrdiff_t>(j * per));
+            std::copy(src.mean.begin(), src.mean.end(), styled_mu.begin() + static_cast<std::ptrdiff_t>(j) * D);
           }
         }
         for (int i = 0; i < ns.frames; ++i) {
@@ -309,16 +318,27 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
               }
             }
           }
-          analyze_window(src, j, {.phases = phases});
+          // The styled window's R, A and μ: kept (nearest) or analysed now (dtw: its
+          // matches ascend, so this slides).
+          const double *Rs_all = src.R.data(), *As_all = src.A.data(), *mu_s = src.mean.data();
+          if (settings.pairing == Pairing::nearest) {
+            Rs_all = styled_R.data() + static_cast<std::size_t>(j) * per;
+            As_all = phases ? styled_A.data() + static_cast<std::size_t>(j) * per : nullptr;
+            mu_s = styled_mu.data() + static_cast<std::size_t>(j) * D;
+          } else {
+            analyze_window(src, j, {.phases = phases});
+          }
           sc.owner[w] = {k, i};
           for (int d = 0; d < D; ++d) {
             // A posture difference of a rotation is an angle: the shorter way round.
             const double dmu = db->layout_[d].kind == motion::DofKind::rotation
-                                   ? motion::unwrap_near(src.mean[d] - ref.mean[d], 0.0)
-                                   : src.mean[d] - ref.mean[d];
+                                   ? motion::unwrap_near(mu_s[d] - ref.mean[d], 0.0)
+                                   : mu_s[d] - ref.mean[d];
             sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(dmu);
-            sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(src.mean[d]) - std::abs(ref.mean[d]));
-            const auto Rr = ref.amplitudes(d), Ar = ref.phases(d), Rs = src.amplitudes(d), As = src.phases(d);
+            sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(mu_s[d]) - std::abs(ref.mean[d]));
+            const auto Rr = ref.amplitudes(d), Ar = ref.phases(d);
+            const double* Rs = Rs_all + static_cast<std::size_t>(d) * sc.bins;
+            const double* As = phases ? As_all + static_cast<std::size_t>(d) * sc.bins : nullptr;
             const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins;
             for (int b = 0; b < sc.bins; ++b) sc.dR[at + b] = static_cast<float>(Rs[b] - Rr[b]);
             if (phases)

@@ -31,9 +31,11 @@ class BoxGaussian {
 };
 
 // BoxGaussian::run for rows that arrive one at a time, with the same bits, holding only
-// the cascade's reach (a few σ of rows) instead of the whole signal: begin(), then push()
-// rows 0..rows−1 in order and finish(); after every push() and after finish(), pop() the
-// smoothed rows that became final, in order (row t once row t + lag() has arrived).
+// the cascade's reach (a few σ of rows of `width` values; the filter's mass is one double
+// per row) instead of the whole signal: begin(), then push() rows 0..rows−1 in order and
+// finish(); after every push() and after finish(), pop() until empty (required: the
+// ready rows have room for one push's). Row t is ready exactly when row t + lag() has
+// arrived, or at finish().
 // Scratch is kept between streams; a stream allocates only when it is wider or longer.
 class StreamingBoxGaussian {
  public:

@@ -29,7 +29,8 @@ class WindowSearch {
 
   // The same for query rows [q0, q0 + rows) only, into rows of `out`, which must hold
   // (q0 + rows)·columns entries: a caller that has only the first rows of its queries
-  // yet. With q0 a multiple of kQueryBlock the bits are the whole call's.
+  // yet. The bits are the whole call's when q0 is a multiple of kQueryBlock and rows is
+  // too or reaches the last query (the blocks then have the same shapes).
   // nearest_columns / pair_columns give the row width.
   static int nearest_columns(const ScaleIndex& sc, int k);
   int pair_columns(const ScaleIndex& sc);

@@ -1,9 +1,10 @@
 #pragma once
 // Sliding Hann windows (paper §3.2, Eq. 7) over a motion's DOF signals, and the
 // per-window quantities the transfer needs: the window's weighted mean μ per DOF
-// (its posture) and the amplitude/phase spectrum of the mean-removed windowed signal
-// f = (g − μ)·w. Frames past the clip's ends are mirrored, so every frame has a full
-// window and clips shorter than a window need no special case.
+// (its posture) and the spectrum of the mean-removed windowed signal f = (g − μ)·w
+// (amplitudes, each bin's share of the centre sample, and phases when asked). Frames
+// past the clip's ends are mirrored, so every frame has a full window and clips shorter
+// than a window need no special case.
 
 #include <algorithm>
 #include <span>
