@@ -52,7 +52,7 @@ class Workspace {
   WindowSearch search;
   std::vector<Neighbour> neighbours;
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
-  std::vector<double> dmu, dR0, mu_prev;
+  std::vector<double> dmu, dR0;
   // WindowSelection::blend: one frame's pair distances, kernel weights, a sort scratch,
   // and the direction sum of the posture change [dof].
   std::vector<double> blend_d, blend_w, blend_sorted, blend_dir;
