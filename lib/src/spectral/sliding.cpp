@@ -1,14 +1,20 @@
 #include "stylefill/spectral/sliding.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <complex>
 #include <numbers>
+#include <span>
 
 namespace stylefill::spectral {
 
-SlidingHann::SlidingHann(int n) : n_(n), bins_(n / 2 + 1) {
+SlidingHann::SlidingHann(int n)
+    : n_(n), bins_(n / 2 + 1), plans_(std::make_unique<FftPlans>()), scratch_(std::make_unique<FftScratch>(n)) {
   assert(n >= 3 && n % 2 == 1);
+  plan_ = &plans_->prepare(n);
   const double alpha = 2.0 * std::numbers::pi / (n - 1);
+  const double ca = std::cos(alpha), sa = std::sin(alpha);
   const int J = state_size();
   rot_re_.resize(J), rot_im_.resize(J), in_re_.resize(J), in_im_.resize(J);
   for (int j = 0; j < J; ++j) {
@@ -16,15 +22,13 @@ SlidingHann::SlidingHann(int n) : n_(n), bins_(n / 2 + 1) {
     const double omega = 2.0 * std::numbers::pi * k / n + (block == 1 ? -alpha : block == 2 ? alpha : 0.0);
     rot_re_[j] = std::cos(omega);
     rot_im_[j] = std::sin(omega);
-    // e^{−iωn} reduced first: ω_k·n is a whole number of turns.
-    const double wn = std::remainder(omega * n, 2.0 * std::numbers::pi);
-    in_re_[j] = block == 0 ? 1.0 : std::cos(wn);
-    in_im_[j] = block == 0 ? 0.0 : -std::sin(wn);
+    // e^{−iωn}, exactly: ω_k·n is k whole turns and α·n = 2π + α, so it is 1 for the
+    // bin sums, e^{iα} for ω_k − α and e^{−iα} for ω_k + α.
+    in_re_[j] = block == 0 ? 1.0 : ca;
+    in_im_[j] = block == 0 ? 0.0 : block == 1 ? sa : -sa;
   }
-  turn_re_.resize(n), turn_im_.resize(n), alpha_re_.resize(n), alpha_im_.resize(n);
+  alpha_re_.resize(n), alpha_im_.resize(n);
   for (int u = 0; u < n; ++u) {
-    turn_re_[u] = std::cos(2.0 * std::numbers::pi * u / n);
-    turn_im_[u] = std::sin(2.0 * std::numbers::pi * u / n);
     alpha_re_[u] = std::cos(alpha * u);
     alpha_im_[u] = std::sin(alpha * u);
   }
@@ -46,29 +50,25 @@ SlidingHann::SlidingHann(int n) : n_(n), bins_(n / 2 + 1) {
   for (int u = 0; u < n; ++u) wsum_ += 0.5 - 0.5 * alpha_re_[u];
 }
 
-void SlidingHann::start(const double* x, double* re, double* im) const {
+void SlidingHann::start(const double* x, double* re, double* im) {
   const int B = bins_;
-  // e^{−iω_k·u} from the table at (k·u mod n), times e^{±iαu} for the two other sums:
-  // every twiddle within an ulp or two, whatever n.
+  const std::span<double> xr = scratch_->real(n_);
+  const std::span<const std::complex<double>> X = scratch_->complex(n_);
+  // S(ω_k): the DFT of x.
+  std::copy(x, x + n_, xr.begin());
+  forward(*plan_, *scratch_);
+  for (int k = 0; k < B; ++k) re[k] = X[k].real(), im[k] = X[k].imag();
+  // C = DFT(x·cos αu) into both other blocks for now; then Sn = DFT(x·sin αu), and
+  // S(ω_k ∓ α) = Σ x·e^{±iαu}·e^{−iω_k u} = C[k] ± i·Sn[k].
+  for (int u = 0; u < n_; ++u) xr[u] = x[u] * alpha_re_[u];
+  forward(*plan_, *scratch_);
+  for (int k = 0; k < B; ++k) re[B + k] = re[2 * B + k] = X[k].real(), im[B + k] = im[2 * B + k] = X[k].imag();
+  for (int u = 0; u < n_; ++u) xr[u] = x[u] * alpha_im_[u];
+  forward(*plan_, *scratch_);
   for (int k = 0; k < B; ++k) {
-    double s0r = 0, s0i = 0, s1r = 0, s1i = 0, s2r = 0, s2i = 0;
-    int m = 0;  // k·u mod n
-    for (int u = 0; u < n_; ++u) {
-      const double v = x[u], cr = turn_re_[m], ci = -turn_im_[m];  // e^{−iω_k u}
-      const double ar = alpha_re_[u], ai = alpha_im_[u];            // e^{iαu}
-      s0r += v * cr;
-      s0i += v * ci;
-      // ω_k − α: e^{−iω_k u}·e^{iαu}; ω_k + α: e^{−iω_k u}·e^{−iαu}.
-      s1r += v * (cr * ar - ci * ai);
-      s1i += v * (cr * ai + ci * ar);
-      s2r += v * (cr * ar + ci * ai);
-      s2i += v * (ci * ar - cr * ai);
-      m += k;
-      if (m >= n_) m -= n_;
-    }
-    re[k] = s0r, im[k] = s0i;
-    re[B + k] = s1r, im[B + k] = s1i;
-    re[2 * B + k] = s2r, im[2 * B + k] = s2i;
+    const double sr = X[k].real(), si = X[k].imag();
+    re[B + k] -= si, im[B + k] += sr;          // C + i·Sn
+    re[2 * B + k] += si, im[2 * B + k] -= sr;  // C − i·Sn
   }
 }
 

@@ -49,7 +49,7 @@ struct WindowScratch {
   // per DOF the sliding sums, R, A and centre; the tables per bin and per frame.
   static std::size_t bytes(int N, int dofs) {
     const std::size_t b = static_cast<std::size_t>(N / 2 + 1);
-    return sizeof(double) * (static_cast<std::size_t>(dofs) * b * 9 + b * 20 + static_cast<std::size_t>(N) * 5);
+    return sizeof(double) * (static_cast<std::size_t>(dofs) * b * 9 + b * 22 + static_cast<std::size_t>(N) * 4);
   }
   int N, bins, dofs;
   spectral::SlidingHann sliding;
@@ -63,8 +63,9 @@ struct WindowScratch {
   std::vector<double> centre;
   std::vector<double> cos_h, sin_h;  // per bin: cos and sin of 2πk·h/N
   std::vector<double> scale;         // per bin: spectral::amplitude_scale
-  // Slides between restarts: at least N, so a restart (O(N·bins)) costs no more than the
-  // slides it serves (O(bins) each); 256 keeps the sums' drift near 1e-14 of their size.
+  // Slides between restarts: at least N, so a restart (three FFTs of N) costs no more
+  // than the slides it serves (O(bins) each); 256 keeps the sums' drift near 1e-14 of
+  // their size.
   int restart_period() const { return std::max(N, 256); }
   double peak_ac(int d) const;       // max over the AC bins of R for DOF d (0 without AC bins)
   std::span<double> amplitudes(int d) { return {R.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
