@@ -149,6 +149,39 @@ TEST_CASE("generalized: the phase targets of Eq. 8 are smoothed over time too") 
   CHECK(calm < 0.2 * jumpy);  // measured: 0.09 of it; with the magnitudes smoothed but not the phases, 0.30
 }
 
+TEST_CASE("generalized: Eq. 8's phase targets average over the neighbours the magnitudes blend") {
+  // Two pairs on one neutral walk (two actions of the same clips, so every target window
+  // is equally near both, a tie): one style delays a limb, the other either delays it too
+  // or copies the walk. Blended (window_selection blend), each edge target is the weighted
+  // mean of the pairs' phasors, so one delaying pair of two gives about half the phase
+  // change (what generalized adds to windowed's magnitudes) of two; taken from the
+  // nearest window alone, the tie would give all of it or none.
+  const Animation walk = action("walk");
+  const auto target = motion_of(action("walk", 3.5, 30.0, 2));
+  auto phase_change = [&](bool both_delay) {
+    const Animation late = delayed(walk, "LeftShoulder", 2);
+    std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "late", late),
+                                   lib(3, "stroll", "neutral", walk), lib(4, "stroll", "late", both_delay ? late : walk)};
+    Motion out[2];
+    for (Method m : {Method::windowed, Method::generalized}) {
+      TransferSettings st = window_settings(m, 2.0);
+      st.delta_smoothing_seconds = 0;
+      st.lambda_s = 0;  // no smoothing of the magnitudes' change, which windowed lacks
+      Engine e(clips, "late", st);
+      out[m == Method::generalized] = e.run(*target);
+    }
+    double s2 = 0;
+    for (std::size_t i = 0; i < out[0].values.size(); ++i) s2 += std::pow(out[1].values[i] - out[0].values[i], 2);
+    return std::sqrt(s2 / static_cast<double>(out[0].values.size()));
+  };
+  const double both = phase_change(true), one = phase_change(false);
+  MESSAGE("generalized, blended phase targets: RMS phase change " << both << " with two delaying pairs, " << one
+                                                                  << " with one");
+  CHECK(both > 0.3);  // measured 0.47; one delaying pair 0.49 of it
+  CHECK(one > 0.3 * both);
+  CHECK(one < 0.7 * both);
+}
+
 namespace window_blend_test {
 
 // The size of the mean change (output − target) over the DOFs of `joint`'s rotation.
@@ -293,7 +326,7 @@ TEST_CASE("windowed: the search in blocks of rows gives the whole search's bits,
                                  lib(3, "squat", "neutral", squat), lib(4, "squat", "s", offset(squat, "Spine", 20))};
   Engine e(clips, "s", window_settings(Method::windowed, 0.3));
   const ScaleIndex& sc = e.db->scales().front();
-  REQUIRE(sc.dA.empty());  // windowed keeps no window phases
+  REQUIRE(sc.zdA.empty());  // windowed keeps no window phases
   FeatureRows q(150, sc.features.cols());
   for (Eigen::Index r = 0; r < q.rows(); ++r) q.row(r) = sc.features.row(r % sc.features.rows()) * (1.0 + 0.01 * (r % 5));
   WindowSearch whole, rows;

@@ -235,7 +235,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   for (const StylePair& p : db->pairs_) windows += static_cast<std::size_t>(signals[p.neutral].frames);
   for (const auto& [N, count] : lengths) {
     longest = std::max(longest, N);
-    const std::size_t spectra = settings.method == Method::generalized ? 3 : 1;  // dR (and dA, As)
+    const std::size_t spectra = settings.method == Method::generalized ? 5 : 1;  // dR (and the phasors zdA, zAs)
     const std::size_t per_window = static_cast<std::size_t>(D) * (spectra * sizeof(float) * spectral::bin_count(N) +
                                                                   2 * sizeof(float) + sizeof(double)) +
                                    sizeof(double) + sizeof(std::pair<int, int>);
@@ -269,8 +269,8 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     // Phases only for generalized (Eq. 8's phase terms); windowed changes magnitudes.
     const bool phases = settings.method == Method::generalized;
     sc.dR.resize(W * per);
-    sc.dA.resize(phases ? W * per : 0);
-    sc.As.resize(phases ? W * per : 0);
+    sc.zdA.resize(phases ? W * per : 0);
+    sc.zAs.resize(phases ? W * per : 0);
     sc.dmu.resize(static_cast<std::size_t>(W) * D);
     sc.dR0.resize(static_cast<std::size_t>(W) * D);
 #pragma omp parallel
@@ -343,8 +343,8 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
             for (int b = 0; b < sc.bins; ++b) sc.dR[at + b] = static_cast<float>(Rs[b] - Rr[b]);
             if (phases)
               for (int b = 0; b < sc.bins; ++b) {
-                sc.dA[at + b] = static_cast<float>(spectral::wrap_phase(As[b] - Ar[b]));
-                sc.As[at + b] = static_cast<float>(As[b]);
+                sc.zdA[at + b] = std::complex<float>(std::polar(1.0, As[b] - Ar[b]));
+                sc.zAs[at + b] = std::complex<float>(std::polar(1.0, As[b]));
               }
           }
         }

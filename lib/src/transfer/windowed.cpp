@@ -2,6 +2,7 @@
 
 #include <cassert>
 #include <cmath>
+#include <complex>
 #include <numbers>
 
 #include "stylefill/spectral/spectrum.hpp"
@@ -122,19 +123,26 @@ void WindowedTransferJob::run() const {
     // |μ^s| − |μ^r| is the whole clips' too. ΔR is divided by the total weight, not per
     // DOF: a pair whose clip lacks a DOF votes −R^r on it (one skeleton per database
     // makes that rare; blend_deltas keeps per-DOF sums).
-    auto blend_at = [&](int t, double* dR_out, double* dmu_out, double* dR0_out, bool record) {
-      std::fill(dR_out, dR_out + per, 0.0);
-      std::fill(dmu_out, dmu_out + D, 0.0);
-      std::fill(dR0_out, dR0_out + D, 0.0);
+    // The neighbours' weights at frame t into ws.blend_w (blend: the kernel on the pairs'
+    // distances; nearest: inverse distance, k = 1: weight 1); returns their sum.
+    auto weights_at = [&](int t) {
       const Neighbour* nbs = ws.neighbours.data() + static_cast<std::size_t>(t) * kk;
-      double wsum = 0;
       if (blend) {
         for (int i = 0; i < kk; ++i) ws.blend_d[i] = std::sqrt(nbs[i].distance2);
         blend_weights(ws.blend_d, st.window_blend_width, ws.blend_w, ws.blend_sorted);
       } else {
         for (int i = 0; i < kk; ++i) ws.blend_w[i] = 1.0 / (std::sqrt(nbs[i].distance2) + 1e-9);
       }
+      double wsum = 0;
       for (int i = 0; i < kk; ++i) wsum += ws.blend_w[i];
+      return wsum;
+    };
+    auto blend_at = [&](int t, double* dR_out, double* dmu_out, double* dR0_out, bool record) {
+      std::fill(dR_out, dR_out + per, 0.0);
+      std::fill(dmu_out, dmu_out + D, 0.0);
+      std::fill(dR0_out, dR0_out + D, 0.0);
+      const Neighbour* nbs = ws.neighbours.data() + static_cast<std::size_t>(t) * kk;
+      const double wsum = weights_at(t);
       // ΔR = Σ_i w_i·ΔR_i, added in pair order; four pairs per sweep of dR_out (the same
       // additions in the same order, so the same bits, with a quarter of the traffic).
       for (int i0 = 0; i0 < kk; i0 += 4) {
@@ -312,24 +320,52 @@ void WindowedTransferJob::run() const {
       eq5_frame(t, false);
       for (std::size_t x = 0; x < per; ++x) ws.Dprev[x] = (ws.Dcur[x] + ls * ws.Dprev[x]) / (1 + ls);
     }
-    // Phases: Eq. 8's relaxed and binary terms, solved exactly per bin, from the
-    // nearest neighbour's source phases. Smoothed, one bin at a time: the edge targets
-    // e (relative phases between DOFs) of every frame as unit vectors (cos, sin),
-    // smoothed over time like the magnitudes; the target is the mean vector's angle
-    // times its length, so where the neighbours disagree it shrinks toward no change
-    // instead of taking an arbitrary angle. Each frame's solution is kept
-    // [frame][bin][dof] for the synthesis below.
+    // Phases: Eq. 8's relaxed and binary terms, solved exactly per bin. Each edge
+    // target e (the relative phase of two DOFs) is taken from every neighbour the
+    // magnitudes blend, with the same weights, as the weighted mean of their unit
+    // phasors; the target is that mean's angle times its length, so where the
+    // neighbours disagree it shrinks toward no change instead of taking an arbitrary
+    // angle. Smoothed, one bin at a time, the mean vectors are smoothed over time like
+    // the magnitudes first. Each frame's solution is kept [frame][bin][dof] for the
+    // synthesis below.
     const auto& edges = ws.graph.edges();
     const std::size_t E = edges.size();
     ws.e.resize(static_cast<Eigen::Index>(E));
-    auto edge_target = [&](int t, int b, std::size_t q) {
-      const std::size_t nb = static_cast<std::size_t>(ws.neighbours[static_cast<std::size_t>(t) * kk].window);
-      const float* dA = sc.dA.data() + nb * per;
-      const float* As = sc.As.data() + nb * per;
-      const double* tA = ws.target_A.data() + t * per;
-      const int i = edges[q].first, j = edges[q].second;
-      if (st.phase_term == PhaseTerm::style_change) return spectral::wrap_phase(dA[i * bins + b] - dA[j * bins + b]);
-      return spectral::wrap_phase((As[i * bins + b] - As[j * bins + b]) - (tA[i * bins + b] - tA[j * bins + b]));
+    ws.frame_w.resize(static_cast<std::size_t>(T) * kk);
+    for (int t = 0; t < T; ++t) {
+      const double wsum = weights_at(t);
+      for (int i = 0; i < kk; ++i) ws.frame_w[static_cast<std::size_t>(t) * kk + i] = ws.blend_w[i] / wsum;
+    }
+    const bool style_change = st.phase_term == PhaseTerm::style_change;
+    const std::vector<std::complex<float>>& z = style_change ? sc.zdA : sc.zAs;
+    // Σ_n w_n·z_i·conj(z_j) over frame t's neighbours n (source_phase: times the target's
+    // e^{−i(A_i − A_j)}), into cs[0] (real) and cs[1] (imaginary).
+    auto edge_phasor = [&](int t, int b, std::size_t q, double* cs) {
+      const Neighbour* nbs = ws.neighbours.data() + static_cast<std::size_t>(t) * kk;
+      const double* w = ws.frame_w.data() + static_cast<std::size_t>(t) * kk;
+      const std::size_t i = static_cast<std::size_t>(edges[q].first) * bins + b;
+      const std::size_t j = static_cast<std::size_t>(edges[q].second) * bins + b;
+      double re = 0, im = 0;
+      for (int n = 0; n < kk; ++n) {
+        const std::complex<float>* zw = z.data() + static_cast<std::size_t>(nbs[n].window) * per;
+        const double ir = zw[i].real(), ii = zw[i].imag(), jr = zw[j].real(), ji = zw[j].imag();
+        re += w[n] * (ir * jr + ii * ji);
+        im += w[n] * (ii * jr - ir * ji);
+      }
+      if (!style_change) {
+        const double* tA = ws.target_A.data() + t * per;
+        const double a = tA[i] - tA[j], c = std::cos(a), sn = std::sin(a);
+        const double r2 = re * c + im * sn;
+        im = im * c - re * sn;
+        re = r2;
+      }
+      cs[0] = re;
+      cs[1] = im;
+    };
+    // The target of a mean phasor: its angle times its length (at most 1).
+    auto edge_target = [](const double* cs) {
+      const double length = std::min(1.0, std::hypot(cs[0], cs[1]));
+      return length > 0 ? length * std::atan2(cs[1], cs[0]) : 0.0;
     };
     const std::size_t ac_bins = static_cast<std::size_t>(bins - 1);
     const bool smoothed_phases = smooth && ac_bins > 0 && E > 0;
@@ -338,19 +374,13 @@ void WindowedTransferJob::run() const {
       ws.phase_delta.resize(static_cast<std::size_t>(T) * ac_bins * D);
       for (int b = 1; b < bins; ++b) {
         for (int t = 0; t < T; ++t)
-          for (std::size_t q = 0; q < E; ++q) {
-            const double a = edge_target(t, b, q);
-            double* cs = ws.frame_phase.data() + (static_cast<std::size_t>(t) * E + q) * 2;
-            cs[0] = std::cos(a);
-            cs[1] = std::sin(a);
-          }
+          for (std::size_t q = 0; q < E; ++q)
+            edge_phasor(t, b, q, ws.frame_phase.data() + (static_cast<std::size_t>(t) * E + q) * 2);
         ws.smoother.run(ws.frame_phase, T, E * 2, sigma);
         for (int t = 0; t < T; ++t) {
-          for (std::size_t q = 0; q < E; ++q) {
-            const double* cs = ws.frame_phase.data() + (static_cast<std::size_t>(t) * E + q) * 2;
-            const double length = std::min(1.0, std::hypot(cs[0], cs[1]));
-            ws.e[static_cast<Eigen::Index>(q)] = length > 0 ? length * std::atan2(cs[1], cs[0]) : 0.0;
-          }
+          for (std::size_t q = 0; q < E; ++q)
+            ws.e[static_cast<Eigen::Index>(q)] =
+                edge_target(ws.frame_phase.data() + (static_cast<std::size_t>(t) * E + q) * 2);
           ws.graph.solve(ws.e, ws.delta);
           double* out = ws.phase_delta.data() + (static_cast<std::size_t>(t) * ac_bins + (b - 1)) * D;
           for (int d = 0; d < D; ++d) out[d] = ws.delta[d];
@@ -382,7 +412,11 @@ void WindowedTransferJob::run() const {
           for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += delta[d];
           continue;
         }
-        for (std::size_t q = 0; q < E; ++q) ws.e[static_cast<Eigen::Index>(q)] = edge_target(t, b, q);
+        for (std::size_t q = 0; q < E; ++q) {
+          double cs[2];
+          edge_phasor(t, b, q, cs);
+          ws.e[static_cast<Eigen::Index>(q)] = edge_target(cs);
+        }
         ws.graph.solve(ws.e, ws.delta);
         for (int d = 0; d < D; ++d) ws.A[static_cast<std::size_t>(d) * bins + b] += ws.delta[d];
       }

@@ -8,6 +8,7 @@
 // (Pairing::nearest). Built once per style, then read-only and shared by all threads.
 
 #include <Eigen/Core>
+#include <complex>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -55,8 +56,11 @@ struct ScaleIndex {
   double weight = 1;  // share of this length among the configured scales (they may round alike)
   FeatureRows features;                    // windows × dofs, skeletal power
   std::vector<std::pair<int, int>> owner;  // (pair, neutral frame)
-  std::vector<float> dR, dA, As;           // [window][dof][bin]: R^s − R^r, wrap(A^s − A^r), A^s
-                                           // (dA and As empty unless built for generalized)
+  std::vector<float> dR;                   // [window][dof][bin]: R^s − R^r
+  // [window][dof][bin]: the phases as unit phasors, e^{i(A^s − A^r)} and e^{iA^s}, so that
+  // Eq. 8's edge targets of several windows average on the circle (empty unless built
+  // for generalized).
+  std::vector<std::complex<float>> zdA, zAs;
   std::vector<float> dmu;                  // [window][dof]: μ^s − μ^r
   std::vector<float> dR0;                  // [window][dof]: |μ^s| − |μ^r| (DcPolicy::magnitude)
 };
@@ -68,7 +72,7 @@ struct Neighbour {
 };
 
 // What StyleDb::build may allocate for the windowed methods: windows of at most
-// kMaxWindowFrames frames, and window caches (one spectrum per neutral window, three for generalized) of at
+// kMaxWindowFrames frames, and window caches (one spectrum per neutral window, five for generalized) of at
 // most kMaxWindowCacheBytes, with window scratch of at most kMaxWindowScratchBytes per
 // thread. Settings or clips beyond that are refused up front.
 inline constexpr int kMaxWindowFrames = 1 << 20;

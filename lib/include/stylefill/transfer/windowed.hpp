@@ -54,10 +54,11 @@ class Workspace {
   std::vector<double> R, A, dR, Dprev, Dcur;          // one window's spectra, [dof][bin]
   std::vector<double> dmu, dR0;
   // WindowSelection::blend: one frame's pair distances, kernel weights, a sort scratch,
-  // and the direction sum of the posture change [dof].
-  std::vector<double> blend_d, blend_w, blend_sorted, blend_dir;
+  // and the direction sum of the posture change [dof]; generalized: every frame's
+  // normalised neighbour weights [frame][neighbour], which its phase targets share.
+  std::vector<double> blend_d, blend_w, blend_sorted, blend_dir, frame_w;
   // Generalized with delta_smoothing_seconds > 0: every frame's blended ΔR, Δμ and DC ΔR, [frame][...];
-  // for generalized one bin's phase targets as (cos, sin) [frame][edge][2], smoothed in
+  // for generalized one bin's mean phase targets as phasors [frame][edge][2], smoothed in
   // place over time, and Eq. 8's solved phase changes [frame][AC bin][dof].
   std::vector<double> frame_dR, frame_dmu, frame_dR0, frame_phase, phase_delta;
   spectral::BoxGaussian smoother;
