@@ -48,8 +48,9 @@ int main(int argc, char** argv) {
               "debug",
 #endif
               __VERSION__);
-  // The shipped settings of each method, and the windowed variants the README compares:
-  // the paper's nearest window (with and without temporal smoothing) and one 2 s window.
+  // The shipped settings of each method (windowed: one 2 s window, the blend), and the
+  // windowed variants the README compares: the nearest window (with and without temporal
+  // smoothing) and the paper's windows.
   struct Variant {
     std::string label;
     transfer::TransferSettings st;
@@ -70,8 +71,8 @@ int main(int argc, char** argv) {
     variants.push_back({"windowed, nearest, no smoothing", st});
     st.delta_smoothing_seconds = 0.5;
     st.window_selection = transfer::WindowSelection::blend;
-    st.window_seconds = {2.0};
-    variants.push_back({"windowed, 2 s window", st});
+    st.window_seconds = transfer::paper_window_seconds();
+    variants.push_back({"windowed, paper windows", st});
   }
   for (const Variant& v : variants) {
     if (only.starts_with('=') ? v.label != only.substr(1) : v.label.find(only) == std::string::npos) continue;

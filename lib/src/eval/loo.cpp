@@ -396,9 +396,13 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();
-      for (const auto& w : split_on(value, '/')) {
-        SF_ASSIGN(const double sec, strict_number<double>(w, what));
-        j["window_seconds"].push_back(sec);
+      if (value == "paper") {
+        for (double sec : transfer::paper_window_seconds()) j["window_seconds"].push_back(sec);
+      } else {
+        for (const auto& w : split_on(value, '/')) {
+          SF_ASSIGN(const double sec, strict_number<double>(w, what));
+          j["window_seconds"].push_back(sec);
+        }
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +

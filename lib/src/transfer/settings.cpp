@@ -12,6 +12,8 @@ std::string to_string(Method m) {
   return "?";
 }
 
+std::vector<double> paper_window_seconds() { return {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0}; }
+
 bool uses_windows(Method m) { return m == Method::windowed || m == Method::generalized; }
 
 std::string to_string(DcPolicy p) {

@@ -29,7 +29,7 @@ namespace stylefill::eval {
 
 // A method under evaluation: "identity", "core", "windowed", "generalized", "segmented",
 // with '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
-// bins), win=SECONDS[/SECONDS...], k=N, pair=dtw|nearest, sel=power|validated|blend,
+// bins), win=SECONDS[/SECONDS...]|paper, k=N, pair=dtw|nearest, sel=power|validated|blend,
 // bw=WIDTH (blend width), wsel=nearest|blend and wbw=WIDTH (windowed: window selection
 // and its kernel width), parts=whole|limbs, pg=spectral|descriptors, plam=λ, ds=σ
 // (delta smoothing), rp=κ (ratio prior), ac=eq5|eq5_then_ratio|ratio,

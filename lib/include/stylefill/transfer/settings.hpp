@@ -100,9 +100,12 @@ struct TransferSettings {
   // s[ω] = R[ω] / max R (Eq. 5). With a large mean angle the DC bin is the maximum
   // and s ≈ 0 everywhere else; taking the max over AC bins (mean removed) avoids that.
   bool s_over_ac = true;
-  // Window lengths for windowed/generalized, in seconds (paper: 17, 19, 21 frames at
-  // 120 fps). Each frame's result is the mean over the scales.
-  std::vector<double> window_seconds = {17.0 / 120.0, 19.0 / 120.0, 21.0 / 120.0};
+  // Window lengths for windowed/generalized, in seconds; each frame's result is the mean
+  // over the scales. One 2 s window covers a step cycle or a gesture at any frame rate
+  // (the paper's 17, 19, 21 frames at 120 fps, paper_window_seconds(), all round to 5
+  // frames at 30 fps: one scale of a sixth of a second). Chosen on the dev split with
+  // disjoint judges among the paper's, 1 s and 2 s (README, How the transfer works).
+  std::vector<double> window_seconds = {2.0};
   int k_neighbours = 1;            // WindowSelection::nearest: reference windows blended per target window
   // Windowed/generalized: σ in seconds of a Gaussian over time applied to each frame's
   // blended style difference (ΔR, Δμ) before Eq. 5, and (generalized) to Eq. 8's phase
@@ -169,6 +172,8 @@ struct TransferSettings {
 std::string to_string(Method m);
 std::string to_string(DcPolicy p);
 std::string to_string(PhaseTerm p);
+// The paper's windows (§4): 17, 19 and 21 frames at 120 fps, in seconds.
+std::vector<double> paper_window_seconds();
 std::string to_string(Pairing p);
 std::string to_string(SourceSelection s);
 std::string to_string(AcPolicy p);
