@@ -252,9 +252,12 @@ TEST_CASE("style database: core builds no window caches, and windows too long or
   REQUIRE_MESSAGE(core.ok(), core.error().to_string());
   CHECK((*core)->scales().empty());
   st.method = Method::windowed;
+  st.window_seconds = paper_window_seconds();  // 17, 19, 21 frames at 120 fps
   auto windowed = StyleDb::build({lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", proud)}, "neutral", "proud", st, plans);
   REQUIRE_MESSAGE(windowed.ok(), windowed.error().to_string());
-  CHECK((*windowed)->scales().size() == 1);  // 17, 19, 21 frames at 120 fps are all 5 frames at 30 fps
+  CHECK((*windowed)->scales().size() == 1);  // all 5 frames at 30 fps: one scale of weight 1
+  CHECK((*windowed)->scales().front().N == 5);
+  CHECK((*windowed)->scales().front().weight == 1.0);
   // 10^4 s windows at 30 fps: 300,001 frames, a 150,001-bin spectrum per DOF and
   // neutral window, tens of GiB; 10^6 s: longer than kMaxWindowFrames.
   for (double seconds : {1e4, 1e6}) {
@@ -321,6 +324,23 @@ TEST_CASE("transfer jobs validate: a database built for other settings, or a tar
   other.k_neighbours = 4;
   refused(**windowed, other, "k_neighbours is 4, but window_selection blend");
   other.window_selection = WindowSelection::nearest;
+  {
+    // Generalized with a minute-long window on an 80 s target: its per-frame spectra
+    // (four doubles per frame, DOF and bin) would pass kMaxGeneralizedTargetBytes;
+    // refused before anything is allocated.
+    TransferSettings gen;
+    gen.method = Method::generalized;
+    gen.window_seconds = {60.0};
+    auto gdb = StyleDb::build(clips, "neutral", "proud", gen, plans);
+    REQUIRE_MESSAGE(gdb.ok(), gdb.error().to_string());
+    const auto long_target = motion_of(action("wave", 80.0));
+    plans.prepare(long_target->frame_count);
+    Workspace wsg(**gdb, plans, gen);
+    const auto r = stylize(*long_target, **gdb, gen, plans, wsg);
+    REQUIRE(!r.ok());
+    CHECK(r.error().code == ErrorCode::validation);
+    CHECK_MESSAGE(r.error().message.find("of per-frame spectra, more than 2048 MiB") != std::string::npos, r.error().message);
+  }
   {
     Workspace wsk(**windowed, plans, other);
     CHECK(stylize(*target, **windowed, other, plans, wsk).ok());

@@ -182,6 +182,32 @@ TEST_CASE("generalized: Eq. 8's phase targets average over the neighbours the ma
   CHECK(one < 0.7 * both);
 }
 
+TEST_CASE("generalized: with phase_term paper, the source's own neutral clip keeps its phases") {
+  // The paper's binary term pulls relative phases to the source's, (A^s_i − A^s_j),
+  // against the target's own: with the source a copy of its reference and the target
+  // that reference, each frame's nearest window is its own (distance 0), the pull is 0
+  // and the clip comes back. A wrong sign of the target's rotation would double it.
+  // The walk's swing grows over the clip, so no two windows have the same power (a
+  // periodic clip's windows a half cycle apart would, with other phases).
+  Animation walk = action("walk");
+  for (int c = 0; c < walk.skeleton->channel_count(); ++c)
+    for (int t = 0; t < walk.frame_count; ++t) walk.channel(c)[t] *= 0.5 + static_cast<double>(t) / walk.frame_count;
+  std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "copy", walk)};
+  const auto target = motion_of(walk);
+  for (double sigma : {0.0, 0.5}) {
+    CAPTURE(sigma);
+    TransferSettings st = window_settings(Method::generalized, 2.0);
+    st.phase_term = PhaseTerm::paper;
+    st.delta_smoothing_seconds = sigma;
+    Engine e(clips, "copy", st);
+    const Motion out = e.run(*target);
+    double worst = 0;
+    for (std::size_t i = 0; i < out.values.size(); ++i) worst = std::max(worst, std::abs(out.values[i] - target->values[i]));
+    MESSAGE("phase_term paper, identity: largest change " << worst);
+    CHECK(worst < 1e-4);
+  }
+}
+
 namespace window_blend_test {
 
 // The size of the mean change (output − target) over the DOFs of `joint`'s rotation.

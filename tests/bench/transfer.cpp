@@ -66,9 +66,9 @@ int main(int argc, char** argv) {
     transfer::TransferSettings st;
     st.method = transfer::Method::windowed;
     st.window_selection = transfer::WindowSelection::nearest;
-    variants.push_back({"windowed, nearest window", st});
+    variants.push_back({"windowed, nearest window, 2 s", st});
     st.delta_smoothing_seconds = 0;
-    variants.push_back({"windowed, nearest, no smoothing", st});
+    variants.push_back({"windowed, nearest, no smoothing, 2 s", st});
     st.delta_smoothing_seconds = 0.5;
     st.window_selection = transfer::WindowSelection::blend;
     st.window_seconds = transfer::paper_window_seconds();

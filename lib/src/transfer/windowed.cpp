@@ -51,6 +51,20 @@ Status WindowedTransferJob::validate() const {
     return make_error(ErrorCode::internal, "windowed transfer job: the output is not shaped like the target");
   if (workspace->windows.size() < db->scales().size())
     return make_error(ErrorCode::internal, "windowed transfer job: the workspace was made for another database");
+  if (settings->method == Method::generalized) {
+    int bins = 0, N = 0;
+    for (const ScaleIndex& sc : db->scales())
+      if (sc.bins > bins) bins = sc.bins, N = sc.N;
+    // target R and A, the smoothed ΔR and the phase changes: four doubles per frame, DOF and bin
+    const std::size_t bytes =
+        4 * sizeof(double) * static_cast<std::size_t>(target->frame_count) * db->layout().size() * static_cast<std::size_t>(bins);
+    if (bytes > kMaxGeneralizedTargetBytes)
+      return make_error(ErrorCode::validation,
+                        "generalized transfer of a clip of " + std::to_string(target->frame_count) + " frames with windows of " +
+                            std::to_string(N) + " frames would hold " + std::to_string(bytes >> 20) +
+                            " MiB of per-frame spectra, more than " + std::to_string(kMaxGeneralizedTargetBytes >> 20) +
+                            " MiB: use shorter window_seconds, or method windowed (which streams)");
+  }
   return {};
 }
 
@@ -338,7 +352,7 @@ void WindowedTransferJob::run() const {
     }
     const bool style_change = st.phase_term == PhaseTerm::style_change;
     const std::vector<std::complex<float>>& z = style_change ? sc.zdA : sc.zAs;
-    // Σ_n w_n·z_i·conj(z_j) over frame t's neighbours n (source_phase: times the target's
+    // Σ_n w_n·z_i·conj(z_j) over frame t's neighbours n (PhaseTerm::paper: times the target's
     // e^{−i(A_i − A_j)}), into cs[0] (real) and cs[1] (imaginary).
     auto edge_phasor = [&](int t, int b, std::size_t q, double* cs) {
       const Neighbour* nbs = ws.neighbours.data() + static_cast<std::size_t>(t) * kk;

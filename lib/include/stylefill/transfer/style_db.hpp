@@ -85,8 +85,9 @@ class SpectrumCache;
 class StyleDb {
  public:
   // Builds the database for `style`. `clips` may hold any styles and actions; those
-  // not usable are ignored. Prepares FFT plans for the clip lengths (windows need
-  // none: transfer/windows.hpp slides their spectra) (not thread safe: call outside parallel regions); window caches only for the windowed
+  // not usable are ignored. Prepares FFT plans for the clip lengths (not thread safe:
+  // call outside parallel regions; each window scratch makes its own plan under FFTW's
+  // planner lock, spectral/sliding.hpp); window caches only for the windowed
   // methods (core reads none). Fails if no action has both S and neutral. `spectra`, if
   // given, serves the neutral clips' whole-clip spectra computed by an earlier build and
   // keeps the new ones (the same numbers either way).

@@ -67,6 +67,11 @@ class Workspace {
   Eigen::VectorXd e, delta;
 };
 
+// Generalized keeps the target's spectra and their changes for every frame (R, A, the
+// smoothed ΔR and Eq. 8's phase changes, [frame][dof][bin]): a job that would need more
+// than this is refused up front (windowed streams and needs a few σ of frames).
+inline constexpr std::size_t kMaxGeneralizedTargetBytes = std::size_t{2} << 30;
+
 struct WindowedTransferJob {
   const motion::Motion* target = nullptr;
   const StyleDb* db = nullptr;
@@ -80,7 +85,8 @@ struct WindowedTransferJob {
   // database has no window index), a target of at least one frame that shares DOFs
   // with the database's layout, an output of the target's shape, and a workspace for
   // every scale. The error names the mismatch. A generalized job needs a database built
-  // for generalized (the window phases, which windowed does not keep).
+  // for generalized (the window phases, which windowed does not keep) and a target
+  // whose per-frame spectra fit kMaxGeneralizedTargetBytes.
   Status validate() const;
   void run() const;  // validate() must have passed
 };

@@ -39,8 +39,8 @@ struct DofSignals {
 };
 DofSignals dof_signals(const motion::Motion& m, const std::vector<motion::DofInfo>& layout);
 
-// Caller-owned scratch for one window length, made before any parallel region: the
-// clip it is bound to, mirrored past both ends, and the sliding spectra of its windows
+// Caller-owned scratch for one window length, one per thread (it may be made inside a
+// parallel region: its FFT plan is made under FFTW's planner lock): the clip it is bound to, mirrored past both ends, and the sliding spectra of its windows
 // (spectral::SlidingHann), restarted every restart_period() frames at fixed frames so
 // that a window's spectrum has the same bits whichever frames were analysed before it.
 struct WindowScratch {
