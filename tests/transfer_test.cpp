@@ -352,14 +352,14 @@ TEST_CASE("transfer jobs validate: a database built for other settings, or a tar
   motion::Motion none = *target;
   for (auto& d : none.dofs) d.joint += 1000;  // keys no layout has
   motion::Motion out = none;
-  const Status bad = WindowedTransferJob{&none, windowed->get(), &ok, &ws, &plans, &out, nullptr}.validate();
+  const Status bad = WindowedTransferJob{&none, windowed->get(), &ok, &ws, &out, nullptr}.validate();
   REQUIRE(!bad.ok());
   CHECK(bad.error().message.find("share none with the style database for 'proud'") != std::string::npos);
   motion::Motion short_out = *target;
   short_out.frame_count -= 1;
-  CHECK(!WindowedTransferJob{target.get(), windowed->get(), &ok, &ws, &plans, &short_out, nullptr}.validate().ok());
+  CHECK(!WindowedTransferJob{target.get(), windowed->get(), &ok, &ws, &short_out, nullptr}.validate().ok());
   motion::Motion good_out = *target;
-  CHECK(WindowedTransferJob{target.get(), windowed->get(), &ok, &ws, &plans, &good_out, nullptr}.validate().ok());
+  CHECK(WindowedTransferJob{target.get(), windowed->get(), &ok, &ws, &good_out, nullptr}.validate().ok());
 }
 
 TEST_CASE("style delta: blend weights follow the median distance, and the blend averages direction, keeps length") {

@@ -186,7 +186,7 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
     SF_TRY(run_segmented(target, db, settings, plans, workspace, analysis, out));
     return out;
   }
-  WindowedTransferJob job{&target, &db, &settings, &workspace, &plans, &out.motion, &out.usage};
+  WindowedTransferJob job{&target, &db, &settings, &workspace, &out.motion, &out.usage};
   SF_TRY(job.validate());
   job.run();
   return out;

@@ -26,7 +26,7 @@ Workspace::Workspace(const StyleDb& db, const spectral::FftPlans& plans, const T
 }
 
 Status WindowedTransferJob::validate() const {
-  if (!target || !db || !settings || !workspace || !plans || !output)
+  if (!target || !db || !settings || !workspace || !output)
     return make_error(ErrorCode::internal, "windowed transfer job: a pointer is not set");
   if (!uses_windows(settings->method))
     return make_error(ErrorCode::validation,

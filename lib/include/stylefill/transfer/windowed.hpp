@@ -77,7 +77,6 @@ struct WindowedTransferJob {
   const StyleDb* db = nullptr;
   const TransferSettings* settings = nullptr;  // method windowed or generalized
   Workspace* workspace = nullptr;
-  const spectral::FftPlans* plans = nullptr;
   motion::Motion* output = nullptr;  // a copy of *target; its DOFs are overwritten
   TransferUsage* usage = nullptr;    // may be null
   // Checks the job before run(), as ozz's Validate(): every pointer set, settings of a
