@@ -76,14 +76,16 @@ TEST_CASE("feet: cleanup pins the planted feet of a sliding clip, keeping bones 
   const double H = skeleton_height(input);
   const double raw = foot_skate(out, c, H);
   CHECK(raw > 0.05);
-  CHECK(remove_foot_sliding(out, c, {}) == 0);
+  CHECK(remove_foot_sliding(out, c, {}).legs_skipped == 0);
   const double clean = foot_skate(out, c, H);
   MESSAGE("skate raw " << raw << " -> cleaned " << clean << " skeleton heights/s");
   CHECK(clean < 0.02 * raw);
   const auto p_in = world_positions(input), p_out = world_positions(out);
   const int J = input.skeleton->joint_count();
   for (int f = 0; f < out.frame_count; ++f) {
-    CHECK((p_out[f * J] - p_in[f * J]).norm() < 1e-12);  // root untouched
+    // The root's ground path is untouched; straight legs at full reach may drop it a hair.
+    CHECK(std::hypot(p_out[f * J].x() - p_in[f * J].x(), p_out[f * J].z() - p_in[f * J].z()) < 1e-12);
+    CHECK(std::abs(p_out[f * J].y() - p_in[f * J].y()) < 1e-3);
     for (int j = 1; j < J; ++j) {
       const int p = input.skeleton->parent(j);
       REQUIRE(std::abs((p_out[f * J + j] - p_out[f * J + p]).norm() - (p_in[f * J + j] - p_in[f * J + p]).norm()) < 1e-9);
@@ -91,4 +93,69 @@ TEST_CASE("feet: cleanup pins the planted feet of a sliding clip, keeping bones 
     // Feet back on the input's spot (the mean over the contact of a symmetric swing).
     for (const Leg& leg : *legs) CHECK((p_out[f * J + leg.foot] - p_in[f * J + leg.foot]).norm() < 0.5);
   }
+}
+
+namespace {
+
+// A stylized clip whose pelvis rose by `lift` cm over frames 30..60 while turning its
+// hips (yaw, ±10°): the planted feet's locks are beyond reach of the raised hips, and
+// the turning hips drag an unreached foot sideways.
+Animation raised_and_turning(const Animation& input, double lift) {
+  Animation out = input;
+  for (int f = 0; f < out.frame_count; ++f) {
+    const double bump = f < 30 || f > 60 ? 0.0 : std::pow(std::sin(3.14159265 * (f - 30) / 30.0), 2);
+    out.channel(1)[f] += lift * bump;
+    out.channel(5)[f] = 10.0 * std::sin(2 * 3.14159265 * f / 30.0);  // Z X Y: the Y rotation
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("feet: a planted foot out of reach is pinned by lowering the root, within its limit") {
+  const Animation input = standing();
+  auto legs = find_legs(*input.skeleton, {});
+  REQUIRE(legs.ok());
+  const Contacts c = detect_contacts(input, *legs, {});
+  const double H = skeleton_height(input);
+  const Animation stylized = raised_and_turning(input, 3.0);
+  const double raw = foot_skate(stylized, c, H);
+
+  FootSettings fixed_root;  // the cleanup before the root drop: the feet trail the hips
+  fixed_root.max_root_drop = 0;
+  Animation trail = stylized;
+  CHECK(remove_foot_sliding(trail, c, fixed_root).max_root_drop == 0.0);
+  const double trailing = foot_skate(trail, c, H);
+
+  Animation out = stylized;
+  const FootCleanup done = remove_foot_sliding(out, c, {});
+  const double clean = foot_skate(out, c, H);
+  MESSAGE("skate raw " << raw << ", fixed root " << trailing << ", root drop " << clean << "; drop "
+                       << done.max_root_drop * H << " cm");
+  CHECK(trailing > 1e-4);
+  CHECK(clean < 0.01 * trailing);
+  // About the 3 cm lift (less where the raised hip is still in reach), under the limit.
+  CHECK(done.max_root_drop * H > 2.0);
+  CHECK(done.max_root_drop * H < 3.01);
+  CHECK(done.max_root_drop <= FootSettings{}.max_root_drop);
+  const auto p_in = world_positions(stylized), p_out = world_positions(out);
+  const int J = input.skeleton->joint_count();
+  const int k = static_cast<int>(std::lround(FootSettings{}.root_drop_seconds * 30));
+  for (int f = 0; f < out.frame_count; ++f) {
+    const Eigen::Vector3d d = p_out[f * J] - p_in[f * J];
+    CHECK(std::hypot(d.x(), d.z()) < 1e-12);  // the ground path is kept
+    CHECK(d.y() <= 1e-12);                    // the root only comes down
+    // Only near the lift by more than a hair (straight legs under turning hips need 0.015 cm).
+    if (f < 30 - 2 * k || f > 60 + 2 * k) CHECK(d.y() > -0.05);
+    if (f == 45) CHECK(d.y() < -2.5);
+  }
+
+  // A limit below what is needed is kept, and the feet trail again.
+  FootSettings tight;
+  tight.max_root_drop = 0.004;
+  Animation capped = stylized;
+  const FootCleanup some = remove_foot_sliding(capped, c, tight);
+  CHECK(some.max_root_drop == doctest::Approx(0.004).epsilon(1e-9));
+  CHECK(foot_skate(capped, c, H) > 0.1 * trailing);
+  CHECK(foot_skate(capped, c, H) > 100 * clean);
 }

@@ -393,6 +393,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       j["segment_by"] = "sources";
       SF_ASSIGN(j["segment_source_threshold"], strict_number<double>(value, what));
     }
+    else if (key == "rd") { SF_ASSIGN(j["feet"]["max_root_drop"], strict_number<double>(value, what)); }
     else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();
@@ -406,7 +407,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
+                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, rd=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

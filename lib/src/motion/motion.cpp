@@ -21,34 +21,6 @@ bool is_constant(std::span<const double> s, double eps) {
   return *hi - *lo <= eps;
 }
 
-// Positions (within the joint's channel list) of its rotation channels, and of its
-// position channels by axis (-1 where absent).
-struct JointChannels {
-  std::vector<int> rotations;  // channel indices into the animation
-  EulerOrder order{0, 1, 2};
-  bool euler3 = false;         // exactly three rotation channels on distinct axes
-  std::array<int, 3> position{-1, -1, -1};
-  int position_count = 0;
-};
-
-JointChannels joint_channels(const Skeleton& sk, int j) {
-  JointChannels jc;
-  const auto chans = sk.channels(j);
-  for (std::size_t k = 0; k < chans.size(); ++k) {
-    const int c = sk.channel_begin(j) + static_cast<int>(k);
-    if (bvh::is_rotation(chans[k])) {
-      jc.rotations.push_back(c);
-    } else {
-      jc.position[bvh::channel_axis(chans[k])] = c;
-      ++jc.position_count;
-    }
-  }
-  if (jc.rotations.size() == 3) {
-    for (int n = 0; n < 3; ++n) jc.order[n] = bvh::channel_axis(sk.channel(jc.rotations[n]));
-    jc.euler3 = jc.order[0] != jc.order[1] && jc.order[1] != jc.order[2] && jc.order[0] != jc.order[2];
-  }
-  return jc;
-}
 
 // World rotation and position of joint j's parent at frame 0 (the motion root's
 // ancestors are constant, so frame 0 stands for every frame).

@@ -51,4 +51,23 @@ int Skeleton::find(std::string_view name) const {
   return -1;
 }
 
+JointChannels joint_channels(const Skeleton& sk, int j) {
+  JointChannels jc;
+  const auto chans = sk.channels(j);
+  for (std::size_t k = 0; k < chans.size(); ++k) {
+    const int c = sk.channel_begin(j) + static_cast<int>(k);
+    if (bvh::is_rotation(chans[k])) {
+      jc.rotations.push_back(c);
+    } else {
+      jc.position[bvh::channel_axis(chans[k])] = c;
+      ++jc.position_count;
+    }
+  }
+  if (jc.rotations.size() == 3) {
+    for (int n = 0; n < 3; ++n) jc.order[n] = bvh::channel_axis(sk.channel(jc.rotations[n]));
+    jc.euler3 = jc.order[0] != jc.order[1] && jc.order[1] != jc.order[2] && jc.order[0] != jc.order[2];
+  }
+  return jc;
+}
+
 }  // namespace stylefill::motion

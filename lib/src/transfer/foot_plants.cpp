@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cctype>
 #include <cmath>
+#include <numbers>
 
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/motion/fk.hpp"
@@ -21,27 +22,12 @@ std::string lower(std::string s) {
   return s;
 }
 
-// The Euler order of a joint with exactly three distinct rotation channels, with the
-// channel indices; false otherwise.
-bool euler_channels(const Skeleton& sk, int j, motion::EulerOrder& order, std::array<int, 3>& chan) {
-  int n = 0;
-  const auto chans = sk.channels(j);
-  for (std::size_t k = 0; k < chans.size(); ++k)
-    if (bvh::is_rotation(chans[k])) {
-      if (n == 3) return false;
-      order[n] = bvh::channel_axis(chans[k]);
-      chan[n] = sk.channel_begin(j) + static_cast<int>(k);
-      ++n;
-    }
-  return n == 3 && order[0] != order[1] && order[1] != order[2] && order[0] != order[2];
-}
-
 void set_local_rotation(Animation& a, int j, int f, const Eigen::Matrix3d& R) {
-  motion::EulerOrder order;
-  std::array<int, 3> chan;
-  if (!euler_channels(*a.skeleton, j, order, chan)) return;
+  const motion::JointChannels jc = motion::joint_channels(*a.skeleton, j);
+  if (!jc.euler3) return;
+  const auto& chan = jc.rotations;
   const Eigen::Vector3d near(a.at(chan[0], f), a.at(chan[1], f), a.at(chan[2], f));
-  const Eigen::Vector3d e = motion::matrix_to_euler(order, R, near);
+  const Eigen::Vector3d e = motion::matrix_to_euler(jc.order, R, near);
   for (int n = 0; n < 3; ++n) a.channel(chan[n])[f] = e[n];
 }
 
@@ -62,6 +48,86 @@ std::vector<std::pair<int, int>> segments(const std::vector<char>& planted) {
 }
 
 Eigen::Vector2d horizontal(const Eigen::Vector3d& p, int up) { return {p[(up + 1) % 3], p[(up + 2) % 3]}; }
+
+// The IK's weight at frame f: 1 inside a contact, ramping to 0 over `blend` frames
+// outside it, with the contact it comes from (-1: none near).
+std::pair<double, int> lock_weight(const std::vector<std::pair<int, int>>& segs, int f, int blend) {
+  double w = 0;
+  int seg = -1;
+  for (std::size_t k = 0; k < segs.size(); ++k) {
+    const int dist = f < segs[k].first ? segs[k].first - f : f > segs[k].second ? f - segs[k].second : 0;
+    const double wk = dist == 0 ? 1.0 : dist <= blend ? 1.0 - double(dist) / (blend + 1) : 0.0;
+    if (wk > w) {
+      w = wk;
+      seg = static_cast<int>(k);
+    }
+  }
+  return {w, seg};
+}
+
+// Per contact: the stylized foot's mean position over it, at the input's mean height.
+std::vector<Eigen::Vector3d> contact_locks(std::span<const Eigen::Vector3d> pos, int J, int foot,
+                                          const std::vector<std::pair<int, int>>& segs,
+                                          const std::vector<double>& input_height, int up) {
+  std::vector<Eigen::Vector3d> lock;
+  for (auto [s, e] : segs) {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    double h = 0;
+    for (int f = s; f <= e; ++f) {
+      m += pos[static_cast<std::size_t>(f) * J + foot];
+      h += input_height[f];
+    }
+    m /= (e - s + 1);
+    m[up] = h / (e - s + 1);
+    lock.push_back(m);
+  }
+  return lock;
+}
+
+// The joint the root drop moves: the nearest common ancestor of every leg's hip with
+// three position channels (the pelvis of a BVH humanoid), or -1.
+int drop_joint(const Skeleton& sk, const std::vector<Leg>& legs) {
+  if (legs.empty()) return -1;
+  auto above_all = [&](int j) {
+    for (const Leg& leg : legs) {
+      bool found = false;
+      for (int k = sk.parent(leg.hip); k >= 0 && !found; k = sk.parent(k)) found = k == j;
+      if (!found) return false;
+    }
+    return true;
+  };
+  for (int j = sk.parent(legs.front().hip); j >= 0; j = sk.parent(j))
+    if (above_all(j) && motion::joint_channels(sk, j).position_count == 3) return j;
+  return -1;
+}
+
+// How far (world units, >= 0) a hip at H must come straight down for an ankle on a leg
+// of length `reach` to touch T. Out of reach sideways: down to T's height, the nearest it gets.
+double needed_drop(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double reach, int up) {
+  if ((T - H).norm() <= reach) return 0.0;
+  const double h = horizontal(T - H, up).norm(), v = H[up] - T[up];
+  return std::max(0.0, h < reach ? v - std::sqrt(reach * reach - h * h) : v);
+}
+
+// Smooths a per-frame drop so that it never falls below what a frame needs: a running
+// maximum over ±k frames, then a raised-cosine average over the same ±k (each averaged
+// value is a maximum over a window that holds the frame).
+std::vector<double> smooth_drop(const std::vector<double>& need, int k) {
+  const int F = static_cast<int>(need.size());
+  std::vector<double> peak(F, 0.0), out(F, 0.0);
+  for (int f = 0; f < F; ++f)
+    for (int g = std::max(0, f - k); g <= std::min(F - 1, f + k); ++g) peak[f] = std::max(peak[f], need[g]);
+  for (int f = 0; f < F; ++f) {
+    double sum = 0, wsum = 0;
+    for (int g = std::max(0, f - k); g <= std::min(F - 1, f + k); ++g) {
+      const double w = 0.5 * (1 + std::cos(std::numbers::pi * (g - f) / (k + 1)));
+      sum += w * peak[g];
+      wsum += w;
+    }
+    out[f] = sum / wsum;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -154,11 +220,11 @@ double foot_skate(const Animation& anim, const Contacts& c, double height, int u
   return n && height > 0 ? sum / n / height : 0.0;
 }
 
-int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& st,
-                        std::span<const Eigen::Vector3d> positions) {
+FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& st,
+                                std::span<const Eigen::Vector3d> positions) {
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count, J = sk.joint_count(), up = st.up_axis;
-  int skipped = 0;
+  FootCleanup result;
   std::vector<Eigen::Vector3d> pos(J);
   std::vector<Eigen::Matrix3d> rot(J);
   // World positions before any leg is cleaned; a leg's foot keeps them while no earlier
@@ -167,55 +233,81 @@ int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& 
   if (positions.empty()) initial = motion::world_positions(anim);
   const std::span<const Eigen::Vector3d> start = positions.empty() ? std::span<const Eigen::Vector3d>(initial) : positions;
   assert(start.size() == static_cast<std::size_t>(F) * J);
-  std::vector<int> cleaned_hips;
   auto below = [&](int joint, int ancestor) {
     for (int j = joint; j >= 0; j = sk.parent(j))
       if (j == ancestor) return true;
     return false;
   };
+  // Which legs the IK can bend (three rotation channels on hip, knee and foot), their
+  // contacts, and their locks from the positions before the cleanup.
+  std::vector<char> bendable(c.legs.size(), 0);
+  std::vector<std::vector<std::pair<int, int>>> segs(c.legs.size());
+  std::vector<std::vector<Eigen::Vector3d>> locks(c.legs.size());
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
-    motion::EulerOrder o;
-    std::array<int, 3> ch;
-    if (!euler_channels(sk, leg.hip, o, ch) || !euler_channels(sk, leg.knee, o, ch) ||
-        !euler_channels(sk, leg.foot, o, ch)) {
-      ++skipped;
-      continue;
+    bendable[l] = motion::joint_channels(sk, leg.hip).euler3 && motion::joint_channels(sk, leg.knee).euler3 &&
+                  motion::joint_channels(sk, leg.foot).euler3;
+    result.legs_skipped += !bendable[l];
+    if (!bendable[l]) continue;
+    segs[l] = segments(c.planted[l]);
+    locks[l] = contact_locks(start, J, leg.foot, segs[l], c.foot_height[l], up);
+  }
+
+  // The root drop: where a planted foot's lock is beyond its leg's reach, lower the
+  // pelvis straight down (smoothed, at most max_root_drop) so the IK below can reach it.
+  const int dj = st.max_root_drop > 0 ? drop_joint(sk, c.legs) : -1;
+  if (dj >= 0) {
+    std::vector<double> need(F, 0.0);
+    for (std::size_t l = 0; l < c.legs.size(); ++l) {
+      if (!bendable[l]) continue;
+      const Leg& leg = c.legs[l];
+      for (int f = 0; f < F; ++f) {
+        if (!c.planted[l][f]) continue;  // inside a contact, where the IK's weight is 1
+        const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
+        const std::size_t o = static_cast<std::size_t>(f) * J;
+        const double reach = (start[o + leg.knee] - start[o + leg.hip]).norm() +
+                             (start[o + leg.foot] - start[o + leg.knee]).norm() - 2e-6;  // inside the IK's clamp
+        need[f] = std::max(need[f], needed_drop(start[o + leg.hip], locks[l][seg], reach, up));
+      }
     }
+    const double height = motion::skeleton_height(anim), limit = st.max_root_drop * height;
+    for (double& v : need) v = std::min(v, limit);
+    if (*std::max_element(need.begin(), need.end()) > 0) {
+      const int k = std::max(1, static_cast<int>(std::lround(st.root_drop_seconds / anim.frame_time)));
+      const std::vector<double> drop = smooth_drop(need, k);
+      const motion::JointChannels jc = motion::joint_channels(sk, dj);
+      const int parent = sk.parent(dj);
+      const std::vector<int> chain = parent >= 0 ? motion::ancestor_chain(sk, parent) : std::vector<int>{};
+      for (int f = 0; f < F; ++f) {
+        if (drop[f] <= 0) continue;
+        Eigen::Matrix3d Rp = Eigen::Matrix3d::Identity();
+        if (parent >= 0) {
+          motion::chain_transforms(anim, f, chain, pos, rot);
+          Rp = rot[parent];
+        }
+        // Straight down in the world, in the parent's frame.
+        const Eigen::Vector3d local = Rp.transpose() * (-drop[f] * Eigen::Vector3d::Unit(up));
+        for (int a = 0; a < 3; ++a) anim.channel(jc.position[a])[f] += local[a];
+        result.max_root_drop = std::max(result.max_root_drop, drop[f] / height);
+      }
+    }
+  }
+
+  std::vector<int> cleaned_hips;
+  for (std::size_t l = 0; l < c.legs.size(); ++l) {
+    const Leg& leg = c.legs[l];
+    if (!bendable[l] || segs[l].empty()) continue;
     const std::vector<int> chain = motion::ancestor_chain(sk, leg.foot);  // hip and knee are on it
-    const auto segs = segments(c.planted[l]);
-    if (segs.empty()) continue;
-    // Lock positions: the stylized foot's mean over the contact, at the input's height.
+    // A leg below an earlier cleaned leg's hip moved with it: its locks come from the
+    // positions after that cleanup. (The root drop moved every foot straight down,
+    // which leaves a lock, horizontal from the stylized foot and height from the input, as it was.)
     bool moved = false;
     for (int h : cleaned_hips) moved |= below(leg.foot, h);
-    std::vector<Eigen::Vector3d> recomputed;
-    if (moved) recomputed = motion::world_positions(anim);
-    const std::span<const Eigen::Vector3d> before = moved ? std::span<const Eigen::Vector3d>(recomputed) : start;
     cleaned_hips.push_back(leg.hip);
-    std::vector<Eigen::Vector3d> lock;
-    for (auto [s, e] : segs) {
-      Eigen::Vector3d m = Eigen::Vector3d::Zero();
-      double h = 0;
-      for (int f = s; f <= e; ++f) {
-        m += before[static_cast<std::size_t>(f) * J + leg.foot];
-        h += c.foot_height[l][f];
-      }
-      m /= (e - s + 1);
-      m[up] = h / (e - s + 1);
-      lock.push_back(m);
-    }
+    if (moved) locks[l] = contact_locks(motion::world_positions(anim), J, leg.foot, segs[l], c.foot_height[l], up);
+    const std::vector<Eigen::Vector3d>& lock = locks[l];
     for (int f = 0; f < F; ++f) {
-      // Weight 1 inside a contact, ramping to 0 over blend_frames outside it.
-      double w = 0;
-      int seg = -1;
-      for (std::size_t k = 0; k < segs.size(); ++k) {
-        const int dist = f < segs[k].first ? segs[k].first - f : f > segs[k].second ? f - segs[k].second : 0;
-        const double wk = dist == 0 ? 1.0 : dist <= st.blend_frames ? 1.0 - double(dist) / (st.blend_frames + 1) : 0.0;
-        if (wk > w) {
-          w = wk;
-          seg = static_cast<int>(k);
-        }
-      }
+      const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
       if (seg < 0) continue;
       motion::chain_transforms(anim, f, chain, pos, rot);
       const Eigen::Vector3d H = pos[leg.hip], K = pos[leg.knee], A = pos[leg.foot];
@@ -243,7 +335,7 @@ int remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& 
       set_local_rotation(anim, leg.foot, f, Rk.transpose() * rot[leg.foot]);  // foot keeps its world orientation
     }
   }
-  return skipped;
+  return result;
 }
 
 }  // namespace stylefill::transfer

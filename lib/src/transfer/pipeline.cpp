@@ -84,7 +84,9 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
   std::vector<Eigen::Vector3d> pos_out = motion::world_positions(r.animation, t.fk_joints);
   r.metrics.skate_raw = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   if (settings.foot_cleanup) {
-    r.metrics.legs_skipped = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
+    const FootCleanup cleanup = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
+    r.metrics.legs_skipped = cleanup.legs_skipped;
+    r.metrics.max_root_drop = cleanup.max_root_drop;
     pos_out = motion::world_positions(r.animation, t.fk_joints);
     r.metrics.skate_clean = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   } else {

@@ -162,7 +162,8 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (j.contains("feet")) {
     const json& f = j["feet"];
     if (!f.is_object()) return bad(source, "feet", "must be an object");
-    static const std::set<std::string> fk = {"foot_joints", "height_threshold", "speed_threshold", "min_contact_frames", "blend_frames"};
+    static const std::set<std::string> fk = {"foot_joints", "height_threshold", "speed_threshold", "min_contact_frames", "blend_frames",
+                                           "max_root_drop", "root_drop_seconds"};
     for (const auto& [key, value] : f.items())
       if (!fk.count(key)) return bad(source, "feet." + key, "unknown key");
     if (f.contains("foot_joints")) {
@@ -180,6 +181,10 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     }
     if (f.contains("blend_frames")) {
       SF_ASSIGN(s.feet.blend_frames, whole_number(f["blend_frames"], "feet.blend_frames", source, 0, 1000));
+    }
+    if (f.contains("max_root_drop")) { SF_ASSIGN(s.feet.max_root_drop, number(f["max_root_drop"], "feet.max_root_drop", source, 0, 0.5)); }
+    if (f.contains("root_drop_seconds")) {
+      SF_ASSIGN(s.feet.root_drop_seconds, number(f["root_drop_seconds"], "feet.root_drop_seconds", source, 0, 10));
     }
   }
   return s;
@@ -256,7 +261,9 @@ json to_json(const TransferSettings& s) {
         {"height_threshold", s.feet.height_threshold},
         {"speed_threshold", s.feet.speed_threshold},
         {"min_contact_frames", s.feet.min_contact_frames},
-        {"blend_frames", s.feet.blend_frames}}},
+        {"blend_frames", s.feet.blend_frames},
+        {"max_root_drop", s.feet.max_root_drop},
+        {"root_drop_seconds", s.feet.root_drop_seconds}}},
   };
 }
 

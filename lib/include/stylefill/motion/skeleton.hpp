@@ -4,6 +4,7 @@
 // forward loop. Built and validated by Skeleton::create (or motion/builder.hpp).
 
 #include <Eigen/Core>
+#include <array>
 #include <memory>
 #include <optional>
 #include <span>
@@ -60,5 +61,18 @@ class Skeleton {
 };
 
 using SkeletonPtr = std::shared_ptr<const Skeleton>;
+
+// Where a joint's channels are: its rotation channels in BVH order (with their Euler
+// order when there are exactly three on distinct axes), and its position channels by
+// axis (-1 where absent). Indices are into a frame's channel vector.
+struct JointChannels {
+  std::vector<int> rotations;
+  std::array<int, 3> order{0, 1, 2};  // axes of `rotations`, when euler3 (motion::EulerOrder)
+  bool euler3 = false;                // exactly three rotation channels on distinct axes
+  std::array<int, 3> position{-1, -1, -1};
+  int position_count = 0;
+};
+
+JointChannels joint_channels(const Skeleton& skeleton, int joint);
 
 }  // namespace stylefill::motion

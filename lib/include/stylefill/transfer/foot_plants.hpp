@@ -23,6 +23,12 @@ struct FootSettings {
   double speed_threshold = 0.25;   // × skeleton height per second, horizontal
   int min_contact_frames = 3;
   int blend_frames = 4;            // frames to blend IK in before and out after a contact
+  // Root drop: where the stylized hips rose or tilted so that a planted foot's lock is
+  // beyond its leg's reach, the pelvis comes straight down by what that frame needs, at
+  // most max_root_drop × skeleton height, smoothed over ±root_drop_seconds (Kovar et al.
+  // 2002 adjust the root the same way). 0: the root never moves and such a foot trails its hip.
+  double max_root_drop = 0.05;
+  double root_drop_seconds = 0.25;
 };
 
 // One leg: foot (ankle), knee = parent(foot), hip = parent(knee).
@@ -48,18 +54,25 @@ struct Contacts {
 // so positions of the feet and their ancestors suffice (world_positions(anim, joints)).
 
 Contacts detect_contacts(const motion::Animation& anim, const std::vector<Leg>& legs, const FootSettings& settings,
-                         std::span<const Eigen::Vector3d> positions = {});
+                                 std::span<const Eigen::Vector3d> positions = {});
 
 // Mean horizontal speed of the planted feet, in skeleton heights per second (0 if no
 // contact). `height` is motion::skeleton_height of the clip.
 double foot_skate(const motion::Animation& anim, const Contacts& contacts, double height, int up_axis = 1,
                   std::span<const Eigen::Vector3d> positions = {});
 
+// What remove_foot_sliding did beyond pinning feet.
+struct FootCleanup {
+  int legs_skipped = 0;        // legs without three rotation channels on hip, knee and foot
+  double max_root_drop = 0;    // the largest root drop applied, skeleton heights
+};
+
 // Pins each planted foot of `anim` at the mean of its positions over the contact
-// (height from the input), solving hip/knee by two-bone IK; legs whose hip or knee lack
-// three rotation channels are left alone and counted in the return value. `positions`
-// are anim's before the cleanup; a leg inside another leg's chain gets them recomputed.
-int remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings,
+// (height from the input), solving hip/knee by two-bone IK after the root drop (see
+// FootSettings); legs whose hip, knee or foot lack three rotation channels are left
+// alone. `positions` are anim's before the cleanup; a leg inside another leg's chain
+// gets them recomputed. The root moves only vertically, so its ground path is kept.
+FootCleanup remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings,
                         std::span<const Eigen::Vector3d> positions = {});
 
 }  // namespace stylefill::transfer

@@ -20,6 +20,7 @@ struct ClipMetrics {
   int legs = 0, legs_skipped = 0;
   double mean_abs_dof_change = 0;  // mean |stylized − target| over DOFs and frames (deg / units)
   double max_root_path_deviation = 0;  // must be 0
+  double max_root_drop = 0;            // the foot cleanup's largest root drop, skeleton heights
 };
 
 struct ClipResult {
