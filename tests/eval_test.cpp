@@ -260,11 +260,20 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
   CHECK(dev + test == 12);
   CHECK(dev > 0);
   CHECK(test > 0);
+  // Skate on the clip's own contacts: for the identity it is the input's (which here,
+  // with sinusoidal feet, is not zero); the real clips' are measured the same way.
+  const auto fam = eval::summarize(*rep, {eval::Protocol::family, std::nullopt, 0, "ridge"});
+  CHECK(fam[0].skate_own == doctest::Approx(fam[0].skate_input).epsilon(1e-12));
+  CHECK(fam[0].skate_own > 0);
+  CHECK(fam[0].skate_real > 0);
+  CHECK(eval::parse_method_spec("core+rd=0")->settings.feet.max_root_drop == 0.0);
+  CHECK(!eval::parse_method_spec("core+rd=x").ok());
   REQUIRE(eval::write_report(*rep, (dir.path / "report").string()).ok());
   for (const char* f : {"eval.json", "index.md", "recognition.svg"}) CHECK(fs::exists(dir.path / "report" / f));
   const auto j = nlohmann::json::parse(test::slurp(dir.path / "report" / "eval.json"));
   CHECK(j["rows"][0]["judges"]["knn"]["clips"].size() == static_cast<std::size_t>(j["rows"][0]["synth"].get<int>()));
   CHECK(j["rows"][0].contains("hit"));
+  CHECK(j["rows"][0].contains("skate_own"));
   CHECK(!eval::parse_method_spec("core+bogus").ok());
   CHECK(!eval::parse_method_spec("fancy").ok());
   CHECK(!eval::parse_method_spec("windowed+k=4x").ok());

@@ -57,13 +57,6 @@ int longest_take(const EvalCorpus& ec, const std::string& action, const std::str
   return best;
 }
 
-double planted_skate(const motion::Animation& a) {
-  transfer::TransferSettings st;
-  auto legs = transfer::find_legs(*a.skeleton, st.feet);
-  if (!legs.ok()) return 0;
-  return transfer::foot_skate(a, transfer::detect_contacts(a, *legs, st.feet), motion::skeleton_height(a));
-}
-
 class PairRunner {
  public:
   PairRunner(const EvalCorpus& ec, const HeterogeneousOptions& o, const motion::MotionSettings& motion,
@@ -189,7 +182,7 @@ class PairRunner {
       };
       for (const MethodSpec& method : o_.methods) {
         if (method.identity) {
-          score(method.name, input, planted_skate(input));
+          score(method.name, input, own_contact_skate(input));
           continue;
         }
         // The joined clip; with segment_reference also each neutral clip alone.
@@ -208,7 +201,7 @@ class PairRunner {
         if (o_.segment_reference) {
           auto apart = motion::splice(res[1]->animation, res[2]->animation, crossfade, motion_.up_axis);
           if (!apart.ok()) return make_error(ErrorCode::internal, "pair " + a_ + ">" + b_ + ": " + apart.error().message);
-          score(method.name + kApartSuffix, *apart, planted_skate(*apart));
+          score(method.name + kApartSuffix, *apart, own_contact_skate(*apart));
         }
       }
     }

@@ -72,9 +72,7 @@ HiddenClip hidden_clip(const motion::Animation& a, int index) {
   HiddenClip h;
   h.index = index;
   h.jerk = jerk(a);
-  transfer::TransferSettings st;
-  if (auto legs = transfer::find_legs(*a.skeleton, st.feet); legs.ok())
-    h.skate = transfer::foot_skate(a, transfer::detect_contacts(a, *legs, st.feet), motion::skeleton_height(a));
+  h.skate = own_contact_skate(a);
   return h;
 }
 
@@ -151,16 +149,11 @@ CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vect
     r.dtw_error += de / nin;
     r.dtw_percent += dp / nin;
     double skate_in = metrics[i].skate_input, skate_out = metrics[i].skate_clean;
-    if (method.identity) {
-      // The identity's skate is the input's, measured with the same contacts.
-      transfer::TransferSettings st;
-      skate_in = skate_out = 0;
-      if (auto legs = transfer::find_legs(*in.skeleton, st.feet); legs.ok())
-        skate_in = skate_out =
-            transfer::foot_skate(in, transfer::detect_contacts(in, *legs, st.feet), motion::skeleton_height(in));
-    }
+    // The identity's skate is the input's, measured with the same contacts.
+    if (method.identity) skate_in = skate_out = own_contact_skate(in);
     r.skate_input += skate_in / nin;
     r.skate_output += skate_out / nin;
+    r.skate_own += own_contact_skate(out) / nin;
     r.jerk_input += jerk(in) / nin;
     r.jerk_output += jerk(out) / nin;
     r.root_deviation = std::max(r.root_deviation, metrics[i].max_root_path_deviation);

@@ -8,6 +8,8 @@
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/spectral/spectrum.hpp"
 #include "stylefill/transfer/core.hpp"
+#include "stylefill/transfer/foot_plants.hpp"
+#include "stylefill/transfer/settings.hpp"
 
 namespace stylefill::eval {
 
@@ -125,6 +127,13 @@ int non_finite_count(const motion::Animation& anim) {
   int n = 0;
   for (double v : anim.values) n += std::isfinite(v) ? 0 : 1;
   return n;
+}
+
+double own_contact_skate(const motion::Animation& a) {
+  const transfer::FootSettings feet = transfer::TransferSettings{}.feet;
+  auto legs = transfer::find_legs(*a.skeleton, feet);
+  if (!legs.ok()) return 0;
+  return transfer::foot_skate(a, transfer::detect_contacts(a, *legs, feet), motion::skeleton_height(a));
 }
 
 }  // namespace stylefill::eval

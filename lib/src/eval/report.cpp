@@ -68,6 +68,7 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& 
       ratios.push_back(r.distance_ratio);
       s.npss += r.npss, s.dtw_error += r.dtw_error, s.dtw_percent += r.dtw_percent;
       s.skate_input += r.skate_input, s.skate_output += r.skate_output, s.skate_real += r.skate_real;
+      s.skate_own += r.skate_own;
       s.jerk_output += r.jerk_output, s.jerk_real += r.jerk_real;
       s.root_deviation = std::max(s.root_deviation, r.root_deviation);
       s.bone_deviation = std::max(s.bone_deviation, r.bone_deviation);
@@ -81,6 +82,7 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& 
     std::sort(ratios.begin(), ratios.end());
     s.distance_ratio_median = ratios[ratios.size() / 2];
     s.npss /= n, s.dtw_error /= n, s.dtw_percent /= n, s.skate_input /= n, s.skate_output /= n, s.skate_real /= n;
+    s.skate_own /= n;
     s.jerk_output /= n, s.jerk_real /= n;
     out.push_back(s);
   }
@@ -128,7 +130,7 @@ nlohmann::json to_json(const EvalReport& rep) {
                     {"identity", r.identity}, {"identity_hit", r.identity_hit}, {"predicted", r.predicted},
                     {"judges", judges}, {"distance_ratio", r.distance_ratio}, {"npss", r.npss},
                     {"dtw_error", r.dtw_error}, {"dtw_percent_height", r.dtw_percent}, {"skate_input", r.skate_input},
-                    {"skate_output", r.skate_output}, {"skate_real", r.skate_real}, {"jerk_input", r.jerk_input},
+                    {"skate_output", r.skate_output}, {"skate_own", r.skate_own}, {"skate_real", r.skate_real}, {"jerk_input", r.jerk_input},
                     {"jerk_output", r.jerk_output}, {"jerk_real", r.jerk_real}, {"root_deviation", r.root_deviation},
                     {"bone_deviation", r.bone_deviation}, {"non_finite", r.non_finite},
                     {"source_actions", r.source_actions}, {"synth_digest", r.synth_digest}});
@@ -150,7 +152,7 @@ nlohmann::json to_json(const EvalReport& rep) {
                                 {"recognition_identity", s.recognition_identity},
                                 {"distance_ratio_median", s.distance_ratio_median}, {"npss", s.npss},
                                 {"dtw_error", s.dtw_error}, {"dtw_percent_height", s.dtw_percent},
-                                {"skate_input", s.skate_input}, {"skate_output", s.skate_output},
+                                {"skate_input", s.skate_input}, {"skate_output", s.skate_output}, {"skate_own", s.skate_own},
                                 {"skate_real", s.skate_real}, {"jerk_output", s.jerk_output}, {"jerk_real", s.jerk_real},
                                 {"root_deviation_max", s.root_deviation}, {"bone_deviation_max", s.bone_deviation},
                                 {"non_finite", s.non_finite}};
@@ -217,12 +219,13 @@ std::string to_markdown(const EvalReport& rep) {
              : "")
      << "**Other columns.** Distance ratio: d(synthesized, real) / d(neutral, real) in the headline judge's "
         "standardized space (< 1: moved toward the real style). NPSS: power-spectrum similarity to the real clip. "
-        "DTW error: root-relative joint position error after DTW alignment. Skate: planted-foot speed, heights/s. "
+        "DTW error: root-relative joint position error after DTW alignment. Skate: planted-foot speed, heights/s: input, output on the input's contacts (what the "
+        "foot cleanup pins), output on its own contacts (what a viewer sees; real clips are measured so). "
         "Jerk: heights/s³.\n";
   for (Protocol p : protocols) {
     md << "\n## Protocol " << to_string(p) << "\n\n"
        << "| method | **test** | dev | real test / dev | identity | distance ratio (test, median) | "
-          "NPSS | DTW error (cm / % height) | skate in → out (real) | jerk out (real) | root dev | bone dev | NaN |\n"
+          "NPSS | DTW error (cm / % height) | skate in → out, own contacts (real) | jerk out (real) | root dev | bone dev | NaN |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     const auto test = summarize(rep, {p, Split::test, 0, "ridge"});
     const auto dev = summarize(rep, {p, Split::dev, 0, "ridge"});
@@ -232,7 +235,7 @@ std::string to_markdown(const EvalReport& rep) {
          << " | " << pct(s.recognition_real) << " / " << (d != dev.end() ? pct(d->recognition_real) : "—") << " | "
          << pct(s.recognition_identity) << " | " << num(s.distance_ratio_median) << " | " << num(s.npss) << " | "
          << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input) << " → "
-         << num(s.skate_output) << " (" << num(s.skate_real) << ") | " << num(s.jerk_output) << " ("
+         << num(s.skate_output) << ", " << num(s.skate_own) << " (" << num(s.skate_real) << ") | " << num(s.jerk_output) << " ("
          << num(s.jerk_real) << ") | " << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | "
          << s.non_finite << " |\n";
     }

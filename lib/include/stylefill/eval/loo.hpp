@@ -86,7 +86,9 @@ struct CellResult {
   std::vector<JudgeScore> judges;      // eval::judges() order
   double distance_ratio = 0;           // d(synth, real) / d(neutral, real), headline feature space
   double npss = 0, dtw_error = 0, dtw_percent = 0;
-  double skate_input = 0, skate_output = 0, skate_real = 0;
+  // Skate (heights/s): input, output on the input's contacts (what the cleanup pins),
+  // output on its own contacts (what a viewer sees), and the hidden real clips' on theirs.
+  double skate_input = 0, skate_output = 0, skate_own = 0, skate_real = 0;
   double jerk_input = 0, jerk_output = 0, jerk_real = 0;
   double root_deviation = 0, bone_deviation = 0;
   int non_finite = 0;

@@ -25,6 +25,10 @@ struct JointError {
 JointError dtw_joint_error(const motion::Animation& a, const motion::Animation& real);
 
 double jerk(const motion::Animation& anim);
+// Foot skate (heights/s) with contacts detected on the clip itself and the default foot
+// settings: what a viewer of the clip sees, comparable between real and synthesized
+// clips. 0 when no legs are found.
+double own_contact_skate(const motion::Animation& anim);
 double bone_length_deviation(const motion::Animation& anim, const motion::Animation& reference);
 int non_finite_count(const motion::Animation& anim);
 

@@ -25,7 +25,7 @@ struct MethodSummary {
   int cells = 0;
   double recognition = 0, recognition_real = 0, recognition_identity = 0;
   double distance_ratio_median = 0, npss = 0, dtw_error = 0, dtw_percent = 0;
-  double skate_input = 0, skate_output = 0, skate_real = 0, jerk_output = 0, jerk_real = 0;
+  double skate_input = 0, skate_output = 0, skate_own = 0, skate_real = 0, jerk_output = 0, jerk_real = 0;
   double root_deviation = 0, bone_deviation = 0;
   int non_finite = 0;
 };
