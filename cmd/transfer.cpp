@@ -107,7 +107,8 @@ int run_transfer(const TransferOptions& o) {
                           {"contact_frames", m.contact_frames},
                           {"mean_abs_dof_change", m.mean_abs_dof_change},
                           {"max_root_path_deviation", m.max_root_path_deviation},
-                          {"max_root_drop", m.max_root_drop}}},
+                          {"max_root_drop", m.max_root_drop},
+                          {"root_drop_joint", m.root_drop_joint}}},
                         {"settings", transfer::to_json(st)}};
     if (st.method == transfer::Method::segmented) j["segment_starts"] = result->usage.segment_starts;
     std::cout << j.dump(2) << '\n';

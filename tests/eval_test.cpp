@@ -265,6 +265,11 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
   const auto fam = eval::summarize(*rep, {eval::Protocol::family, std::nullopt, 0, "ridge"});
   CHECK(fam[0].skate_own == doctest::Approx(fam[0].skate_input).epsilon(1e-12));
   CHECK(fam[0].skate_own > 0);
+  // Without cleanup, the output's skate on the input's contacts and on its own are two
+  // measures of one sliding clip: both nonzero, and not the same number.
+  CHECK(fam[3].skate_own > 0);
+  CHECK(fam[3].skate_output > 0);
+  CHECK(fam[3].skate_own != fam[3].skate_output);
   CHECK(fam[0].skate_real > 0);
   CHECK(eval::parse_method_spec("core+rd=0")->settings.feet.max_root_drop == 0.0);
   CHECK(!eval::parse_method_spec("core+rd=x").ok());

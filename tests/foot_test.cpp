@@ -8,6 +8,7 @@
 #include "stylefill/motion/motion.hpp"
 #include "stylefill/motion/procedural.hpp"
 #include "stylefill/transfer/foot_plants.hpp"
+#include "stylefill/transfer/settings_json.hpp"
 
 using namespace stylefill;
 using namespace stylefill::motion;
@@ -97,13 +98,13 @@ TEST_CASE("feet: cleanup pins the planted feet of a sliding clip, keeping bones 
 
 namespace {
 
-// A stylized clip whose pelvis rose by `lift` cm over frames 30..60 while turning its
-// hips (yaw, ±10°): the planted feet's locks are beyond reach of the raised hips, and
-// the turning hips drag an unreached foot sideways.
-Animation raised_and_turning(const Animation& input, double lift) {
+// A stylized clip whose pelvis rose by `lift` cm over frames 30..60 (a smooth bump, or
+// a step) while turning its hips (yaw, ±10°): the planted feet's locks are beyond reach
+// of the raised hips, and the turning hips drag an unreached foot sideways.
+Animation raised_and_turning(const Animation& input, double lift, bool step = false) {
   Animation out = input;
   for (int f = 0; f < out.frame_count; ++f) {
-    const double bump = f < 30 || f > 60 ? 0.0 : std::pow(std::sin(3.14159265 * (f - 30) / 30.0), 2);
+    const double bump = f < 30 || f > 60 ? 0.0 : step ? 1.0 : std::pow(std::sin(3.14159265 * (f - 30) / 30.0), 2);
     out.channel(1)[f] += lift * bump;
     out.channel(5)[f] = 10.0 * std::sin(2 * 3.14159265 * f / 30.0);  // Z X Y: the Y rotation
   }
@@ -158,4 +159,53 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lowering the root, wit
   CHECK(some.max_root_drop == doctest::Approx(0.004).epsilon(1e-9));
   CHECK(foot_skate(capped, c, H) > 0.1 * trailing);
   CHECK(foot_skate(capped, c, H) > 100 * clean);
+}
+
+TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays where the transfer put it") {
+  // The left leg swings (fast: not planted but at its turning points), the right stands.
+  Animation input = standing();
+  const int lx = input.skeleton->channel_begin(input.skeleton->find("LeftUpLeg")) + 1;
+  for (int f = 0; f < input.frame_count; ++f) input.channel(lx)[f] = 40.0 * std::sin(2 * 3.14159265 * f / 30.0);
+  auto legs = find_legs(*input.skeleton, {});
+  REQUIRE(legs.ok());
+  const Contacts c = detect_contacts(input, *legs, {});
+  const Animation stylized = raised_and_turning(input, 3.0, /*step=*/true);
+  Animation out = stylized;
+  const FootCleanup done = remove_foot_sliding(out, c, {});
+  CHECK(done.root_drop_joint == 0);  // the procedural root, Hips, carries the translation
+  CHECK(done.max_root_drop * skeleton_height(input) > 2.0);
+  const auto p_st = world_positions(stylized), p_out = world_positions(out);
+  const int J = input.skeleton->joint_count(), left = (*legs)[0].foot;
+  REQUIRE(input.skeleton->joint(left).name == "LeftFoot");
+  const FootSettings fs;
+  int free_frames_dropped = 0;
+  double steepest = 0;
+  for (int f = 0; f < out.frame_count; ++f) {
+    const double d = p_out[f * J].y() - p_st[f * J].y();
+    if (f > 0) steepest = std::max(steepest, std::abs(d - (p_out[(f - 1) * J].y() - p_st[(f - 1) * J].y())));
+    bool near_contact = false;  // within blend_frames of a left contact: the IK holds the foot
+    for (int g = std::max(0, f - fs.blend_frames); g <= std::min(out.frame_count - 1, f + fs.blend_frames); ++g)
+      near_contact |= c.planted[0][g] != 0;
+    if (near_contact) continue;
+    CHECK((p_out[f * J + left] - p_st[f * J + left]).norm() < 1e-6);
+    free_frames_dropped += d < -1.0;
+  }
+  CHECK(free_frames_dropped > 5);  // the check above met a dropped root
+  // The 3 cm step in the hips becomes a ramp: at most the step times the raised cosine's
+  // peak weight over its sum (about 1/9 at ±8 frames: 0.33 cm) per frame, where no
+  // smoothing would jump 3 cm.
+  MESSAGE("steepest root drop change " << steepest << " cm/frame");
+  CHECK(steepest < 0.5);
+}
+
+TEST_CASE("feet: the root drop's settings round-trip through JSON and are range-checked") {
+  auto s = settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "root_drop_seconds": 0.5}})"), "t.json");
+  REQUIRE(s.ok());
+  CHECK(s->feet.max_root_drop == 0.02);
+  CHECK(s->feet.root_drop_seconds == 0.5);
+  const nlohmann::json back = to_json(*s);
+  CHECK(back["feet"]["max_root_drop"] == 0.02);
+  CHECK(back["feet"]["root_drop_seconds"] == 0.5);
+  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.9}})"), "t.json").ok());
+  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"root_drop_seconds": 5}})"), "t.json").ok());
 }

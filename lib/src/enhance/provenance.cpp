@@ -68,7 +68,8 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
         {"legs_without_ik", m.legs_skipped},
         {"mean_abs_dof_change", m.mean_abs_dof_change},
         {"max_root_path_deviation", m.max_root_path_deviation},
-        {"max_root_drop", m.max_root_drop}}},
+        {"max_root_drop", m.max_root_drop},
+        {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.root_drop_joint)}}},
       {"volatile", {{"job_id", in.job_id}, {"created_at", in.created_at}}},
   };
   // Where a segmented transfer cut the target: the first frame of every segment.

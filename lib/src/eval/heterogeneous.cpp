@@ -197,7 +197,7 @@ class PairRunner {
         auto res = synth->run(targets);
         for (auto& r : res)
           if (!r.ok()) return r.take_error();
-        score(method.name, res[0]->animation, res[0]->metrics.skate_clean);
+        score(method.name, res[0]->animation, own_contact_skate(res[0]->animation));
         if (o_.segment_reference) {
           auto apart = motion::splice(res[1]->animation, res[2]->animation, crossfade, motion_.up_axis);
           if (!apart.ok()) return make_error(ErrorCode::internal, "pair " + a_ + ">" + b_ + ": " + apart.error().message);

@@ -191,7 +191,7 @@ std::string to_markdown(const HeterogeneousReport& rep) {
     const auto th = truth_hits(rep, split, &n);
     if (n == 0) continue;
     md << "## " << (split == Split::test ? "Test" : "Dev") << " split (" << n << " joined clips)\n\n";
-    md << "| method | first | second | both | distance ratio (median, first / second) | jerk (truth) | skate out | "
+    md << "| method | first | second | both | distance ratio (median, first / second) | jerk (truth) | skate out (own contacts) | "
           "segments won / lost against core (sign-test p) |\n|---|---|---|---|---|---|---|---|\n";
     const std::string& head = judges().front().name;
     const bool has_core = std::find(methods.begin(), methods.end(), "core") != methods.end();

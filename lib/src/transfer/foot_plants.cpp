@@ -85,8 +85,11 @@ std::vector<Eigen::Vector3d> contact_locks(std::span<const Eigen::Vector3d> pos,
 }
 
 // The joint the root drop moves: the nearest common ancestor of every leg's hip with
-// three position channels (the pelvis of a BVH humanoid), or -1.
-int drop_joint(const Skeleton& sk, const std::vector<Leg>& legs) {
+// three animated position channels (the pelvis of a BVH humanoid), else the topmost such
+// ancestor with three position channels (moving a joint whose channels hold a constant
+// offset would stretch its bone, except at the root), else -1.
+int drop_joint(const Animation& anim, const std::vector<Leg>& legs) {
+  const Skeleton& sk = *anim.skeleton;
   if (legs.empty()) return -1;
   auto above_all = [&](int j) {
     for (const Leg& leg : legs) {
@@ -96,33 +99,43 @@ int drop_joint(const Skeleton& sk, const std::vector<Leg>& legs) {
     }
     return true;
   };
-  for (int j = sk.parent(legs.front().hip); j >= 0; j = sk.parent(j))
-    if (above_all(j) && motion::joint_channels(sk, j).position_count == 3) return j;
-  return -1;
+  int topmost = -1;
+  for (int j = sk.parent(legs.front().hip); j >= 0; j = sk.parent(j)) {
+    const motion::JointChannels jc = motion::joint_channels(sk, j);
+    if (!above_all(j) || jc.position_count != 3) continue;
+    for (int c : jc.position) {
+      const auto v = anim.channel(c);
+      if (std::any_of(v.begin(), v.end(), [&](double x) { return x != v.front(); })) return j;
+    }
+    topmost = j;
+  }
+  return topmost >= 0 && sk.parent(topmost) < 0 ? topmost : -1;
 }
 
 // How far (world units, >= 0) a hip at H must come straight down for an ankle on a leg
-// of length `reach` to touch T. Out of reach sideways: down to T's height, the nearest it gets.
+// of length `reach` to touch T: 0 when it already can, or when no drop would (T out of
+// reach sideways, or above the hip).
 double needed_drop(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double reach, int up) {
   if ((T - H).norm() <= reach) return 0.0;
   const double h = horizontal(T - H, up).norm(), v = H[up] - T[up];
-  return std::max(0.0, h < reach ? v - std::sqrt(reach * reach - h * h) : v);
+  return h < reach ? std::max(0.0, v - std::sqrt(reach * reach - h * h)) : 0.0;
 }
 
 // Smooths a per-frame drop so that it never falls below what a frame needs: a running
 // maximum over ±k frames, then a raised-cosine average over the same ±k (each averaged
-// value is a maximum over a window that holds the frame).
+// value is a maximum over a window that holds the frame). A need reaches ±2k frames.
 std::vector<double> smooth_drop(const std::vector<double>& need, int k) {
   const int F = static_cast<int>(need.size());
+  std::vector<double> weight(2 * static_cast<std::size_t>(k) + 1);
+  for (int d = -k; d <= k; ++d) weight[d + k] = 0.5 * (1 + std::cos(std::numbers::pi * d / (k + 1)));
   std::vector<double> peak(F, 0.0), out(F, 0.0);
   for (int f = 0; f < F; ++f)
     for (int g = std::max(0, f - k); g <= std::min(F - 1, f + k); ++g) peak[f] = std::max(peak[f], need[g]);
   for (int f = 0; f < F; ++f) {
     double sum = 0, wsum = 0;
     for (int g = std::max(0, f - k); g <= std::min(F - 1, f + k); ++g) {
-      const double w = 0.5 * (1 + std::cos(std::numbers::pi * (g - f) / (k + 1)));
-      sum += w * peak[g];
-      wsum += w;
+      sum += weight[g - f + k] * peak[g];
+      wsum += weight[g - f + k];
     }
     out[f] = sum / wsum;
   }
@@ -255,7 +268,9 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
 
   // The root drop: where a planted foot's lock is beyond its leg's reach, lower the
   // pelvis straight down (smoothed, at most max_root_drop) so the IK below can reach it.
-  const int dj = st.max_root_drop > 0 ? drop_joint(sk, c.legs) : -1;
+  std::vector<double> drop(F, 0.0);
+  const int dj = st.max_root_drop > 0 && F > 0 ? drop_joint(anim, c.legs) : -1;
+  result.root_drop_joint = dj;
   if (dj >= 0) {
     std::vector<double> need(F, 0.0);
     for (std::size_t l = 0; l < c.legs.size(); ++l) {
@@ -273,8 +288,8 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
     const double height = motion::skeleton_height(anim), limit = st.max_root_drop * height;
     for (double& v : need) v = std::min(v, limit);
     if (*std::max_element(need.begin(), need.end()) > 0) {
-      const int k = std::max(1, static_cast<int>(std::lround(st.root_drop_seconds / anim.frame_time)));
-      const std::vector<double> drop = smooth_drop(need, k);
+      const double k = std::clamp(std::round(st.root_drop_seconds / anim.frame_time), 0.0, static_cast<double>(F));
+      drop = smooth_drop(need, static_cast<int>(k));
       const motion::JointChannels jc = motion::joint_channels(sk, dj);
       const int parent = sk.parent(dj);
       const std::vector<int> chain = parent >= 0 ? motion::ancestor_chain(sk, parent) : std::vector<int>{};
@@ -296,22 +311,29 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
   std::vector<int> cleaned_hips;
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
-    if (!bendable[l] || segs[l].empty()) continue;
+    if (!bendable[l] || (segs[l].empty() && result.max_root_drop == 0)) continue;
     const std::vector<int> chain = motion::ancestor_chain(sk, leg.foot);  // hip and knee are on it
     // A leg below an earlier cleaned leg's hip moved with it: its locks come from the
-    // positions after that cleanup. (The root drop moved every foot straight down,
-    // which leaves a lock, horizontal from the stylized foot and height from the input, as it was.)
+    // positions after that cleanup (its root drop was judged from the positions before
+    // it). The root drop moved every foot straight down, which leaves a lock (horizontal
+    // from the stylized foot, height from the input) as it was.
     bool moved = false;
     for (int h : cleaned_hips) moved |= below(leg.foot, h);
     cleaned_hips.push_back(leg.hip);
-    if (moved) locks[l] = contact_locks(motion::world_positions(anim), J, leg.foot, segs[l], c.foot_height[l], up);
+    if (moved) {
+      std::vector<Eigen::Vector3d> now = motion::world_positions(anim);
+      for (int f = 0; f < F; ++f) now[static_cast<std::size_t>(f) * J + leg.foot][up] += drop[f];  // before the drop
+      locks[l] = contact_locks(now, J, leg.foot, segs[l], c.foot_height[l], up);
+    }
     const std::vector<Eigen::Vector3d>& lock = locks[l];
     for (int f = 0; f < F; ++f) {
       const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
-      if (seg < 0) continue;
+      if (seg < 0 && drop[f] == 0) continue;
       motion::chain_transforms(anim, f, chain, pos, rot);
       const Eigen::Vector3d H = pos[leg.hip], K = pos[leg.knee], A = pos[leg.foot];
-      const Eigen::Vector3d T = A + w * (lock[seg] - A);
+      // A foot the IK does not hold keeps where the stylized clip put it, before the drop.
+      const Eigen::Vector3d free = A + drop[f] * Eigen::Vector3d::Unit(up);
+      const Eigen::Vector3d T = seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] - free));
       const double l1 = (K - H).norm(), l2 = (A - K).norm();
       if (l1 < 1e-9 || l2 < 1e-9) continue;
       const double d = std::clamp((T - H).norm(), std::abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6);

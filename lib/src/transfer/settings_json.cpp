@@ -184,7 +184,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     }
     if (f.contains("max_root_drop")) { SF_ASSIGN(s.feet.max_root_drop, number(f["max_root_drop"], "feet.max_root_drop", source, 0, 0.5)); }
     if (f.contains("root_drop_seconds")) {
-      SF_ASSIGN(s.feet.root_drop_seconds, number(f["root_drop_seconds"], "feet.root_drop_seconds", source, 0, 10));
+      SF_ASSIGN(s.feet.root_drop_seconds, number(f["root_drop_seconds"], "feet.root_drop_seconds", source, 0, 2));
     }
   }
   return s;

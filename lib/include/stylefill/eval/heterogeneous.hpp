@@ -57,7 +57,7 @@ struct HeterogeneousItem {
   std::array<int, 2> frames{};           // scored frames per segment
   std::array<SegmentResult, 2> segment;  // 0: first action, 1: second
   double jerk = 0, jerk_truth = 0;       // heights/s³ over the whole joined clip
-  double skate_out = 0;                  // planted-foot speed after cleanup, heights/s
+  double skate_out = 0;                  // planted-foot speed on the clip's own contacts, heights/s
   std::string output_digest;             // SHA-256 of the output's channel values (leakage test)
 };
 

@@ -25,8 +25,10 @@ struct FootSettings {
   int blend_frames = 4;            // frames to blend IK in before and out after a contact
   // Root drop: where the stylized hips rose or tilted so that a planted foot's lock is
   // beyond its leg's reach, the pelvis comes straight down by what that frame needs, at
-  // most max_root_drop × skeleton height, smoothed over ±root_drop_seconds (Kovar et al.
-  // 2002 adjust the root the same way). 0: the root never moves and such a foot trails its hip.
+  // most max_root_drop × skeleton height, smoothed by a running maximum and a raised
+  // cosine over ±root_drop_seconds each (Kovar et al. 2002 adjust the root the same way);
+  // the legs then bend so that no foot moves but the planted ones. 0: the root never
+  // moves and such a foot trails its hip.
   double max_root_drop = 0.05;
   double root_drop_seconds = 0.25;
 };
@@ -65,13 +67,15 @@ double foot_skate(const motion::Animation& anim, const Contacts& contacts, doubl
 struct FootCleanup {
   int legs_skipped = 0;        // legs without three rotation channels on hip, knee and foot
   double max_root_drop = 0;    // the largest root drop applied, skeleton heights
+  int root_drop_joint = -1;    // the joint the drop would move; -1: none (or max_root_drop 0)
 };
 
 // Pins each planted foot of `anim` at the mean of its positions over the contact
 // (height from the input), solving hip/knee by two-bone IK after the root drop (see
 // FootSettings); legs whose hip, knee or foot lack three rotation channels are left
 // alone. `positions` are anim's before the cleanup; a leg inside another leg's chain
-// gets them recomputed. The root moves only vertically, so its ground path is kept.
+// gets them recomputed. The root moves only vertically, so its ground path is kept; a
+// foot out of reach sideways gets no drop.
 FootCleanup remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings,
                         std::span<const Eigen::Vector3d> positions = {});
 

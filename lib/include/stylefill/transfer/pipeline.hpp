@@ -21,6 +21,7 @@ struct ClipMetrics {
   double mean_abs_dof_change = 0;  // mean |stylized − target| over DOFs and frames (deg / units)
   double max_root_path_deviation = 0;  // must be 0
   double max_root_drop = 0;            // the foot cleanup's largest root drop, skeleton heights
+  std::string root_drop_joint;         // the joint it moves; empty: none found, or the drop is off
 };
 
 struct ClipResult {

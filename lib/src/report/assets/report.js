@@ -348,7 +348,8 @@
       ["method", by.method || ""],
       ["stylized from", (from.name || "") + " · " + (from.content_hash || "")],
       ["foot skate (heights/s)", "input " + fmt(q.foot_skate_input) + " → raw " + fmt(q.foot_skate_raw) +
-        " → cleaned " + fmt(q.foot_skate_cleaned)],
+        " → cleaned " + fmt(q.foot_skate_cleaned) +
+        (q.max_root_drop !== undefined ? " · root drop " + fmt(q.max_root_drop) + " heights" : "")],
       ["contact frames", String(q.contact_frames ?? "")],
       ["created", (p.volatile || {}).created_at || ""],
     ])));
@@ -376,7 +377,7 @@
       ["recognition", r => pct(r.recognition)], ["real (ceiling)", r => pct(r.recognition_real)],
       ["identity", r => pct(r.recognition_identity)], ["distance ratio", r => fmt(r.distance_ratio_median)],
       ["jerk out / real", r => fmt(r.jerk_output) + " / " + fmt(r.jerk_real)],
-      ["skate out / real", r => fmt(r.skate_output) + " / " + fmt(r.skate_real)], ["NPSS", r => fmt(r.npss)]];
+      ["skate out / own contacts / real", r => fmt(r.skate_output) + " / " + fmt(r.skate_own) + " / " + fmt(r.skate_real)], ["NPSS", r => fmt(r.npss)]];
     const t = el("table", { id: "eval-summary" }, el("tr", {}, ...cols.map(([h]) => el("th", { text: h }))));
     for (const r of ev.summary) t.append(el("tr", {}, ...cols.map(([, f]) => el("td", { text: String(f(r) ?? "") }))));
     body.append(t);
