@@ -108,6 +108,7 @@ int run_transfer(const TransferOptions& o) {
                           {"mean_abs_dof_change", m.mean_abs_dof_change},
                           {"max_root_path_deviation", m.max_root_path_deviation},
                           {"max_root_drop", m.max_root_drop},
+                          {"max_foot_lift", m.max_foot_lift},
                           {"root_drop_joint", m.root_drop_joint}}},
                         {"settings", transfer::to_json(st)}};
     if (st.method == transfer::Method::segmented) j["segment_starts"] = result->usage.segment_starts;

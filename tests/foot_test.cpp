@@ -113,7 +113,7 @@ Animation raised_and_turning(const Animation& input, double lift, bool step = fa
 
 }  // namespace
 
-TEST_CASE("feet: a planted foot out of reach is pinned by lowering the root, within its limit") {
+TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) or lowering the root, within its limit") {
   const Animation input = standing();
   auto legs = find_legs(*input.skeleton, {});
   REQUIRE(legs.ok());
@@ -122,26 +122,46 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lowering the root, wit
   const Animation stylized = raised_and_turning(input, 3.0);
   const double raw = foot_skate(stylized, c, H);
 
-  FootSettings fixed_root;  // the cleanup before the root drop: the feet trail the hips
-  fixed_root.max_root_drop = 0;
+  FootSettings trail_st;  // neither: the unreached feet point at their locks and trail the hips
+  trail_st.lift_out_of_reach = false;
   Animation trail = stylized;
-  CHECK(remove_foot_sliding(trail, c, fixed_root).max_root_drop == 0.0);
+  const FootCleanup trailed = remove_foot_sliding(trail, c, trail_st);
+  CHECK(trailed.max_root_drop == 0.0);
+  CHECK(trailed.max_foot_lift == 0.0);
+  CHECK(trailed.root_drop_joint == -1);
   const double trailing = foot_skate(trail, c, H);
-
-  Animation out = stylized;
-  const FootCleanup done = remove_foot_sliding(out, c, {});
-  const double clean = foot_skate(out, c, H);
-  MESSAGE("skate raw " << raw << ", fixed root " << trailing << ", root drop " << clean << "; drop "
-                       << done.max_root_drop * H << " cm");
   CHECK(trailing > 1e-4);
+
+  // The default lifts the unreached feet: pinned on the ground plane, the root untouched.
+  Animation lifted = stylized;
+  const FootCleanup lift = remove_foot_sliding(lifted, c, {});
+  CHECK(foot_skate(lifted, c, H) < 0.01 * trailing);
+  CHECK(lift.max_root_drop == 0.0);
+  CHECK(lift.max_foot_lift * H > 2.0);   // about the 3 cm the hips rose
+  CHECK(lift.max_foot_lift * H < 3.01);
+  {
+    const auto p_st = world_positions(stylized), p_lift = world_positions(lifted);
+    const int J = input.skeleton->joint_count();
+    for (int f = 0; f < input.frame_count; ++f) CHECK((p_lift[f * J] - p_st[f * J]).norm() < 1e-12);
+  }
+
+  FootSettings drop_st;  // the root drop instead
+  drop_st.max_root_drop = 0.05;
+  drop_st.lift_out_of_reach = false;
+  Animation out = stylized;
+  const FootCleanup done = remove_foot_sliding(out, c, drop_st);
+  const double clean = foot_skate(out, c, H);
+  MESSAGE("skate raw " << raw << ", trailing " << trailing << ", root drop " << clean << "; drop "
+                       << done.max_root_drop * H << " cm, lift " << lift.max_foot_lift * H << " cm");
   CHECK(clean < 0.01 * trailing);
+  CHECK(done.max_foot_lift == 0.0);
   // About the 3 cm lift (less where the raised hip is still in reach), under the limit.
   CHECK(done.max_root_drop * H > 2.0);
   CHECK(done.max_root_drop * H < 3.01);
-  CHECK(done.max_root_drop <= FootSettings{}.max_root_drop);
+  CHECK(done.max_root_drop <= drop_st.max_root_drop);
   const auto p_in = world_positions(stylized), p_out = world_positions(out);
   const int J = input.skeleton->joint_count();
-  const int k = static_cast<int>(std::lround(FootSettings{}.root_drop_seconds * 30));
+  const int k = static_cast<int>(std::lround(drop_st.root_drop_seconds * 30));
   for (int f = 0; f < out.frame_count; ++f) {
     const Eigen::Vector3d d = p_out[f * J] - p_in[f * J];
     CHECK(std::hypot(d.x(), d.z()) < 1e-12);  // the ground path is kept
@@ -152,7 +172,7 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lowering the root, wit
   }
 
   // A limit below what is needed is kept, and the feet trail again.
-  FootSettings tight;
+  FootSettings tight = drop_st;
   tight.max_root_drop = 0.004;
   Animation capped = stylized;
   const FootCleanup some = remove_foot_sliding(capped, c, tight);
@@ -171,7 +191,9 @@ TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays 
   const Contacts c = detect_contacts(input, *legs, {});
   const Animation stylized = raised_and_turning(input, 3.0, /*step=*/true);
   Animation out = stylized;
-  const FootCleanup done = remove_foot_sliding(out, c, {});
+  FootSettings drop_st;
+  drop_st.max_root_drop = 0.05;
+  const FootCleanup done = remove_foot_sliding(out, c, drop_st);
   CHECK(done.root_drop_joint == 0);  // the procedural root, Hips, carries the translation
   CHECK(done.max_root_drop * skeleton_height(input) > 2.0);
   const auto p_st = world_positions(stylized), p_out = world_positions(out);
@@ -198,14 +220,18 @@ TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays 
   CHECK(steepest < 0.5);
 }
 
-TEST_CASE("feet: the root drop's settings round-trip through JSON and are range-checked") {
-  auto s = settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "root_drop_seconds": 0.5}})"), "t.json");
+TEST_CASE("feet: the root drop's and lift's settings round-trip through JSON and are range-checked") {
+  auto s = settings_from_json(
+      nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "root_drop_seconds": 0.5, "lift_out_of_reach": false}})"), "t.json");
   REQUIRE(s.ok());
+  CHECK(!s->feet.lift_out_of_reach);
   CHECK(s->feet.max_root_drop == 0.02);
   CHECK(s->feet.root_drop_seconds == 0.5);
   const nlohmann::json back = to_json(*s);
   CHECK(back["feet"]["max_root_drop"] == 0.02);
   CHECK(back["feet"]["root_drop_seconds"] == 0.5);
+  CHECK(back["feet"]["lift_out_of_reach"] == false);
+  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"lift_out_of_reach": 1}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.9}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"root_drop_seconds": 5}})"), "t.json").ok());
 }

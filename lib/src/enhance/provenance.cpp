@@ -69,6 +69,7 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
         {"mean_abs_dof_change", m.mean_abs_dof_change},
         {"max_root_path_deviation", m.max_root_path_deviation},
         {"max_root_drop", m.max_root_drop},
+        {"max_foot_lift", m.max_foot_lift},
         {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.root_drop_joint)}}},
       {"volatile", {{"job_id", in.job_id}, {"created_at", in.created_at}}},
   };

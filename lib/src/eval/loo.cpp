@@ -361,8 +361,9 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     const std::string key = p.substr(0, eq), value = eq == std::string::npos ? "" : p.substr(eq + 1);
     const std::string what = "method '" + spec + "', " + key;
     nlohmann::json j;
-    const bool flag = eq == std::string::npos;  // nofoot, sall and segpose take no value
+    const bool flag = eq == std::string::npos;  // nofoot, nolift, sall and segpose take no value
     if (key == "nofoot" && flag) j["foot_cleanup"] = false;
+    else if (key == "nolift" && flag) j["feet"]["lift_out_of_reach"] = false;
     else if (key == "sall" && flag) j["s_over_ac"] = false;
     else if (key == "ac") j["ac_policy"] = value;
     else if (key == "dc") j["dc_policy"] = value;
@@ -400,7 +401,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, rd=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
+                                              "' (known: nofoot, nolift, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, rd=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -308,6 +308,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
     }
   }
 
+  const double max_lift = st.height_threshold * motion::skeleton_height(anim);
   std::vector<int> cleaned_hips;
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
@@ -333,9 +334,20 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       const Eigen::Vector3d H = pos[leg.hip], K = pos[leg.knee], A = pos[leg.foot];
       // A foot the IK does not hold keeps where the stylized clip put it, before the drop.
       const Eigen::Vector3d free = A + drop[f] * Eigen::Vector3d::Unit(up);
-      const Eigen::Vector3d T = seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] - free));
+      Eigen::Vector3d T = seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] - free));
       const double l1 = (K - H).norm(), l2 = (A - K).norm();
       if (l1 < 1e-9 || l2 < 1e-9) continue;
+      // Out of reach below the hip (the stylized hips rose or tilted): keep the target's
+      // ground position and lift it to where the leg reaches, rather than let it trail;
+      // at most height_threshold (what still counts as planted), past which it trails.
+      if (st.lift_out_of_reach && seg >= 0 && T[up] <= H[up]) {
+        const double reach = l1 + l2 - 2e-6, h = horizontal(T - H, up).norm();
+        if ((T - H).norm() > reach && h < reach) {
+          const double lifted = std::min(H[up] - std::sqrt(reach * reach - h * h), T[up] + max_lift);
+          result.max_foot_lift = std::max(result.max_foot_lift, lifted - T[up]);
+          T[up] = lifted;
+        }
+      }
       const double d = std::clamp((T - H).norm(), std::abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6);
       // Knee: rotate the shin in the leg's plane to get hip–ankle distance d.
       const Eigen::Vector3d u = H - K, v = A - K;
@@ -357,6 +369,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       set_local_rotation(anim, leg.foot, f, Rk.transpose() * rot[leg.foot]);  // foot keeps its world orientation
     }
   }
+  if (result.max_foot_lift > 0) result.max_foot_lift /= motion::skeleton_height(anim);
   return result;
 }
 

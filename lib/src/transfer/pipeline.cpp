@@ -87,6 +87,7 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
     const FootCleanup cleanup = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
     r.metrics.legs_skipped = cleanup.legs_skipped;
     r.metrics.max_root_drop = cleanup.max_root_drop;
+    r.metrics.max_foot_lift = cleanup.max_foot_lift;
     if (cleanup.root_drop_joint >= 0) r.metrics.root_drop_joint = t.skeleton->joint(cleanup.root_drop_joint).name;
     pos_out = motion::world_positions(r.animation, t.fk_joints);
     r.metrics.skate_clean = foot_skate(r.animation, t.contacts, t.height, up, pos_out);

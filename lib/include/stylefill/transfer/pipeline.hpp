@@ -22,6 +22,7 @@ struct ClipMetrics {
   double max_root_path_deviation = 0;  // must be 0
   double max_root_drop = 0;            // the foot cleanup's largest root drop, skeleton heights
   std::string root_drop_joint;         // the joint it moves; empty: none found, or the drop is off
+  double max_foot_lift = 0;            // the largest lift of an out-of-reach planted foot, heights
 };
 
 struct ClipResult {
