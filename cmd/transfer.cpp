@@ -109,7 +109,8 @@ int run_transfer(const TransferOptions& o) {
                           {"max_root_path_deviation", m.max_root_path_deviation},
                           {"max_root_drop", m.max_root_drop},
                           {"max_foot_lift", m.max_foot_lift},
-                          {"root_drop_joint", m.root_drop_joint}}},
+                          {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr)
+                                                                        : nlohmann::json(m.root_drop_joint)}}},
                         {"settings", transfer::to_json(st)}};
     if (st.method == transfer::Method::segmented) j["segment_starts"] = result->usage.segment_starts;
     std::cout << j.dump(2) << '\n';

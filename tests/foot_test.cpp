@@ -140,10 +140,23 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) o
   CHECK(lift.max_foot_lift * H > 2.0);   // about the 3 cm the hips rose
   CHECK(lift.max_foot_lift * H < 3.01);
   {
-    const auto p_st = world_positions(stylized), p_lift = world_positions(lifted);
-    const int J = input.skeleton->joint_count();
-    for (int f = 0; f < input.frame_count; ++f) CHECK((p_lift[f * J] - p_st[f * J]).norm() < 1e-12);
+    const auto p_st = world_positions(stylized), p_lift = world_positions(lifted), p_in = world_positions(input);
+    const int J = input.skeleton->joint_count(), foot = (*legs)[0].foot;
+    double rise = 0;
+    for (int f = 0; f < input.frame_count; ++f) {
+      CHECK((p_lift[f * J] - p_st[f * J]).norm() < 1e-12);
+      rise = std::max(rise, p_lift[f * J + foot].y() - p_in[f * J + foot].y());
+    }
+    CHECK(rise == doctest::Approx(lift.max_foot_lift * H).epsilon(1e-6));  // the lift is where the foot went
   }
+  // The lift stops at the floor + height_threshold, and past it the foot trails again.
+  FootSettings low;
+  low.height_threshold = 0.01;  // contacts were found with the default; the cap alone changes
+  Animation capped_lift = stylized;
+  const FootCleanup capped_done = remove_foot_sliding(capped_lift, c, low);
+  MESSAGE("capped lift " << capped_done.max_foot_lift << ", skate " << foot_skate(capped_lift, c, H));
+  CHECK(capped_done.max_foot_lift == doctest::Approx(0.01).epsilon(1e-6));
+  CHECK(foot_skate(capped_lift, c, H) > 0.05 * trailing);
 
   FootSettings drop_st;  // the root drop instead
   drop_st.max_root_drop = 0.05;
@@ -161,7 +174,7 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) o
   CHECK(done.max_root_drop <= drop_st.max_root_drop);
   const auto p_in = world_positions(stylized), p_out = world_positions(out);
   const int J = input.skeleton->joint_count();
-  const int k = static_cast<int>(std::lround(drop_st.root_drop_seconds * 30));
+  const int k = static_cast<int>(std::lround(drop_st.reach_smoothing_seconds * 30));
   for (int f = 0; f < out.frame_count; ++f) {
     const Eigen::Vector3d d = p_out[f * J] - p_in[f * J];
     CHECK(std::hypot(d.x(), d.z()) < 1e-12);  // the ground path is kept
@@ -222,16 +235,16 @@ TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays 
 
 TEST_CASE("feet: the root drop's and lift's settings round-trip through JSON and are range-checked") {
   auto s = settings_from_json(
-      nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "root_drop_seconds": 0.5, "lift_out_of_reach": false}})"), "t.json");
+      nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "reach_smoothing_seconds": 0.5, "lift_out_of_reach": false}})"), "t.json");
   REQUIRE(s.ok());
   CHECK(!s->feet.lift_out_of_reach);
   CHECK(s->feet.max_root_drop == 0.02);
-  CHECK(s->feet.root_drop_seconds == 0.5);
+  CHECK(s->feet.reach_smoothing_seconds == 0.5);
   const nlohmann::json back = to_json(*s);
   CHECK(back["feet"]["max_root_drop"] == 0.02);
-  CHECK(back["feet"]["root_drop_seconds"] == 0.5);
+  CHECK(back["feet"]["reach_smoothing_seconds"] == 0.5);
   CHECK(back["feet"]["lift_out_of_reach"] == false);
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"lift_out_of_reach": 1}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.9}})"), "t.json").ok());
-  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"root_drop_seconds": 5}})"), "t.json").ok());
+  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"reach_smoothing_seconds": 5}})"), "t.json").ok());
 }

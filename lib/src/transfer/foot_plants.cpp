@@ -121,10 +121,10 @@ double needed_drop(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double re
   return h < reach ? std::max(0.0, v - std::sqrt(reach * reach - h * h)) : 0.0;
 }
 
-// Smooths a per-frame drop so that it never falls below what a frame needs: a running
+// Smooths a per-frame need (a root drop, a foot lift) so that it never falls below what a frame needs: a running
 // maximum over ±k frames, then a raised-cosine average over the same ±k (each averaged
 // value is a maximum over a window that holds the frame). A need reaches ±2k frames.
-std::vector<double> smooth_drop(const std::vector<double>& need, int k) {
+std::vector<double> smooth_need(const std::vector<double>& need, int k) {
   const int F = static_cast<int>(need.size());
   std::vector<double> weight(2 * static_cast<std::size_t>(k) + 1);
   for (int d = -k; d <= k; ++d) weight[d + k] = 0.5 * (1 + std::cos(std::numbers::pi * d / (k + 1)));
@@ -266,6 +266,9 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
     locks[l] = contact_locks(start, J, leg.foot, segs[l], c.foot_height[l], up);
   }
 
+  // Half-width (frames) of the root drop's and the lift's smoothing.
+  const int smoothing_k = static_cast<int>(
+      std::clamp(std::round(st.reach_smoothing_seconds / anim.frame_time), 0.0, static_cast<double>(F)));
   // The root drop: where a planted foot's lock is beyond its leg's reach, lower the
   // pelvis straight down (smoothed, at most max_root_drop) so the IK below can reach it.
   std::vector<double> drop(F, 0.0);
@@ -288,8 +291,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
     const double height = motion::skeleton_height(anim), limit = st.max_root_drop * height;
     for (double& v : need) v = std::min(v, limit);
     if (*std::max_element(need.begin(), need.end()) > 0) {
-      const double k = std::clamp(std::round(st.root_drop_seconds / anim.frame_time), 0.0, static_cast<double>(F));
-      drop = smooth_drop(need, static_cast<int>(k));
+      drop = smooth_need(need, smoothing_k);
       const motion::JointChannels jc = motion::joint_channels(sk, dj);
       const int parent = sk.parent(dj);
       const std::vector<int> chain = parent >= 0 ? motion::ancestor_chain(sk, parent) : std::vector<int>{};
@@ -308,7 +310,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
     }
   }
 
-  const double max_lift = st.height_threshold * motion::skeleton_height(anim);
+  const double contact_height = st.height_threshold * motion::skeleton_height(anim);
   std::vector<int> cleaned_hips;
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
@@ -326,6 +328,32 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       for (int f = 0; f < F; ++f) now[static_cast<std::size_t>(f) * J + leg.foot][up] += drop[f];  // before the drop
       locks[l] = contact_locks(now, J, leg.foot, segs[l], c.foot_height[l], up);
     }
+    // Out of reach below the hip (the stylized hips rose or tilted): the lock is lifted
+    // by what each contact frame needs to reach it, smoothed like the root drop (never
+    // below the need), as a person rises onto the toes, rather than let the foot trail
+    // its hip. At most to the input foot's floor + height_threshold (what still counts as
+    // planted); past that, or out of reach sideways, it trails.
+    std::vector<double> lift(F, 0.0);
+    if (st.lift_out_of_reach && !segs[l].empty()) {
+      std::vector<double> need(F, 0.0);
+      for (int f = 0; f < F; ++f) {
+        if (!c.planted[l][f]) continue;
+        const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
+        motion::chain_transforms(anim, f, chain, pos, rot);
+        const Eigen::Vector3d H = pos[leg.hip], T = locks[l][seg];
+        const double reach = (pos[leg.knee] - H).norm() + (pos[leg.foot] - pos[leg.knee]).norm() - 2e-6;
+        const double h = horizontal(T - H, up).norm();
+        if (T[up] <= H[up] && (T - H).norm() > reach && h < reach)
+          need[f] = H[up] - std::sqrt(reach * reach - h * h) - T[up];
+      }
+      if (*std::max_element(need.begin(), need.end()) > 0) lift = smooth_need(need, smoothing_k);
+      const double floor = *std::min_element(c.foot_height[l].begin(), c.foot_height[l].end());
+      for (int f = 0; f < F; ++f) {
+        const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
+        lift[f] = seg < 0 ? 0.0 : std::min(lift[f], std::max(0.0, floor + contact_height - locks[l][seg][up]));
+        result.max_foot_lift = std::max(result.max_foot_lift, lift[f]);
+      }
+    }
     const std::vector<Eigen::Vector3d>& lock = locks[l];
     for (int f = 0; f < F; ++f) {
       const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
@@ -334,20 +362,10 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       const Eigen::Vector3d H = pos[leg.hip], K = pos[leg.knee], A = pos[leg.foot];
       // A foot the IK does not hold keeps where the stylized clip put it, before the drop.
       const Eigen::Vector3d free = A + drop[f] * Eigen::Vector3d::Unit(up);
-      Eigen::Vector3d T = seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] - free));
+      const Eigen::Vector3d T =
+          seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] + lift[f] * Eigen::Vector3d::Unit(up) - free));
       const double l1 = (K - H).norm(), l2 = (A - K).norm();
       if (l1 < 1e-9 || l2 < 1e-9) continue;
-      // Out of reach below the hip (the stylized hips rose or tilted): keep the target's
-      // ground position and lift it to where the leg reaches, rather than let it trail;
-      // at most height_threshold (what still counts as planted), past which it trails.
-      if (st.lift_out_of_reach && seg >= 0 && T[up] <= H[up]) {
-        const double reach = l1 + l2 - 2e-6, h = horizontal(T - H, up).norm();
-        if ((T - H).norm() > reach && h < reach) {
-          const double lifted = std::min(H[up] - std::sqrt(reach * reach - h * h), T[up] + max_lift);
-          result.max_foot_lift = std::max(result.max_foot_lift, lifted - T[up]);
-          T[up] = lifted;
-        }
-      }
       const double d = std::clamp((T - H).norm(), std::abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6);
       // Knee: rotate the shin in the leg's plane to get hip–ankle distance d.
       const Eigen::Vector3d u = H - K, v = A - K;

@@ -26,17 +26,18 @@ struct FootSettings {
   // Root drop: where the stylized hips rose or tilted so that a planted foot's lock is
   // beyond its leg's reach, the pelvis comes straight down by what that frame needs, at
   // most max_root_drop × skeleton height, smoothed by a running maximum and a raised
-  // cosine over ±root_drop_seconds each (Kovar et al. 2002 adjust the root the same way);
+  // cosine over ±reach_smoothing_seconds each (Kovar et al. 2002 adjust the root the same way);
   // the legs then bend so that no foot moves but the planted ones. 0: the root never
-  // moves and such a foot trails its hip.
+  // moves (and lift_out_of_reach, or else trailing, handles such a foot).
   // Off by default: on Bandai-1 it cost style recognition (the pelvis height carries
   // style; docs/EVALUATION.md, rows +rd=0.05).
   double max_root_drop = 0.0;
-  double root_drop_seconds = 0.25;
-  // Where a planted foot's lock is still beyond reach below its hip, pin its ground
-  // position and lift it to the reach (the deficit: a few cm on Bandai; at most
-  // height_threshold × skeleton height, past which it trails) instead of letting it
-  // trail the hip; false: the foot points at the lock and trails.
+  double reach_smoothing_seconds = 0.25;  // half-width of the drop's and the lift's smoothing
+  // Where a planted foot's lock is still beyond reach below its hip (after any root
+  // drop), lift it by what each frame needs, smoothed like the drop (a few cm on Bandai;
+  // at most to the input foot's floor + height_threshold × skeleton height, past which
+  // it trails), so the foot keeps its ground position and rises as onto the toes; false:
+  // the foot points at the lock and trails its hip.
   bool lift_out_of_reach = true;
 };
 
@@ -75,7 +76,7 @@ struct FootCleanup {
   int legs_skipped = 0;        // legs without three rotation channels on hip, knee and foot
   double max_root_drop = 0;    // the largest root drop applied, skeleton heights
   int root_drop_joint = -1;    // the joint the drop would move; -1: none (or max_root_drop 0)
-  double max_foot_lift = 0;    // the largest lift of an out-of-reach planted foot, skeleton heights
+  double max_foot_lift = 0;    // the largest lift of a planted foot's lock, skeleton heights
 };
 
 // Pins each planted foot of `anim` at the mean of its positions over the contact
