@@ -112,13 +112,13 @@ int drop_joint(const Animation& anim, const std::vector<Leg>& legs) {
   return topmost >= 0 && sk.parent(topmost) < 0 ? topmost : -1;
 }
 
-// How far (world units, >= 0) a hip at H must come straight down for an ankle on a leg
-// of length `reach` to touch T: 0 when it already can, or when no drop would (T out of
-// reach sideways, or above the hip).
-double needed_drop(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double reach, int up) {
+// How far (world units, >= 0) a hip at H must come straight down, or a target T go
+// straight up, for an ankle on a leg of length `reach` to touch T: 0 when it already
+// can, or when no vertical move would (T out of reach sideways, or above the hip).
+double reach_deficit(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double reach, int up) {
   if ((T - H).norm() <= reach) return 0.0;
-  const double h = horizontal(T - H, up).norm(), v = H[up] - T[up];
-  return h < reach ? std::max(0.0, v - std::sqrt(reach * reach - h * h)) : 0.0;
+  const double h = horizontal(T - H, up).norm();
+  return h < reach ? std::max(0.0, H[up] - std::sqrt(reach * reach - h * h) - T[up]) : 0.0;
 }
 
 // Smooths a per-frame need (a root drop, a foot lift) so that it never falls below what a frame needs: a running
@@ -238,6 +238,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count, J = sk.joint_count(), up = st.up_axis;
   FootCleanup result;
+  const double height = F > 0 ? motion::skeleton_height(anim) : 0.0;  // the root drop leaves it (bones only)
   std::vector<Eigen::Vector3d> pos(J);
   std::vector<Eigen::Matrix3d> rot(J);
   // World positions before any leg is cleaned; a leg's foot keeps them while no earlier
@@ -285,10 +286,10 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
         const std::size_t o = static_cast<std::size_t>(f) * J;
         const double reach = (start[o + leg.knee] - start[o + leg.hip]).norm() +
                              (start[o + leg.foot] - start[o + leg.knee]).norm() - 2e-6;  // inside the IK's clamp
-        need[f] = std::max(need[f], needed_drop(start[o + leg.hip], locks[l][seg], reach, up));
+        need[f] = std::max(need[f], reach_deficit(start[o + leg.hip], locks[l][seg], reach, up));
       }
     }
-    const double height = motion::skeleton_height(anim), limit = st.max_root_drop * height;
+    const double limit = st.max_root_drop * height;
     for (double& v : need) v = std::min(v, limit);
     if (*std::max_element(need.begin(), need.end()) > 0) {
       drop = smooth_need(need, smoothing_k);
@@ -310,7 +311,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
     }
   }
 
-  const double contact_height = st.height_threshold * motion::skeleton_height(anim);
+  const double contact_height = st.height_threshold * height;
   std::vector<int> cleaned_hips;
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
@@ -340,11 +341,9 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
         if (!c.planted[l][f]) continue;
         const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
         motion::chain_transforms(anim, f, chain, pos, rot);
-        const Eigen::Vector3d H = pos[leg.hip], T = locks[l][seg];
-        const double reach = (pos[leg.knee] - H).norm() + (pos[leg.foot] - pos[leg.knee]).norm() - 2e-6;
-        const double h = horizontal(T - H, up).norm();
-        if (T[up] <= H[up] && (T - H).norm() > reach && h < reach)
-          need[f] = H[up] - std::sqrt(reach * reach - h * h) - T[up];
+        const double reach =
+            (pos[leg.knee] - pos[leg.hip]).norm() + (pos[leg.foot] - pos[leg.knee]).norm() - 2e-6;  // inside the IK's clamp
+        need[f] = reach_deficit(pos[leg.hip], locks[l][seg], reach, up);
       }
       if (*std::max_element(need.begin(), need.end()) > 0) lift = smooth_need(need, smoothing_k);
       const double floor = *std::min_element(c.foot_height[l].begin(), c.foot_height[l].end());
@@ -387,7 +386,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       set_local_rotation(anim, leg.foot, f, Rk.transpose() * rot[leg.foot]);  // foot keeps its world orientation
     }
   }
-  if (result.max_foot_lift > 0) result.max_foot_lift /= motion::skeleton_height(anim);
+  if (result.max_foot_lift > 0) result.max_foot_lift /= height;
   return result;
 }
 
