@@ -376,7 +376,7 @@ TEST_CASE("analysis cache: a version 1 corpus is read without a cache, left unto
   test::TempDir dir("cache-v1");
   const fs::path db = dir.path / "c.db";
   make_procedural_corpus(db);
-  test::exec_sql(db, "DROP TABLE analysis_cache; DROP TABLE analysis_reference; PRAGMA user_version = 1");
+  test::exec_sql(db, "DROP TABLE analysis_cache; DROP TABLE analysis_reference; DROP INDEX clips_record; PRAGMA user_version = 1");
   {
     auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
     REQUIRE_MESSAGE(c.ok(), c.error().to_string());

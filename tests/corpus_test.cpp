@@ -116,7 +116,7 @@ TEST_CASE("corpus schema: a new file gets the newest version, WAL, the format ma
     auto state = inspect_schema(c.database());
     REQUIRE(state.ok());
     CHECK(state->version == kSchemaVersion);
-    CHECK(state->version == 2);
+    CHECK(state->version == 3);
     CHECK(state->ours);
     CHECK(*c.meta("format") == std::optional<std::string>("stylefill-corpus"));
     CHECK(!c.neutral_style()->has_value());
@@ -148,10 +148,10 @@ TEST_CASE("corpus schema: missing, newer, foreign, empty and garbage files are r
   // Newer schema version.
   const fs::path newer = dir.path / "newer.db";
   { open_ok(newer); }
-  test::exec_sql(newer, "PRAGMA user_version = 3");
+  test::exec_sql(newer, "PRAGMA user_version = 4");
   for (OpenMode m : {OpenMode::read_only, OpenMode::read_write, OpenMode::create}) {
     const Error e = open_error(newer, m);
-    CHECK(e.to_string() == newer.string() + ": written by a newer stylefill: schema version 3, this build knows up to 2");
+    CHECK(e.to_string() == newer.string() + ": written by a newer stylefill: schema version 4, this build knows up to 3");
   }
   // Another program's SQLite database, with and without a user_version.
   const fs::path foreign = dir.path / "foreign.db";
@@ -382,4 +382,32 @@ TEST_CASE("corpus: a clip inserted with a precomputed blob and hash reads back i
   bad.frames_blob = &short_blob;
   CHECK(!c->insert_clip(bad).ok());
   CHECK(*c->clip_count() == 1);
+}
+
+TEST_CASE("corpus: a clip listing reads the clips_record index, not the rows whose frames come first") {
+  // The columns of Corpus::list_clips (corpus.cpp's kRecordSelect): with the version 3
+  // index SQLite scans it and never walks a frames blob's overflow pages.
+  test::TempDir dir("corpus-record-index");
+  const fs::path db = dir.path / "c.db";
+  {
+    auto c = Corpus::open(db.string(), OpenMode::create);
+    REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+  }
+  CHECK(test::sql_count(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name = 'clips_record'") == 1);
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  REQUIRE(sqlite3_prepare_v2(
+              h, "EXPLAIN QUERY PLAN SELECT c.id, c.name, c.action, c.style, c.take, c.skeleton_id, s.hash, "
+                 "c.frame_time, c.fps, c.frame_count, c.channel_count, c.hash, c.origin, c.source_path, c.created_at, "
+                 "c.job_id FROM clips c JOIN skeletons s ON s.id = c.skeleton_id WHERE (NULL IS NULL OR c.action = NULL) "
+                 "AND (NULL IS NULL OR c.style = NULL) AND ('captured' IS NULL OR c.origin = 'captured') ORDER BY c.id",
+              -1, &st, nullptr) == SQLITE_OK);
+  std::vector<std::string> plan;  // the detail column
+  while (sqlite3_step(st) == SQLITE_ROW) plan.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(st, 3)));
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  bool covering = false;
+  for (const auto& line : plan) covering |= line.find("COVERING INDEX clips_record") != std::string::npos;
+  CHECK_MESSAGE(covering, "query plan: " << (plan.empty() ? std::string("none") : plan.front()));
 }

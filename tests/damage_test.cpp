@@ -206,12 +206,12 @@ TEST_CASE("damage: a corpus from a newer stylefill is refused by every command, 
   {
     sqlite3* h = nullptr;
     REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
-    REQUIRE(sqlite3_exec(h, "PRAGMA user_version = 3", nullptr, nullptr, nullptr) == SQLITE_OK);
+    REQUIRE(sqlite3_exec(h, "PRAGMA user_version = 4", nullptr, nullptr, nullptr) == SQLITE_OK);
     sqlite3_close(h);
   }
   const std::string bytes = test::slurp(db);
   const auto before = entries(folder);
-  const std::string says = ": written by a newer stylefill: schema version 3, this build knows up to 2\n";
+  const std::string says = ": written by a newer stylefill: schema version 4, this build knows up to 3\n";
   for (const auto& args : {std::vector<std::string>{"enhance", db.string()}, test::synth_import_args(db, fx.extra),
                            std::vector<std::string>{"export", db.string(), (fx.dir.path / "newer-out").string()},
                            std::vector<std::string>{"coverage", db.string()},

@@ -19,9 +19,12 @@ Status create_v1(sql::Database& db) {
 
 Status add_analysis_cache(sql::Database& db) { return db.exec(schemas::corpus_v2_sql); }
 
+Status add_record_index(sql::Database& db) { return db.exec(schemas::corpus_v3_sql); }
+
 constexpr Migration kMigrations[] = {
     {0, "create the version 1 schema (meta, skeletons, jobs, clips, provenance)", create_v1},
     {1, "add the analysis cache (analysis_cache, analysis_reference)", add_analysis_cache},
+    {2, "add the clips' record index (clips_record: listing clips reads no frames)", add_record_index},
 };
 static_assert(std::size(kMigrations) == kSchemaVersion, "one migration step per schema version");
 

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 #include <tuple>
 
 #include "stylefill/corpus/coverage.hpp"
 #include "stylefill/transfer/core.hpp"
+#include "stylefill/transfer/spectrum_cache.hpp"
 
 namespace stylefill::enhance {
 
@@ -48,7 +50,8 @@ std::string generated_name(const std::string& input_name, const std::string& sty
 }
 
 Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer::LibraryClip>& library,
-                       const PlanFilter& filter, const transfer::TransferSettings& settings) {
+                       const PlanFilter& filter, const transfer::TransferSettings& settings,
+                       transfer::SpectrumCache* spectra) {
   SF_ASSIGN(const corpus::Coverage cov, corpus::coverage(corpus));
   Plan plan;
   plan.neutral = cov.neutral;
@@ -65,20 +68,40 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
   std::set<std::tuple<std::string, std::string, std::string>> have;
   for (const auto& g : generated) have.insert({g.action, g.style, g.take});
 
-  // Whole-clip skeletal power of every neutral clip, on its skeleton's layout.
+  // The neutral clips by action (library order), and each one's whole-clip skeletal
+  // power on its skeleton's layout, clip by clip in parallel. The spectra go to
+  // `spectra` when given: the style databases read the same ones.
   std::map<std::string, std::vector<motion::DofInfo>> layout;  // per skeleton
+  std::map<std::string, std::vector<const transfer::LibraryClip*>> neutral_of;
+  std::vector<const transfer::LibraryClip*> neutral;
   for (const auto& c : library)
-    if (c.style == cov.neutral && !layout.count(c.skeleton)) layout[c.skeleton] = c.motion->dofs;
+    if (c.style == cov.neutral) {
+      if (!layout.count(c.skeleton)) layout[c.skeleton] = c.motion->dofs;
+      neutral_of[c.action].push_back(&c);
+      neutral.push_back(&c);
+    }
   std::map<std::int64_t, Eigen::VectorXd> power;
   {
     spectral::FftPlans plans;
-    for (const auto& c : library)
-      if (c.style == cov.neutral) plans.prepare(c.motion->frame_count);
-    spectral::FftScratch scratch(std::max(1, plans.max_length()));
-    for (const auto& c : library)
-      if (c.style == cov.neutral)
-        power[c.id] = transfer::clip_power(transfer::clip_spectrum(*c.motion, layout[c.skeleton], plans, scratch),
-                                           settings.power);
+    for (const auto* c : neutral) plans.prepare(c->motion->frame_count);
+    std::vector<Eigen::VectorXd> p(neutral.size());
+#pragma omp parallel
+    {
+      std::optional<spectral::FftScratch> scratch;
+#pragma omp for schedule(dynamic)
+      for (int i = 0; i < static_cast<int>(neutral.size()); ++i) {
+        const transfer::LibraryClip& c = *neutral[i];
+        const std::vector<motion::DofInfo>& on = layout.at(c.skeleton);
+        std::shared_ptr<const transfer::ClipSpectrum> s = spectra ? spectra->find(c.motion, on) : nullptr;
+        if (!s) {
+          if (!scratch) scratch.emplace(std::max(1, plans.max_length()));
+          s = std::make_shared<const transfer::ClipSpectrum>(transfer::clip_spectrum(*c.motion, on, plans, *scratch));
+          if (spectra) spectra->put(c.motion, on, s);
+        }
+        p[i] = transfer::clip_power(*s, settings.power);
+      }
+    }
+    for (std::size_t i = 0; i < neutral.size(); ++i) power[neutral[i]->id] = std::move(p[i]);
   }
 
   for (const std::string& style : cov.styles) {
@@ -94,10 +117,12 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
       pc.style = style;
       pc.replaces_generated = regen;
       std::set<std::string> skeletons;
-      for (const auto& c : library)
-        if (c.action == action && c.style == cov.neutral) {
-          pc.inputs.push_back({c.id, c.name, c.take, c.hash, c.motion->frame_count});
-          skeletons.insert(c.skeleton);
+      std::map<std::int64_t, const transfer::LibraryClip*> input_clip;
+      if (const auto it = neutral_of.find(action); it != neutral_of.end())
+        for (const transfer::LibraryClip* c : it->second) {
+          pc.inputs.push_back({c->id, c->name, c->take, c->hash, c->motion->frame_count});
+          skeletons.insert(c->skeleton);
+          input_clip[c->id] = c;
         }
       if (filter.max_clips_per_cell > 0 && static_cast<int>(pc.inputs.size()) > filter.max_clips_per_cell)
         pc.inputs.resize(filter.max_clips_per_cell);
@@ -126,11 +151,12 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
       for (const auto& [a, h] : has) {
         if (!h.first || !h.second) continue;
         double best = std::numeric_limits<double>::infinity();
-        for (const auto& in : pc.inputs)
-          for (const auto& c : library)
-            if (c.action == a && c.style == cov.neutral && power.count(in.id) && power.count(c.id) &&
-                power[in.id].size() == power[c.id].size())
-              best = std::min(best, (power[in.id] - power[c.id]).squaredNorm());
+        for (const auto& in : pc.inputs) {
+          const Eigen::VectorXd& pi = power.at(in.id);
+          for (const transfer::LibraryClip* c : neutral_of.at(a))
+            if (const Eigen::VectorXd& pc_ = power.at(c->id); pi.size() == pc_.size())
+              best = std::min(best, (pi - pc_).squaredNorm());
+        }
         pc.source_actions.push_back({a, best});
       }
       std::stable_sort(pc.source_actions.begin(), pc.source_actions.end(),
@@ -142,8 +168,7 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
       for (const auto& in : pc.inputs) {
         if (in.done) continue;
         pc.expected_frames += in.frames;
-        for (const auto& c : library)
-          if (c.id == in.id) pc.expected_bytes += 8LL * in.frames * c.motion->skeleton->channel_count();
+        pc.expected_bytes += 8LL * in.frames * input_clip.at(in.id)->motion->skeleton->channel_count();
       }
       plan.cells.push_back(std::move(pc));
     }

@@ -75,11 +75,10 @@ namespace {
 // the frames held at once.
 constexpr std::size_t kChunk = 64;
 
-// Reads clips[begin, end) and checks their content hashes in parallel; decoded[k -
-// begin] is clip k decoded when `decode` is empty or decode[k] holds, and left empty
-// otherwise (checked only).
+// Reads clips[begin, end) (SQLite on this thread), then checks their content hashes and
+// decodes them in parallel: decoded[k - begin] is clip k.
 Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>& ids, std::size_t begin,
-                  std::size_t end, std::vector<motion::Animation>& decoded, const std::vector<char>& decode = {}) {
+                  std::size_t end, std::vector<motion::Animation>& decoded) {
   std::vector<corpus::StoredFrames> stored;
   stored.reserve(end - begin);
   for (std::size_t i = begin; i < end; ++i) {
@@ -88,14 +87,7 @@ Status read_chunk(const corpus::Corpus& corpus, const std::vector<std::int64_t>&
   }
   std::vector<std::optional<Result<motion::Animation>>> out(stored.size());
 #pragma omp parallel for schedule(dynamic)
-  for (int i = 0; i < static_cast<int>(stored.size()); ++i) {
-    if (decode.empty() || decode[begin + i]) {
-      out[i] = stored[i].decode();
-    } else {
-      Status st = stored[i].check();
-      out[i] = st.ok() ? Result<motion::Animation>(motion::Animation{}) : Result<motion::Animation>(st.take_error());
-    }
-  }
+  for (int i = 0; i < static_cast<int>(stored.size()); ++i) out[i] = stored[i].decode();
   decoded.clear();
   for (auto& r : out) {
     if (!r->ok()) return r->take_error();
@@ -159,22 +151,28 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
     for (std::size_t k = 0; k < prefix; ++k) read[members[k]] = 0;
     if (ac) ac->note_reference(static_cast<int>(members.size() - prefix), static_cast<int>(prefix));
   }
-  // Every clip is read and its content hash checked, as without the cache (a damaged
-  // file fails here, before anything is written); only the clips the sums lack are
-  // decoded and added.
+  // The clips the sums lack are read (their content hashes checked), decoded and added,
+  // in id order. A clip whose sums are cached is not read here: what a fill takes from
+  // the cache is keyed by the clip's content hash, and the frames of every clip it
+  // decomposes are read and checked then.
   std::vector<std::int64_t> ids;
-  for (const auto& r : records) ids.push_back(r.id);
+  std::vector<std::size_t> at;  // ids[k] is records[at[k]]
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < records.size(); ++i)
+    if (read[i]) {
+      ids.push_back(records[i].id);
+      at.push_back(i);
+      total += static_cast<std::size_t>(records[i].frame_count) * records[i].channel_count * sizeof(double);
+    }
   std::vector<motion::Animation> chunk;
   lib->kept_.resize(records.size());
-  std::size_t total = 0;
-  for (const auto& r : records) total += static_cast<std::size_t>(r.frame_count) * r.channel_count * sizeof(double);
   const bool keep = total <= keep_bytes;  // all or nothing: a large corpus keeps its memory bound
   for (std::size_t begin = 0; begin < ids.size(); begin += kChunk) {
     const std::size_t end = std::min(ids.size(), begin + kChunk);
-    SF_TRY(read_chunk(corpus, ids, begin, end, chunk, read));
-    for (std::size_t i = begin; i < end; ++i) {
-      if (!read[i]) continue;
-      motion::Animation& a = chunk[i - begin];
+    SF_TRY(read_chunk(corpus, ids, begin, end, chunk));
+    for (std::size_t k = begin; k < end; ++k) {
+      const std::size_t i = at[k];
+      motion::Animation& a = chunk[k - begin];
       builders[topology[i]].add(a);
       if (keep) lib->kept_[i] = std::move(a);
     }

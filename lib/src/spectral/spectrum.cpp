@@ -100,4 +100,14 @@ void BinResampler::apply(std::span<const double> src, std::span<double> dst) con
     dst[k] = index_[k] >= 0 ? bin_value(src, bs_, index_[k], frac_[k]) : src[bs_ - 1] * beyond_;
 }
 
+void BinResampler::accumulate(std::span<const double> src, double k, std::span<double> dst) const {
+  assert(static_cast<int>(src.size()) == bs_ && static_cast<int>(dst.size()) == bd_);
+  if (same_) {
+    for (int b = 0; b < bd_; ++b) dst[b] += k * src[b];
+    return;
+  }
+  for (int b = 0; b < bd_; ++b)
+    dst[b] += k * (index_[b] >= 0 ? bin_value(src, bs_, index_[b], frac_[b]) : src[bs_ - 1] * beyond_);
+}
+
 }  // namespace stylefill::spectral

@@ -163,6 +163,23 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       db->pairs_.push_back(std::move(p));
     }
   }
+  // The core blend's per-pair posture and ratio: they depend on the pair only, and every
+  // target reads all of them.
+  if (!windowed && settings.selection == SourceSelection::blend) {
+    const motion::Motion* on_layout = nullptr;  // a clip whose DOFs are the layout
+    for (const auto& c : db->clips_)
+      if (c.motion->dofs == db->layout_) {
+        on_layout = c.motion.get();
+        break;
+      }
+    assert(on_layout);
+    std::vector<std::vector<double>> power(db->clips_.size());
+    for (std::size_t c = 0; c < power.size(); ++c) power[c] = dof_powers(*db->spectra_[c]);
+    db->pair_posture_.reserve(db->pairs_.size());
+    for (const StylePair& p : db->pairs_)
+      db->pair_posture_.push_back(pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral],
+                                             power[p.neutral], *on_layout, settings.ratio_prior, false));
+  }
   const int dtw_pairs = windowed && settings.pairing == Pairing::dtw ? static_cast<int>(db->pairs_.size()) : 0;
 #pragma omp parallel for schedule(dynamic)
   for (int k = 0; k < dtw_pairs; ++k) {

@@ -152,21 +152,26 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
 
 StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
                        std::span<const double> weights, std::span<const int> dof_part, int parts,
-                       const motion::Motion& target, double ratio_prior) {
+                       const motion::Motion& target, double ratio_prior, std::span<const StyleDelta> given_posture) {
   assert(!pairs.empty() && weights.size() == pairs.size() * static_cast<std::size_t>(parts));
+  assert(given_posture.empty() || given_posture.size() == pairs.size());
   const int D = target.dof_count(), n = target.frame_count, bins = spectral::bin_count(n);
   const std::size_t P = pairs.size();
   auto part_of = [&](int d) { return dof_part.empty() ? 0 : dof_part[d]; };
-  // Per clip: its DOF powers, once (a clip is in many pairs).
-  std::vector<std::vector<double>> power(clips.size());
-  for (const auto& [s, r] : pairs)
-    for (int c : {s, r})
-      if (power[c].empty()) power[c] = dof_powers(*clips[c]);
-  // Posture and ratio per pair (D values each), blended as blend_deltas does.
-  std::vector<StyleDelta> posture;
-  posture.reserve(P);
-  for (const auto& [s, r] : pairs)
-    posture.push_back(pair_delta(*clips[s], power[s], *clips[r], power[r], target, ratio_prior, false));
+  // Posture and ratio per pair (D values each), blended as blend_deltas does: the
+  // caller's, or made here from each clip's DOF powers (once per clip: a clip is in
+  // many pairs).
+  std::vector<StyleDelta> made;
+  if (given_posture.empty()) {
+    std::vector<std::vector<double>> power(clips.size());
+    for (const auto& [s, r] : pairs)
+      for (int c : {s, r})
+        if (power[c].empty()) power[c] = dof_powers(*clips[c]);
+    made.reserve(P);
+    for (const auto& [s, r] : pairs)
+      made.push_back(pair_delta(*clips[s], power[s], *clips[r], power[r], target, ratio_prior, false));
+  }
+  const std::span<const StyleDelta> posture = given_posture.empty() ? std::span<const StyleDelta>(made) : given_posture;
   StyleDelta out = blend_deltas(posture, weights, dof_part, parts);
   // ΔR = Σ_p w_p (S_p − R_p) / Σ_p w_p per DOF, gathered per clip: a clip's coefficient
   // is the weight of the pairs it is the styled clip of, minus that of the pairs it is
@@ -184,16 +189,13 @@ StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   }
   out.bins = bins;
   out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
-  std::vector<double> x(bins);
   for (std::size_t c = 0; c < clips.size(); ++c) {
     std::optional<spectral::BinResampler> onto_target;  // made for the first DOF that needs it
     for (int d = 0; d < D; ++d) {
       const double k = coef[c * D + d];
       if (k == 0.0) continue;
       if (!onto_target) onto_target.emplace(clips[c]->n, n);
-      onto_target->apply(clips[c]->amplitudes(d), x);
-      double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
-      for (int b = 0; b < bins; ++b) dst[b] += k * x[b];
+      onto_target->accumulate(clips[c]->amplitudes(d), k, out.dR_of_mut(d));
     }
   }
   for (int d = 0; d < D; ++d) {

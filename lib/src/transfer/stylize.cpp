@@ -56,15 +56,24 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
       parts = 1 + std::max(*std::max_element(joint_part.begin(), joint_part.end()),
                            *std::max_element(db_part.begin(), db_part.end()));
     }
-    std::vector<double> w, distance(P);
+    // A pair's distance is its neutral clip's: worked out once per clip (with T takes
+    // per cell a clip is in T pairs).
+    std::vector<double> w, distance(P), clip_distance(db.clips().size());
+    std::vector<char> known(db.clips().size());
     for (int g = 0; g < parts; ++g) {
+      std::fill(known.begin(), known.end(), 0);
       for (int p = 0; p < P; ++p) {
-        const Eigen::VectorXd& pn = db.clip_power_of(db.pairs()[p].neutral);
-        double d2 = 0;
-        if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
-        for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
-          if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
-        distance[p] = std::sqrt(d2);
+        const int c = db.pairs()[p].neutral;
+        if (!known[c]) {
+          const Eigen::VectorXd& pn = db.clip_power_of(c);
+          double d2 = 0;
+          if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
+          for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
+            if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
+          clip_distance[c] = std::sqrt(d2);
+          known[c] = 1;
+        }
+        distance[p] = clip_distance[c];
       }
       const std::vector<double> wg = blend_weights(distance, settings.blend_width);
       w.insert(w.end(), wg.begin(), wg.end());
@@ -84,7 +93,8 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
         spectra[c] = same ? &db.clip_spectrum_of(c) : &recomputed[c];
       }
     }
-    delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior);
+    delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior,
+                        same ? db.pair_posture(settings.ratio_prior) : std::span<const StyleDelta>());
     if (settings.posture_goal == PostureGoal::descriptors) {
       // The whole-clip weights (part 0's when blending per part).
       SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));

@@ -12,8 +12,9 @@ namespace stylefill::corpus {
 
 // The newest schema version this build knows. Version 2 (schemas/corpus-v2.sql) adds
 // the analysis cache only, so a read-only open accepts version 1 too: a reader treats
-// the missing cache as empty (Corpus::has_analysis_cache).
-inline constexpr int kSchemaVersion = 2;
+// the missing cache as empty (Corpus::has_analysis_cache). Version 3 (corpus-v3.sql)
+// adds an index only (an older file reads the same, slower).
+inline constexpr int kSchemaVersion = 3;
 inline constexpr int kOldestReadableVersion = 1;
 // meta.format of every stylefill corpus.
 inline constexpr std::string_view kCorpusFormat = "stylefill-corpus";

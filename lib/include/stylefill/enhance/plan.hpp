@@ -12,6 +12,10 @@
 #include "stylefill/transfer/settings.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
+namespace stylefill::transfer {
+class SpectrumCache;
+}
+
 namespace stylefill::enhance {
 
 // Restrict the plan to some styles / actions (empty: all). Unknown names are a usage
@@ -55,8 +59,11 @@ struct Plan {
 // A cell is planned when it has no clip at all, or only generated clips that do not
 // yet cover every neutral input (an interrupted run), or — with regenerate — only
 // generated clips.
+// The neutral clips' whole-clip spectra are taken from `spectra` and put there when
+// given (a fill's style databases read the same ones).
 Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer::LibraryClip>& library,
-                       const PlanFilter& filter, const transfer::TransferSettings& settings);
+                       const PlanFilter& filter, const transfer::TransferSettings& settings,
+                       transfer::SpectrumCache* spectra = nullptr);
 
 // The generated take label for the clip stylized from neutral take `take`.
 std::string generated_take(const std::string& take);

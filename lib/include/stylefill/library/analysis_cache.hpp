@@ -2,8 +2,8 @@
 // The persistent analysis cache (schema version 2, schemas/corpus-v2.sql): each
 // captured clip's decomposed DOFs and each skeleton topology's rotation-reference sums,
 // kept in the corpus so that a later fill, a --regenerate, a plan or a report skips
-// decoding and decomposing what has not changed (the clips' frames are still read and
-// their content hashes checked). It is derived data: a row is used only
+// reading, decoding and decomposing what has not changed (a row is keyed by its clip's
+// content hash; frames that are read are checked against it). It is derived data: a row is used only
 // when its key (everything the analysis read: tool version, settings, the reference's
 // bits) and its checksum match; anything else is recomputed and replaced. A fill writes
 // the same bytes with the cache, without it, and with a damaged one.

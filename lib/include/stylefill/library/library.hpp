@@ -51,9 +51,9 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
 // and checking them again (Bandai-1, 32 MB of channels, is read once); a kept clip's
 // channels go once it is decomposed. A larger corpus keeps none: memory stays bounded
 // by the work, and every clip is read twice.
-// With the analysis cache (analysis_cache.hpp), open() still reads every clip and checks
-// its content hash, but decodes and sums only the clips imported since the cached
-// reference sums (none on a rerun); a clip whose DOFs are cached is not decomposed. What
+// With the analysis cache (analysis_cache.hpp), open() reads (and checks) only the clips
+// imported since the cached reference sums (none on a rerun); a clip whose DOFs are
+// cached is neither read nor decomposed, and every clip decomposed is read and checked. What
 // was computed is staged for take_cache_rows(): the sums whenever they changed, the DOFs
 // once a fill finds the clips as the previous one left them. The Motions are the same
 // bits either way.

@@ -49,6 +49,8 @@ class BinResampler {
  public:
   BinResampler(int n_src, int n_dst, double beyond = 0.0);
   void apply(std::span<const double> src, std::span<double> dst) const;
+  // dst += k · apply(src), without the intermediate (the same bits as the two steps).
+  void accumulate(std::span<const double> src, double k, std::span<double> dst) const;
 
  private:
   int bs_ = 0, bd_ = 0;

@@ -18,6 +18,7 @@
 #include "stylefill/spectral/fft.hpp"
 #include "stylefill/transfer/core.hpp"
 #include "stylefill/transfer/settings.hpp"
+#include "stylefill/transfer/style_delta.hpp"
 #include "stylefill/transfer/windows.hpp"
 
 namespace stylefill::transfer {
@@ -139,6 +140,13 @@ class StyleDb {
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }
   // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
   const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
+  // Every pair's posture change and amplitude ratio on the layout (pair_delta with
+  // with_dR false), made at build time for the core blend, which reads them for every
+  // target. Empty for a windowed database, for another selection, or when `ratio_prior`
+  // is not the one they were made with.
+  std::span<const StyleDelta> pair_posture(double ratio_prior) const {
+    return ratio_prior == built_.ratio_prior ? std::span<const StyleDelta>(pair_posture_) : std::span<const StyleDelta>();
+  }
 
  private:
   std::string style_, neutral_;
@@ -148,6 +156,7 @@ class StyleDb {
   std::vector<std::shared_ptr<const ClipSpectrum>> spectra_;
   std::vector<Eigen::VectorXd> clip_power_;
   std::vector<StylePair> pairs_;
+  std::vector<StyleDelta> pair_posture_;  // per pair, when the core blend reads them
   Eigen::MatrixXd validation_;  // [source pair][validation pair] error, when selection = validated
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;

@@ -23,6 +23,9 @@ struct StyleDelta {
   std::span<const double> dR_of(int d) const {
     return {dR.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)};
   }
+  std::span<double> dR_of_mut(int d) {
+    return {dR.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)};
+  }
 };
 
 // The delta of one pair: `source` is the styled clip's spectrum and `reference` the
@@ -70,8 +73,10 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
 // 2T clips, and ΔR is linear in the clips' spectra, so each clip is resampled once.
 // `pairs` are (styled, neutral) indices into `clips`; weights and parts as for
 // blend_deltas. Equal to the pairwise blend up to rounding (a test holds it to 1e-12).
+// `posture`, if given, is pair_delta(..., with_dR = false) of every pair on the target's
+// DOFs with this ratio_prior (a style database's pair_posture): then only ΔR is computed.
 StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
                        std::span<const double> weights, std::span<const int> dof_part, int parts,
-                       const motion::Motion& target, double ratio_prior);
+                       const motion::Motion& target, double ratio_prior, std::span<const StyleDelta> posture = {});
 
 }  // namespace stylefill::transfer
