@@ -2,11 +2,23 @@
 // One file per subcommand (cmd/<name>.cpp); this file wires them into CLI11.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "commands.hpp"
 #include "stylefill/generated/version.hpp"
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // A clip's channels and DOFs are 0.1-1 MB each, above glibc's default mmap threshold:
+  // every such buffer was a fresh mmap, page-faulted in, and unmapped on free. Page
+  // faults take the process's mmap lock, so the workers of a 2-thread fill queued on it
+  // (Bandai-1's fill: 1.29 s at 2 threads against 1.16 s at 1). From the heap, freed
+  // buffers are reused without faults (1.03 s). Peak RSS is unchanged (README, Performance).
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
   CLI::App app{"stylefill: fill the missing action x style cells of a BVH corpus by spectral style transfer"};
   app.set_version_flag("--version", std::string(stylefill::kVersion) + " (" + stylefill::kGitCommit + ")");
   app.require_subcommand(1);

@@ -127,6 +127,44 @@ TEST_CASE("analysis cache: the first fill stores the reference sums, the second 
   CHECK(rows(b, "analysis_cache") == 10);
 }
 
+TEST_CASE("analysis cache: a fill reads only the frames it uses, and checks every clip it reads") {
+  test::TempDir dir("cache-reads");
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  make_procedural_corpus(a, 1, 3.0, 2);
+  fill(a);
+  fill(a, {.regenerate = true});  // stores every clip's DOFs
+  const auto want = generated(a);
+  const int n = static_cast<int>(captured(a));
+  // A captured clip's frames replaced by bytes of the same length: SQLite's structure
+  // and CHECKs hold (quick_check passes), only the content hash tells.
+  const std::string id = test::sql_column(a, "SELECT min(id) FROM clips WHERE origin = 'captured'").front();
+  test::exec_sql(a, "UPDATE clips SET frames = zeroblob(length(frames)) WHERE id = " + id);
+  CHECK(test::sql_column(a, "PRAGMA quick_check") == std::vector<std::string>{"ok"});
+  fs::copy_file(a, b);
+  // Everything comes from the cache: no frames are read, the bytes are the same.
+  const auto warm = fill(a, {.regenerate = true});
+  CHECK(warm.cache.dofs_hits == n);
+  CHECK(warm.cache.reference_clips_read == 0);
+  CHECK(generated(a) == want);
+  // Without the cache, or once the clip's DOFs must be computed again, its frames are
+  // read, and the fill refuses them by name.
+  auto refused = [&](const fs::path& db, bool cache) {
+    auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);
+    REQUIRE(c.ok());
+    enhance::EnhanceOptions o;
+    o.analysis_cache = cache;
+    o.filter.regenerate = true;
+    const auto r = enhance::run_enhance(*c, o);
+    REQUIRE_FALSE(r.ok());
+    CHECK_MESSAGE(r.error().message.find("clip " + id + ": stored frames do not match the content hash") !=
+                      std::string::npos,
+                  r.error().to_string());
+  };
+  refused(b, false);
+  test::exec_sql(b, "DELETE FROM analysis_cache WHERE clip_id = " + id);
+  refused(b, true);
+}
+
 TEST_CASE("analysis cache: damaged or forged rows are detected, recomputed and replaced, and the bytes do not change") {
   test::TempDir dir("cache-damage");
   const fs::path db = dir.path / "c.db";

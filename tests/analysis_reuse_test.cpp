@@ -95,6 +95,33 @@ TEST_CASE("spectrum cache: a second database reads the neutral clips' spectra an
   CHECK((*third)->clip_spectrum_of(walk).n == changed[0].motion->frame_count);
 }
 
+TEST_CASE("style database: every pair's posture and ratio are made once, for the core blend and its ratio prior only") {
+  TransferSettings st;
+  spectral::FftPlans plans;
+  const std::vector<LibraryClip> clips = reuse_clips();
+  auto built = StyleDb::build(clips, "neutral", "proud", st, plans);
+  REQUIRE(built.ok());
+  const StyleDb& db = **built;
+  const std::span<const StyleDelta> posture = db.pair_posture(st.ratio_prior);
+  REQUIRE(posture.size() == db.pairs().size());
+  REQUIRE(!posture.empty());
+  const Motion& on_layout = *db.clips()[db.pairs().front().neutral].motion;
+  for (std::size_t p = 0; p < posture.size(); ++p) {
+    const ClipSpectrum &s = db.clip_spectrum_of(db.pairs()[p].styled), &r = db.clip_spectrum_of(db.pairs()[p].neutral);
+    const StyleDelta want = pair_delta(s, dof_powers(s), r, dof_powers(r), on_layout, st.ratio_prior, false);
+    CHECK(posture[p].present == want.present);
+    CHECK(posture[p].dmu == want.dmu);
+    CHECK(posture[p].ratio == want.ratio);
+    CHECK(posture[p].bins == 0);
+  }
+  CHECK(db.pair_posture(st.ratio_prior + 0.25).empty());  // another prior computes its own
+  TransferSettings windowed = st;
+  windowed.method = Method::windowed;
+  auto wdb = StyleDb::build(clips, "neutral", "proud", windowed, plans);
+  REQUIRE(wdb.ok());
+  CHECK((*wdb)->pair_posture(st.ratio_prior).empty());  // windowed never reads them
+}
+
 TEST_CASE("target analysis: a prepared target stylizes to the bytes of an unprepared one, for core and segmented") {
   // Core on a joined clip, segmented on it (cut: the change points are reused) and on a
   // single walk (not cut: the whole-clip spectra are).

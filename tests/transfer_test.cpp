@@ -492,6 +492,19 @@ TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwis
   const StyleDelta slow1 = blend_deltas(each, w1), fast1 = blend_pairs(ptrs, pairs, w1, {}, 1, *target, 0.5);
   CHECK(fast1.dmu == slow1.dmu);
   for (std::size_t i = 0; i < slow1.dR.size(); ++i) CHECK(std::abs(fast1.dR[i] - slow1.dR[i]) <= 1e-12 * scale);
+  // Each pair's posture and ratio given (what a style database makes once per style):
+  // the same bits as computing them here, and ΔR is still the clips'.
+  std::vector<StyleDelta> posture;
+  for (const auto& [st, n] : pairs)
+    posture.push_back(pair_delta(spectra[st], dof_powers(spectra[st]), spectra[n], dof_powers(spectra[n]), *target, 0.5, false));
+  const StyleDelta given = blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5, posture);
+  CHECK(given.present == fast.present);
+  CHECK(given.dmu == fast.dmu);
+  CHECK(given.ratio == fast.ratio);
+  CHECK(given.dR == fast.dR);
+  // A wrong posture shows: the given one is what is read.
+  posture.front().dmu.assign(posture.front().dmu.size(), 1.0);
+  CHECK(blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5, posture).dmu != fast.dmu);
 }
 
 TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and records its setting") {
