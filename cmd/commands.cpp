@@ -33,6 +33,7 @@ void register_all(CLI::App& app) {
   setup_eval(app);
   setup_report(app);
   setup_cache(app);
+  setup_verify(app);
 }
 
 }  // namespace stylefill::cli

@@ -38,5 +38,6 @@ void setup_synth(CLI::App& app);
 void setup_eval(CLI::App& app);
 void setup_report(CLI::App& app);
 void setup_cache(CLI::App& app);
+void setup_verify(CLI::App& app);
 
 }  // namespace stylefill::cli

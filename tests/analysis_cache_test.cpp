@@ -141,7 +141,8 @@ TEST_CASE("analysis cache: a fill reads only the frames it uses, and checks ever
   test::exec_sql(a, "UPDATE clips SET frames = zeroblob(length(frames)) WHERE id = " + id);
   CHECK(test::sql_column(a, "PRAGMA quick_check") == std::vector<std::string>{"ok"});
   fs::copy_file(a, b);
-  // Everything comes from the cache: no frames are read, the bytes are the same.
+  // Every clip's DOFs come from the cache: only the targets' frames are read (to
+  // stylize them), the damaged learning clip's are not, and the bytes are the same.
   const auto warm = fill(a, {.regenerate = true});
   CHECK(warm.cache.dofs_hits == n);
   CHECK(warm.cache.reference_clips_read == 0);
@@ -442,6 +443,33 @@ TEST_CASE("analysis cache: a version 1 corpus is read without a cache, left unto
   CHECK(r.clips_written == 6);
   CHECK(test::sql_count(db, "PRAGMA user_version") == corpus::kSchemaVersion);
   CHECK(rows(db, "analysis_reference") == 1);
+}
+
+TEST_CASE("schema: a version 2 corpus is read as it is, and a writer adds the record index and keeps the cached rows") {
+  test::TempDir dir("cache-v2");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  fill(db);
+  fill(db, {.regenerate = true});  // stores the DOFs
+  const auto want = generated(db);
+  const long long n = captured(db);
+  test::exec_sql(db, "DROP INDEX clips_record; PRAGMA user_version = 2");
+  const std::string bytes = test::slurp(db);
+  {
+    auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+    REQUIRE_MESSAGE(c.ok(), c.error().to_string());
+    CHECK(c->schema_version() == 2);
+    CHECK(c->has_analysis_cache());
+    const auto listed = c->list_clips({});
+    REQUIRE(listed.ok());
+    CHECK(static_cast<long long>(listed->size()) == test::sql_count(db, "SELECT count(*) FROM clips"));
+  }
+  CHECK(test::slurp(db) == bytes);  // a reader does not migrate
+  const auto r = fill(db, {.regenerate = true});
+  CHECK(test::sql_count(db, "PRAGMA user_version") == 3);
+  CHECK(test::sql_count(db, "SELECT count(*) FROM sqlite_master WHERE name = 'clips_record'") == 1);
+  CHECK(r.cache.dofs_hits == n);  // the migration left the cache as it was
+  CHECK(generated(db) == want);
 }
 
 TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after --clear writes the same bytes") {

@@ -115,6 +115,19 @@ TEST_CASE("style database: every pair's posture and ratio are made once, for the
     CHECK(posture[p].bins == 0);
   }
   CHECK(db.pair_posture(st.ratio_prior + 0.25).empty());  // another prior computes its own
+  // A core stylize that reads them gives the bits of one that computes them per target:
+  // the second database was built with another prior, so the job's finds none there.
+  Engine reads(clips, "proud", st);
+  TransferSettings other = st;
+  other.ratio_prior = st.ratio_prior + 0.25;
+  Engine computes(clips, "proud", other);
+  computes.st = st;
+  REQUIRE(!reads.db->pair_posture(st.ratio_prior).empty());
+  REQUIRE(computes.db->pair_posture(st.ratio_prior).empty());
+  const auto target = motion_of(action("walk", 4.4));
+  const Motion a = reads.run(*target), b = computes.run(*target);
+  CHECK(same_bits(a.values, b.values));
+  CHECK_FALSE(same_bits(a.values, target->values));  // the style changed something
   TransferSettings windowed = st;
   windowed.method = Method::windowed;
   auto wdb = StyleDb::build(clips, "neutral", "proud", windowed, plans);

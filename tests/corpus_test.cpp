@@ -9,6 +9,7 @@
 
 #include "corpus_support.hpp"
 #include "db_support.hpp"
+#include "enhance_support.hpp"
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/corpus/coverage.hpp"
@@ -385,29 +386,35 @@ TEST_CASE("corpus: a clip inserted with a precomputed blob and hash reads back i
 }
 
 TEST_CASE("corpus: a clip listing reads the clips_record index, not the rows whose frames come first") {
-  // The columns of Corpus::list_clips (corpus.cpp's kRecordSelect): with the version 3
-  // index SQLite scans it and never walks a frames blob's overflow pages.
+  // Corpus::list_clips on a fresh connection (an empty page cache): the pages it reads
+  // are counted. With the version 3 index it reads a few index pages; without it, every
+  // row's frames blob overflow chain stands between the record and its hash and origin.
   test::TempDir dir("corpus-record-index");
-  const fs::path db = dir.path / "c.db";
-  {
-    auto c = Corpus::open(db.string(), OpenMode::create);
-    REQUIRE_MESSAGE(c.ok(), c.error().to_string());
-  }
+  const fs::path db = dir.path / "c.db", bare = dir.path / "bare.db";
+  make_procedural_corpus(db);
   CHECK(test::sql_count(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name = 'clips_record'") == 1);
-  sqlite3* h = nullptr;
-  REQUIRE(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK);
-  sqlite3_stmt* st = nullptr;
-  REQUIRE(sqlite3_prepare_v2(
-              h, "EXPLAIN QUERY PLAN SELECT c.id, c.name, c.action, c.style, c.take, c.skeleton_id, s.hash, "
-                 "c.frame_time, c.fps, c.frame_count, c.channel_count, c.hash, c.origin, c.source_path, c.created_at, "
-                 "c.job_id FROM clips c JOIN skeletons s ON s.id = c.skeleton_id WHERE (NULL IS NULL OR c.action = NULL) "
-                 "AND (NULL IS NULL OR c.style = NULL) AND ('captured' IS NULL OR c.origin = 'captured') ORDER BY c.id",
-              -1, &st, nullptr) == SQLITE_OK);
-  std::vector<std::string> plan;  // the detail column
-  while (sqlite3_step(st) == SQLITE_ROW) plan.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(st, 3)));
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  bool covering = false;
-  for (const auto& line : plan) covering |= line.find("COVERING INDEX clips_record") != std::string::npos;
-  CHECK_MESSAGE(covering, "query plan: " << (plan.empty() ? std::string("none") : plan.front()));
+  const long long clips = test::sql_count(db, "SELECT count(*) FROM clips");
+  const long long pages = test::sql_count(db, "PRAGMA page_count");
+  REQUIRE(clips > 3);
+  REQUIRE(pages > 5 * clips);  // the frames span several pages per clip
+  fs::copy_file(db, bare);
+  test::exec_sql(bare, "DROP INDEX clips_record");
+  auto pages_read = [](const fs::path& file) {
+    auto c = Corpus::open(file.string(), OpenMode::read_only);
+    REQUIRE(c.ok());
+    int now = 0, high = 0;
+    REQUIRE(sqlite3_db_status(c->database().handle(), SQLITE_DBSTATUS_CACHE_MISS, &now, &high, 1) == SQLITE_OK);
+    const auto listed = c->list_clips({});
+    REQUIRE(listed.ok());
+    REQUIRE(sqlite3_db_status(c->database().handle(), SQLITE_DBSTATUS_CACHE_MISS, &now, &high, 0) == SQLITE_OK);
+    return std::pair<long long, int>(static_cast<long long>(listed->size()), now);
+  };
+  const auto [with_n, with_reads] = pages_read(db);
+  const auto [bare_n, bare_reads] = pages_read(bare);
+  CHECK(with_n == clips);
+  CHECK(bare_n == clips);
+  CAPTURE(with_reads);
+  CAPTURE(bare_reads);
+  CHECK(with_reads < clips);             // a few index pages and the skeletons
+  CHECK(bare_reads > 4 * clips);         // every frames blob's overflow pages
 }

@@ -1,5 +1,7 @@
 #include "stylefill/enhance/plan.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <map>
 #include <optional>
@@ -51,7 +53,7 @@ std::string generated_name(const std::string& input_name, const std::string& sty
 
 Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer::LibraryClip>& library,
                        const PlanFilter& filter, const transfer::TransferSettings& settings,
-                       transfer::SpectrumCache* spectra) {
+                       transfer::SpectrumCache* spectra, int threads) {
   SF_ASSIGN(const corpus::Coverage cov, corpus::coverage(corpus));
   Plan plan;
   plan.neutral = cov.neutral;
@@ -85,7 +87,8 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
     spectral::FftPlans plans;
     for (const auto* c : neutral) plans.prepare(c->motion->frame_count);
     std::vector<Eigen::VectorXd> p(neutral.size());
-#pragma omp parallel
+    const int workers = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel num_threads(workers)
     {
       std::optional<spectral::FftScratch> scratch;
 #pragma omp for schedule(dynamic)

@@ -138,7 +138,8 @@ class Fill {
                                                               : library::CacheMode::read_write;
     SF_ASSIGN(library_, library::StagedLibrary::open(corpus_, o_.settings.motion, neutral, cache));
     report_.t_library = lap();
-    SF_ASSIGN(report_.plan, make_plan(corpus_, library_->clips(), o_.filter, o_.settings, &spectra_));
+    SF_ASSIGN(report_.plan, make_plan(corpus_, library_->clips(), o_.filter, o_.settings, &spectra_,
+                                         o_.threads > 0 ? o_.threads : omp_get_max_threads()));
     report_.t_plan = lap();
     for (const auto& c : report_.plan.cells) (c.unfillable.empty() ? report_.cells_planned : report_.cells_unfillable) += 1;
     return {};

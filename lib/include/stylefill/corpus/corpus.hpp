@@ -121,7 +121,7 @@ class Corpus {
   // The schema version of the open file: kSchemaVersion once opened for writing (open
   // migrates), possibly kOldestReadableVersion when opened read_only.
   int schema_version() const { return schema_version_; }
-  // Whether the file has the analysis cache's tables (schema version 2).
+  // Whether the file has the analysis cache's tables (schema version 2 or later).
   bool has_analysis_cache() const { return schema_version_ >= 2; }
 
   // Inserts one clip in its own transaction. A clip whose content hash is present is

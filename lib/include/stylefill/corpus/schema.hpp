@@ -1,6 +1,7 @@
 #pragma once
 // The corpus schema's versions and the migrations between them. The version lives in
-// PRAGMA user_version; schemas/corpus.sql is version 1, corpus-v2.sql the step to 2. A future version N+1 adds one
+// PRAGMA user_version; schemas/corpus.sql is version 1, corpus-v2.sql the step to 2,
+// corpus-v3.sql the step to 3. A future version N+1 adds one
 // step to migrations() and never changes what an earlier step does.
 
 #include <span>

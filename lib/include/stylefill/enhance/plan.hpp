@@ -60,10 +60,11 @@ struct Plan {
 // yet cover every neutral input (an interrupted run), or — with regenerate — only
 // generated clips.
 // The neutral clips' whole-clip spectra are taken from `spectra` and put there when
-// given (a fill's style databases read the same ones).
+// given (a fill's style databases read the same ones); they are computed on `threads`
+// workers (0: OpenMP's default).
 Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer::LibraryClip>& library,
                        const PlanFilter& filter, const transfer::TransferSettings& settings,
-                       transfer::SpectrumCache* spectra = nullptr);
+                       transfer::SpectrumCache* spectra = nullptr, int threads = 0);
 
 // The generated take label for the clip stylized from neutral take `take`.
 std::string generated_take(const std::string& take);

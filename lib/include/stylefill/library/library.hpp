@@ -42,7 +42,7 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
                                                          const std::string& source);
 
 // The captured clips of a corpus for a fill, decomposed in stages so that memory
-// follows the work, not the corpus: open() reads every clip once (in chunks: SQLite on
+// follows the work, not the corpus. Without the analysis cache, open() reads every clip once (in chunks: SQLite on
 // the calling thread, hash checks and decoding in parallel) to build the rotation
 // references, and decomposes the neutral clips, which every style uses. load(style)
 // decomposes that style's clips; release(style) drops them. The numbers are those of
