@@ -391,12 +391,14 @@ TEST_CASE("corpus: a clip listing reads the clips_record index, not the rows who
   // row's frames blob overflow chain stands between the record and its hash and origin.
   test::TempDir dir("corpus-record-index");
   const fs::path db = dir.path / "c.db", bare = dir.path / "bare.db";
-  make_procedural_corpus(db);
+  make_procedural_corpus(db, 0, 30.0);  // 30 s clips: several 64 KiB pages each
   CHECK(test::sql_count(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name = 'clips_record'") == 1);
   const long long clips = test::sql_count(db, "SELECT count(*) FROM clips");
   const long long pages = test::sql_count(db, "PRAGMA page_count");
   REQUIRE(clips > 3);
-  REQUIRE(pages > 5 * clips);  // the frames span several pages per clip
+  const long long page_size = test::sql_count(db, "PRAGMA page_size");
+  const long long blob_bytes = test::sql_count(db, "SELECT sum(length(frames)) FROM clips");
+  REQUIRE(blob_bytes > 2 * page_size * clips);  // the frames span several pages per clip
   fs::copy_file(db, bare);
   test::exec_sql(bare, "DROP INDEX clips_record");
   auto pages_read = [](const fs::path& file) {
@@ -416,5 +418,5 @@ TEST_CASE("corpus: a clip listing reads the clips_record index, not the rows who
   CAPTURE(with_reads);
   CAPTURE(bare_reads);
   CHECK(with_reads < clips);             // a few index pages and the skeletons
-  CHECK(bare_reads > 4 * clips);         // every frames blob's overflow pages
+  CHECK(bare_reads > blob_bytes / page_size / 2);  // about every frames blob's overflow pages
 }

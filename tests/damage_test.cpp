@@ -149,8 +149,14 @@ TEST_CASE("damage: a truncated corpus is refused by enhance and import, naming i
 TEST_CASE("damage: overwritten pages and a damaged clip are refused by name, and no command changes the file") {
   Fixture fx("damage-pages");
   const std::size_t size = fx.bytes.size();
+  // The first 4 KiB of the first, second, a middle and the next-to-last page: a page's
+  // header and cell pointers (the file's page size is at offset 16, 1 meaning 65536).
+  const std::size_t field = (static_cast<unsigned char>(fx.bytes[16]) << 8) | static_cast<unsigned char>(fx.bytes[17]);
+  const std::size_t page = field == 1 ? 65536 : field;
+  REQUIRE(size % page == 0);
+  REQUIRE(size / page >= 4);
   std::mt19937 rng(7);
-  for (const std::size_t at : {std::size_t{0}, std::size_t{4096}, size / 2, size - 8192}) {
+  for (const std::size_t at : {std::size_t{0}, page, size / page / 2 * page, size - 2 * page}) {
     CAPTURE(at);
     std::string bad = fx.bytes;
     for (std::size_t i = at; i < at + 4096 && i < bad.size(); ++i) bad[i] = static_cast<char>(rng());

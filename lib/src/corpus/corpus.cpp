@@ -48,6 +48,21 @@ ClipRecord read_record(const sql::Statement& st) {
 }
 
 Status quick_check(const sql::Database& db) {
+  // A file that is not a whole number of pages was cut (or grown) outside SQLite: SQLite
+  // reads the missing end of the last page as zeros, which quick_check cannot tell from
+  // a page's unused space (with 64 KiB pages, most of a small corpus's last page).
+  {
+    SF_ASSIGN(sql::Statement ps, db.prepare("PRAGMA page_size"));
+    SF_TRY(ps.step_row());
+    const std::int64_t page = ps.column_int(0);
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(db.path(), ec);
+    if (!ec && page > 0 && size % static_cast<std::uintmax_t>(page) != 0)
+      return make_error(ErrorCode::database,
+                        "integrity check failed: the file is " + std::to_string(size) + " bytes, not a whole number of its " +
+                            std::to_string(page) + "-byte pages (it was cut short or written to outside SQLite)",
+                        db.path());
+  }
   SF_ASSIGN(sql::Statement st, db.prepare("PRAGMA quick_check"));
   std::string problems;
   for (int n = 0; n < 5; ++n) {
@@ -159,6 +174,12 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
   } else {
     // A damaged file is refused before anything, a migration included, writes to it.
     if (!state.empty) SF_TRY(quick_check(db));
+    // A new corpus gets 64 KiB pages (SQLite's default is 4 KiB): a clip's frames are
+    // 0.1-1 MB, so each was an overflow chain of 25-250 pages, every one written twice
+    // (WAL, then checkpoint) with its own system call. Bandai-1's fill spends half the
+    // write time it did (README, Performance). Set before WAL mode and the first table;
+    // an existing file keeps its page size.
+    if (state.empty) SF_TRY(db.exec("PRAGMA page_size = 65536"));
     SF_TRY(db.exec("PRAGMA journal_mode = WAL"));
     if (state.version < kSchemaVersion) SF_TRY(migrate(db));
   }
