@@ -453,6 +453,9 @@ TEST_CASE("schema: a version 2 corpus is read as it is, and a writer adds the re
   fill(db, {.regenerate = true});  // stores the DOFs
   const auto want = generated(db);
   const long long n = captured(db);
+  // Made like an existing user's file: 4 KiB pages (corpora before session 15), version 2.
+  test::exec_sql(db, "PRAGMA journal_mode = DELETE; PRAGMA page_size = 4096; VACUUM; PRAGMA journal_mode = WAL");
+  REQUIRE(test::sql_count(db, "PRAGMA page_size") == 4096);
   test::exec_sql(db, "DROP INDEX clips_record; PRAGMA user_version = 2");
   const std::string bytes = test::slurp(db);
   {
@@ -470,6 +473,7 @@ TEST_CASE("schema: a version 2 corpus is read as it is, and a writer adds the re
   CHECK(test::sql_count(db, "SELECT count(*) FROM sqlite_master WHERE name = 'clips_record'") == 1);
   CHECK(r.cache.dofs_hits == n);  // the migration left the cache as it was
   CHECK(generated(db) == want);
+  CHECK(test::sql_count(db, "PRAGMA page_size") == 4096);  // an existing file keeps its pages
 }
 
 TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after --clear writes the same bytes") {

@@ -118,6 +118,10 @@ TEST_CASE("corpus schema: a new file gets the newest version, WAL, the format ma
     REQUIRE(state.ok());
     CHECK(state->version == kSchemaVersion);
     CHECK(state->version == 3);
+    auto page = c.database().prepare("PRAGMA page_size");
+    REQUIRE(page.ok());
+    REQUIRE(page->step_row().ok());
+    CHECK(page->column_int(0) == 65536);  // a new corpus's pages (Corpus::open)
     CHECK(state->ours);
     CHECK(*c.meta("format") == std::optional<std::string>("stylefill-corpus"));
     CHECK(!c.neutral_style()->has_value());
@@ -394,7 +398,6 @@ TEST_CASE("corpus: a clip listing reads the clips_record index, not the rows who
   make_procedural_corpus(db, 0, 30.0);  // 30 s clips: several 64 KiB pages each
   CHECK(test::sql_count(db, "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name = 'clips_record'") == 1);
   const long long clips = test::sql_count(db, "SELECT count(*) FROM clips");
-  const long long pages = test::sql_count(db, "PRAGMA page_count");
   REQUIRE(clips > 3);
   const long long page_size = test::sql_count(db, "PRAGMA page_size");
   const long long blob_bytes = test::sql_count(db, "SELECT sum(length(frames)) FROM clips");

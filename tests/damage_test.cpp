@@ -137,7 +137,13 @@ TEST_CASE("damage: a truncated corpus is refused by enhance and import, naming i
   Fixture fx("damage-trunc");
   const std::size_t size = fx.bytes.size();
   REQUIRE(size > 64 * 1024);
-  for (const std::size_t cut : {std::size_t{0}, std::size_t{100}, std::size_t{4096}, size / 2, size - 4096, size - 1}) {
+  // The file's page size (header offset 16; 1 means 65536): cuts inside a page meet the
+  // whole-pages check, cuts at a page boundary (whole pages lost) meet quick_check.
+  const std::size_t field = (static_cast<unsigned char>(fx.bytes[16]) << 8) | static_cast<unsigned char>(fx.bytes[17]);
+  const std::size_t page = field == 1 ? 65536 : field;
+  REQUIRE(size % page == 0);
+  for (const std::size_t cut : {std::size_t{0}, std::size_t{100}, std::size_t{4096}, size / 2, size - 4096, size - 1,
+                                page, size / page / 2 * page, size - page}) {
     CAPTURE(cut);
     const fs::path folder = fx.dir.path / ("cut-" + std::to_string(cut));
     fs::create_directories(folder);
@@ -149,8 +155,8 @@ TEST_CASE("damage: a truncated corpus is refused by enhance and import, naming i
 TEST_CASE("damage: overwritten pages and a damaged clip are refused by name, and no command changes the file") {
   Fixture fx("damage-pages");
   const std::size_t size = fx.bytes.size();
-  // The first 4 KiB of the first, second, a middle and the next-to-last page: a page's
-  // header and cell pointers (the file's page size is at offset 16, 1 meaning 65536).
+  // The first, second, a middle and the next-to-last page, each overwritten whole (the
+  // file's page size is at offset 16, 1 meaning 65536).
   const std::size_t field = (static_cast<unsigned char>(fx.bytes[16]) << 8) | static_cast<unsigned char>(fx.bytes[17]);
   const std::size_t page = field == 1 ? 65536 : field;
   REQUIRE(size % page == 0);
@@ -159,7 +165,7 @@ TEST_CASE("damage: overwritten pages and a damaged clip are refused by name, and
   for (const std::size_t at : {std::size_t{0}, page, size / page / 2 * page, size - 2 * page}) {
     CAPTURE(at);
     std::string bad = fx.bytes;
-    for (std::size_t i = at; i < at + 4096 && i < bad.size(); ++i) bad[i] = static_cast<char>(rng());
+    for (std::size_t i = at; i < at + page && i < bad.size(); ++i) bad[i] = static_cast<char>(rng());
     const fs::path folder = fx.dir.path / ("page-" + std::to_string(at));
     fs::create_directories(folder);
     write_bytes(folder / "c.db", bad);

@@ -48,21 +48,7 @@ ClipRecord read_record(const sql::Statement& st) {
 }
 
 Status quick_check(const sql::Database& db) {
-  // A file that is not a whole number of pages was cut (or grown) outside SQLite: SQLite
-  // reads the missing end of the last page as zeros, which quick_check cannot tell from
-  // a page's unused space (with 64 KiB pages, most of a small corpus's last page).
-  {
-    SF_ASSIGN(sql::Statement ps, db.prepare("PRAGMA page_size"));
-    SF_TRY(ps.step_row());
-    const std::int64_t page = ps.column_int(0);
-    std::error_code ec;
-    const auto size = std::filesystem::file_size(db.path(), ec);
-    if (!ec && page > 0 && size % static_cast<std::uintmax_t>(page) != 0)
-      return make_error(ErrorCode::database,
-                        "integrity check failed: the file is " + std::to_string(size) + " bytes, not a whole number of its " +
-                            std::to_string(page) + "-byte pages (it was cut short or written to outside SQLite)",
-                        db.path());
-  }
+  SF_TRY(check_whole_pages(db));
   SF_ASSIGN(sql::Statement st, db.prepare("PRAGMA quick_check"));
   std::string problems;
   for (int n = 0; n < 5; ++n) {
@@ -122,6 +108,28 @@ bool has_wal_content(const std::string& path) {
 }
 
 }  // namespace
+
+Status check_whole_pages(const sql::Database& db) {
+  // A file that is not a whole number of pages was cut short or written to outside
+  // SQLite: SQLite reads the missing end of the last page as zeros, which quick_check
+  // cannot tell from a page's unused space (with 64 KiB pages, much of a small corpus's
+  // last page). While the -wal holds frames the file's tail may be an unfinished
+  // checkpoint (a killed process, or another one checkpointing now), which SQLite
+  // completes from the WAL: no verdict then.
+  std::error_code ec;
+  const auto wal = std::filesystem::file_size(db.path() + "-wal", ec);
+  if (!ec && wal > 0) return {};
+  SF_ASSIGN(sql::Statement ps, db.prepare("PRAGMA page_size"));
+  SF_TRY(ps.step_row());
+  const std::int64_t page = ps.column_int(0);
+  const auto size = std::filesystem::file_size(db.path(), ec);
+  if (!ec && page > 0 && size % static_cast<std::uintmax_t>(page) != 0)
+    return make_error(ErrorCode::database,
+                      "integrity check failed: the file is " + std::to_string(size) + " bytes, not a whole number of its " +
+                          std::to_string(page) + "-byte pages (it was cut short or written to outside SQLite)",
+                      db.path());
+  return {};
+}
 
 Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
   namespace fs = std::filesystem;

@@ -103,6 +103,12 @@ struct StoredFrames {
   Result<motion::Animation> decode() const;
 };
 
+// Refuses a corpus file that is not a whole number of its pages (cut short, or written
+// to outside SQLite), naming it; no verdict while its -wal holds frames (the tail may be
+// an unfinished checkpoint that SQLite completes from the WAL). Writers run it with
+// quick_check on open; `stylefill verify` runs it too.
+Status check_whole_pages(const sql::Database& db);
+
 // Which clips list_clips returns; unset fields match everything.
 struct ClipFilter {
   std::optional<std::string> action, style;
