@@ -25,6 +25,19 @@ std::vector<LibraryClip> reuse_clips() {
           lib(3, "squat", "neutral", squat), lib(4, "squat", "proud", styled(squat, "proud"))};
 }
 
+// `m` without its DOF `label` ("LeftForeArm.log0"): a layout that lacks it (Bandai's
+// differ so in the position channels a clip animates).
+std::shared_ptr<const Motion> without_dof(std::shared_ptr<const Motion> m, const std::string& label) {
+  Motion out = *m;
+  int d = 0;
+  while (d < out.dof_count() && out.dofs[d].label(*out.skeleton) != label) ++d;
+  REQUIRE(d < out.dof_count());
+  out.dofs.erase(out.dofs.begin() + d);
+  const auto F = static_cast<std::ptrdiff_t>(out.frame_count);
+  out.values.erase(out.values.begin() + d * F, out.values.begin() + (d + 1) * F);
+  return std::make_shared<const Motion>(std::move(out));
+}
+
 Animation walk_then_squat() {
   auto j = splice(action("walk", 4.0), action("squat", 4.0), 6);
   if (!j.ok()) FAIL(j.error().to_string());
@@ -133,6 +146,56 @@ TEST_CASE("style database: every pair's posture and ratio are made once, for the
   auto wdb = StyleDb::build(clips, "neutral", "proud", windowed, plans);
   REQUIRE(wdb.ok());
   CHECK((*wdb)->pair_posture(st.ratio_prior).empty());  // windowed never reads them
+}
+
+TEST_CASE("style database: a target on other DOFs reads a view made once per layout, with the numbers of recomputing") {
+  TransferSettings st;
+  spectral::FftPlans plans;
+  std::vector<LibraryClip> clips = reuse_clips();
+  // The layout is the first neutral clip's (by action: squat). Without a DOF of its left
+  // forearm the layout lacks one the walk target has; the target lacks one of the right
+  // knee's, which the layout has.
+  REQUIRE(clips[2].action == "squat");
+  clips[2].motion = without_dof(clips[2].motion, "LeftForeArm.log0");
+  auto built = StyleDb::build(clips, "neutral", "proud", st, plans);
+  REQUIRE(built.ok());
+  const StyleDb& db = **built;
+  const auto target = without_dof(motion_of(action("walk", 4.4)), "RightLeg.log1");
+  auto lacks = [](const std::vector<DofInfo>& a, const std::vector<DofInfo>& b) {
+    return std::any_of(a.begin(), a.end(), [&](const DofInfo& d) { return std::find(b.begin(), b.end(), d) == b.end(); });
+  };
+  REQUIRE(lacks(target->dofs, db.layout()));
+  REQUIRE(lacks(db.layout(), target->dofs));
+  const auto view = db.on_layout(*target, st.ratio_prior, plans);
+  REQUIRE(view);
+  CHECK(db.on_layout(*target, st.ratio_prior, plans) == view);  // made once
+  CHECK(db.on_layout(*target, st.ratio_prior + 0.25, plans) != view);  // the posture's prior is part of it
+  spectral::FftScratch scratch(plans.max_length());
+  std::vector<ClipSpectrum> full;
+  for (const LibraryClip& c : db.clips()) full.push_back(clip_spectrum(*c.motion, target->dofs, plans, scratch));
+  REQUIRE(view->spectra.size() == full.size());
+  for (std::size_t c = 0; c < full.size(); ++c) {
+    CHECK(same_bits(view->spectra[c].R, full[c].R));
+    CHECK(same_bits(view->spectra[c].mean, full[c].mean));
+    CHECK(view->spectra[c].present == full[c].present);
+    CHECK(view->spectra[c].A.empty());
+  }
+  REQUIRE(view->posture.size() == db.pairs().size());
+  for (std::size_t p = 0; p < view->posture.size(); ++p) {
+    const ClipSpectrum &s = full[db.pairs()[p].styled], &r = full[db.pairs()[p].neutral];
+    const StyleDelta want = pair_delta(s, dof_powers(s), r, dof_powers(r), *target, st.ratio_prior, false);
+    CHECK(view->posture[p].present == want.present);
+    CHECK(same_bits(view->posture[p].dmu, want.dmu));
+    CHECK(same_bits(view->posture[p].ratio, want.ratio));
+  }
+  // Stylizing the target twice makes one view and changes the target.
+  Engine e(clips, "proud", st);
+  CHECK(e.db->layout_views() == 0);
+  const Motion out = e.run(*target);
+  CHECK(e.db->layout_views() == 1);
+  CHECK(same_bits(e.run(*target).values, out.values));
+  CHECK(e.db->layout_views() == 1);
+  CHECK_FALSE(same_bits(out.values, target->values));
 }
 
 TEST_CASE("target analysis: a prepared target stylizes to the bytes of an unprepared one, for core and segmented") {

@@ -78,23 +78,17 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
       const std::vector<double> wg = blend_weights(distance, settings.blend_width);
       w.insert(w.end(), wg.begin(), wg.end());
     }
-    // The clips' spectra on the target's DOFs: the database's cache, or recomputed
-    // for a target with another layout.
-    std::vector<const ClipSpectrum*> spectra(db.clips().size());
-    std::vector<ClipSpectrum> recomputed;
+    // The clips' spectra and the pairs' postures on the target's DOFs: the database's,
+    // or its view on the target's layout (made once per layout, not per target).
     const bool same = target.dofs == db.layout();
-    if (!same) recomputed.resize(db.clips().size());
+    const std::shared_ptr<const LayoutView> view = same ? nullptr : db.on_layout(target, settings.ratio_prior, plans);
+    std::vector<const ClipSpectrum*> spectra(db.clips().size());
+    for (std::size_t c = 0; c < spectra.size(); ++c)
+      spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &view->spectra[c];
     std::vector<std::array<int, 2>> pairs;
-    for (const StylePair& pair : db.pairs()) {
-      pairs.push_back({pair.styled, pair.neutral});
-      for (int c : {pair.styled, pair.neutral}) {
-        if (spectra[c]) continue;
-        if (!same) recomputed[c] = clip_spectrum(*db.clips()[c].motion, target.dofs, plans, workspace.fft);
-        spectra[c] = same ? &db.clip_spectrum_of(c) : &recomputed[c];
-      }
-    }
+    for (const StylePair& pair : db.pairs()) pairs.push_back({pair.styled, pair.neutral});
     delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior,
-                        same ? db.pair_posture(settings.ratio_prior) : std::span<const StyleDelta>());
+                        same ? db.pair_posture(settings.ratio_prior) : std::span<const StyleDelta>(view->posture));
     if (settings.posture_goal == PostureGoal::descriptors) {
       // The whole-clip weights (part 0's when blending per part).
       SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));

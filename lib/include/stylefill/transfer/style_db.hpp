@@ -11,6 +11,7 @@
 #include <complex>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,18 @@ inline constexpr std::size_t kMaxWindowScratchBytes = std::size_t{256} << 20;
 
 class SpectrumCache;
 
+// The core blend's inputs on a DOF layout other than the database's: for a target whose
+// animated DOFs are not the layout's (a channel that stays still in the layout's clip
+// moves in the target). The numbers are clip_spectrum's and pair_delta's on `dofs`:
+// rows the layout has are taken from the database, the others computed. Amplitudes and
+// means only (A is empty): the blend reads no phases of the database's clips.
+struct LayoutView {
+  std::vector<motion::DofInfo> dofs;
+  double ratio_prior = 0;
+  std::vector<ClipSpectrum> spectra;  // per clip of the database, on `dofs`
+  std::vector<StyleDelta> posture;    // per pair: pair_delta(…, with_dR = false) on `dofs`
+};
+
 class StyleDb {
  public:
   // Builds the database for `style`. `clips` may hold any styles and actions; those
@@ -147,6 +160,17 @@ class StyleDb {
   std::span<const StyleDelta> pair_posture(double ratio_prior) const {
     return ratio_prior == built_.ratio_prior ? std::span<const StyleDelta>(pair_posture_) : std::span<const StyleDelta>();
   }
+  // The database on the DOFs of `target` (which are not the layout's), made on the first
+  // call for those DOFs and `ratio_prior` and kept with the database: the targets of one
+  // clip share it, instead of each recomputing every clip's spectra. Thread safe (the
+  // first caller makes it, the others wait). `plans` must hold the clips' lengths.
+  std::shared_ptr<const LayoutView> on_layout(const motion::Motion& target, double ratio_prior,
+                                              const spectral::FftPlans& plans) const;
+  // How many views on_layout has made so far.
+  std::size_t layout_views() const {
+    std::lock_guard<std::mutex> lock(views_mutex_);
+    return views_.size();
+  }
 
  private:
   std::string style_, neutral_;
@@ -161,6 +185,8 @@ class StyleDb {
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;
   TransferSettings built_;
+  mutable std::mutex views_mutex_;  // guards views_
+  mutable std::vector<std::shared_ptr<const LayoutView>> views_;
 };
 
 }  // namespace stylefill::transfer
