@@ -3,6 +3,8 @@
 // phase solver reaches Eq. 8's minimum, and ground truth between procedural actions.
 #include <doctest/doctest.h>
 
+#include "stylefill/transfer/grouped_blend.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -441,35 +443,43 @@ TEST_CASE("style delta: a per-part blend weighs and direction-averages each body
   CHECK(one.dR == whole.dR);
 }
 
-TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwise blend of pair_delta") {
-  // Two actions with two neutral and two styled takes each: 8 pairs over 8 clips, of
-  // different lengths, two body parts with their own weights.
+namespace {
+
+// Two actions with two neutral and two styled takes each: 8 pairs over 8 clips, of
+// different lengths, their spectra on a target's DOFs, and two body parts.
+struct BlendFixture {
   spectral::FftPlans plans;
-  std::vector<Animation> anims;
-  for (const char* name : {"walk", "wave"})
-    for (int take : {1, 2}) {
-      anims.push_back(action(name, 3.0 + take, 30.0, take));
-      anims.push_back(styled(action(name, 3.5 + take, 30.0, take + 2), "tired"));
-    }
-  std::vector<std::shared_ptr<const Motion>> motions;
-  for (const auto& a : anims) {
-    motions.push_back(motion_of(a));
-    plans.prepare(motions.back()->frame_count);
-  }
-  const auto target = motion_of(action("march", 4.2));
-  plans.prepare(target->frame_count);
-  spectral::FftScratch scratch(plans.max_length());
+  std::shared_ptr<const Motion> target = motion_of(action("march", 4.2));
   std::vector<ClipSpectrum> spectra;
-  for (const auto& m : motions) spectra.push_back(clip_spectrum(*m, target->dofs, plans, scratch));
   std::vector<const ClipSpectrum*> ptrs;
-  for (const auto& cs : spectra) ptrs.push_back(&cs);
-  // Clips 0..3 are walk (neutral 0, 2; styled 1, 3), 4..7 wave (neutral 4, 6; styled 5, 7).
-  std::vector<std::array<int, 2>> pairs;
-  for (int base : {0, 4})
-    for (int n : {base, base + 2})
-      for (int st : {base + 1, base + 3}) pairs.push_back({st, n});
-  std::vector<int> part(target->dof_count());
-  for (int d = 0; d < target->dof_count(); ++d) part[d] = d % 2;
+  std::vector<std::array<int, 2>> pairs;  // (styled, neutral)
+  std::vector<int> part;
+  BlendFixture() {
+    std::vector<std::shared_ptr<const Motion>> motions;
+    for (const char* name : {"walk", "wave"})
+      for (int take : {1, 2}) {
+        motions.push_back(motion_of(action(name, 3.0 + take, 30.0, take)));
+        motions.push_back(motion_of(styled(action(name, 3.5 + take, 30.0, take + 2), "tired")));
+      }
+    for (const auto& m : motions) plans.prepare(m->frame_count);
+    plans.prepare(target->frame_count);
+    spectral::FftScratch scratch(plans.max_length());
+    for (const auto& m : motions) spectra.push_back(clip_spectrum(*m, target->dofs, plans, scratch));
+    for (const auto& cs : spectra) ptrs.push_back(&cs);
+    // Clips 0..3 are walk (neutral 0, 2; styled 1, 3), 4..7 wave (neutral 4, 6; styled 5, 7).
+    for (int base : {0, 4})
+      for (int n : {base, base + 2})
+        for (int st : {base + 1, base + 3}) pairs.push_back({st, n});
+    part.resize(target->dof_count());
+    for (int d = 0; d < target->dof_count(); ++d) part[d] = d % 2;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwise blend of pair_delta") {
+  BlendFixture fx;
+  auto& [plans, target, spectra, ptrs, pairs, part] = fx;
   std::vector<double> w;
   for (std::size_t i = 0; i < 2 * pairs.size(); ++i) w.push_back(0.2 + 0.1 * static_cast<double>(i % 7));
   std::vector<StyleDelta> each;
@@ -505,6 +515,71 @@ TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwis
   // A wrong posture shows: the given one is what is read.
   posture.front().dmu.assign(posture.front().dmu.size(), 1.0);
   CHECK(blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5, posture).dmu != fast.dmu);
+}
+
+TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' blend, and the groups' weights its bits") {
+  BlendFixture fx;
+  auto& [plans, target, spectra, ptrs, pairs, part] = fx;
+  const std::vector<StyleDelta> posture = pair_postures(ptrs, pairs, *target, 0.5);
+  // Distances per neutral clip (4 groups of 2 pairs), as a database's blend has them.
+  const std::vector<double> clip_distance{0.7, 0, 1.3, 0, 0.9, 0, 2.1, 0};
+  for (int parts : {1, 2}) {
+    CAPTURE(parts);
+    const std::span<const int> dof_part = parts == 1 ? std::span<const int>() : std::span<const int>(part);
+    const PairGroups groups = group_pairs(ptrs, pairs, posture, dof_part, parts);
+    REQUIRE(groups.neutral == std::vector<int>{0, 2, 4, 6});
+    CHECK(groups.pairs_in == std::vector<int>{2, 2, 2, 2});
+    CHECK(groups.sets.size() == 2);  // walk's styled clips share one set, wave's the other
+    // The groups' weights have the bits of blend_weights over the pairs' distances.
+    std::vector<double> distance, pair_distance;
+    for (int n : groups.neutral) distance.push_back(clip_distance[n] * (1 + 0.01 * parts));
+    for (const auto& [s, n] : pairs) pair_distance.push_back(clip_distance[n] * (1 + 0.01 * parts));
+    std::vector<double> gw(distance.size() * parts), w;
+    for (int g = 0; g < parts; ++g) {
+      group_weights(distance, groups.pairs_in, 1.5, std::span<double>(gw.data() + g * distance.size(), distance.size()));
+      const std::vector<double> pw = blend_weights(pair_distance, 1.5);
+      for (std::size_t p = 0; p < pairs.size(); ++p) CHECK(pw[p] == gw[g * distance.size() + groups.group_of_pair[p]]);
+      w.insert(w.end(), pw.begin(), pw.end());
+    }
+    const StyleDelta grouped = blend_groups(ptrs, groups, gw, *target);
+    const StyleDelta pairwise = blend_pairs(ptrs, pairs, w, dof_part, parts, *target, 0.5, posture);
+    REQUIRE(grouped.bins == pairwise.bins);
+    CHECK(grouped.present == pairwise.present);
+    double worst = 0, scale = 0;
+    auto compare = [&](const std::vector<double>& a, const std::vector<double>& b) {
+      REQUIRE(a.size() == b.size());
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        worst = std::max(worst, std::abs(a[i] - b[i]));
+        scale = std::max(scale, std::abs(b[i]));
+      }
+    };
+    compare(grouped.dR, pairwise.dR);
+    compare(grouped.dmu, pairwise.dmu);
+    compare(grouped.ratio, pairwise.ratio);
+    CHECK(scale > 1e-3);  // something to compare
+    CHECK(worst <= 1e-12 * scale);
+    // A group's sums are what is read: change one and the blend changes.
+    PairGroups wrong = groups;
+    wrong.dir[3] += 1.0;
+    CHECK(blend_groups(ptrs, wrong, gw, *target).dmu != grouped.dmu);
+  }
+  // Most pair distances 0 (σ = 0): only the nearest get a weight, as blend_weights; an
+  // even count with a median between two groups; a kernel so narrow every weight underflows.
+  for (const auto& [distance, times] : {std::pair<std::vector<double>, std::vector<int>>{{0, 0, 0, 2}, {2, 2, 2, 2}},
+                                        {{0, 0, 1, 2}, {1, 1, 3, 1}},
+                                        {{40, 1e3, 39, 77}, {1, 2, 1, 3}}}) {
+    std::vector<double> expanded;
+    for (std::size_t k = 0; k < distance.size(); ++k) expanded.insert(expanded.end(), times[k], distance[k]);
+    for (double width : {1.5, 1e-3}) {
+      std::vector<double> gw(distance.size());
+      group_weights(distance, times, width, gw);
+      const std::vector<double> pw = blend_weights(expanded, width);
+      for (std::size_t k = 0, p = 0; k < distance.size(); p += times[k++]) CHECK(gw[k] == pw[p]);
+    }
+  }
+  std::vector<double> gw(4);
+  group_weights(std::vector<double>{0, 0, 0, 2}, std::vector<int>{2, 2, 2, 2}, 1.5, gw);
+  CHECK(gw == std::vector<double>{1, 1, 1, 0});
 }
 
 TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and records its setting") {

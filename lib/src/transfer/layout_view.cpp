@@ -55,6 +55,9 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
   for (const StylePair& p : pairs_)
     view->posture.push_back(pair_delta(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral],
                                        power[p.neutral], target, ratio_prior, false));
+  std::vector<const ClipSpectrum*> spectra;
+  for (const ClipSpectrum& sp : view->spectra) spectra.push_back(&sp);
+  view->groups = group_pairs(spectra, pair_indices(), view->posture);
   views_.push_back(view);
   return view;
 }

@@ -45,6 +45,13 @@ std::vector<double> frame_major(const DofSignals& s, const std::vector<int>& dof
 
 }  // namespace
 
+std::vector<std::array<int, 2>> StyleDb::pair_indices() const {
+  std::vector<std::array<int, 2>> out;
+  out.reserve(pairs_.size());
+  for (const StylePair& p : pairs_) out.push_back({p.styled, p.neutral});
+  return out;
+}
+
 std::vector<std::string> StyleDb::actions() const {
   std::set<std::string> a;
   for (const auto& p : pairs_) a.insert(p.action);
@@ -179,6 +186,9 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     for (const StylePair& p : db->pairs_)
       db->pair_posture_.push_back(pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral],
                                              power[p.neutral], *on_layout, settings.ratio_prior, false));
+    std::vector<const ClipSpectrum*> spectra;
+    for (const auto& sp : db->spectra_) spectra.push_back(sp.get());
+    db->pair_groups_ = group_pairs(spectra, db->pair_indices(), db->pair_posture_);
   }
   const int dtw_pairs = windowed && settings.pairing == Pairing::dtw ? static_cast<int>(db->pairs_.size()) : 0;
 #pragma omp parallel for schedule(dynamic)

@@ -150,6 +150,18 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
   return out;
 }
 
+std::vector<StyleDelta> pair_postures(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
+                                      const motion::Motion& target, double ratio_prior) {
+  std::vector<std::vector<double>> power(clips.size());
+  for (const auto& [s, r] : pairs)
+    for (int c : {s, r})
+      if (power[c].empty()) power[c] = dof_powers(*clips[c]);
+  std::vector<StyleDelta> out;
+  out.reserve(pairs.size());
+  for (const auto& [s, r] : pairs) out.push_back(pair_delta(*clips[s], power[s], *clips[r], power[r], target, ratio_prior, false));
+  return out;
+}
+
 StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
                        std::span<const double> weights, std::span<const int> dof_part, int parts,
                        const motion::Motion& target, double ratio_prior, std::span<const StyleDelta> given_posture) {
@@ -161,16 +173,8 @@ StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   // Posture and ratio per pair (D values each), blended as blend_deltas does: the
   // caller's, or made here from each clip's DOF powers (once per clip: a clip is in
   // many pairs).
-  std::vector<StyleDelta> made;
-  if (given_posture.empty()) {
-    std::vector<std::vector<double>> power(clips.size());
-    for (const auto& [s, r] : pairs)
-      for (int c : {s, r})
-        if (power[c].empty()) power[c] = dof_powers(*clips[c]);
-    made.reserve(P);
-    for (const auto& [s, r] : pairs)
-      made.push_back(pair_delta(*clips[s], power[s], *clips[r], power[r], target, ratio_prior, false));
-  }
+  const std::vector<StyleDelta> made =
+      given_posture.empty() ? pair_postures(clips, pairs, target, ratio_prior) : std::vector<StyleDelta>();
   const std::span<const StyleDelta> posture = given_posture.empty() ? std::span<const StyleDelta>(made) : given_posture;
   StyleDelta out = blend_deltas(posture, weights, dof_part, parts);
   // ΔR = Σ_p w_p (S_p − R_p) / Σ_p w_p per DOF, gathered per clip: a clip's coefficient
@@ -189,21 +193,26 @@ StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   }
   out.bins = bins;
   out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
-  for (std::size_t c = 0; c < clips.size(); ++c) {
-    std::optional<spectral::BinResampler> onto_target;  // made for the first DOF that needs it
-    for (int d = 0; d < D; ++d) {
-      const double k = coef[c * D + d];
-      if (k == 0.0) continue;
-      if (!onto_target) onto_target.emplace(clips[c]->n, n);
-      onto_target->accumulate(clips[c]->amplitudes(d), k, out.dR_of_mut(d));
-    }
-  }
-  for (int d = 0; d < D; ++d) {
-    if (!out.present[d] || !(wsum[d] > 0)) continue;
-    double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
-    for (int b = 0; b < bins; ++b) dst[b] /= wsum[d];
-  }
+  for (std::size_t c = 0; c < clips.size(); ++c)
+    accumulate_amplitudes(*clips[c], std::span<const double>(coef.data() + c * D, static_cast<std::size_t>(D)), n, out);
+  normalize_dR(out, wsum);
   return out;
+}
+
+void accumulate_amplitudes(const ClipSpectrum& clip, std::span<const double> coef, int n, StyleDelta& out) {
+  std::optional<spectral::BinResampler> onto_target;  // made for the first DOF that needs it
+  for (std::size_t d = 0; d < coef.size(); ++d) {
+    if (coef[d] == 0.0) continue;
+    if (!onto_target) onto_target.emplace(clip.n, n);
+    onto_target->accumulate(clip.amplitudes(static_cast<int>(d)), coef[d], out.dR_of_mut(static_cast<int>(d)));
+  }
+}
+
+void normalize_dR(StyleDelta& out, std::span<const double> wsum) {
+  for (std::size_t d = 0; d < wsum.size(); ++d) {
+    if (!out.present[d] || !(wsum[d] > 0)) continue;
+    for (double& x : out.dR_of_mut(static_cast<int>(d))) x /= wsum[d];
+  }
 }
 
 }  // namespace stylefill::transfer

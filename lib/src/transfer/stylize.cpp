@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <optional>
 
 #include "stylefill/motion/body_parts.hpp"
 #include "stylefill/motion/segments.hpp"
+#include "stylefill/transfer/grouped_blend.hpp"
 #include "stylefill/transfer/segment_sources.hpp"
 #include "stylefill/transfer/posture_goal.hpp"
 #include "stylefill/transfer/style_delta.hpp"
@@ -56,28 +58,6 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
       parts = 1 + std::max(*std::max_element(joint_part.begin(), joint_part.end()),
                            *std::max_element(db_part.begin(), db_part.end()));
     }
-    // A pair's distance is its neutral clip's: worked out once per clip (with T takes
-    // per cell a clip is in T pairs).
-    std::vector<double> w, distance(P), clip_distance(db.clips().size());
-    std::vector<char> known(db.clips().size());
-    for (int g = 0; g < parts; ++g) {
-      std::fill(known.begin(), known.end(), 0);
-      for (int p = 0; p < P; ++p) {
-        const int c = db.pairs()[p].neutral;
-        if (!known[c]) {
-          const Eigen::VectorXd& pn = db.clip_power_of(c);
-          double d2 = 0;
-          if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
-          for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
-            if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
-          clip_distance[c] = std::sqrt(d2);
-          known[c] = 1;
-        }
-        distance[p] = clip_distance[c];
-      }
-      const std::vector<double> wg = blend_weights(distance, settings.blend_width);
-      w.insert(w.end(), wg.begin(), wg.end());
-    }
     // The clips' spectra and the pairs' postures on the target's DOFs: the database's,
     // or its view on the target's layout (made once per layout, not per target).
     const bool same = target.dofs == db.layout();
@@ -85,10 +65,35 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     std::vector<const ClipSpectrum*> spectra(db.clips().size());
     for (std::size_t c = 0; c < spectra.size(); ++c)
       spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &view->spectra[c];
-    std::vector<std::array<int, 2>> pairs;
-    for (const StylePair& pair : db.pairs()) pairs.push_back({pair.styled, pair.neutral});
-    delta = blend_pairs(spectra, pairs, w, dof_part, parts, target, settings.ratio_prior,
-                        same ? db.pair_posture(settings.ratio_prior) : std::span<const StyleDelta>(view->posture));
+    // The pairs grouped by neutral clip (grouped_blend.hpp): the database's or the view's,
+    // summed as one part; grouped here for body parts or another ratio prior.
+    const PairGroups* groups = same ? db.pair_groups(settings.ratio_prior) : &view->groups;
+    std::optional<PairGroups> made;
+    if (!groups || groups->dof_part != dof_part) {
+      const auto pairs = db.pair_indices();
+      const std::span<const StyleDelta> given = same ? db.pair_posture(settings.ratio_prior) : view->posture;
+      const std::vector<StyleDelta> posture =
+          given.empty() ? pair_postures(spectra, pairs, target, settings.ratio_prior) : std::vector<StyleDelta>();
+      made = group_pairs(spectra, pairs, given.empty() ? std::span<const StyleDelta>(posture) : given, dof_part, parts);
+      groups = &*made;
+    }
+    // A pair's distance is its neutral clip's, so its weight is its group's: per group
+    // and part, then per pair (for the shares and the posture goal).
+    const std::size_t G = groups->neutral.size();
+    std::vector<double> group_w(G * parts), distance(G), w(static_cast<std::size_t>(P) * parts);
+    for (int g = 0; g < parts; ++g) {
+      for (std::size_t k = 0; k < G; ++k) {
+        const Eigen::VectorXd& pn = db.clip_power_of(groups->neutral[k]);
+        double d2 = 0;
+        if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
+        for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
+          if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
+        distance[k] = std::sqrt(d2);
+      }
+      group_weights(distance, groups->pairs_in, settings.blend_width, std::span<double>(group_w.data() + g * G, G));
+      for (int p = 0; p < P; ++p) w[static_cast<std::size_t>(g) * P + p] = group_w[g * G + groups->group_of_pair[p]];
+    }
+    delta = blend_groups(spectra, *groups, group_w, target);
     if (settings.posture_goal == PostureGoal::descriptors) {
       // The whole-clip weights (part 0's when blending per part).
       SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));

@@ -18,6 +18,7 @@
 #include "stylefill/motion/motion.hpp"
 #include "stylefill/spectral/fft.hpp"
 #include "stylefill/transfer/core.hpp"
+#include "stylefill/transfer/grouped_blend.hpp"
 #include "stylefill/transfer/settings.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 #include "stylefill/transfer/windows.hpp"
@@ -94,6 +95,7 @@ struct LayoutView {
   double ratio_prior = 0;
   std::vector<ClipSpectrum> spectra;  // per clip of the database, on `dofs`
   std::vector<StyleDelta> posture;    // per pair: pair_delta(…, with_dR = false) on `dofs`
+  PairGroups groups;                  // the pairs grouped by neutral clip, summed as one part
 };
 
 class StyleDb {
@@ -115,6 +117,8 @@ class StyleDb {
   const motion::RotationReferencePtr& reference() const { return reference_; }
   const std::vector<LibraryClip>& clips() const { return clips_; }
   const std::vector<StylePair>& pairs() const { return pairs_; }
+  // Every pair as (styled, neutral) clip indices, in pairs() order (blend_pairs' form).
+  std::vector<std::array<int, 2>> pair_indices() const;
   const std::vector<ScaleIndex>& scales() const { return scales_; }  // empty for core
   std::vector<std::string> actions() const;
   // The settings the database was built with (what provenance records as used).
@@ -160,6 +164,11 @@ class StyleDb {
   std::span<const StyleDelta> pair_posture(double ratio_prior) const {
     return ratio_prior == built_.ratio_prior ? std::span<const StyleDelta>(pair_posture_) : std::span<const StyleDelta>();
   }
+  // The pairs grouped by neutral clip with their postures summed as one part (BlendParts::whole),
+  // made at build time for the core blend; null as pair_posture is empty.
+  const PairGroups* pair_groups(double ratio_prior) const {
+    return ratio_prior == built_.ratio_prior && !pair_posture_.empty() ? &pair_groups_ : nullptr;
+  }
   // The database on the DOFs of `target` (which are not the layout's), made on the first
   // call for those DOFs and `ratio_prior` and kept with the database: the targets of one
   // clip share it, instead of each recomputing every clip's spectra. Thread safe (the
@@ -181,6 +190,7 @@ class StyleDb {
   std::vector<Eigen::VectorXd> clip_power_;
   std::vector<StylePair> pairs_;
   std::vector<StyleDelta> pair_posture_;  // per pair, when the core blend reads them
+  PairGroups pair_groups_;                // of pair_posture_, when it is made
   Eigen::MatrixXd validation_;  // [source pair][validation pair] error, when selection = validated
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;

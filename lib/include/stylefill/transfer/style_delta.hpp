@@ -75,8 +75,21 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
 // blend_deltas. Equal to the pairwise blend up to rounding (a test holds it to 1e-12).
 // `posture`, if given, is pair_delta(..., with_dR = false) of every pair on the target's
 // DOFs with this ratio_prior (a style database's pair_posture): then only ΔR is computed.
+// pair_delta(…, with_dR = false) of every pair on the target's DOFs: each pair's posture
+// change and amplitude ratio (each clip's DOF powers computed once).
+std::vector<StyleDelta> pair_postures(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
+                                      const motion::Motion& target, double ratio_prior);
+
 StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
                        std::span<const double> weights, std::span<const int> dof_part, int parts,
                        const motion::Motion& target, double ratio_prior, std::span<const StyleDelta> posture = {});
+
+// ΔR of `out` (on the bins of an n-frame target) += coef[d] · the clip's amplitudes of
+// DOF d resampled onto those bins, for every DOF with a coefficient (one resampler per
+// clip). The blends' per-clip step: ΔR is linear in the clips' spectra.
+void accumulate_amplitudes(const ClipSpectrum& clip, std::span<const double> coef, int n, StyleDelta& out);
+
+// ΔR of every present DOF with wsum[d] > 0 divided by wsum[d]: the blends' last step.
+void normalize_dR(StyleDelta& out, std::span<const double> wsum);
 
 }  // namespace stylefill::transfer
