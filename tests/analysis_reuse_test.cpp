@@ -180,14 +180,19 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
     CHECK(view->spectra[c].present == full[c].present);
     CHECK(view->spectra[c].A.empty());
   }
-  REQUIRE(view->posture.size() == db.pairs().size());
-  for (std::size_t p = 0; p < view->posture.size(); ++p) {
-    const ClipSpectrum &s = full[db.pairs()[p].styled], &r = full[db.pairs()[p].neutral];
-    const StyleDelta want = pair_delta(s, dof_powers(s), r, dof_powers(r), *target, st.ratio_prior, false);
-    CHECK(view->posture[p].present == want.present);
-    CHECK(same_bits(view->posture[p].dmu, want.dmu));
-    CHECK(same_bits(view->posture[p].ratio, want.ratio));
-  }
+  // Its groups are those of the recomputed spectra's postures, bit for bit.
+  std::vector<const ClipSpectrum*> ptrs;
+  for (const ClipSpectrum& cs : full) ptrs.push_back(&cs);
+  const PairGroups want = group_pairs(ptrs, db.pair_indices(), pair_postures(ptrs, db.pair_indices(), *target, st.ratio_prior));
+  CHECK(view->groups.neutral == want.neutral);
+  CHECK(view->groups.group_of_pair == want.group_of_pair);
+  CHECK(view->groups.present == want.present);
+  CHECK(same_bits(view->groups.count, want.count));
+  CHECK(same_bits(view->groups.log_ratio, want.log_ratio));
+  CHECK(same_bits(view->groups.dir, want.dir));
+  CHECK(same_bits(view->groups.length, want.length));
+  CHECK(same_bits(view->groups.length_count, want.length_count));
+  CHECK(view->groups.sets == want.sets);
   // Stylizing the target twice makes one view and changes the target.
   Engine e(clips, "proud", st);
   CHECK(e.db->layout_views() == 0);

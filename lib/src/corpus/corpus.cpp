@@ -288,9 +288,12 @@ Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
     return e;
   }
   outcome.clip_id = db_.last_insert_rowid();
-  if (clip.provenance) {
+  if (clip.provenance && clip.provenance_text)
+    return make_error(ErrorCode::internal, "a clip with its provenance both as a document and as text", source);
+  if (clip.provenance || clip.provenance_text) {
     SF_ASSIGN(sql::Statement prov, db_.prepare("INSERT INTO provenance (clip_id, document) VALUES (?1, ?2)"));
-    SF_TRY(prov.bind_all(outcome.clip_id, clip.provenance->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+    SF_TRY(prov.bind_all(outcome.clip_id, clip.provenance_text ? *clip.provenance_text
+                                                               : clip.provenance->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
     SF_TRY(prov.run());
   }
   return outcome;

@@ -35,7 +35,7 @@ class CorpusSink final : public ClipSink {
       nc.animation = g.animation;
       nc.labels = g.labels;
       nc.origin = corpus::Origin::generated;
-      nc.provenance = std::move(g.provenance);
+      nc.provenance_text = std::move(g.provenance);
       nc.job_id = job_;
       nc.frames_blob = g.frames;
       nc.content_hash = g.content_hash;
@@ -101,7 +101,7 @@ class ShardSink final : public ClipSink {
     sc.channel_count = g.animation->skeleton->channel_count();
     sc.frames = std::move(*g.frames);
     sc.hash = g.content_hash;
-    sc.provenance = g.provenance.dump();
+    sc.provenance = std::move(g.provenance);
     return file_->add(sc);
   }
 

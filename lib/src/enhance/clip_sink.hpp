@@ -24,7 +24,7 @@ struct GeneratedClip {
   const motion::Animation* animation = nullptr;
   std::vector<unsigned char>* frames = nullptr;  // encode_frames(*animation); a sink may take it
   std::string content_hash;
-  nlohmann::json provenance;
+  std::string provenance;  // the document as JSON text (ProvenanceWriter)
   std::string source_name;  // the neutral clip it was made from (for errors)
 };
 

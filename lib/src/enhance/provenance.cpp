@@ -1,6 +1,7 @@
 #include "stylefill/enhance/provenance.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <ctime>
 
 #include "stylefill/generated/version.hpp"
@@ -12,15 +13,14 @@ namespace {
 nlohmann::json clip_ref(const transfer::LibraryClip& c) {
   return {{"id", c.id}, {"name", c.name}, {"action", c.action}, {"style", c.style}, {"content_hash", c.hash}};
 }
-}  // namespace
 
-nlohmann::json provenance_document(const ProvenanceInput& in) {
+// Each clip of the database once, with its share of the transfer: the summed shares of
+// the pairs it is in (as the styled source or the neutral reference). Listing pairs would
+// grow with takes² per action; clips grow with the takes. `styled` marks the sources.
+void clip_shares(const ProvenanceInput& in, std::vector<double>& share, std::vector<char>& styled) {
   const auto& db = *in.db;
-  // Each input clip once, with its share of the transfer: the summed shares of the
-  // pairs it is in (as the styled source or the neutral reference). Listing pairs would
-  // grow with takes² per action; clips grow with the takes.
-  std::vector<double> share(db.clips().size(), 0.0);
-  std::vector<char> styled(db.clips().size(), 0);
+  share.assign(db.clips().size(), 0.0);
+  styled.assign(db.clips().size(), 0);
   for (std::size_t k = 0; k < db.pairs().size(); ++k) {
     const double x = in.result->usage.pair_share[k];
     if (!(x > 0)) continue;
@@ -28,14 +28,100 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
     share[db.pairs()[k].neutral] += x;
     styled[db.pairs()[k].styled] = 1;
   }
+}
+
+const char* role_of(bool styled) { return styled ? "source_style" : "reference_neutral"; }
+
+// The document without `used`.
+nlohmann::json document_but_used(const ProvenanceInput& in);
+
+}  // namespace
+
+nlohmann::json provenance_document(const ProvenanceInput& in) {
+  const auto& db = *in.db;
+  std::vector<double> share;
+  std::vector<char> styled;
+  clip_shares(in, share, styled);
   nlohmann::json used = nlohmann::json::array();
   for (std::size_t c = 0; c < share.size(); ++c) {
     if (!(share[c] > 0)) continue;
     nlohmann::json u = clip_ref(db.clips()[c]);
-    u["role"] = styled[c] ? "source_style" : "reference_neutral";
+    u["role"] = role_of(styled[c]);
     u["share"] = std::min(share[c], 1.0);  // a sum of shares of 1 may round above it
     used.push_back(std::move(u));
   }
+  nlohmann::json doc = document_but_used(in);
+  doc["used"] = std::move(used);
+  return doc;
+}
+
+std::string provenance_json_text(const nlohmann::json& doc) {
+  return doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string ProvenanceWriter::text(const ProvenanceInput& in, const std::shared_ptr<const transfer::StyleDb>& db) {
+  assert(db.get() == in.db);
+  if (db_.lock() != db) {
+    // Each clip's entry as provenance_document makes it, cut at the share: keys in
+    // nlohmann's (sorted) order action, content_hash, id, name, role, share, style.
+    db_ = db;
+    head_.clear();
+    tail_.clear();
+    std::vector<char> source(db->clips().size(), 0);
+    for (const auto& p : db->pairs()) source[p.styled] = 1;
+    for (std::size_t c = 0; c < db->clips().size(); ++c) {
+      const transfer::LibraryClip& clip = db->clips()[c];
+      using J = nlohmann::json;
+      head_.push_back("{\"action\":" + provenance_json_text(J(clip.action)) +
+                      ",\"content_hash\":" + provenance_json_text(J(clip.hash)) + ",\"id\":" + provenance_json_text(J(clip.id)) +
+                      ",\"name\":" + provenance_json_text(J(clip.name)) + ",\"role\":" +
+                      provenance_json_text(J(role_of(source[c]))) + ",\"share\":");
+      tail_.push_back(",\"style\":" + provenance_json_text(J(clip.style)) + "}");
+    }
+  }
+  std::vector<double> share;
+  std::vector<char> styled;
+  clip_shares(in, share, styled);
+  std::string used = "[";
+  for (std::size_t c = 0; c < share.size(); ++c) {
+    if (!(share[c] > 0)) continue;
+    assert(styled[c] == (head_[c].find("\"source_style\"") != std::string::npos));
+    if (used.size() > 1) used += ',';
+    used += head_[c];
+    used += provenance_json_text(nlohmann::json(std::min(share[c], 1.0)));
+    used += tail_[c];
+  }
+  used += ']';
+  // The object's keys in dump order, `used` at its place among them.
+  const nlohmann::json doc = document_but_used(in);
+  std::string out = "{";
+  bool placed = false;
+  auto key = [&](const std::string& k) {
+    if (out.size() > 1) out += ',';
+    out += provenance_json_text(nlohmann::json(k));
+    out += ':';
+  };
+  for (auto it = doc.begin(); it != doc.end(); ++it) {
+    if (!placed && it.key() > std::string("used")) {
+      key("used");
+      out += used;
+      placed = true;
+    }
+    key(it.key());
+    out += provenance_json_text(it.value());
+  }
+  if (!placed) {
+    key("used");
+    out += used;
+  }
+  out += '}';
+  return out;
+}
+
+namespace {
+
+nlohmann::json document_but_used(const ProvenanceInput& in) {
+  const auto& db = *in.db;
   const auto& m = in.result->metrics;
   nlohmann::json doc = {
       {"schema", "stylefill-provenance"},
@@ -56,7 +142,6 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
         {"style_database",
          {{"style", db.style()}, {"actions", db.actions()}, {"pairs", db.pairs().size()}}}}},
       {"wasDerivedFrom", clip_ref(*in.target)},
-      {"used", used},
       {"corpus", {{"captured_digest", in.corpus_digest}, {"captured_clips", in.captured_clips}}},
       {"quality",
        {{"foot_skate_input", m.skate_input},
@@ -78,6 +163,8 @@ nlohmann::json provenance_document(const ProvenanceInput& in) {
     doc["wasGeneratedBy"]["segment_starts"] = in.result->usage.segment_starts;
   return doc;
 }
+
+}  // namespace
 
 nlohmann::json stable_part(const nlohmann::json& provenance) {
   nlohmann::json j = provenance;

@@ -332,7 +332,7 @@ class Fill {
       g.animation = &r.animation;
       g.frames = &round.blobs[i];
       g.content_hash = pin.content_hash;
-      g.provenance = provenance_document(pin);
+      g.provenance = provenance_.text(pin, round.db);
       g.source_name = in.name;
     }
     std::size_t stored = 0;
@@ -381,6 +381,7 @@ class Fill {
   // neutral clips' spectra, which every style's database and every target reads.
   std::shared_ptr<spectral::FftPlans> plans_ = std::make_shared<spectral::FftPlans>();
   transfer::SpectrumCache spectra_;
+  ProvenanceWriter provenance_;  // on the writer thread
 };
 
 }  // namespace

@@ -51,13 +51,14 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
     }
     power[c] = dof_powers(out);
   }
-  view->posture.reserve(pairs_.size());
+  std::vector<StyleDelta> posture;
+  posture.reserve(pairs_.size());
   for (const StylePair& p : pairs_)
-    view->posture.push_back(pair_delta(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral],
-                                       power[p.neutral], target, ratio_prior, false));
+    posture.push_back(pair_delta(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral], power[p.neutral],
+                                 target, ratio_prior, false));
   std::vector<const ClipSpectrum*> spectra;
   for (const ClipSpectrum& sp : view->spectra) spectra.push_back(&sp);
-  view->groups = group_pairs(spectra, pair_indices(), view->posture);
+  view->groups = group_pairs(spectra, pair_indices(), posture);
   views_.push_back(view);
   return view;
 }

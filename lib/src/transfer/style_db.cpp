@@ -154,6 +154,12 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       p.neutral = n;
       p.styled = s;
       p.action = db->clips_[n].action;
+      // The whole clips' posture change, for the windowed blend (core reads its own,
+      // pair_posture): 2 x D values per pair, 15 MB at 39 takes per cell.
+      if (!windowed) {
+        db->pairs_.push_back(std::move(p));
+        continue;
+      }
       const ClipSpectrum& src = *db->spectra_[s];
       const ClipSpectrum& ref = *db->spectra_[n];
       p.dmu.assign(D, 0.0);
@@ -182,10 +188,13 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     assert(on_layout);
     std::vector<std::vector<double>> power(db->clips_.size());
     for (std::size_t c = 0; c < power.size(); ++c) power[c] = dof_powers(*db->spectra_[c]);
-    db->pair_posture_.reserve(db->pairs_.size());
-    for (const StylePair& p : db->pairs_)
-      db->pair_posture_.push_back(pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral],
-                                             power[p.neutral], *on_layout, settings.ratio_prior, false));
+    db->pair_posture_.resize(db->pairs_.size());
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
+      const StylePair& p = db->pairs_[k];
+      db->pair_posture_[k] = pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral],
+                                        power[p.neutral], *on_layout, settings.ratio_prior, false);
+    }
     std::vector<const ClipSpectrum*> spectra;
     for (const auto& sp : db->spectra_) spectra.push_back(sp.get());
     db->pair_groups_ = group_pairs(spectra, db->pair_indices(), db->pair_posture_);

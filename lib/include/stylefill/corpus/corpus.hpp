@@ -67,6 +67,9 @@ struct NewClip {
   Origin origin = Origin::captured;
   std::string source_path;                 // "" stores NULL
   std::optional<nlohmann::json> provenance;  // for generated clips
+  // Or the document already as JSON text (enhance::ProvenanceWriter), stored as given;
+  // set at most one of the two.
+  std::optional<std::string> provenance_text;
   std::optional<std::int64_t> job_id;
   // Optional, for writers that encode in parallel: the frames blob (encode_frames) and
   // content hash of `animation`, computed beforehand. They must be exactly what

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,25 @@ struct ProvenanceInput {
 };
 
 nlohmann::json provenance_document(const ProvenanceInput& in);
+
+// The JSON text a corpus stores for a document: nlohmann's compact dump, invalid UTF-8
+// replaced (as Corpus::insert_clip writes a NewClip's `provenance`).
+std::string provenance_json_text(const nlohmann::json& doc);
+
+// Provenance documents as text, for the many clips a fill makes from one style
+// database: text(in, db) is provenance_json_text(provenance_document(in)), byte for
+// byte, but each database clip's `used` entry is serialized once per database rather
+// than once per generated clip (at 39 takes per cell a clip uses ~700 clips). Not
+// thread safe: one per writer thread.
+class ProvenanceWriter {
+ public:
+  // `db` is in.db's owner: a new database (or a freed one's address reused) rebuilds.
+  std::string text(const ProvenanceInput& in, const std::shared_ptr<const transfer::StyleDb>& db);
+
+ private:
+  std::weak_ptr<const transfer::StyleDb> db_;
+  std::vector<std::string> head_, tail_;  // per clip of db_: its entry before and after the share
+};
 
 // The document without its `volatile` part, for byte-for-byte comparisons.
 nlohmann::json stable_part(const nlohmann::json& provenance);

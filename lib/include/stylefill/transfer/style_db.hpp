@@ -42,7 +42,8 @@ struct StylePair {
   std::vector<int> match;  // neutral frame -> styled frame (DTW); built only for windowed methods with Pairing::dtw
   // [dof of the layout]: the whole clips' posture change μ^s − μ^r (rotations the shorter
   // way round, as pair_delta), 0 where either clip lacks the DOF; what a window of this
-  // pair contributes to the posture under WindowSelection::blend.
+  // pair contributes to the posture under WindowSelection::blend. Windowed databases
+  // only: empty, with dR0, for core (whose blend reads pair_posture).
   std::vector<double> dmu;
   double dmu_norm = 0;      // |dmu|, for the direction average
   std::vector<double> dR0;  // [dof]: |μ^s| − |μ^r| of the whole clips (DcPolicy::magnitude under blend)
@@ -94,8 +95,9 @@ struct LayoutView {
   std::vector<motion::DofInfo> dofs;
   double ratio_prior = 0;
   std::vector<ClipSpectrum> spectra;  // per clip of the database, on `dofs`
-  std::vector<StyleDelta> posture;    // per pair: pair_delta(…, with_dR = false) on `dofs`
-  PairGroups groups;                  // the pairs grouped by neutral clip, summed as one part
+  // The pairs grouped by neutral clip with their postures (pair_delta with with_dR
+  // false, on `dofs`) summed as one part; the postures themselves are not kept.
+  PairGroups groups;
 };
 
 class StyleDb {
