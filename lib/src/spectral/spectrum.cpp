@@ -88,6 +88,27 @@ BinResampler::BinResampler(int n_src, int n_dst, double beyond)
   frac_.assign(bd_, 0.0);
   for (int k = 0; k < bd_; ++k)
     if (!bin_position(k, n_src, n_dst, bs_, index_[k], frac_[k])) index_[k] = -1;
+  lo_.resize(bd_);
+  hi_.resize(bd_);
+  wlo_.resize(bd_);
+  whi_.resize(bd_);
+  for (int k = 0; k < bd_; ++k) {
+    const int i = index_[k];
+    if (i < 0) {  // above the source's Nyquist: its last value times beyond
+      lo_[k] = hi_[k] = bs_ - 1;
+      wlo_[k] = beyond_;
+      whi_[k] = 0.0;
+    } else if (i + 1 < bs_) {
+      lo_[k] = i;
+      hi_[k] = i + 1;
+      wlo_[k] = 1 - frac_[k];
+      whi_[k] = frac_[k];
+    } else {  // the last source bin itself
+      lo_[k] = hi_[k] = i;
+      wlo_[k] = 1.0;
+      whi_[k] = 0.0;
+    }
+  }
 }
 
 void BinResampler::apply(std::span<const double> src, std::span<double> dst) const {
@@ -106,8 +127,11 @@ void BinResampler::accumulate(std::span<const double> src, double k, std::span<d
     for (int b = 0; b < bd_; ++b) dst[b] += k * src[b];
     return;
   }
-  for (int b = 0; b < bd_; ++b)
-    dst[b] += k * (index_[b] >= 0 ? bin_value(src, bs_, index_[b], frac_[b]) : src[bs_ - 1] * beyond_);
+  const double* s = src.data();
+  const int *lo = lo_.data(), *hi = hi_.data();
+  const double *wlo = wlo_.data(), *whi = whi_.data();
+  double* d = dst.data();
+  for (int b = 0; b < bd_; ++b) d[b] += k * (s[lo[b]] * wlo[b] + s[hi[b]] * whi[b]);
 }
 
 }  // namespace stylefill::spectral

@@ -58,6 +58,11 @@ class BinResampler {
   double beyond_ = 0.0;
   std::vector<int> index_;     // per destination bin: the source bin below, or -1 above Nyquist
   std::vector<double> frac_;  // and the position's fraction past it
+  // accumulate()'s branch-free form: bin b's value is src[lo_[b]]·wlo_[b] + src[hi_[b]]·whi_[b],
+  // the same bits as bin_value (a last bin or one above Nyquist gets a zero weight on a
+  // repeated index, and amplitudes are finite, so the added 0 changes nothing).
+  std::vector<int> lo_, hi_;
+  std::vector<double> wlo_, whi_;
 };
 
 }  // namespace stylefill::spectral
