@@ -38,6 +38,14 @@ std::shared_ptr<const Motion> without_dof(std::shared_ptr<const Motion> m, const
   return std::make_shared<const Motion>(std::move(out));
 }
 
+// The proud database of `clips`.
+std::shared_ptr<const StyleDb> proud_db(const std::vector<LibraryClip>& clips, const TransferSettings& st,
+                                        spectral::FftPlans& plans) {
+  auto built = StyleDb::build(clips, "neutral", "proud", st, plans);
+  if (!built.ok()) FAIL(built.error().to_string());
+  return *built;
+}
+
 Animation walk_then_squat() {
   auto j = splice(action("walk", 4.0), action("squat", 4.0), 6);
   if (!j.ok()) FAIL(j.error().to_string());
@@ -108,13 +116,40 @@ TEST_CASE("spectrum cache: a second database reads the neutral clips' spectra an
   CHECK((*third)->clip_spectrum_of(walk).n == changed[0].motion->frame_count);
 }
 
+TEST_CASE("style database: a styled clip's spectrum has no phases, and the amplitudes and means of one that has") {
+  TransferSettings st;
+  spectral::FftPlans plans;
+  const std::vector<LibraryClip> clips = reuse_clips();
+  const std::shared_ptr<const StyleDb> built = proud_db(clips, st, plans);
+  const StyleDb& db = *built;
+  spectral::FftScratch scratch(plans.max_length());
+  int styled = 0;
+  for (int c = 0; c < static_cast<int>(db.clips().size()); ++c) {
+    const ClipSpectrum& kept = db.clip_spectrum_of(c);
+    const ClipSpectrum full = clip_spectrum(*db.clips()[c].motion, db.layout(), plans, scratch);
+    CHECK(same_bits(kept.R, full.R));
+    CHECK(same_bits(kept.mean, full.mean));
+    if (db.clips()[c].style == "neutral") {
+      CHECK(same_bits(kept.A, full.A));  // a neutral clip is also a target: its phases are read
+    } else {
+      CHECK(kept.A.empty());
+      ++styled;
+    }
+  }
+  CHECK(styled == 2);
+  // A clip whose mean is negative somewhere: the DC sign comes through without phases.
+  const ClipSpectrum no_phases = clip_spectrum(*clips[1].motion, db.layout(), plans, scratch, false);
+  const ClipSpectrum with = clip_spectrum(*clips[1].motion, db.layout(), plans, scratch);
+  CHECK(same_bits(no_phases.mean, with.mean));
+  CHECK(std::any_of(with.mean.begin(), with.mean.end(), [](double m) { return m < 0; }));
+}
+
 TEST_CASE("style database: every pair's posture and ratio are made once, for the core blend and its ratio prior only") {
   TransferSettings st;
   spectral::FftPlans plans;
   const std::vector<LibraryClip> clips = reuse_clips();
-  auto built = StyleDb::build(clips, "neutral", "proud", st, plans);
-  REQUIRE(built.ok());
-  const StyleDb& db = **built;
+  const std::shared_ptr<const StyleDb> built = proud_db(clips, st, plans);
+  const StyleDb& db = *built;
   const std::span<const StyleDelta> posture = db.pair_posture(st.ratio_prior);
   REQUIRE(posture.size() == db.pairs().size());
   REQUIRE(!posture.empty());

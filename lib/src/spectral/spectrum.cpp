@@ -11,14 +11,21 @@ void analyze(const FftPlanPair& plan, FftScratch& scratch, std::span<const doubl
   const int n = plan.n;
   assert(static_cast<int>(signal.size()) == n);
   assert(static_cast<int>(R.size()) == bin_count(n) && A.size() == R.size());
+  analyze_amplitudes(plan, scratch, signal, R);
+  const auto c = scratch.complex(n);  // the transform analyze_amplitudes left there
+  for (int k = 0; k < bin_count(n); ++k) A[k] = std::arg(c[k]);
+}
+
+double analyze_amplitudes(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> signal,
+                          std::span<double> R) {
+  const int n = plan.n;
+  assert(static_cast<int>(signal.size()) == n && static_cast<int>(R.size()) == bin_count(n));
   auto in = scratch.real(n);
   for (int t = 0; t < n; ++t) in[t] = signal[t];
   forward(plan, scratch);
   const auto c = scratch.complex(n);
-  for (int k = 0; k < bin_count(n); ++k) {
-    R[k] = std::abs(c[k]) * amplitude_scale(k, n);
-    A[k] = std::arg(c[k]);
-  }
+  for (int k = 0; k < bin_count(n); ++k) R[k] = std::abs(c[k]) * amplitude_scale(k, n);
+  return std::arg(c[0]);
 }
 
 double wrap_phase(double a) {

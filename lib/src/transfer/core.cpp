@@ -36,7 +36,7 @@ bool dof_signal(const Motion& m, const DofInfo& key, std::span<double> out) {
 }
 
 ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, const spectral::FftPlans& plans,
-                           spectral::FftScratch& scratch) {
+                           spectral::FftScratch& scratch, bool phases) {
   ClipSpectrum cs;
   cs.n = m.frame_count;
   cs.bins = spectral::bin_count(cs.n);
@@ -44,7 +44,7 @@ ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, 
   const int D = static_cast<int>(layout.size());
   cs.present.assign(D, 0);
   cs.R.assign(static_cast<std::size_t>(D) * cs.bins, 0.0);
-  cs.A.assign(cs.R.size(), 0.0);
+  if (phases) cs.A.assign(cs.R.size(), 0.0);
   cs.mean.assign(D, 0.0);
   const spectral::FftPlanPair* plan = plans.find(cs.n);
   assert(plan && "FFT plan not prepared for this length");
@@ -53,9 +53,13 @@ ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, 
     if (!dof_signal(m, layout[d], sig)) continue;
     cs.present[d] = 1;
     std::span<double> R(cs.R.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);
-    std::span<double> A(cs.A.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);
-    spectral::analyze(*plan, scratch, sig, R, A);
-    cs.mean[d] = spectral::signed_dc(R[0], A[0]);
+    if (phases) {
+      std::span<double> A(cs.A.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);
+      spectral::analyze(*plan, scratch, sig, R, A);
+      cs.mean[d] = spectral::signed_dc(R[0], A[0]);
+    } else {
+      cs.mean[d] = spectral::signed_dc(R[0], spectral::analyze_amplitudes(*plan, scratch, sig, R));
+    }
   }
   return cs;
 }

@@ -130,7 +130,9 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
         std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c.motion, db->layout_) : nullptr;
         if (!s) {
           if (!scratch) scratch.emplace(plans.max_length());
-          s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, db->layout_, plans, *scratch));
+          // A styled clip's phases are read by nothing (the blend reads amplitudes and
+          // means); a neutral clip's are, as a target's.
+          s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, db->layout_, plans, *scratch, c.style == neutral));
           if (shared) cache->put(c.motion, db->layout_, s);
         }
         db->clip_power_[i] = transfer::clip_power(*s, settings.power);

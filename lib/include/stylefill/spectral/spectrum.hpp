@@ -21,6 +21,9 @@ inline double bin_frequency(int k, int n, double fs) { return fs * k / n; }
 // R and A have bin_count(n) entries. Uses scratch; does not allocate.
 void analyze(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> signal,
              std::span<double> R, std::span<double> A);
+// The amplitudes R alone (no phase but the DC slot's, returned: 0 or π, analyze's A[0]).
+double analyze_amplitudes(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> signal,
+                          std::span<double> R);
 
 // Signed DC: the mean of the signal, which R[0] = |mean| and A[0] ∈ {0, π} encode.
 inline double signed_dc(double R0, double A0) { return (A0 > 1.5707963267948966 || A0 < -1.5707963267948966) ? -R0 : R0; }

@@ -33,9 +33,9 @@ struct ClipSpectrum {
 };
 
 // Spectra of `m` on `layout` (usually the target's dofs). Plans for m.frame_count must
-// be prepared.
+// be prepared. Without `phases`, A is left empty (R and the means are the same bits).
 ClipSpectrum clip_spectrum(const motion::Motion& m, const std::vector<motion::DofInfo>& layout,
-                           const spectral::FftPlans& plans, spectral::FftScratch& scratch);
+                           const spectral::FftPlans& plans, spectral::FftScratch& scratch, bool phases = true);
 
 // Whole-clip skeletal power (Eq. 6) from a clip's spectra, one value per DOF.
 Eigen::VectorXd clip_power(const ClipSpectrum& spectrum, const spectral::PowerSettings& settings);

@@ -155,7 +155,8 @@ class StyleDb {
   // window index, so its first entry is nearest(scale, queries, 1)'s.
   void nearest_per_pair(int scale, const FeatureRows& queries, std::vector<Neighbour>& out) const;
 
-  // Whole-clip spectra of a clip on the layout (for the core method).
+  // Whole-clip spectra of a clip on the layout (for the core method); a styled clip's
+  // without phases (A empty).
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }
   // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
   const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
