@@ -121,7 +121,7 @@ TEST_CASE("core transfer: Eq. 5 with known magnitudes") {
   CHECK(R2[3] == doctest::Approx(2 + 2.0 / 90 * 4));  // s ≈ 0: the DC-max problem
 }
 
-TEST_CASE("spectral: BinResampler gives resample_bins's values bit for bit, for longer, shorter and equal lengths") {
+TEST_CASE("spectral: BinResampler gives resample_bins's values bit for bit, for longer, shorter and equal lengths, and accumulates them") {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-3.0, 3.0);
   for (const auto& [n_src, n_dst] : std::vector<std::pair<int, int>>{{100, 100}, {100, 37}, {37, 100}, {2, 9}, {9, 2},
@@ -138,6 +138,13 @@ TEST_CASE("spectral: BinResampler gives resample_bins's values bit for bit, for 
       for (std::size_t k = 0; k < a.size(); ++k) CHECK(std::bit_cast<std::uint64_t>(a[k]) == std::bit_cast<std::uint64_t>(b[k]));
       r.apply(src, b);  // reusable
       CHECK(a == b);
+      // accumulate is dst += k · apply(src), bit for bit (its branch-free form included).
+      std::vector<double> acc(a.size());
+      for (double& v : acc) v = u(rng);
+      const std::vector<double> before = acc;
+      r.accumulate(src, -1.25, acc);
+      for (std::size_t k = 0; k < a.size(); ++k)
+        CHECK(std::bit_cast<std::uint64_t>(acc[k]) == std::bit_cast<std::uint64_t>(before[k] + -1.25 * a[k]));
     }
 }
 

@@ -520,7 +520,17 @@ TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwis
 TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' blend, and the groups' weights its bits") {
   BlendFixture fx;
   auto& [plans, target, spectra, ptrs, pairs, part] = fx;
+  // Holes: walk's first styled clip lacks DOF 3 and wave's first neutral clip DOF 5, so
+  // some pairs of a group have a DOF and others not (the ΔR coefficients follow presence).
+  for (const auto& [c, d] : {std::pair<int, int>{1, 3}, {4, 5}}) {
+    ClipSpectrum& cs = spectra[c];
+    cs.present[d] = 0;
+    cs.mean[d] = 0;
+    std::fill(cs.R.begin() + static_cast<std::ptrdiff_t>(d) * cs.bins, cs.R.begin() + static_cast<std::ptrdiff_t>(d + 1) * cs.bins, 0.0);
+  }
   const std::vector<StyleDelta> posture = pair_postures(ptrs, pairs, *target, 0.5);
+  REQUIRE_FALSE(posture[0].present[3]);  // pair (1, 0)
+  REQUIRE(posture[1].present[3]);        // pair (3, 0)
   // Distances per neutral clip (4 groups of 2 pairs), as a database's blend has them.
   const std::vector<double> clip_distance{0.7, 0, 1.3, 0, 0.9, 0, 2.1, 0};
   for (int parts : {1, 2}) {

@@ -230,6 +230,8 @@ Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
   const std::string source = clip.source_path.empty() ? clip.labels.name : clip.source_path;
   if (!clip.animation || !clip.animation->skeleton)
     return make_error(ErrorCode::internal, "insert without an animation", source);
+  if (clip.provenance && clip.provenance_text)
+    return make_error(ErrorCode::internal, "a clip with its provenance both as a document and as text", source);
   const motion::Animation& a = *clip.animation;
   const int channels = a.skeleton->channel_count();
   if (a.frame_count < 1 || !(a.frame_time > 0) || !std::isfinite(a.frame_time) ||
@@ -288,8 +290,6 @@ Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
     return e;
   }
   outcome.clip_id = db_.last_insert_rowid();
-  if (clip.provenance && clip.provenance_text)
-    return make_error(ErrorCode::internal, "a clip with its provenance both as a document and as text", source);
   if (clip.provenance || clip.provenance_text) {
     SF_ASSIGN(sql::Statement prov, db_.prepare("INSERT INTO provenance (clip_id, document) VALUES (?1, ?2)"));
     SF_TRY(prov.bind_all(outcome.clip_id, clip.provenance_text ? *clip.provenance_text

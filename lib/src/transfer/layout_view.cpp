@@ -33,7 +33,8 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
   std::vector<std::vector<double>> power(clips_.size());
   for (std::size_t c = 0; c < clips_.size(); ++c) {
     const ClipSpectrum& base = *spectra_[c];
-    const ClipSpectrum extra = missing.empty() ? ClipSpectrum{} : clip_spectrum(*clips_[c].motion, missing, plans, *scratch);
+    const ClipSpectrum extra =
+        missing.empty() ? ClipSpectrum{} : clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
     ClipSpectrum& out = view->spectra[c];
     out.n = base.n;
     out.bins = base.bins;
