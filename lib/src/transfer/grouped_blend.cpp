@@ -42,11 +42,8 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
     ++g.pairs_in[k];
     partners[s].push_back(k);
     const StyleDelta& x = posture[p];
-    std::fill(norm.begin(), norm.end(), 0.0);
-    for (int d = 0; d < D; ++d)
-      if (x.present[d]) norm[part_of(d)] += x.dmu[d] * x.dmu[d];
+    part_norms(x, dof_part, norm);
     for (int q = 0; q < parts; ++q) {
-      norm[q] = std::sqrt(norm[q]);
       if (norm[q] > 0) {
         g.length[k * parts + q] += norm[q];
         g.length_count[k * parts + q] += 1;

@@ -94,6 +94,13 @@ void blend_weights(std::span<const double> distances, double width, std::span<do
   }
 }
 
+void part_norms(const StyleDelta& x, std::span<const int> dof_part, std::span<double> norm) {
+  std::fill(norm.begin(), norm.end(), 0.0);
+  for (std::size_t d = 0; d < x.present.size(); ++d)
+    if (x.present[d]) norm[dof_part.empty() ? 0 : dof_part[d]] += x.dmu[d] * x.dmu[d];
+  for (double& v : norm) v = std::sqrt(v);
+}
+
 StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
                         std::span<const int> dof_part, int parts) {
   assert(!deltas.empty() && parts >= 1 && weights.size() == deltas.size() * static_cast<std::size_t>(parts));
@@ -113,11 +120,8 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
   for (std::size_t p = 0; p < P; ++p) {
     const StyleDelta& x = deltas[p];
     assert(x.bins == bins && static_cast<int>(x.present.size()) == D);
-    std::fill(norm.begin(), norm.end(), 0.0);
-    for (int d = 0; d < D; ++d)
-      if (x.present[d]) norm[part_of(d)] += x.dmu[d] * x.dmu[d];
+    part_norms(x, dof_part, norm);
     for (int g = 0; g < parts; ++g) {
-      norm[g] = std::sqrt(norm[g]);
       if (norm[g] > 0) {
         length[g] += weights[g * P + p] * norm[g];
         length_w[g] += weights[g * P + p];

@@ -68,6 +68,10 @@ void blend_weights(std::span<const double> distances, double width, std::span<do
 StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
                         std::span<const int> dof_part = {}, int parts = 1);
 
+// |Δμ| of a delta per body part (`dof_part` as for blend_deltas, empty: one part) over
+// its present DOFs, into `norm` (one entry per part): the length the blends average.
+void part_norms(const StyleDelta& x, std::span<const int> dof_part, std::span<double> norm);
+
 // The blend of blend_deltas over pair_delta of every pair, at the cost of the clips
 // rather than the pairs: with T takes per cell a database has T² pairs per action but
 // 2T clips, and ΔR is linear in the clips' spectra, so each clip is resampled once.
