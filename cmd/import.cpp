@@ -11,6 +11,7 @@
 #include "stylefill/base/label.hpp"
 #include "stylefill/corpus/importer.hpp"
 #include "stylefill/corpus/lock.hpp"
+#include "stylefill/library/import_references.hpp"
 
 namespace stylefill::cli {
 
@@ -77,15 +78,26 @@ int run_import(const ImportOptions& o) {
     }
   }
 
+  // The analysis cache's rotation-reference sums, extended with every clip stored, so
+  // the next fill reads no clip for them.
+  auto references = library::ImportReferences::begin(*db);
+  if (!references.ok()) return report(references.error());
   const auto rep = [&] {
     ProgressBar bar(::isatty(STDERR_FILENO) == 1);  // cleared when this scope ends
     corpus::ImportOptions io;
     io.strict = o.strict;
     io.cancel = &interrupt_flag();
     io.progress = [&bar](std::size_t done, std::size_t total) { bar.update(done, total); };
+    io.stored = [&](const corpus::InsertOutcome& c, const motion::Animation& a) { references->add(c, a); };
     return corpus::import_files(*db, *files, *labeler, io);
   }();
   if (!rep.ok()) return report(rep.error());
+  // The clips stored are committed; the sums are derived data, written after them.
+  if (auto added = references->finish(*db); !added.ok()) {
+    std::cerr << "stylefill: the clips are stored, but the analysis cache's rotation-reference sums are not "
+                 "(the next fill computes them)\n";
+    return report(added.error());
+  }
   for (const corpus::FileResult& f : rep->files) {
     if (f.error) report(*f.error);
     if (!o.verbose) continue;

@@ -15,6 +15,7 @@
 #include "stylefill/corpus/schema.hpp"
 #include "stylefill/enhance/run.hpp"
 #include "stylefill/library/analysis_cache.hpp"
+#include "stylefill/library/import_references.hpp"
 #include "stylefill/library/library.hpp"
 
 namespace cache_test {
@@ -282,6 +283,107 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
   CHECK(generated(a) == generated(b));
 }
 
+// Each joint's reference of a corpus's library (one topology), as quaternion coefficients.
+std::vector<double> reference_bits(const fs::path& db, library::CacheMode mode) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  auto lib = library::StagedLibrary::open(*c, {}, "neutral", mode);
+  REQUIRE_MESSAGE(lib.ok(), lib.error().to_string());
+  std::vector<double> out;
+  for (const auto& q : (*lib)->clips().front().motion->reference->joint)
+    for (int k = 0; k < 4; ++k) out.push_back(q.coeffs()[k]);
+  return out;
+}
+
+// The clips of `src` stored into `db` through ImportReferences, as `stylefill import`
+// does: clips [0, split) in one import, the rest in a second. With `disorder`, the
+// second import hands a clip over twice (out of id order). Returns the clips the sums gained.
+int import_with_references(const fs::path& src, const fs::path& db, std::size_t split, bool disorder = false) {
+  auto s = corpus::Corpus::open(src.string(), corpus::OpenMode::read_only);
+  REQUIRE(s.ok());
+  const auto records = s->list_clips({});
+  REQUIRE(records.ok());
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
+  REQUIRE(c.ok());
+  REQUIRE(c->set_neutral_style("neutral", false).ok());
+  int gained = 0;
+  for (const auto& [begin, end] : {std::pair<std::size_t, std::size_t>{0, split}, {split, records->size()}}) {
+    auto refs = library::ImportReferences::begin(*c);
+    REQUIRE_MESSAGE(refs.ok(), refs.error().to_string());
+    for (std::size_t k = begin; k < end; ++k) {
+      const corpus::ClipRecord& rec = (*records)[k];
+      const auto anim = s->load_animation(rec.id);
+      REQUIRE(anim.ok());
+      const corpus::NewClip clip{&*anim, {rec.name, rec.action, rec.style, rec.take}, corpus::Origin::captured, "", {}, {}};
+      const auto out = c->insert_clip(clip);
+      REQUIRE_MESSAGE(out.ok(), out.error().to_string());
+      refs->add(*out, *anim);
+      if (disorder && begin > 0 && k == end - 1) refs->add(*out, *anim);
+    }
+    const auto added = refs->finish(*c);
+    REQUIRE_MESSAGE(added.ok(), added.error().to_string());
+    gained += *added;
+  }
+  return gained;
+}
+
+TEST_CASE("analysis cache: an import stores the reference sums, so the first fill reads no clip for them, with the bits of a cold fill") {
+  test::TempDir dir("cache-import-sums");
+  const fs::path src = dir.path / "src.db", off = dir.path / "off.db";
+  make_procedural_corpus(src);
+  fs::copy_file(src, off);
+  const std::size_t n = static_cast<std::size_t>(captured(src));
+  fill(off, {.cache = false});
+  const std::vector<double> bits = reference_bits(src, library::CacheMode::off);
+
+  for (const std::size_t split : {n, std::size_t{5}}) {
+    CAPTURE(split);
+    const fs::path a = dir.path / ("a" + std::to_string(split) + ".db");
+    CHECK(import_with_references(src, a, split) == static_cast<int>(n));
+    CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == static_cast<long long>(n));
+    CHECK(reference_bits(a, library::CacheMode::read) == bits);
+    const auto first = fill(a);
+    CHECK(first.cache.reference_clips_read == 0);
+    CHECK(first.cache.reference_clips_reused == static_cast<int>(n));
+    CHECK(first.cache.dofs_staged == 0);  // just imported into: no DOF rows yet, as after a fill's own sums
+    CHECK(generated(a) == generated(off));
+    const auto second = fill(a, {.regenerate = true});
+    CHECK(second.cache.reference_clips_read == 0);
+    CHECK(second.cache.dofs_staged == static_cast<int>(n));  // the clips as the last fill left them
+    CHECK(generated(a) == generated(off));
+  }
+
+  // A clip handed over out of id order: that import leaves the sums as they were (the
+  // first import's), and the fill reads the clips after them.
+  const fs::path d = dir.path / "disorder.db";
+  CHECK(import_with_references(src, d, 5, true) == 5);
+  CHECK(test::sql_count(d, "SELECT clips FROM analysis_reference") == 5);
+  const auto disordered = fill(d);
+  CHECK(disordered.cache.reference_clips_reused == 5);
+  CHECK(disordered.cache.reference_clips_read == static_cast<int>(n) - 5);
+  CHECK(generated(d) == generated(off));
+
+  // A corpus whose clips have no sums yet: an import does not start them from its own
+  // clips (they would not be the whole topology's), and the fill reads every clip.
+  const fs::path e = dir.path / "unsummed.db";
+  make_procedural_corpus(e);
+  {
+    auto c = corpus::Corpus::open(e.string(), corpus::OpenMode::read_write);
+    REQUIRE(c.ok());
+    auto refs = library::ImportReferences::begin(*c);
+    REQUIRE(refs.ok());
+    const motion::Animation extra = *motion::procedural_action("kick", 3.2, 30, 9);
+    const auto out = c->insert_clip({&extra, {"kick_neutral_009", "kick", "neutral", "009"}, corpus::Origin::captured, "", {}, {}});
+    REQUIRE(out.ok());
+    refs->add(*out, extra);
+    const auto added = refs->finish(*c);
+    REQUIRE(added.ok());
+    CHECK(*added == 0);
+  }
+  CHECK(rows(e, "analysis_reference") == 0);
+  CHECK(fill(e).cache.reference_clips_read == static_cast<int>(n) + 1);
+}
+
 TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and refuses what does not fit the clip") {
   const motion::Animation anim = *motion::procedural_action("walk", 1.0, 30, 3);
   const motion::Motion m = *motion::decompose(anim, {});
@@ -510,6 +612,25 @@ TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after
   const auto missing = test::run_cli({"cache", (dir.path / "missing.db").string()}, dir.path / "missing");
   CHECK(missing.code == 1);
   CHECK(missing.err.find("missing.db") != std::string::npos);
+}
+
+TEST_CASE("analysis cache (Bandai): `stylefill import` stores the reference sums, and the first fill reads no clip for them and writes the bytes of one without the cache") {
+  test::TempDir dir("cache-bandai-import");
+  const auto data = test::bandai_dir();
+  if (!data) return;
+  const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
+  const test::CliRun imp = test::run_cli({"import", a.string(), data->string(), "--name-template",
+                                          "dataset-1_{action}_{style}_{take}.bvh", "--neutral", "normal"},
+                                         dir.path / "import");
+  REQUIRE_MESSAGE(imp.code == 0, imp.err);
+  CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == 174);
+  REQUIRE(import_bandai(b));
+  const auto first = fill(a);
+  CHECK(first.cache.reference_clips_read == 0);
+  CHECK(first.cache.reference_clips_reused == 174);
+  fill(b, {.cache = false});
+  CHECK(generated(a) == generated(b));
+  CHECK(generated(a).size() == 126);
 }
 
 TEST_CASE("analysis cache (Bandai): with and without the cache, cold and warm, the fill writes the same bytes") {

@@ -66,6 +66,7 @@ Result<ImportReport> import_each(Corpus& corpus, ImportReport rep, const Labeler
       auto outcome = corpus.insert_clip(new_clip(*parsed, r.file));
       if (outcome.ok()) {
         set_result(r, *outcome, rep);
+        if (o.stored && !outcome->duplicate) o.stored(*outcome, parsed->animation);
       } else if (is_file_problem(outcome.error())) {
         Error e = outcome.take_error();
         e.file = r.file;  // as the user named it, like the parse errors
@@ -116,7 +117,10 @@ Result<ImportReport> import_all_or_nothing(Corpus& corpus, ImportReport rep, con
     reject(rep.files[index.front()], std::move(e), rep);
     return rep;
   }
-  for (std::size_t k = 0; k < outcomes->size(); ++k) set_result(rep.files[index[k]], (*outcomes)[k], rep);
+  for (std::size_t k = 0; k < outcomes->size(); ++k) {
+    set_result(rep.files[index[k]], (*outcomes)[k], rep);
+    if (o.stored && !(*outcomes)[k].duplicate) o.stored((*outcomes)[k], parsed[k].animation);
+  }
   return rep;
 }
 

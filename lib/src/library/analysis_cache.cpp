@@ -309,7 +309,10 @@ std::string dofs_key(std::string_view clip_hash, std::string_view prefix) {
   return h.hex();
 }
 
-std::string reference_key() { return sha256_hex("stylefill-reference-key-v1\n" + tool_stamp()); }
+std::string reference_key(bool from_import) {
+  return sha256_hex(std::string(from_import ? "stylefill-reference-key-v1 import\n" : "stylefill-reference-key-v1\n") +
+                    tool_stamp());
+}
 
 std::string reference_digest(std::span<const std::pair<std::int64_t, std::string>> id_hash) {
   Sha256 h;
@@ -364,12 +367,15 @@ Result<std::optional<CachedReference>> AnalysisCache::find_reference(const std::
                                         "WHERE topology = ?1"));
   SF_TRY(st.bind_all(topology));
   SF_ASSIGN(const bool row, st.step());
-  if (!row || st.column_text(0) != reference_key()) return out;
+  if (!row) return out;
+  const std::string key = st.column_text(0);
+  if (key != reference_key(false) && key != reference_key(true)) return out;
   const auto blob = st.column_blob(5);
   if (checksum(blob) != st.column_text(4)) return out;
   auto state = decode_reference_state(blob);
   if (!state.ok()) return out;
-  out = CachedReference{st.column_int(1), st.column_int(2), st.column_text(3), std::move(state).value()};
+  out = CachedReference{st.column_int(1), st.column_int(2), st.column_text(3), std::move(state).value(),
+                        key == reference_key(true)};
   return out;
 }
 
@@ -400,7 +406,7 @@ void AnalysisCache::stage_reference(const std::string& topology, const CachedRef
   r.last_id = ref.last_id;
   r.clips = ref.clips;
   r.digest = ref.digest;
-  r.key = reference_key();
+  r.key = reference_key(ref.from_import);
   r.payload = encode_reference_state(ref.state);
   r.checksum = checksum(r.payload);
   staged_.push_back(std::move(r));

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <optional>
+#include <set>
 
 #include "stylefill/base/sha256.hpp"
+#include "stylefill/library/import_references.hpp"
 
 namespace stylefill::library {
 
@@ -129,6 +131,7 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   // same first clips are taken as they are, and only the clips after them are read.
   std::map<std::string, motion::RotationReferenceBuilder> builders;
   std::vector<char> read(records.size(), 1);
+  std::set<std::string> from_import;  // topologies whose sums an import wrote
   for (const auto& [key, members] : by_topology) {
     std::optional<CachedReference> cached;
     if (ac) {
@@ -138,16 +141,17 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
     SF_ASSIGN(const motion::SkeletonPtr sk, corpus.load_skeleton(records[members.front()].skeleton_id));
     if (cached && cached->state.joints != sk->joint_count()) cached.reset();  // not sums of this skeleton
     if (cached) {
-      while (prefix < members.size() && records[members[prefix]].id <= cached->last_id) ++prefix;
       std::vector<std::pair<std::int64_t, std::string>> list;
-      for (std::size_t k = 0; k < prefix; ++k) list.emplace_back(records[members[k]].id, records[members[k]].hash);
-      if (static_cast<std::int64_t>(prefix) != cached->clips || reference_digest(list) != cached->digest) prefix = 0;
+      for (std::size_t i : members) list.emplace_back(records[i].id, records[i].hash);
+      prefix = covered_prefix(*cached, list);
     }
-    if (prefix > 0) builders.emplace(key, motion::RotationReferenceBuilder(std::move(cached->state)));
     // DOF rows are stored once a fill finds the topology's clips as the last one left
-    // them (the sums reused whole): a fresh corpus, or one just imported into, stores
-    // only the sums, since the next import would make its DOF rows stale anyway.
-    if (prefix == members.size()) lib->admit_dofs_.insert(key);
+    // them (the sums reused whole, and written by a fill): a fresh corpus, or one just
+    // imported into, stores only the sums, since the next import would make its DOF
+    // rows stale anyway. Sums an import wrote are written again as a fill's.
+    if (prefix == members.size() && !cached->from_import) lib->admit_dofs_.insert(key);
+    if (prefix > 0 && cached->from_import) from_import.insert(key);
+    if (prefix > 0) builders.emplace(key, motion::RotationReferenceBuilder(std::move(cached->state)));
     for (std::size_t k = 0; k < prefix; ++k) read[members[k]] = 0;
     if (ac) ac->note_reference(static_cast<int>(members.size() - prefix), static_cast<int>(prefix));
   }
@@ -182,7 +186,7 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
     lib->reference_keys_[key] = dofs_key_prefix(settings, lib->references_[key].get());
     const std::vector<std::size_t>& members = by_topology.at(key);
     const bool extended = std::any_of(members.begin(), members.end(), [&](std::size_t i) { return read[i] != 0; });
-    if (ac && ac->writes() && extended) {
+    if (ac && ac->writes() && (extended || from_import.count(key))) {
       std::vector<std::pair<std::int64_t, std::string>> list;
       for (std::size_t i : members) list.emplace_back(records[i].id, records[i].hash);
       ac->stage_reference(key, {records[members.back()].id, static_cast<std::int64_t>(members.size()),

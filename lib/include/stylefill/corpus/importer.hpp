@@ -31,6 +31,10 @@ struct ImportOptions {
   // Checked between files; when it turns true the import stops (files stored so far
   // stay stored, except in strict mode where nothing is).
   const std::atomic<bool>* cancel = nullptr;
+  // Called for each new clip once it is committed, in id order, with the animation it
+  // was stored from: a caller keeps derived data current without reading the clip back
+  // (`stylefill import` extends the analysis cache's rotation-reference sums).
+  std::function<void(const InsertOutcome&, const motion::Animation&)> stored;
 };
 
 enum class FileStatus {

@@ -54,6 +54,9 @@ struct CachedReference {
   std::int64_t clips = 0;
   std::string digest;
   motion::RotationReferenceBuilder::State state;
+  // Written by an import (ImportReferences), not yet by a fill: the next fill uses the
+  // sums but stores no DOF rows (the clips may change again before a fill sees them twice).
+  bool from_import = false;
 };
 
 // What a clip's DOF payload must agree with: the clip's skeleton, frame count and time
@@ -80,8 +83,9 @@ Result<motion::RotationReferenceBuilder::State> decode_reference_state(std::span
 // settings and the reference's bits (null: none), computed once per reference.
 std::string dofs_key_prefix(const motion::MotionSettings& settings, const motion::RotationReference* reference);
 std::string dofs_key(std::string_view clip_hash, std::string_view prefix);
-// The key of the reference rows: the tool version (the sums depend on the code only).
-std::string reference_key();
+// The key of the reference rows: the tool version (the sums depend on the code only),
+// and whether an import or a fill wrote the row.
+std::string reference_key(bool from_import = false);
 // SHA-256 of a topology's clip list, "id hash\n" per clip in id order.
 std::string reference_digest(std::span<const std::pair<std::int64_t, std::string>> id_hash);
 
