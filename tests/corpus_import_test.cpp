@@ -152,6 +152,68 @@ TEST_CASE("corpus import: a cancel flag stops between files") {
   CHECK(rep->imported + rep->skipped + rep->rejected == 3);
 }
 
+TEST_CASE("corpus import: files parsed in parallel rounds are stored and reported in the order given, each new clip handed over once in id order") {
+  // 70 files: more than two parse rounds, with bad files at the rounds' edges.
+  test::TempDir dir("import-rounds");
+  const std::set<int> bad = {0, 31, 32, 63, 69};
+  for (int i = 0; i < 70; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "dataset-1_walk_happy_%03d.bvh", i);
+    test::write_text(dir.path / "all" / name, bad.count(i) ? std::string("HIERARCHY\nROOT Hips\n{\n") : test::tiny_bvh(3, 1.0 + i));
+    if (!bad.count(i)) test::write_text(dir.path / "good" / name, test::tiny_bvh(3, 1.0 + i));
+  }
+  {  // strict, every file good: one transaction, handed over in id order
+    Corpus c = open_new(dir.path / "strict-good.db");
+    const auto files = collect_bvh_files({(dir.path / "good").string()});
+    REQUIRE(files.ok());
+    ImportOptions o;
+    o.strict = true;
+    std::vector<std::int64_t> handed;
+    o.stored = [&](const InsertOutcome& out, const motion::Animation&) { handed.push_back(out.clip_id); };
+    const auto rep = import_files(c, *files, bandai_labeler(), o);
+    REQUIRE(rep.ok());
+    CHECK(rep->imported == 65);
+    std::vector<std::int64_t> ids;
+    for (const FileResult& f : rep->files) ids.push_back(f.clip_id);
+    CHECK(std::is_sorted(ids.begin(), ids.end()));
+    CHECK(handed == ids);
+  }
+  for (const bool strict : {false, true}) {
+    CAPTURE(strict);
+    Corpus c = open_new(dir.path / (strict ? "strict.db" : "each.db"));
+    const auto files = collect_bvh_files({(dir.path / "all").string()});
+    REQUIRE(files.ok());
+    ImportOptions o;
+    o.strict = strict;
+    std::vector<std::int64_t> handed;
+    o.stored = [&](const InsertOutcome& out, const motion::Animation& a) {
+      CHECK(a.frame_count == 3);
+      handed.push_back(out.clip_id);
+    };
+    const auto rep = import_files(c, *files, bandai_labeler(), o);
+    REQUIRE(rep.ok());
+    REQUIRE(rep->files.size() == 70);
+    for (int i = 0; i < 70; ++i) {
+      CAPTURE(i);
+      CHECK(rep->files[i].file == (*files)[i]);
+      const FileStatus want = bad.count(i) ? FileStatus::rejected : strict ? FileStatus::not_imported : FileStatus::imported;
+      CHECK(rep->files[i].status == want);
+    }
+    CHECK(rep->rejected == 5);
+    if (strict) {
+      CHECK(handed.empty());  // nothing stored
+      continue;
+    }
+    CHECK(rep->imported == 65);
+    // Stored in file order: ids rise with the take, and `stored` saw each once.
+    std::vector<std::int64_t> ids;
+    for (const FileResult& f : rep->files)
+      if (f.status == FileStatus::imported) ids.push_back(f.clip_id);
+    CHECK(std::is_sorted(ids.begin(), ids.end()));
+    CHECK(handed == ids);
+  }
+}
+
 TEST_CASE("corpus import (Bandai): 174 clips, 16 actions x 15 styles, 84 missing cells, re-import skips all") {
   const auto dir = test::bandai_dir();
   if (!dir) return;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <optional>
 
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/motion/builder.hpp"
@@ -51,31 +52,54 @@ NewClip new_clip(const ParsedClip& p, const std::string& file) {
   return c;
 }
 
+// Files parsed per round: in parallel (each file's reading and building is its own),
+// then stored one by one in the order given. Bounds the parsed clips held at once.
+constexpr std::size_t kParseChunk = 32;
+
+// read_clip of files[begin, end), in parallel; out[k] is file begin + k.
+void parse_chunk(const ImportReport& rep, std::size_t begin, std::size_t end, const Labeler& labeler,
+                 std::vector<std::optional<Result<ParsedClip>>>& out) {
+  out.clear();
+  out.resize(end - begin);
+#pragma omp parallel for schedule(dynamic)
+  for (int k = 0; k < static_cast<int>(end - begin); ++k) out[k] = read_clip(rep.files[begin + k].file, labeler);
+}
+
 Result<ImportReport> import_each(Corpus& corpus, ImportReport rep, const Labeler& labeler, const ImportOptions& o) {
   const std::size_t n = rep.files.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<std::optional<Result<ParsedClip>>> parsed;
+  for (std::size_t begin = 0; begin < n && !rep.interrupted; begin += kParseChunk) {
     if (cancelled(o)) {
       rep.interrupted = true;
       break;
     }
-    FileResult& r = rep.files[i];
-    auto parsed = read_clip(r.file, labeler);
-    if (!parsed.ok()) {
-      reject(r, parsed.take_error(), rep);
-    } else {
-      auto outcome = corpus.insert_clip(new_clip(*parsed, r.file));
-      if (outcome.ok()) {
-        set_result(r, *outcome, rep);
-        if (o.stored && !outcome->duplicate) o.stored(*outcome, parsed->animation);
-      } else if (is_file_problem(outcome.error())) {
-        Error e = outcome.take_error();
-        e.file = r.file;  // as the user named it, like the parse errors
-        reject(r, std::move(e), rep);
-      } else {
-        return outcome.take_error();
+    const std::size_t end = std::min(n, begin + kParseChunk);
+    parse_chunk(rep, begin, end, labeler, parsed);
+    for (std::size_t i = begin; i < end; ++i) {
+      if (cancelled(o)) {  // files parsed but not stored are not looked at either
+        rep.interrupted = true;
+        break;
       }
+      FileResult& r = rep.files[i];
+      Result<ParsedClip>& clip = *parsed[i - begin];
+      if (!clip.ok()) {
+        reject(r, clip.take_error(), rep);
+      } else {
+        auto outcome = corpus.insert_clip(new_clip(*clip, r.file));
+        if (outcome.ok()) {
+          set_result(r, *outcome, rep);
+          if (o.stored && !outcome->duplicate) o.stored(*outcome, clip->animation);
+        } else if (is_file_problem(outcome.error())) {
+          Error e = outcome.take_error();
+          e.file = r.file;  // as the user named it, like the parse errors
+          reject(r, std::move(e), rep);
+        } else {
+          return outcome.take_error();
+        }
+      }
+      parsed[i - begin].reset();  // its frames are stored
+      if (o.progress) o.progress(i + 1, n);
     }
-    if (o.progress) o.progress(i + 1, n);
   }
   return rep;
 }
@@ -85,19 +109,24 @@ Result<ImportReport> import_all_or_nothing(Corpus& corpus, ImportReport rep, con
   const std::size_t n = rep.files.size();
   std::vector<ParsedClip> parsed;
   std::vector<std::size_t> index;  // rep.files index of parsed[k]
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<std::optional<Result<ParsedClip>>> chunk;
+  for (std::size_t begin = 0; begin < n; begin += kParseChunk) {
     if (cancelled(o)) {
       rep.interrupted = true;
       return rep;
     }
-    auto p = read_clip(rep.files[i].file, labeler);
-    if (p.ok()) {
-      parsed.push_back(std::move(p).value());
-      index.push_back(i);
-    } else {
-      reject(rep.files[i], p.take_error(), rep);
+    const std::size_t end = std::min(n, begin + kParseChunk);
+    parse_chunk(rep, begin, end, labeler, chunk);
+    for (std::size_t i = begin; i < end; ++i) {
+      Result<ParsedClip>& p = *chunk[i - begin];
+      if (p.ok()) {
+        parsed.push_back(std::move(p).value());
+        index.push_back(i);
+      } else {
+        reject(rep.files[i], p.take_error(), rep);
+      }
+      if (o.progress) o.progress(i + 1, n);
     }
-    if (o.progress) o.progress(i + 1, n);
   }
   if (rep.rejected > 0) return rep;
   std::vector<NewClip> clips;
