@@ -5,6 +5,7 @@
 #include <omp.h>
 #include <sqlite3.h>
 
+#include <atomic>
 #include <chrono>
 #include <map>
 #include <set>
@@ -292,6 +293,34 @@ TEST_CASE("enhance: --regenerate replaces generated clips only, and the job reco
   CHECK(hashes(db, corpus::Origin::captured) == captured);
   CHECK(count_rows(db, "SELECT count(*) FROM jobs WHERE json_extract(counts, '$.clips_replaced') = 6") == 1);
   CHECK(count_rows(db, "SELECT count(*) FROM provenance") == 6);  // no orphans
+}
+
+TEST_CASE("enhance: --regenerate deletes in its first round's commit, so a run that stores nothing keeps the clips it would replace") {
+  test::TempDir dir("enhance-regen-nothing");
+  const fs::path db = dir.path / "c.db";
+  make_procedural_corpus(db);
+  enhance_in_process(db, 2);
+  const auto first = hashes(db, corpus::Origin::generated);
+  REQUIRE(first.size() == 6);
+  {
+    corpus::Corpus c = open_rw(db);
+    std::atomic<bool> stop{true};  // interrupted before the first round
+    enhance::EnhanceOptions o;
+    o.threads = 2;
+    o.filter.regenerate = true;
+    o.interrupt = &stop;
+    auto r = enhance::run_enhance(c, o);
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    CHECK(r->interrupted);
+    CHECK(r->clips_written == 0);
+    CHECK(r->clips_replaced == 0);
+  }
+  CHECK(hashes(db, corpus::Origin::generated) == first);
+  CHECK(count_rows(db, "SELECT count(*) FROM provenance") == 6);
+  // Rounds of 2 clips: the first round's commit deletes all 6 old clips.
+  const auto r = enhance_in_process(db, 1, true, 2);
+  CHECK(r.clips_replaced == 6);
+  CHECK(hashes(db, corpus::Origin::generated) == first);
 }
 
 TEST_CASE("enhance: a second enhance on the same corpus is refused while the first holds the lock") {

@@ -15,19 +15,24 @@ class CorpusSink final : public ClipSink {
   Status begin(EnhanceReport& report) override {
     SF_ASSIGN(job_, start_job(corpus_, job_config(o_)));
     report.job_id = job_;
-    if (!o_.filter.regenerate) return {};
-    // One transaction for the deletes, ended (committed or rolled back) before the job
-    // is recorded as failed.
-    SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
-    SF_ASSIGN(const int replaced, delete_generated(corpus_, replaced_cells(plan_)));
-    SF_TRY(tx.commit());
-    report.clips_replaced = replaced;  // only once they are gone
+    // --regenerate: the replaced cells' clips are deleted in the first round's
+    // transaction, before its clips go in. The deletes then wait on no commit of their
+    // own (on the writer thread, while the next round is stylized), and a run that
+    // stores nothing leaves the clips it would have replaced.
+    if (o_.filter.regenerate) {
+      to_replace_ = replaced_cells(plan_);
+      report_ = &report;
+    }
     return {};
   }
 
   Status write(std::span<GeneratedClip> clips, std::size_t& stored) override {
     stored = 0;
     SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
+    int replaced = 0;
+    if (!to_replace_.empty()) {
+      SF_ASSIGN(replaced, delete_generated(corpus_, to_replace_));
+    }
     std::optional<Error> duplicate;
     std::size_t n = 0;
     for (GeneratedClip& g : clips) {
@@ -52,6 +57,10 @@ class CorpusSink final : public ClipSink {
     }
     SF_TRY(tx.commit());
     stored = n;
+    if (!to_replace_.empty()) {
+      report_->clips_replaced = replaced;  // only once they are gone
+      to_replace_.clear();
+    }
     if (duplicate) return *duplicate;
     return {};
   }
@@ -70,6 +79,8 @@ class CorpusSink final : public ClipSink {
   const EnhanceOptions& o_;
   const Plan& plan_;
   std::int64_t job_ = 0;
+  std::vector<std::pair<std::string, std::string>> to_replace_;  // cells whose clips the first round deletes
+  EnhanceReport* report_ = nullptr;                               // begin()'s, for clips_replaced
 };
 
 class ShardSink final : public ClipSink {

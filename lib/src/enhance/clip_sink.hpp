@@ -31,8 +31,9 @@ struct GeneratedClip {
 class ClipSink {
  public:
   virtual ~ClipSink() = default;
-  // Before the first clip: records the run (a corpus job; `report.job_id`) and makes
-  // room for it (--regenerate; `report.clips_replaced`).
+  // Before the first clip: records the run (a corpus job; `report.job_id`). With
+  // --regenerate, the first write() makes room (`report.clips_replaced`, set in the
+  // report given here once the deletes are committed); `report` outlives the sink.
   virtual Status begin(EnhanceReport& report) = 0;
   // Stores a round of clips in one commit, each whole or not at all: `stored` of them, a
   // prefix, are durable when it returns (all of them unless it fails; on a duplicate the
