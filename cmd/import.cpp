@@ -80,8 +80,15 @@ int run_import(const ImportOptions& o) {
 
   // The analysis cache's rotation-reference sums, extended with every clip stored, so
   // the next fill reads no clip for them.
+  // They are derived data: a failure to read or write them is a warning, and the next
+  // fill computes them.
   auto references = library::ImportReferences::begin(*db);
-  if (!references.ok()) return report(references.error());
+  if (!references.ok()) {
+    std::cerr << "stylefill: warning: the analysis cache's rotation-reference sums are not kept by this import "
+                 "(the next fill computes them): "
+              << references.error().to_string() << '\n';
+    references = library::ImportReferences::none();
+  }
   const auto rep = [&] {
     ProgressBar bar(::isatty(STDERR_FILENO) == 1);  // cleared when this scope ends
     corpus::ImportOptions io;
@@ -92,12 +99,11 @@ int run_import(const ImportOptions& o) {
     return corpus::import_files(*db, *files, *labeler, io);
   }();
   if (!rep.ok()) return report(rep.error());
-  // The clips stored are committed; the sums are derived data, written after them.
-  if (auto added = references->finish(*db); !added.ok()) {
-    std::cerr << "stylefill: the clips are stored, but the analysis cache's rotation-reference sums are not "
-                 "(the next fill computes them)\n";
-    return report(added.error());
-  }
+  // The clips stored are committed; the sums are written after them.
+  if (auto added = references->finish(*db); !added.ok())
+    std::cerr << "stylefill: warning: the clips are stored, but the analysis cache's rotation-reference sums are "
+                 "not (the next fill computes them): "
+              << added.error().to_string() << '\n';
   for (const corpus::FileResult& f : rep->files) {
     if (f.error) report(*f.error);
     if (!o.verbose) continue;

@@ -614,6 +614,28 @@ TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after
   CHECK(missing.err.find("missing.db") != std::string::npos);
 }
 
+TEST_CASE("analysis cache: `stylefill import` of BVH files stores the reference sums of the clips as parsed, with the bits of summing them from the corpus") {
+  test::TempDir dir("cache-cli-import");
+  const fs::path db = test::synth_corpus(dir.path);  // `stylefill synth`, then `stylefill import`
+  const long long n = captured(db);
+  CHECK(test::sql_count(db, "SELECT clips FROM analysis_reference") == n);
+  CHECK(reference_bits(db, library::CacheMode::read) == reference_bits(db, library::CacheMode::off));
+  const fs::path off = dir.path / "off.db";
+  fs::copy_file(db, off);
+  test::exec_sql(off, "DELETE FROM analysis_reference");
+  const auto first = fill(db);
+  CHECK(first.cache.reference_clips_read == 0);
+  CHECK(first.cache.reference_clips_reused == static_cast<int>(n));
+  fill(off, {.cache = false});
+  CHECK(generated(db) == generated(off));
+  CHECK(!generated(db).empty());
+  // A second import, of one more clip: the sums grow by it, still those of summing all.
+  const test::CliRun more = test::run_cli(test::synth_import_args(db, test::extra_clip(dir.path)), dir.path / "more");
+  REQUIRE_MESSAGE(more.code == 0, more.err);
+  CHECK(test::sql_count(db, "SELECT clips FROM analysis_reference") == n + 1);
+  CHECK(reference_bits(db, library::CacheMode::read) == reference_bits(db, library::CacheMode::off));
+}
+
 TEST_CASE("analysis cache (Bandai): `stylefill import` stores the reference sums, and the first fill reads no clip for them and writes the bytes of one without the cache") {
   test::TempDir dir("cache-bandai-import");
   const auto data = test::bandai_dir();

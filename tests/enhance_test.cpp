@@ -5,6 +5,7 @@
 #include <omp.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -317,10 +318,26 @@ TEST_CASE("enhance: --regenerate deletes in its first round's commit, so a run t
   }
   CHECK(hashes(db, corpus::Origin::generated) == first);
   CHECK(count_rows(db, "SELECT count(*) FROM provenance") == 6);
-  // Rounds of 2 clips: the first round's commit deletes all 6 old clips.
-  const auto r = enhance_in_process(db, 1, true, 2);
-  CHECK(r.clips_replaced == 6);
-  CHECK(hashes(db, corpus::Origin::generated) == first);
+  // Rounds of 2 clips, interrupted once the first is stored: that commit deleted all 6
+  // old clips (the new ones have the same content, so they could not go in beside them).
+  {
+    corpus::Corpus c = open_rw(db);
+    std::atomic<bool> stop{false};
+    enhance::EnhanceOptions o;
+    o.threads = 1;
+    o.batch_clips = 2;
+    o.filter.regenerate = true;
+    o.interrupt = &stop;
+    o.progress = [&](const enhance::Progress&) { stop = true; };
+    auto r = enhance::run_enhance(c, o);
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    CHECK(r->interrupted);
+    CHECK(r->clips_replaced == 6);
+    CHECK(r->clips_written == 2);
+  }
+  const auto after = hashes(db, corpus::Origin::generated);
+  CHECK(after.size() == 2);
+  CHECK(std::includes(first.begin(), first.end(), after.begin(), after.end()));
 }
 
 TEST_CASE("enhance: a second enhance on the same corpus is refused while the first holds the lock") {

@@ -1,5 +1,7 @@
 #include "stylefill/corpus/importer.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -52,31 +54,35 @@ NewClip new_clip(const ParsedClip& p, const std::string& file) {
   return c;
 }
 
-// Files parsed per round: in parallel (each file's reading and building is its own),
-// then stored one by one in the order given. Bounds the parsed clips held at once.
-constexpr std::size_t kParseChunk = 32;
+// Files parsed per round: four per thread, in parallel (each file's reading and
+// building is its own), then stored one by one in the order given. The parsed clips
+// held at once are a round's, a few per thread.
+std::size_t parse_round() { return 4 * static_cast<std::size_t>(std::max(1, omp_get_max_threads())); }
 
-// read_clip of files[begin, end), in parallel; out[k] is file begin + k.
+// read_clip of files[begin, end), in parallel; out[k] is file begin + k. Once the
+// import is cancelled the files not started are left unparsed (nullopt).
 void parse_chunk(const ImportReport& rep, std::size_t begin, std::size_t end, const Labeler& labeler,
-                 std::vector<std::optional<Result<ParsedClip>>>& out) {
+                 const ImportOptions& o, std::vector<std::optional<Result<ParsedClip>>>& out) {
   out.clear();
   out.resize(end - begin);
 #pragma omp parallel for schedule(dynamic)
-  for (int k = 0; k < static_cast<int>(end - begin); ++k) out[k] = read_clip(rep.files[begin + k].file, labeler);
+  for (int k = 0; k < static_cast<int>(end - begin); ++k)
+    if (!cancelled(o)) out[k] = read_clip(rep.files[begin + k].file, labeler);
 }
 
 Result<ImportReport> import_each(Corpus& corpus, ImportReport rep, const Labeler& labeler, const ImportOptions& o) {
   const std::size_t n = rep.files.size();
   std::vector<std::optional<Result<ParsedClip>>> parsed;
-  for (std::size_t begin = 0; begin < n && !rep.interrupted; begin += kParseChunk) {
+  const std::size_t round = parse_round();
+  for (std::size_t begin = 0; begin < n && !rep.interrupted; begin += round) {
     if (cancelled(o)) {
       rep.interrupted = true;
       break;
     }
-    const std::size_t end = std::min(n, begin + kParseChunk);
-    parse_chunk(rep, begin, end, labeler, parsed);
+    const std::size_t end = std::min(n, begin + round);
+    parse_chunk(rep, begin, end, labeler, o, parsed);
     for (std::size_t i = begin; i < end; ++i) {
-      if (cancelled(o)) {  // files parsed but not stored are not looked at either
+      if (cancelled(o) || !parsed[i - begin]) {  // files parsed but not stored are not looked at either
         rep.interrupted = true;
         break;
       }
@@ -110,13 +116,14 @@ Result<ImportReport> import_all_or_nothing(Corpus& corpus, ImportReport rep, con
   std::vector<ParsedClip> parsed;
   std::vector<std::size_t> index;  // rep.files index of parsed[k]
   std::vector<std::optional<Result<ParsedClip>>> chunk;
-  for (std::size_t begin = 0; begin < n; begin += kParseChunk) {
+  const std::size_t round = parse_round();
+  for (std::size_t begin = 0; begin < n; begin += round) {
+    const std::size_t end = std::min(n, begin + round);
+    if (!cancelled(o)) parse_chunk(rep, begin, end, labeler, o, chunk);
     if (cancelled(o)) {
       rep.interrupted = true;
       return rep;
     }
-    const std::size_t end = std::min(n, begin + kParseChunk);
-    parse_chunk(rep, begin, end, labeler, chunk);
     for (std::size_t i = begin; i < end; ++i) {
       Result<ParsedClip>& p = *chunk[i - begin];
       if (p.ok()) {
@@ -129,6 +136,10 @@ Result<ImportReport> import_all_or_nothing(Corpus& corpus, ImportReport rep, con
     }
   }
   if (rep.rejected > 0) return rep;
+  if (cancelled(o)) {  // after the last round's parse, before the one commit
+    rep.interrupted = true;
+    return rep;
+  }
   std::vector<NewClip> clips;
   clips.reserve(parsed.size());
   for (std::size_t k = 0; k < parsed.size(); ++k) clips.push_back(new_clip(parsed[k], rep.files[index[k]].file));

@@ -55,6 +55,7 @@ class CorpusSink final : public ClipSink {
       }
       ++n;
     }
+    if (n == 0 && duplicate) return *duplicate;  // nothing stored: the deletes roll back too
     SF_TRY(tx.commit());
     stored = n;
     if (!to_replace_.empty()) {

@@ -36,8 +36,14 @@ Result<ImportReferences> ImportReferences::begin(const corpus::Corpus& corpus) {
   return out;
 }
 
+ImportReferences ImportReferences::none() {
+  ImportReferences out;
+  out.enabled_ = false;
+  return out;
+}
+
 void ImportReferences::add(const corpus::InsertOutcome& stored, const motion::Animation& animation) {
-  if (stored.duplicate) return;
+  if (!enabled_ || stored.duplicate) return;
   Topology& t = topologies_[topology_key(*animation.skeleton)];  // a new topology starts tracked, empty
   if (!t.tracked) return;
   if (!t.clips.empty() && stored.clip_id <= t.clips.back().first) {  // not the fill's order: leave it to the fill
@@ -50,6 +56,7 @@ void ImportReferences::add(const corpus::InsertOutcome& stored, const motion::An
 }
 
 Result<int> ImportReferences::finish(corpus::Corpus& corpus) {
+  if (!enabled_) return 0;
   AnalysisCache cache(corpus, CacheMode::read_write);
   int added = 0;
   for (const auto& [key, t] : topologies_) {

@@ -22,8 +22,9 @@
 namespace stylefill::library {
 
 // What a run does with the cache. `read` never writes (a plan, a dry run, a shard);
-// `read_write` also stores what it computed (a fill holding the corpus lock). A corpus
-// without the cache's tables (schema version 1, opened read-only) behaves as `off`.
+// `read_write` also stores what it computed (a fill or an import holding the corpus
+// lock). A corpus without the cache's tables (schema version 1, opened read-only)
+// behaves as `off`.
 enum class CacheMode { off, read, read_write };
 
 // What one run found: rows used, rows computed (absent, stale or damaged), rows staged

@@ -28,6 +28,8 @@ class ImportReferences {
   // topologies that the import brings in, are extended; a topology whose sums are absent
   // or stale is left to the next fill, which reads what the sums lack, as before.
   static Result<ImportReferences> begin(const corpus::Corpus& corpus);
+  // One that tracks nothing (begin() failed: the import goes on, the fill sums).
+  static ImportReferences none();
 
   // A clip the import stored (not a duplicate), with the animation it was stored from.
   // Clips must come in id order, as the importer stores them; one that does not leaves
@@ -46,6 +48,7 @@ class ImportReferences {
     int added = 0;
   };
   std::map<std::string, Topology> topologies_;
+  bool enabled_ = true;
 };
 
 }  // namespace stylefill::library
