@@ -146,20 +146,25 @@ int run_eval(const EvalOptions& o) {
   if (!rep.ok()) return report(rep.error());
   if (auto s = eval::write_report(*rep, o.report_dir); !s.ok()) return report(s.error());
   for (eval::Protocol p : eo.protocols) {
-    std::printf("protocol %-6s  recognition test  dev     real test  identity*  dist.ratio  skate out\n",
+    std::printf("protocol %-6s  recognition test  dev     real test  dev      identity*  content  keeps  jerk  low-foot\n",
                 eval::to_string(p).c_str());
     const auto test = eval::summarize(*rep, {p, eval::Split::test, 0, "ridge"});
     const auto dev = eval::summarize(*rep, {p, eval::Split::dev, 0, "ridge"});
     for (const auto& s : test) {
-      double d = 0;
+      const eval::MethodSummary* d = nullptr;
       for (const auto& x : dev)
-        if (x.method == s.method) d = x.recognition;
-      std::printf("  %-28s %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%  %9.3f  %8.4f\n", s.method.c_str(), 100 * s.recognition,
-                  100 * d, 100 * s.recognition_real, 100 * s.recognition_identity, s.distance_ratio_median,
-                  s.skate_output);
+        if (x.method == s.method) d = &x;
+      // jerk and low-foot speed as multiples of the hidden real clips'.
+      std::printf("  %-28s %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%  %-5s  %4.2f  %4.2f\n", s.method.c_str(),
+                  100 * s.recognition, d ? 100 * d->recognition : 0.0, 100 * s.recognition_real,
+                  d ? 100 * d->recognition_real : 0.0, 100 * s.recognition_identity, 100 * s.content,
+                  s.keeps_action && (!d || d->keeps_action) ? "yes" : "no", s.jerk_real > 0 ? s.jerk_output / s.jerk_real : 0.0,
+                  s.low_foot_real > 0 ? s.low_foot_output / s.low_foot_real : 0.0);
     }
   }
-  std::cout << "* identity (the neutral input) is measured: the judges name a style, never neutral, so it reads as chance\n";
+  std::cout << "* identity (the neutral input) is measured: every fill of an action is the same clip, so it reads as chance\n"
+               "  content: test fills read as their own action; keeps: >= 0.9x the unchanged input's rate on test and dev;\n"
+               "  jerk, low-foot: test output / the hidden real clips'\n";
   std::cout << "report: " << o.report_dir << "/index.md (" << rep->seconds << " s)\n";
   return kExitOk;
 }

@@ -192,6 +192,7 @@ TEST_CASE("eval: held-out clips reach nothing (perturbing them changes no synthe
     CHECK(a.folds[i].judge_digest == b.folds[i].judge_digest);
     CHECK(a.folds[i].reference_digest == b.folds[i].reference_digest);
     CHECK(a.folds[i].judge_digest != c.folds[i].judge_digest);
+    CHECK(a.folds[i].ridge_weights == b.folds[i].ridge_weights);
   }
   int gait_rows = 0, real_changed = 0;
   for (std::size_t i = 0; i < a.rows.size(); ++i) {
@@ -200,6 +201,13 @@ TEST_CASE("eval: held-out clips reach nothing (perturbing them changes no synthe
     CAPTURE(a.rows[i].action + ":" + a.rows[i].style + " " + a.rows[i].method);
     CHECK(a.rows[i].synth_digest == b.rows[i].synth_digest);
     CHECK(a.rows[i].synth_digest != c.rows[i].synth_digest);
+    // The judges' reading of the fills, their centre included, and the content judge's
+    // are the same bits: no hidden clip reached the normalisation.
+    REQUIRE(a.rows[i].judges.size() == b.rows[i].judges.size());
+    for (std::size_t j = 0; j < a.rows[i].judges.size(); ++j)
+      for (std::size_t k = 0; k < a.rows[i].judges[j].synth.size(); ++k)
+        CHECK(a.rows[i].judges[j].synth[k].margin == b.rows[i].judges[j].synth[k].margin);
+    CHECK(a.rows[i].content_hit == b.rows[i].content_hit);
     // The hidden clips themselves did change: the measurement against them is free to move.
     real_changed += a.rows[i].dtw_error != b.rows[i].dtw_error;
   }

@@ -16,6 +16,7 @@
 #include "stylefill/motion/splice.hpp"
 #include "stylefill/transfer/segment_sources.hpp"
 #include "transfer_support.hpp"
+namespace fs = std::filesystem;
 
 namespace {
 

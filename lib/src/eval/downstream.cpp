@@ -9,6 +9,7 @@
 
 #include "stylefill/library/library.hpp"
 #include "stylefill/library/synthesize.hpp"
+#include "stylefill/eval/centre.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/judge.hpp"
 #include "stylefill/eval/metrics.hpp"
@@ -63,25 +64,54 @@ class FoldRunner {
   }
   const corpus::ClipRecord& rec(int i) const { return ec_.captured[i].record; }
 
-  // Judges trained on captured clips `ids` (by index) plus filled clips.
+  // Judges trained on captured clips `idx` plus filled clips, each set centred on its
+  // own action centre: the captured clips of an action on theirs, its fills on theirs.
   std::vector<Judge> train(const std::vector<int>& idx, const std::vector<std::pair<const Filled*, std::string>>& filled,
                            TrainingSet* record) const {
-    std::vector<Eigen::VectorXd> x;
-    std::vector<std::string> y;
+    std::map<std::pair<std::string, bool>, std::pair<std::vector<Eigen::VectorXd>, std::vector<std::string>>> sets;
     for (int i : idx) {
-      x.push_back(ec_.delta(ec_.features[i], rec(i).action));
-      y.push_back(rec(i).style);
+      auto& set = sets[{rec(i).action, false}];
+      set.first.push_back(ec_.features[i]);
+      set.second.push_back(rec(i).style);
       record->captured_ids.push_back(rec(i).id);
     }
     for (const auto& [f, style] : filled) {
-      x.push_back(ec_.delta(f->features, rec(f->input).action));
-      y.push_back(style);
+      auto& set = sets[{rec(f->input).action, true}];
+      set.first.push_back(f->features);
+      set.second.push_back(style);
+    }
+    std::vector<Eigen::VectorXd> x;
+    std::vector<std::string> y, groups;
+    for (const auto& [key, set] : sets) {
+      const Eigen::VectorXd c = action_centre(set.first, set.second);
+      for (std::size_t i = 0; i < set.first.size(); ++i) {
+        x.push_back(set.first[i] - c);
+        y.push_back(set.second[i]);
+        groups.push_back(ec_.families.at(key.first));
+      }
     }
     record->filled = static_cast<int>(filled.size());
     std::vector<Judge> out;
     const int joints = ec_.captured.front().animation.skeleton->joint_count();
-    for (const auto& spec : downstream_judges()) out.push_back(Judge::train(spec, x, y, joints));
+    for (const auto& spec : downstream_judges()) out.push_back(Judge::train(spec, x, y, joints, groups));
     return out;
+  }
+
+  // The centre of captured clips `idx` (one action's), or of filled clips.
+  Eigen::VectorXd centre_of(const std::vector<int>& idx) const {
+    std::vector<Eigen::VectorXd> x;
+    std::vector<std::string> styles;
+    for (int i : idx) x.push_back(ec_.features[i]), styles.push_back(rec(i).style);
+    return action_centre(x, styles);
+  }
+  Eigen::VectorXd fill_centre(const std::map<std::pair<std::string, std::string>, std::vector<Filled>>& filled,
+                              const std::string& action) const {
+    std::vector<Eigen::VectorXd> x;
+    std::vector<std::string> styles;
+    for (const auto& [cell, fs] : filled)
+      if (cell.first == action)
+        for (const auto& f : fs) x.push_back(f.features), styles.push_back(cell.second);
+    return action_centre(x, styles);
   }
 
   // Eq. 5 core transfer of captured clip `input` with `library` as the only examples
@@ -173,6 +203,17 @@ class FoldRunner {
     const std::vector<Judge> limited = train(visible_styled, {}, &fr.fold.limited);
     const std::vector<Judge> enhanced = train(visible_styled, filled_list, &fr.fold.enhanced);
 
+    // Readings: each action's hidden real clips on their own centre, every synthesized
+    // clip of the action on the centre of its fills (no hidden clip reaches either).
+    std::map<std::string, Eigen::VectorXd> real_centre, synth_centre;
+    for (const auto& [a, s] : fold_.cells) {
+      if (real_centre.count(a)) continue;
+      std::vector<int> of_action;
+      for (int i : hidden_styled)
+        if (rec(i).action == a) of_action.push_back(i);
+      real_centre[a] = centre_of(of_action);
+      synth_centre[a] = fill_centre(filled, a);
+    }
     for (const auto& cell : fold_.cells) {
       // Named references, not a structured binding: the lambdas below capture them
       // (clang before 16 cannot capture a binding).
@@ -191,7 +232,7 @@ class FoldRunner {
       for (const auto& j : downstream_judges()) dc.classifier_hits[j.name] = {0, 0, 0};
 
       for (int c : reals) {
-        const Eigen::VectorXd x = ec_.delta(ec_.features[c], action);
+        const Eigen::VectorXd x = ec_.features[c] - real_centre.at(action);
         std::vector<int> all_but_c;
         for (int i = 0; i < n; ++i)
           if (styled(i) && i != c) all_but_c.push_back(i);
@@ -207,7 +248,7 @@ class FoldRunner {
       // The same-action transfer, per neutral input of the action.
       const std::vector<Filled>& fills = filled[cell];
       auto score = [&](int v, const motion::Animation& out) {
-        const Eigen::VectorXd fx = ec_.delta(clip_features(out), action);
+        const Eigen::VectorXd fx = clip_features(out) - synth_centre.at(action);
         const bool hit = limited.front().judge(fx, style).predicted == style;
         for (int c : reals) {
           const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
@@ -261,7 +302,7 @@ class FoldRunner {
           if (!any) continue;
           SF_ASSIGN(const motion::Animation out, same_action_transfer(std::move(ex), style, input));
           const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
-          const bool hit = limited.front().judge(ec_.delta(clip_features(out), action), style).predicted == style;
+          const bool hit = limited.front().judge(clip_features(out) - synth_centre.at(action), style).predicted == style;
           dc.transfer_pairs[2] += 1;
           dc.transfer_hits[2] += hit;
           dc.transfer_error[2] += e.mean;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/motion.hpp"
@@ -44,7 +46,7 @@ Eigen::VectorXd clip_features(const motion::Animation& anim, int up) {
   const RelativePositions rp = root_relative_positions(anim, H, up);
   const auto& rel = rp.p;
   const auto world = motion::world_positions(anim);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(8 * J + 5);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(feature_count(J));
   for (int j = 0; j < J; ++j) {
     Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
     for (int f = 0; f < F; ++f) mean += rel[static_cast<std::size_t>(f) * J + j] / F;
@@ -80,6 +82,29 @@ Eigen::VectorXd clip_features(const motion::Animation& anim, int up) {
   x[8 * J] = hm;
   x[8 * J + 1] = std::sqrt(hs);
   x.segment<3>(8 * J + 2) = extent;
+  x.segment(kPositionBlock(J), 7 * J) = rotation_features(anim);
+  return x;
+}
+
+Eigen::VectorXd rotation_features(const motion::Animation& anim) {
+  const int F = anim.frame_count, J = anim.skeleton->joint_count();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(7 * J);
+  if (F < 1) return x;
+  for (int j = 0; j < J; ++j) {
+    // The root's local rotation carries the heading: left out, like the world placement.
+    if (anim.skeleton->parent(j) < 0) continue;
+    Eigen::Matrix3d mean = Eigen::Matrix3d::Zero(), prev = motion::local_rotation(anim, j, 0);
+    double speed = 0;
+    for (int f = 0; f < F; ++f) {
+      const Eigen::Matrix3d R = motion::local_rotation(anim, j, f);
+      mean += R / F;
+      if (f > 0) speed += Eigen::AngleAxisd(prev.transpose() * R).angle() / anim.frame_time / (F - 1);
+      prev = R;
+    }
+    x.segment<3>(7 * j) = mean.col(0);
+    x.segment<3>(7 * j + 3) = mean.col(1);
+    x[7 * j + 6] = speed;
+  }
   return x;
 }
 
@@ -99,10 +124,11 @@ std::string to_string(FeatureGroup g) {
 std::vector<int> feature_indices(FeatureGroup g, int J) {
   std::vector<int> out;
   auto posture = [&](int i) {
-    if (i >= 8 * J) return i == 8 * J || i >= 8 * J + 2;  // root height mean, extents
-    return i % 8 < 3;                                      // mean relative position
+    if (i >= kPositionBlock(J)) return (i - kPositionBlock(J)) % 7 < 6;  // mean local rotation
+    if (i >= 8 * J) return i == 8 * J || i >= 8 * J + 2;                  // root height mean, extents
+    return i % 8 < 3;                                                      // mean relative position
   };
-  for (int i = 0; i < 8 * J + 5; ++i)
+  for (int i = 0; i < feature_count(J); ++i)
     if (g == FeatureGroup::all || (g == FeatureGroup::posture) == posture(i)) out.push_back(i);
   return out;
 }

@@ -219,6 +219,8 @@ class PairRunner {
 Result<HeterogeneousReport> run_heterogeneous(const corpus::Corpus& corpus, const HeterogeneousOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.methods.empty()) return make_error(ErrorCode::usage, "no method to evaluate");
+  for (const auto& m : o.methods)
+    if (m.copy) return make_error(ErrorCode::usage, "the copy control belongs to the held-out evaluation, not --heterogeneous");
   if (!(o.crossfade_seconds >= 0) || o.crossfade_seconds > 10)
     return make_error(ErrorCode::usage, "the crossfade must be between 0 and 10 s");
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();

@@ -1,6 +1,7 @@
 #include "stylefill/eval/judge.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 
@@ -20,6 +21,11 @@ const std::vector<JudgeSpec>& judges() {
   return all;
 }
 
+const std::vector<double>& ridge_grid() {
+  static const std::vector<double> grid = {0.01, 0.03, 0.1, 0.3, 1.0, 3.0};
+  return grid;
+}
+
 Eigen::VectorXd Judge::select(const Eigen::VectorXd& x) const {
   Eigen::VectorXd out(static_cast<Eigen::Index>(indices_.size()));
   for (std::size_t i = 0; i < indices_.size(); ++i) out[static_cast<Eigen::Index>(i)] = x[indices_[i]];
@@ -27,14 +33,19 @@ Eigen::VectorXd Judge::select(const Eigen::VectorXd& x) const {
 }
 
 Judge Judge::train(const JudgeSpec& spec, const std::vector<Eigen::VectorXd>& x, const std::vector<std::string>& labels,
-                   int joints) {
+                   int joints, const std::vector<std::string>& groups) {
   Judge j;
   j.spec_ = spec;
   j.indices_ = feature_indices(spec.group, joints);
+  j.position_block_ = kPositionBlock(joints);
   std::vector<Eigen::VectorXd> sx;
   sx.reserve(x.size());
   for (const auto& v : x) sx.push_back(j.select(v));
-  j.ridge_ = StyleClassifier::train(sx, labels);
+  constexpr double kDefaultRidge = 0.1;
+  if (spec.kind == JudgeKind::ridge)
+    j.ridge_weight_ = groups.empty() ? kDefaultRidge
+                                     : StyleClassifier::choose_ridge(sx, labels, groups, ridge_grid(), kDefaultRidge);
+  j.ridge_ = StyleClassifier::train(sx, labels, spec.kind == JudgeKind::ridge ? j.ridge_weight_ : kDefaultRidge);
   if (spec.kind == JudgeKind::knn) {
     const auto& classes = j.ridge_.classes();
     for (std::size_t i = 0; i < sx.size(); ++i) {
@@ -81,7 +92,11 @@ Verdict Judge::judge(const Eigen::VectorXd& x, const std::string& target) const 
 }
 
 double Judge::distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
-  return (ridge_.standardize(select(a)) - ridge_.standardize(select(b))).norm();
+  const Eigen::VectorXd d = ridge_.standardize(select(a)) - ridge_.standardize(select(b));
+  double sum = 0;
+  for (std::size_t i = 0; i < indices_.size(); ++i)
+    if (indices_[i] < position_block_) sum += d[static_cast<Eigen::Index>(i)] * d[static_cast<Eigen::Index>(i)];
+  return std::sqrt(sum);
 }
 
 }  // namespace stylefill::eval

@@ -10,10 +10,13 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/library/library.hpp"
 #include "stylefill/library/synthesize.hpp"
+#include "stylefill/eval/centre.hpp"
+#include "stylefill/eval/content_judge.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/metrics.hpp"
 #include "stylefill/eval/setup.hpp"
@@ -64,7 +67,7 @@ struct Shared {
 struct HiddenClip {
   int index = -1;  // into captured
   std::optional<motion::Motion> motion;  // decomposed with the fold's reference (NPSS)
-  double jerk = 0, skate = 0;            // method-independent, computed once per fold
+  double jerk = 0, skate = 0, low_foot = 0;  // method-independent, computed once per fold
 };
 
 // The hidden clip's own jerk and foot skate (heights/s), as the pipeline measures them.
@@ -73,6 +76,7 @@ HiddenClip hidden_clip(const motion::Animation& a, int index) {
   h.index = index;
   h.jerk = jerk(a);
   h.skate = own_contact_skate(a);
+  h.low_foot = low_foot_speed(a);
   return h;
 }
 
@@ -82,16 +86,25 @@ struct FoldOutput {
   std::optional<Error> error;
 };
 
-// Stage "measure": one (cell, method) from its synthesized clips.
-CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vector<Judge>& judges,
-                   const std::pair<std::string, std::string>& cell, const MethodSpec& method, int k,
-                   const std::vector<int>& inputs, const std::vector<motion::Animation>& outputs,
-                   const std::vector<transfer::ClipMetrics>& metrics, const std::vector<HiddenClip>& hidden,
-                   const motion::RotationReferencePtr& reference) {
+// A (cell, method) measured but not yet judged: the style judges read its fills against
+// the centre of all fills of the same action and method, so they wait for the fold's end.
+struct Pending {
+  CellResult row;
+  std::vector<Eigen::VectorXd> fills;  // clip_features per synthesized clip
+  std::vector<int> inputs;             // indices into captured
+  std::vector<int> hidden;             // indices into captured
+};
+
+// Stage "measure": one (cell, method) from its synthesized clips, all but the style verdicts.
+Pending measure(const Shared& sh, const Fold& fold, int half, const Judge& distance_judge, const ContentJudge& content,
+                const std::pair<std::string, std::string>& cell, const MethodSpec& method, int k,
+                const std::vector<int>& inputs, const std::vector<motion::Animation>& outputs,
+                const std::vector<transfer::ClipMetrics>& metrics, const std::vector<HiddenClip>& hidden,
+                const motion::RotationReferencePtr& reference) {
   const auto& cap = *sh.captured;
   const auto& [action, style] = cell;
-  const Eigen::VectorXd& origin = sh.neutral_mean.at(action);
-  CellResult r;
+  Pending p;
+  CellResult& r = p.row;
   r.protocol = sh.options->protocols.front();
   r.fold = fold.name;
   r.half = half;
@@ -101,31 +114,20 @@ CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vect
   r.style = style;
   r.method = method.name;
   r.restricted_k = k;
-  std::vector<Eigen::VectorXd> out_features;
-  for (const auto& a : outputs) out_features.push_back(clip_features(a));
-  for (const Judge& j : judges) {
-    JudgeScore js;
-    js.judge = j.spec().name;
-    for (const auto& h : hidden) js.real_hit += j.judge(sh.features[h.index] - origin, style).predicted == style;
-    for (int i : inputs) js.identity_hit += j.judge(sh.features[i] - origin, style).predicted == style;
-    for (const auto& f : out_features) {
-      js.synth.push_back(j.judge(f - origin, style));
-      js.synth_hit += js.synth.back().predicted == style;
-    }
-    r.judges.push_back(std::move(js));
-  }
-  const JudgeScore& head = r.judges.front();
+  p.inputs = inputs;
+  for (const auto& h : hidden) p.hidden.push_back(h.index);
+  for (const auto& a : outputs) p.fills.push_back(clip_features(a));
   r.real = static_cast<int>(hidden.size());
   r.identity = static_cast<int>(inputs.size());
   r.synth = static_cast<int>(outputs.size());
-  r.real_hit = head.real_hit;
-  r.identity_hit = head.identity_hit;
-  r.synth_hit = head.synth_hit;
-  for (const auto& v : head.synth) r.predicted.push_back(v.predicted);
+  for (const auto& f : p.fills) r.content_hit += content.action(f) == action;
+  for (const auto& h : hidden) r.content_real_hit += content.action(sh.features[h.index]) == action;
+  for (int i : inputs) r.content_identity_hit += content.action(sh.features[i]) == action;
 
   for (const auto& h : hidden) {
     r.jerk_real += h.jerk / hidden.size();
     r.skate_real += h.skate / hidden.size();
+    r.low_foot_real += h.low_foot / hidden.size();
   }
   Sha256 digest;
   const double nin = static_cast<double>(outputs.size());
@@ -136,8 +138,8 @@ CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vect
     double ratio = 0, np = 0, de = 0, dp = 0;
     auto mo = motion::decompose(out, sh.motion, reference);
     for (const auto& h : hidden) {
-      const double dn = judges.front().distance(sh.features[inputs[i]], sh.features[h.index]);
-      const double ds = judges.front().distance(out_features[i], sh.features[h.index]);
+      const double dn = distance_judge.distance(sh.features[inputs[i]], sh.features[h.index]);
+      const double ds = distance_judge.distance(p.fills[i], sh.features[h.index]);
       ratio += (dn > 0 ? ds / dn : 1.0) / hidden.size();
       if (mo.ok() && h.motion) np += npss(*mo, *h.motion) / hidden.size();
       const JointError je = dtw_joint_error(out, cap[h.index].animation);
@@ -149,11 +151,15 @@ CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vect
     r.dtw_error += de / nin;
     r.dtw_percent += dp / nin;
     double skate_in = metrics[i].skate_input, skate_out = metrics[i].skate_clean;
-    // The identity's skate is the input's, measured with the same contacts.
-    if (method.identity) skate_in = skate_out = own_contact_skate(in);
+    // The identity's and the copy's skate are the clips' own, measured with the same contacts.
+    if (method.identity || method.copy) skate_in = skate_out = own_contact_skate(in);
+    if (method.copy) skate_out = own_contact_skate(out);
     r.skate_input += skate_in / nin;
     r.skate_output += skate_out / nin;
     r.skate_own += own_contact_skate(out) / nin;
+    r.low_foot_input += low_foot_speed(in) / nin;
+    r.low_foot_output += low_foot_speed(out) / nin;
+    r.hover += planted_foot_height(out, in) / nin;
     r.jerk_input += jerk(in) / nin;
     r.jerk_output += jerk(out) / nin;
     r.root_deviation = std::max(r.root_deviation, metrics[i].max_root_path_deviation);
@@ -161,7 +167,79 @@ CellResult measure(const Shared& sh, const Fold& fold, int half, const std::vect
     r.non_finite += non_finite_count(out);
   }
   r.synth_digest = digest.hex();
-  return r;
+  return p;
+}
+
+// The clips of `action` the judges read beside a set under test: its visible real styled
+// clips of the styles the set lacks (the cell protocol's other styles; none when every
+// styled clip of the action is hidden).
+void add_visible_styles(const Shared& sh, const Fold& fold, const std::string& action, std::vector<Eigen::VectorXd>& x,
+                        std::vector<std::string>& styles) {
+  const auto& cap = *sh.captured;
+  const std::set<std::string> have(styles.begin(), styles.end());
+  for (std::size_t i = 0; i < cap.size(); ++i) {
+    const auto& rec = cap[i].record;
+    if (rec.action != action || rec.style == sh.neutral || have.count(rec.style) ||
+        fold.hides(rec.action, rec.style, sh.neutral))
+      continue;
+    x.push_back(sh.features[i]);
+    styles.push_back(rec.style);
+  }
+}
+
+// Stage "judge": every style judge's verdicts on the pending rows, each set (the fills of
+// one action and method, the action's hidden real clips, its unchanged inputs) read
+// against its own action centre (eval/centre.hpp).
+void judge_pending(const Shared& sh, const Fold& fold, const std::vector<Judge>& judges, std::vector<Pending>& pending) {
+  // Rows of one action, method and k share their fills' centre.
+  std::map<std::tuple<std::string, std::string, int>, std::vector<Pending*>> sets;
+  for (auto& p : pending) sets[{p.row.action, p.row.method, p.row.restricted_k}].push_back(&p);
+  auto centre_of = [&](const std::string& action, std::vector<Eigen::VectorXd> x, std::vector<std::string> styles) {
+    add_visible_styles(sh, fold, action, x, styles);
+    return action_centre(x, styles);
+  };
+  for (auto& [key, rows] : sets) {
+    const std::string& action = std::get<0>(key);
+    std::vector<Eigen::VectorXd> fills, real, inputs;
+    std::vector<std::string> fill_styles, real_styles, input_styles;
+    for (const Pending* p : rows) {
+      for (const auto& f : p->fills) fills.push_back(f), fill_styles.push_back(p->row.style);
+      for (int h : p->hidden) real.push_back(sh.features[h]), real_styles.push_back(p->row.style);
+      for (int i : p->inputs) inputs.push_back(sh.features[i]), input_styles.push_back(p->row.style);
+    }
+    const Eigen::VectorXd c_fill = centre_of(action, fills, fill_styles), c_real = centre_of(action, real, real_styles),
+                          c_input = centre_of(action, inputs, input_styles);
+    for (Pending* p : rows) {
+      CellResult& r = p->row;
+      const std::string& style = r.style;
+      for (const Judge& j : judges) {
+        JudgeScore js;
+        js.judge = j.spec().name;
+        for (int h : p->hidden) js.real_hit += j.judge(sh.features[h] - c_real, style).predicted == style;
+        for (int i : p->inputs) js.identity_hit += j.judge(sh.features[i] - c_input, style).predicted == style;
+        for (const auto& f : p->fills) {
+          js.synth.push_back(j.judge(f - c_fill, style));
+          js.synth_hit += js.synth.back().predicted == style;
+        }
+        r.judges.push_back(std::move(js));
+      }
+      const JudgeScore& head = r.judges.front();
+      r.real_hit = head.real_hit;
+      r.identity_hit = head.identity_hit;
+      r.synth_hit = head.synth_hit;
+      for (const auto& v : head.synth) r.predicted.push_back(v.predicted);
+    }
+  }
+}
+
+// The copy control's "fill" of (action, style) for each input: the real clip of `style`
+// from the nearest source action (by skeletal power) that has one among `clips`.
+std::optional<int> copy_source(const std::vector<std::string>& sources, const std::string& style,
+                               const std::vector<transfer::LibraryClip>& clips, const std::map<std::int64_t, int>& index_of) {
+  for (const std::string& src : sources)
+    for (const auto& c : clips)
+      if (c.action == src && c.style == style) return index_of.at(c.id);
+  return std::nullopt;
 }
 
 // One fold, all stages. Runs on one thread (called inside the parallel loop).
@@ -199,24 +277,46 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
       for (const auto& q : library.front().motion->reference->joint) hash_doubles(h, {q.coeffs().data(), 4});
     fo.info.reference_digest = h.hex();
   }
-  std::vector<Eigen::VectorXd> x;
-  std::vector<std::string> y;
-  Sha256 jd;
+  // train: the style judges on the visible styled clips, each centred on its action's
+  // mean over styles; the content judge on every neutral clip and the visible styled ones.
+  std::map<std::string, std::pair<std::vector<Eigen::VectorXd>, std::vector<std::string>>> per_action;
+  std::vector<Eigen::VectorXd> neutral_x, styled_x;
+  std::vector<std::string> neutral_a, styled_a;
   for (std::size_t i = 0; i < cap.size(); ++i) {
     const auto& rec = cap[i].record;
-    if (!fold.judge_may_see(rec.action, rec.style, sh.neutral) || !sh.neutral_mean.count(rec.action)) continue;
-    if (!judge_ok(rec.action)) continue;
-    if (rec.style == sh.neutral) continue;  // the judge names a style (see loo.hpp)
-    x.push_back(sh.features[i] - sh.neutral_mean.at(rec.action));
-    y.push_back(rec.style);
-    hash_doubles(jd, {x.back().data(), static_cast<std::size_t>(x.back().size())});
-    jd.update(rec.style + "\n");
+    if (!sh.neutral_mean.count(rec.action) || !judge_ok(rec.action)) continue;
+    if (rec.style == sh.neutral) {
+      neutral_x.push_back(sh.features[i]);
+      neutral_a.push_back(rec.action);
+      continue;
+    }
+    if (!fold.judge_may_see(rec.action, rec.style, sh.neutral)) continue;
+    per_action[rec.action].first.push_back(sh.features[i]);
+    per_action[rec.action].second.push_back(rec.style);
+    styled_x.push_back(sh.features[i]);
+    styled_a.push_back(rec.action);
+  }
+  std::vector<Eigen::VectorXd> x;
+  std::vector<std::string> y, groups;
+  Sha256 jd;
+  for (const auto& [action, set] : per_action) {
+    const Eigen::VectorXd centre = action_centre(set.first, set.second);
+    for (std::size_t i = 0; i < set.first.size(); ++i) {
+      x.push_back(set.first[i] - centre);
+      y.push_back(set.second[i]);
+      groups.push_back(sh.family.at(action));
+      hash_doubles(jd, {x.back().data(), static_cast<std::size_t>(x.back().size())});
+      jd.update(y.back() + "\n");
+    }
   }
   fo.info.judge_clips = static_cast<int>(x.size());
   fo.info.judge_digest = jd.hex();
   const int joints = cap.front().animation.skeleton->joint_count();
   std::vector<Judge> judges;
-  for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints));
+  for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints, groups));
+  for (const Judge& j : judges) fo.info.ridge_weights.push_back(j.ridge_weight());
+  const ContentJudge content = ContentJudge::train(neutral_x, neutral_a, styled_x, styled_a);
+  std::vector<Pending> pending;
 
   std::map<std::int64_t, const transfer::LibraryClip*> by_id;
   for (const auto& c : library) by_id[c.id] = &c;
@@ -297,6 +397,18 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
           if (method.identity) {
             outputs = targets;
             metrics.resize(targets.size());
+          } else if (method.copy) {
+            // One copy per input, so the control is counted like a fill.
+            for (const auto& [a, s] : group) {
+              const auto src = copy_source(sources[a], s, clips, index_of);
+              if (!src) {
+                fo.error = make_error(ErrorCode::not_found, "the copy control of " + a + ":" + s +
+                                                                    " has no visible '" + s + "' clip of another action");
+                return fo;
+              }
+              for (std::size_t n = 0; n < inputs[a].size(); ++n) outputs.push_back(cap[*src].animation);
+            }
+            metrics.resize(outputs.size());
           } else {
             auto synth = library::StyleSynthesizer::build(clips, sh.neutral, style, method.settings, lengths, 1);
             if (!synth.ok()) {
@@ -319,15 +431,17 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
                                                     std::make_move_iterator(outputs.begin() + at + in.size()));
             std::vector<transfer::ClipMetrics> cell_metrics(metrics.begin() + at, metrics.begin() + at + in.size());
             at += in.size();
-            CellResult r = measure(sh, fold, half, judges, c, method, k, in, cell_out, cell_metrics, hidden[c.first],
-                                   by_id.at(cap[in.front()].record.id)->motion->reference);
-            r.source_actions = sources[c.first];
-            fo.rows.push_back(std::move(r));
+            Pending p = measure(sh, fold, half, judges.front(), content, c, method, k, in, cell_out, cell_metrics,
+                                hidden[c.first], by_id.at(cap[in.front()].record.id)->motion->reference);
+            p.row.source_actions = sources[c.first];
+            pending.push_back(std::move(p));
           }
         }
       }
     }
   }
+  judge_pending(sh, fold, judges, pending);
+  for (auto& p : pending) fo.rows.push_back(std::move(p.row));
   return fo;
 }
 
@@ -347,9 +461,9 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
   m.name = spec;
   const auto parts = split_on(spec, '+');
   if (parts.empty()) return make_error(ErrorCode::usage, "empty method");
-  if (parts[0] == "identity") {
-    m.identity = true;
-    if (parts.size() > 1) return make_error(ErrorCode::usage, "identity takes no modifiers");
+  if (parts[0] == "identity" || parts[0] == "copy") {
+    (parts[0] == "copy" ? m.copy : m.identity) = true;
+    if (parts.size() > 1) return make_error(ErrorCode::usage, parts[0] + " takes no modifiers");
     return m;
   }
   if (parts[0] != "default") {
@@ -422,9 +536,9 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   sh.source = corpus.path();
   sh.captured = &captured;
   for (const auto& m : o.methods)
-    if (!m.identity) sh.motion = m.settings.motion;
+    if (!m.identity && !m.copy) sh.motion = m.settings.motion;
   for (const auto& m : o.methods)
-    if (!m.identity && (m.settings.motion.up_axis != sh.motion.up_axis ||
+    if (!m.identity && !m.copy && (m.settings.motion.up_axis != sh.motion.up_axis ||
                         m.settings.motion.rotations != sh.motion.rotations))
       return make_error(ErrorCode::usage, "the methods of one evaluation must share their DOF settings");
   sh.features = ec.features;
@@ -480,7 +594,7 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   rep.table1 = table1(all_clips, neutral);
   nlohmann::json methods = nlohmann::json::array();
   for (const auto& m : o.methods)
-    methods.push_back({{"name", m.name}, {"settings", m.identity ? nlohmann::json() : transfer::to_json(m.settings)}});
+    methods.push_back({{"name", m.name}, {"settings", m.identity || m.copy ? nlohmann::json() : transfer::to_json(m.settings)}});
   nlohmann::json protocols = nlohmann::json::array();
   for (Protocol p : o.protocols) protocols.push_back(to_string(p));
   rep.config = {{"methods", methods},     {"cells", cells.size()}, {"restricted_k", sh.ks},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "stylefill/eval/features.hpp"
 #include "stylefill/motion/dtw.hpp"
@@ -134,6 +135,50 @@ double own_contact_skate(const motion::Animation& a) {
   auto legs = transfer::find_legs(*a.skeleton, feet);
   if (!legs.ok()) return 0;
   return transfer::foot_skate(a, transfer::detect_contacts(a, *legs, feet), motion::skeleton_height(a));
+}
+
+double low_foot_speed(const motion::Animation& a) {
+  const transfer::FootSettings feet = transfer::TransferSettings{}.feet;
+  auto legs = transfer::find_legs(*a.skeleton, feet);
+  const int F = a.frame_count, J = a.skeleton->joint_count(), up = feet.up_axis;
+  if (!legs.ok() || legs->empty() || F < 2) return 0;
+  const auto p = motion::world_positions(a);
+  const double H = motion::skeleton_height(a);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const auto& leg : *legs)
+    for (int f = 0; f < F; ++f) lowest = std::min(lowest, p[static_cast<std::size_t>(f) * J + leg.foot][up]);
+  double sum = 0;
+  int n = 0;
+  for (const auto& leg : *legs)
+    for (int f = 1; f < F; ++f) {
+      const Eigen::Vector3d& now = p[static_cast<std::size_t>(f) * J + leg.foot];
+      Eigen::Vector3d d = now - p[static_cast<std::size_t>(f - 1) * J + leg.foot];
+      if (now[up] > lowest + kLowFoot * H) continue;
+      d[up] = 0;
+      sum += d.norm() / a.frame_time;
+      ++n;
+    }
+  return n && H > 0 ? sum / n / H : 0.0;
+}
+
+double planted_foot_height(const motion::Animation& output, const motion::Animation& input) {
+  const transfer::FootSettings feet = transfer::TransferSettings{}.feet;
+  auto legs = transfer::find_legs(*input.skeleton, feet);
+  if (!legs.ok() || legs->empty() || output.frame_count != input.frame_count) return 0;
+  const transfer::Contacts c = transfer::detect_contacts(input, *legs, feet);
+  const auto po = motion::world_positions(output), pi = motion::world_positions(input);
+  const int J = input.skeleton->joint_count(), up = feet.up_axis;
+  double sum = 0;
+  int n = 0;
+  for (std::size_t l = 0; l < c.legs.size(); ++l)
+    for (int f = 0; f < input.frame_count; ++f)
+      if (c.planted[l][f]) {
+        const std::size_t k = static_cast<std::size_t>(f) * J + c.legs[l].foot;
+        sum += po[k][up] - pi[k][up];
+        ++n;
+      }
+  const double H = motion::skeleton_height(input);
+  return n && H > 0 ? sum / n / H : 0.0;
 }
 
 }  // namespace stylefill::eval

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "stylefill/base/fs.hpp"
+#include "stylefill/eval/content_judge.hpp"
 #include "stylefill/eval/bar_chart.hpp"
 #include "stylefill/generated/version.hpp"
 
@@ -56,7 +57,7 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& 
   for (const auto& m : methods_of(rep)) {
     MethodSummary s;
     s.method = m;
-    int synth = 0, hit = 0, real = 0, real_hit = 0, id = 0, id_hit = 0;
+    int synth = 0, hit = 0, real = 0, real_hit = 0, id = 0, id_hit = 0, c_hit = 0, c_real = 0, c_id = 0;
     std::vector<double> ratios;
     for (const auto& r : rep.rows) {
       if (r.method != m || !in_scope(r, sc)) continue;
@@ -69,7 +70,10 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& 
       s.npss += r.npss, s.dtw_error += r.dtw_error, s.dtw_percent += r.dtw_percent;
       s.skate_input += r.skate_input, s.skate_output += r.skate_output, s.skate_real += r.skate_real;
       s.skate_own += r.skate_own;
-      s.jerk_output += r.jerk_output, s.jerk_real += r.jerk_real;
+      s.jerk_output += r.jerk_output, s.jerk_real += r.jerk_real, s.jerk_input += r.jerk_input;
+      s.low_foot_input += r.low_foot_input, s.low_foot_output += r.low_foot_output, s.low_foot_real += r.low_foot_real;
+      s.hover += r.hover;
+      c_hit += r.content_hit, c_real += r.content_real_hit, c_id += r.content_identity_hit;
       s.root_deviation = std::max(s.root_deviation, r.root_deviation);
       s.bone_deviation = std::max(s.bone_deviation, r.bone_deviation);
       s.non_finite += r.non_finite;
@@ -83,7 +87,12 @@ std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& 
     s.distance_ratio_median = ratios[ratios.size() / 2];
     s.npss /= n, s.dtw_error /= n, s.dtw_percent /= n, s.skate_input /= n, s.skate_output /= n, s.skate_real /= n;
     s.skate_own /= n;
-    s.jerk_output /= n, s.jerk_real /= n;
+    s.jerk_output /= n, s.jerk_real /= n, s.jerk_input /= n;
+    s.low_foot_input /= n, s.low_foot_output /= n, s.low_foot_real /= n, s.hover /= n;
+    s.content = synth ? double(c_hit) / synth : 0;
+    s.content_real = real ? double(c_real) / real : 0;
+    s.content_identity = id ? double(c_id) / id : 0;
+    s.keeps_action = s.content >= kContentKeep * s.content_identity;
     out.push_back(s);
   }
   return out;
@@ -133,6 +142,9 @@ nlohmann::json to_json(const EvalReport& rep) {
                     {"skate_output", r.skate_output}, {"skate_own", r.skate_own}, {"skate_real", r.skate_real}, {"jerk_input", r.jerk_input},
                     {"jerk_output", r.jerk_output}, {"jerk_real", r.jerk_real}, {"root_deviation", r.root_deviation},
                     {"bone_deviation", r.bone_deviation}, {"non_finite", r.non_finite},
+                    {"content_hit", r.content_hit}, {"content_real_hit", r.content_real_hit},
+                    {"content_identity_hit", r.content_identity_hit}, {"low_foot_input", r.low_foot_input},
+                    {"low_foot_output", r.low_foot_output}, {"low_foot_real", r.low_foot_real}, {"hover", r.hover},
                     {"source_actions", r.source_actions}, {"synth_digest", r.synth_digest}});
   }
   // Summaries: the headline judge for every protocol, split and k ("summary", which
@@ -155,7 +167,11 @@ nlohmann::json to_json(const EvalReport& rep) {
                                 {"skate_input", s.skate_input}, {"skate_output", s.skate_output}, {"skate_own", s.skate_own},
                                 {"skate_real", s.skate_real}, {"jerk_output", s.jerk_output}, {"jerk_real", s.jerk_real},
                                 {"root_deviation_max", s.root_deviation}, {"bone_deviation_max", s.bone_deviation},
-                                {"non_finite", s.non_finite}};
+                                {"non_finite", s.non_finite}, {"content", s.content},
+                                {"content_real", s.content_real}, {"content_identity", s.content_identity},
+                                {"keeps_action", s.keeps_action}, {"jerk_input", s.jerk_input},
+                                {"low_foot_input", s.low_foot_input}, {"low_foot_output", s.low_foot_output},
+                                {"low_foot_real", s.low_foot_real}, {"hover", s.hover}};
             (judge.name == judges().front().name ? summary : robustness).push_back(std::move(j));
           }
         }
@@ -163,7 +179,8 @@ nlohmann::json to_json(const EvalReport& rep) {
   for (const auto& f : rep.folds)
     folds.push_back({{"protocol", to_string(f.protocol)}, {"name", f.name}, {"half", f.half}, {"excluded_actions", f.excluded_actions},
                      {"hidden_clips", f.hidden_clips}, {"library_clips", f.library_clips}, {"judge_clips", f.judge_clips},
-                     {"judge_digest", f.judge_digest}, {"reference_digest", f.reference_digest}});
+                     {"judge_digest", f.judge_digest}, {"reference_digest", f.reference_digest},
+                     {"ridge_weights", f.ridge_weights}});
   nlohmann::json split = nlohmann::json::object();
   for (const auto& [family, s] : rep.split) split[family] = to_string(s);
   return {{"tool", {{"name", kToolName}, {"version", kVersion}, {"git_commit", kGitCommit}}},
@@ -200,17 +217,23 @@ std::string to_markdown(const EvalReport& rep) {
      << "dev = " << join(families_of[Split::dev]) << " (" << cells_of[Split::dev] << " cells); test = "
      << join(families_of[Split::test]) << " (" << cells_of[Split::test] << " cells). Settings are chosen on dev; "
         "the headline is test.\n\n"
-     << "**Judges.** Style classifiers trained on real clips only, on time-domain features (root-relative posture "
-        "and its spread, joint speeds, extents, all / skeleton height) taken as differences to the same action's "
-        "neutral clips. *ridge* (headline): one-vs-rest ridge on every feature. Robustness: *ridge-posture* (mean "
-        "posture features only), *ridge-dynamics* (spread and speed features only), *knn* (5 nearest neighbours, "
-        "every feature). The judges are trained on styled clips only and name a non-neutral style (with neutral "
-        "training clips, which all sit at the origin, the identity would be 0 by construction). *real* is a judge's "
-        "rate on the hidden real clips. *identity* is the unmodified neutral input, measured: it reads as the chance "
-        "level. Note that synthesized clips can score above *real*: the judges learn each style from the same "
-        "other-action clips the transfer takes it from, so a clip built from them resembles what the judge knows "
-        "better than the held-out performance does. Recognition says the style's direction was carried, not that "
-        "the clip equals the real one.\n\n"
+     << "**Judges.** Style classifiers trained on real clips only, on time-domain features: root-relative posture "
+        "in the root's heading frame and its spread, joint speeds, extents (all / skeleton height), and each joint's "
+        "mean local rotation and angular speed. Every clip set is read centred on its own action's mean over "
+        "styles (the training actions' real clips on theirs, a hidden action's real clips on theirs, a method's "
+        "fills on the mean of its fills of the action), so what is left is how the styles differ. *ridge* "
+        "(headline): one-vs-rest ridge on every feature, its weight chosen by leave-one-family-out "
+        "cross-validation on its own training clips. Robustness: *ridge-posture* (mean posture and rotation "
+        "features), *ridge-dynamics* (spread, speed and angular-speed features), *knn* (5 nearest neighbours, "
+        "every feature). *real* is a judge's rate on the hidden real clips: how well the instrument sees real "
+        "style, beside every method. *identity* is the unmodified neutral input: every fill of the action is the "
+        "same clip, so it reads as chance.\n\n"
+     << "**Copy control and content judge.** *copy* is a fill that is another action's real clip of the cell's "
+        "style (the nearest source by skeletal power): a style judge trained on the sources recognizes it, so "
+        "recognition alone would reward copying. The *content judge* reads which action a clip performs (nearest "
+        "neutral prototype, features scaled by how much styles move them; `eval/content_judge.hpp`). A method "
+        "*keeps its action* when its fills read as their own action at least 0.9× as often as the unchanged "
+        "input does; the copy control must fail that. *content real* is the rate on the hidden real clips.\n\n"
      << (rep.config.value("disjoint_judges", false)
              ? "**Disjoint judges.** The visible actions are split in two halves by a rule on names "
                "(`eval::judge_half`); every fold runs twice, with one half as the only style sources and judges "
@@ -221,23 +244,29 @@ std::string to_markdown(const EvalReport& rep) {
         "standardized space (< 1: moved toward the real style). NPSS: power-spectrum similarity to the real clip. "
         "DTW error: root-relative joint position error after DTW alignment. Skate: planted-foot speed, heights/s: input, output on the input's contacts (what the "
         "foot cleanup pins), output on its own contacts (what a viewer sees; real clips are measured so). "
-        "Jerk: heights/s³.\n";
+        "Jerk: heights/s³. Low-foot speed: on each clip's own frames, wherever a foot is within 3% of the "
+        "height above the clip's lowest foot point, its horizontal speed (heights/s), with no contact detection a "
+        "cleanup could pin. Hover: the output's foot height above the input's on the input's contacts (heights).\n";
   for (Protocol p : protocols) {
     md << "\n## Protocol " << to_string(p) << "\n\n"
-       << "| method | **test** | dev | real test / dev | identity | distance ratio (test, median) | "
-          "NPSS | DTW error (cm / % height) | skate in → out, own contacts (real) | jerk out (real) | root dev | bone dev | NaN |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| method | **test** | dev | real test / dev | identity | content test / dev (input) | keeps action | "
+          "jerk out (real) | low-foot speed out (real, input) | hover | distance ratio (test, median) | "
+          "NPSS | DTW error (cm / % height) | skate in → out, own contacts (real) | root dev | bone dev | NaN |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     const auto test = summarize(rep, {p, Split::test, 0, "ridge"});
     const auto dev = summarize(rep, {p, Split::dev, 0, "ridge"});
     for (const auto& s : test) {
       const auto d = std::find_if(dev.begin(), dev.end(), [&](const auto& x) { return x.method == s.method; });
       md << "| " << s.method << " | **" << pct(s.recognition) << "** | " << (d != dev.end() ? pct(d->recognition) : "—")
          << " | " << pct(s.recognition_real) << " / " << (d != dev.end() ? pct(d->recognition_real) : "—") << " | "
-         << pct(s.recognition_identity) << " | " << num(s.distance_ratio_median) << " | " << num(s.npss) << " | "
-         << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input) << " → "
-         << num(s.skate_output) << ", " << num(s.skate_own) << " (" << num(s.skate_real) << ") | " << num(s.jerk_output) << " ("
-         << num(s.jerk_real) << ") | " << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | "
-         << s.non_finite << " |\n";
+         << pct(s.recognition_identity) << " | " << pct(s.content) << " / "
+         << (d != dev.end() ? pct(d->content) : "—") << " (" << pct(s.content_identity) << ") | "
+         << (s.keeps_action && (d == dev.end() || d->keeps_action) ? "yes" : "**no**") << " | " << num(s.jerk_output)
+         << " (" << num(s.jerk_real) << ") | " << num(s.low_foot_output) << " (" << num(s.low_foot_real) << ", "
+         << num(s.low_foot_input) << ") | " << num(s.hover) << " | " << num(s.distance_ratio_median) << " | "
+         << num(s.npss) << " | " << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input)
+         << " → " << num(s.skate_output) << ", " << num(s.skate_own) << " (" << num(s.skate_real) << ") | "
+         << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | " << s.non_finite << " |\n";
     }
     // Robustness: every judge, both splits.
     md << "\n### Robustness (" << to_string(p) << "): recognition per judge, test / dev\n\n| method |";

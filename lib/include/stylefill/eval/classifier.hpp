@@ -15,6 +15,13 @@ class StyleClassifier {
   // the number of samples. Features with zero spread are ignored.
   static StyleClassifier train(const std::vector<Eigen::VectorXd>& x, const std::vector<std::string>& labels,
                                double ridge = 0.1);
+  // The ridge weight of `grid` with the best leave-one-group-out accuracy on (x, labels)
+  // (groups: each sample's family, so the weight is chosen the way a judge is used, on
+  // actions it never saw); ties go to the larger weight. Features are standardised once
+  // on all of x. Fewer than two groups: `fallback`. Solved in the dual, one symmetric
+  // eigendecomposition per group serving every weight.
+  static double choose_ridge(const std::vector<Eigen::VectorXd>& x, const std::vector<std::string>& labels,
+                             const std::vector<std::string>& groups, const std::vector<double>& grid, double fallback);
   std::string predict(const Eigen::VectorXd& x) const;
   // One score per class (classes() order); predict() is the arg max.
   Eigen::VectorXd scores(const Eigen::VectorXd& x) const;
@@ -23,6 +30,8 @@ class StyleClassifier {
   const std::vector<std::string>& classes() const { return classes_; }
 
  private:
+  // The mean and the floored inverse spreads of `x` (no weights, no classes).
+  static StyleClassifier fit_standardisation(const std::vector<Eigen::VectorXd>& x);
   Eigen::VectorXd mean_, inv_scale_;
   Eigen::MatrixXd W_;  // (features + 1) × classes
   std::vector<std::string> classes_;

@@ -10,7 +10,8 @@
 //             (leave-one-clip-out).
 // Two downstream methods are trained on each version and tested on the fold's real
 // styled clips:
-//   classifier  the evaluation's ridge and 5-NN judges (eval/judge.hpp) trained on the
+//   classifier  the evaluation's ridge and 5-NN judges (eval/judge.hpp, each set read on
+//               its own action centre, eval/centre.hpp) trained on the
 //               version's styled clips: is each real clip recognized as its style?
 //   transfer    a same-action example-based transfer, Eq. 5 core transfer with a
 //               styled clip of the action as the source and its neutral clip as the

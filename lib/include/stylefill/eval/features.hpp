@@ -5,7 +5,9 @@
 // which way it faces, or the performer's size. Per joint: mean and standard deviation
 // of that relative position (posture and how much it moves), mean and standard
 // deviation of its speed (heights/s); plus the root height (mean, std) and the mean
-// per-frame extent of the body along each axis.
+// per-frame extent of the body along each axis. Then each joint's local (parent-relative)
+// rotation: the first two columns of its mean rotation matrix and its mean angular speed
+// (rad/s), which read a bent neck or a stiff elbow whatever the bone lengths.
 
 #include <Eigen/Core>
 #include <string>
@@ -23,8 +25,15 @@ struct RelativePositions {
 };
 RelativePositions root_relative_positions(const motion::Animation& anim, double height, int up_axis = 1);
 
-// The feature vector of a clip (see above). Length: 8·joints + 5.
+// The feature vector of a clip (see above): feature_count(joints) values, the position
+// block (8·joints + 5) first, then rotation_features.
 Eigen::VectorXd clip_features(const motion::Animation& anim, int up_axis = 1);
+constexpr int kPositionBlock(int joints) { return 8 * joints + 5; }
+constexpr int feature_count(int joints) { return kPositionBlock(joints) + 7 * joints; }
+
+// Per joint: mean local rotation (columns 0 and 1, 6 values) and mean angular speed
+// (rad/s); zeros for the root, whose rotation carries the heading. Length 7·joints.
+Eigen::VectorXd rotation_features(const motion::Animation& anim);
 
 }  // namespace stylefill::eval
 
@@ -32,9 +41,10 @@ namespace stylefill::eval {
 
 // Which part of clip_features a judge reads (issue: robustness check).
 //  - all
-//  - posture:  per-joint mean relative position, mean root height, mean extent
+//  - posture:  per-joint mean relative position and mean local rotation, mean root
+//              height, mean extent
 //  - dynamics: per-joint spread of the relative position, mean and spread of joint
-//              speed, spread of the root height
+//              speed, mean angular speed, spread of the root height
 enum class FeatureGroup { all, posture, dynamics };
 std::string to_string(FeatureGroup g);
 

@@ -26,6 +26,9 @@ struct JudgeSpec {
 // The four judges above; the first is the headline.
 const std::vector<JudgeSpec>& judges();
 
+// The ridge weights a judge chooses from (relative to the number of training clips).
+const std::vector<double>& ridge_grid();
+
 // A judge's reading of one clip. margin = score of the target style − the best other
 // score (ridge: regression outputs; k-NN: votes among the k neighbours), > 0 on a hit.
 struct Verdict {
@@ -35,18 +38,26 @@ struct Verdict {
 
 class Judge {
  public:
-  // `x`: feature vectors (clip_features − the action's neutral mean) for `joints`
-  // joints; `labels` their styles. Standardisation is learned from `x` alone.
+  // `x`: feature vectors (clip_features − the action's centre) for `joints` joints;
+  // `labels` their styles; `groups` each clip's family, for choosing the ridge weight
+  // (empty: the weight 0.1). Standardisation and weight are learned from `x` alone.
   static Judge train(const JudgeSpec& spec, const std::vector<Eigen::VectorXd>& x,
-                     const std::vector<std::string>& labels, int joints);
+                     const std::vector<std::string>& labels, int joints,
+                     const std::vector<std::string>& groups = {});
   Verdict judge(const Eigen::VectorXd& x, const std::string& target) const;
-  // A standardized distance in this judge's feature space (for distance ratios).
+  // A standardized distance in this judge's feature space (for distance ratios), over
+  // its time-domain position features only (kPositionBlock): the mean local rotations
+  // restate posture in another parameterisation, and their small spreads would
+  // dominate a distance while adding nothing a classifier needs them for.
   double distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
   const JudgeSpec& spec() const { return spec_; }
+  double ridge_weight() const { return ridge_weight_; }  // the weight chosen (k-NN: 0)
 
  private:
   Eigen::VectorXd select(const Eigen::VectorXd& x) const;
   JudgeSpec spec_;
+  double ridge_weight_ = 0;
+  int position_block_ = 0;
   std::vector<int> indices_;
   StyleClassifier ridge_;                 // also the standardisation for k-NN
   std::vector<Eigen::VectorXd> points_;   // k-NN: standardized training points

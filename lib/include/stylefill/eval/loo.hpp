@@ -37,9 +37,13 @@ namespace stylefill::eval {
 // segment), segfix=SECONDS (a fixed grid), segpose (pose features only), segx=SECONDS
 // (crossfade).
 // "default" is the shipped TransferSettings (what `enhance` runs without a config).
+// "copy" is the copy control: each fill is the real clip of the cell's style from the
+// nearest source action (skeletal power) that has one, a fill that copies instead of
+// transferring. The style judges recognize it; the content judge must not.
 struct MethodSpec {
   std::string name;
   bool identity = false;
+  bool copy = false;
   transfer::TransferSettings settings;
 };
 Result<MethodSpec> parse_method_spec(const std::string& spec);
@@ -67,7 +71,7 @@ int judge_half(const std::string& action, const std::vector<std::string>& action
 
 // One judge's verdicts on one (cell, method).
 struct JudgeScore {
-  std::string judge;
+  std::string judge;  // real_hit and identity_hit read each set against its own centre
   int synth_hit = 0, real_hit = 0, identity_hit = 0;
   std::vector<Verdict> synth;  // per synthesized clip
 };
@@ -84,12 +88,18 @@ struct CellResult {
   int synth = 0, synth_hit = 0, real = 0, real_hit = 0, identity = 0, identity_hit = 0;
   std::vector<std::string> predicted;  // per synthesized clip
   std::vector<JudgeScore> judges;      // eval::judges() order
+  // The content judge (eval/content_judge.hpp): clips read as their own action, of the
+  // synthesized, the hidden real and the unchanged input clips.
+  int content_hit = 0, content_real_hit = 0, content_identity_hit = 0;
   double distance_ratio = 0;           // d(synth, real) / d(neutral, real), headline feature space
   double npss = 0, dtw_error = 0, dtw_percent = 0;
   // Skate (heights/s): input, output on the input's contacts (what the cleanup pins),
   // output on its own contacts (what a viewer sees), and the hidden real clips' on theirs.
   double skate_input = 0, skate_output = 0, skate_own = 0, skate_real = 0;
   double jerk_input = 0, jerk_output = 0, jerk_real = 0;
+  // Low-foot speed on each clip's own frames (heights/s, metrics.hpp) and the hover of
+  // the output's feet over the input's on the input's contacts (heights).
+  double low_foot_input = 0, low_foot_output = 0, low_foot_real = 0, hover = 0;
   double root_deviation = 0, bone_deviation = 0;
   int non_finite = 0;
   std::vector<std::string> source_actions;  // where the style came from, nearest first
@@ -105,6 +115,7 @@ struct FoldInfo {
   std::vector<std::string> excluded_actions;
   int hidden_clips = 0, library_clips = 0, judge_clips = 0;
   std::string judge_digest;      // SHA-256 of the judge's training features and labels
+  std::vector<double> ridge_weights;  // per judge (eval::judges() order), as cross-validation chose
   std::string reference_digest;  // SHA-256 of the rotation reference
 };
 

@@ -29,6 +29,16 @@ double jerk(const motion::Animation& anim);
 // settings: what a viewer of the clip sees, comparable between real and synthesized
 // clips. 0 when no legs are found.
 double own_contact_skate(const motion::Animation& anim);
+// Low-foot speed (heights/s): wherever a foot is low, within kLowFoot skeleton heights
+// above the lowest foot point of the clip, its mean horizontal speed. Read on the
+// clip's own frames, with no contact detection that a cleanup could have pinned. 0 when
+// no legs are found or no foot is ever low.
+constexpr double kLowFoot = 0.03;
+double low_foot_speed(const motion::Animation& anim);
+// Hover (heights): on the frames where `input`'s feet are planted (its own contacts),
+// the mean height of `output`'s foot above the input's. Positive when the output's
+// planted feet float. 0 when no legs or no contacts are found.
+double planted_foot_height(const motion::Animation& output, const motion::Animation& input);
 double bone_length_deviation(const motion::Animation& anim, const motion::Animation& reference);
 int non_finite_count(const motion::Animation& anim);
 

@@ -28,6 +28,11 @@ struct MethodSummary {
   double skate_input = 0, skate_output = 0, skate_own = 0, skate_real = 0, jerk_output = 0, jerk_real = 0;
   double root_deviation = 0, bone_deviation = 0;
   int non_finite = 0;
+  // The content judge's rates (synthesized, hidden real, unchanged input) and whether the
+  // method keeps its action: content ≥ kContentKeep × content_identity.
+  double content = 0, content_real = 0, content_identity = 0;
+  bool keeps_action = false;
+  double jerk_input = 0, low_foot_input = 0, low_foot_output = 0, low_foot_real = 0, hover = 0;
 };
 std::vector<MethodSummary> summarize(const EvalReport& report, const SummaryScope& scope);
 
