@@ -235,8 +235,10 @@ TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays 
 
 TEST_CASE("feet: the root drop's and lift's settings round-trip through JSON and are range-checked") {
   auto s = settings_from_json(
-      nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "reach_smoothing_seconds": 0.5, "lift_out_of_reach": false}})"), "t.json");
+      nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "reach_smoothing_seconds": 0.5, "lift_out_of_reach": false, "soft_reach": 0.1}})"), "t.json");
   REQUIRE(s.ok());
+  CHECK(s->feet.soft_reach == 0.1);
+  CHECK(FootSettings{}.soft_reach == 0.03);
   CHECK(!s->feet.lift_out_of_reach);
   CHECK(s->feet.max_root_drop == 0.02);
   CHECK(s->feet.reach_smoothing_seconds == 0.5);
@@ -244,7 +246,49 @@ TEST_CASE("feet: the root drop's and lift's settings round-trip through JSON and
   CHECK(back["feet"]["max_root_drop"] == 0.02);
   CHECK(back["feet"]["reach_smoothing_seconds"] == 0.5);
   CHECK(back["feet"]["lift_out_of_reach"] == false);
+  CHECK(back["feet"]["soft_reach"] == 0.1);
+  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"soft_reach": 0.6}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"lift_out_of_reach": 1}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.9}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"reach_smoothing_seconds": 5}})"), "t.json").ok());
+}
+
+TEST_CASE("feet: soft reach straightens a stretched leg without the hard clamp's jerk, and leaves an unstretched pose exact") {
+  // Knees bent 30 degrees, feet on the floor; the "stylized" clip raises the root 4 cm
+  // over two seconds, past the 2.8 cm the bent legs can give: the IK straightens them.
+  Animation input = standing(60);
+  for (const char* side : {"Left", "Right"}) {
+    const int hip = input.skeleton->find(std::string(side) + "UpLeg"), knee = input.skeleton->find(std::string(side) + "Leg");
+    for (int f = 0; f < input.frame_count; ++f) {
+      input.channel(input.skeleton->channel_begin(hip) + 1)[f] = -15.0;
+      input.channel(input.skeleton->channel_begin(knee) + 1)[f] = 30.0;
+    }
+  }
+  for (int f = 0; f < input.frame_count; ++f) input.channel(1)[f] = 93.0 - 82.0 * (1 - std::cos(15 * 3.14159265358979 / 180));
+  auto legs = find_legs(*input.skeleton, {});
+  REQUIRE(legs.ok());
+  const Contacts c = detect_contacts(input, *legs, {});
+  REQUIRE(c.frames_planted() == 2 * input.frame_count);
+  Animation raised = input;
+  for (int f = 0; f < raised.frame_count; ++f) raised.channel(1)[f] += 4.0 * f / (raised.frame_count - 1);
+  auto knee_jerk = [&](double soft) {
+    Animation out = raised;
+    FootSettings st;
+    st.lift_out_of_reach = false;  // the IK alone
+    st.soft_reach = soft;
+    remove_foot_sliding(out, c, st);
+    const auto p = world_positions(out);
+    const int J = out.skeleton->joint_count(), k = (*legs)[0].knee;
+    double worst = 0;
+    for (int f = 3; f < out.frame_count; ++f)
+      worst = std::max(worst, (p[f * J + k] - 3 * p[(f - 1) * J + k] + 3 * p[(f - 2) * J + k] - p[(f - 3) * J + k]).norm());
+    return worst;
+  };
+  const double hard = knee_jerk(0.0), soft = knee_jerk(0.03);
+  MESSAGE("knee third difference, hard clamp " << hard << " cm, soft reach " << soft << " cm");
+  CHECK(soft < 0.25 * hard);
+  // The unstretched input itself: soft reach changes no value.
+  Animation same = input;
+  remove_foot_sliding(same, c, {});
+  for (std::size_t i = 0; i < same.values.size(); ++i) REQUIRE(std::abs(same.values[i] - input.values[i]) < 1e-9);
 }

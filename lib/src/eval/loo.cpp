@@ -501,6 +501,8 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       j["segment_by"] = "sources";
       SF_ASSIGN(j["segment_source_threshold"], strict_number<double>(value, what));
     }
+    else if (key == "sr") { SF_ASSIGN(j["feet"]["soft_reach"], strict_number<double>(value, what)); }
+    else if (key == "bf") { SF_ASSIGN(j["feet"]["blend_frames"], strict_number<int>(value, what)); }
     else if (key == "rd") { SF_ASSIGN(j["feet"]["max_root_drop"], strict_number<double>(value, what)); }
     else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
@@ -515,7 +517,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, nolift, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, rd=, segth=, segmin=, segfix=, segpose, segx=, segsrc=)");
+                                              "' (known: nofoot, nolift, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, rd=, segth=, segmin=, segfix=, segpose, segx=, segsrc=, sr=, bf=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

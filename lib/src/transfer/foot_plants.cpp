@@ -65,6 +65,18 @@ std::pair<double, int> lock_weight(const std::vector<std::pair<int, int>>& segs,
   return {w, seg};
 }
 
+// The hip–ankle distance the IK bends the leg to for a target `raw` away, when the leg
+// spans `now`: clamped to what the bones can span and, where the IK stretches the leg past
+// both `now` and (1 − soft) of full extension, approaching full extension exponentially
+// (value and slope continuous). The pose the transfer gave is never softened: a leg the
+// IK does not stretch keeps its exact reach.
+double ik_reach(double raw, double now, double l1, double l2, double soft) {
+  const double lo = std::abs(l1 - l2) + 1e-6, full = l1 + l2 - 1e-6;
+  const double knee = std::max((1 - soft) * full, now);
+  if (soft <= 0 || raw <= knee || knee >= full) return std::clamp(raw, lo, full);
+  return knee + (full - knee) * (1 - std::exp(-(raw - knee) / (full - knee)));
+}
+
 // Per contact: the stylized foot's mean position over it, at the input's mean height.
 std::vector<Eigen::Vector3d> contact_locks(std::span<const Eigen::Vector3d> pos, int J, int foot,
                                           const std::vector<std::pair<int, int>>& segs,
@@ -365,7 +377,7 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
           seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] + lift[f] * Eigen::Vector3d::Unit(up) - free));
       const double l1 = (K - H).norm(), l2 = (A - K).norm();
       if (l1 < 1e-9 || l2 < 1e-9) continue;
-      const double d = std::clamp((T - H).norm(), std::abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6);
+      const double d = ik_reach((T - H).norm(), (A - H).norm(), l1, l2, st.soft_reach);
       // Knee: rotate the shin in the leg's plane to get hip–ankle distance d.
       const Eigen::Vector3d u = H - K, v = A - K;
       Eigen::Vector3d n = u.cross(v);

@@ -163,7 +163,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     const json& f = j["feet"];
     if (!f.is_object()) return bad(source, "feet", "must be an object");
     static const std::set<std::string> fk = {"foot_joints", "height_threshold", "speed_threshold", "min_contact_frames", "blend_frames",
-                                           "max_root_drop", "reach_smoothing_seconds", "lift_out_of_reach"};
+                                           "max_root_drop", "reach_smoothing_seconds", "lift_out_of_reach", "soft_reach"};
     for (const auto& [key, value] : f.items())
       if (!fk.count(key)) return bad(source, "feet." + key, "unknown key");
     if (f.contains("foot_joints")) {
@@ -187,6 +187,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
       if (!f["lift_out_of_reach"].is_boolean()) return bad(source, "feet.lift_out_of_reach", "must be true or false");
       s.feet.lift_out_of_reach = f["lift_out_of_reach"].get<bool>();
     }
+    if (f.contains("soft_reach")) { SF_ASSIGN(s.feet.soft_reach, number(f["soft_reach"], "feet.soft_reach", source, 0, 0.5)); }
     if (f.contains("reach_smoothing_seconds")) {
       SF_ASSIGN(s.feet.reach_smoothing_seconds, number(f["reach_smoothing_seconds"], "feet.reach_smoothing_seconds", source, 0, 2));
     }
@@ -268,7 +269,8 @@ json to_json(const TransferSettings& s) {
         {"blend_frames", s.feet.blend_frames},
         {"max_root_drop", s.feet.max_root_drop},
         {"reach_smoothing_seconds", s.feet.reach_smoothing_seconds},
-        {"lift_out_of_reach", s.feet.lift_out_of_reach}}},
+        {"lift_out_of_reach", s.feet.lift_out_of_reach},
+        {"soft_reach", s.feet.soft_reach}}},
   };
 }
 

@@ -35,7 +35,8 @@ namespace stylefill::eval {
 // (delta smoothing), rp=κ (ratio prior), ac=eq5|eq5_then_ratio|ratio,
 // phase=paper|style_change; segmented: segth=THRESHOLD, segmin=SECONDS (shortest
 // segment), segfix=SECONDS (a fixed grid), segpose (pose features only), segx=SECONDS
-// (crossfade).
+// (crossfade); rd=DROP, nolift, sr=SOFT (feet.soft_reach), bf=FRAMES (feet.blend_frames),
+// segsrc=THRESHOLD.
 // "default" is the shipped TransferSettings (what `enhance` runs without a config).
 // "copy" is the copy control: each fill is the real clip of the cell's style from the
 // nearest source action (skeletal power) that has one, a fill that copies instead of

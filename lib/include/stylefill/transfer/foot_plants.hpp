@@ -22,7 +22,12 @@ struct FootSettings {
   double height_threshold = 0.06;  // × skeleton height above the foot's lowest point in the clip
   double speed_threshold = 0.25;   // × skeleton height per second, horizontal
   int min_contact_frames = 3;
-  int blend_frames = 4;            // frames to blend IK in before and out after a contact
+  int blend_frames = 8;            // frames to blend IK in before and out after a contact
+  // The IK's reach saturates smoothly past (1 − soft_reach) of the leg's full extension
+  // (hip–ankle distance approaches full extension exponentially instead of clamping),
+  // so a stance leg near straight does not snap: a hard clamp's kink is a jerk spike.
+  // 0: the hard clamp. Chosen on the dev split with blend_frames (docs/QUALITY.md).
+  double soft_reach = 0.03;
   // Root drop: where the stylized hips rose or tilted so that a planted foot's lock is
   // beyond its leg's reach, the pelvis comes straight down by what that frame needs, at
   // most max_root_drop × skeleton height, smoothed by a running maximum and a raised
