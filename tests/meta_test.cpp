@@ -50,10 +50,10 @@ TEST_CASE("meta: the binary names the commit it was built from, -dirty when the 
   CHECK_MESSAGE(version.find("(" + commit + ")") != std::string::npos, version << " vs " << commit);
 }
 
-TEST_CASE("meta: every library file includes only its own module and those below it in the README's layering") {
-  // The order is the README's architecture table (| N | `module/` | ...), so the table
+TEST_CASE("meta: every library file includes only its own module and those below it in docs/ARCHITECTURE.md's layering") {
+  // The order is docs/ARCHITECTURE.md's table (| N | `module/` | ...), so the table
   // and the code cannot drift apart.
-  const std::string readme = test::slurp(fs::path(STYLEFILL_SOURCE_DIR) / "README.md");
+  const std::string readme = test::slurp(fs::path(STYLEFILL_SOURCE_DIR) / "docs" / "ARCHITECTURE.md");
   std::map<std::string, int> layer;
   const std::regex row("\\n\\| (\\d+) \\| `([a-z_]+)/` \\|");
   for (std::sregex_iterator it(readme.begin(), readme.end(), row), end; it != end; ++it)
@@ -69,7 +69,7 @@ TEST_CASE("meta: every library file includes only its own module and those below
       if (ext != ".hpp" && ext != ".cpp") continue;
       const std::string module = fs::relative(e.path(), base).begin()->string();
       CAPTURE(e.path().string());
-      REQUIRE_MESSAGE(layer.count(module), "module '" << module << "' is not in the README's architecture table");
+      REQUIRE_MESSAGE(layer.count(module), "module '" << module << "' is not in docs/ARCHITECTURE.md's table");
       ++files;
       const std::string text = test::slurp(e.path());
       for (std::sregex_iterator it(text.begin(), text.end(), include), end; it != end; ++it) {

@@ -116,6 +116,7 @@ TEST_CASE("change points by sources: cut where the two parts' pair weights diffe
     st.method = Method::segmented;
     st.segment_by = SegmentBy::sources;
     st.selection = sel;
+    st.blend_width = 1.5;  // narrow enough that the two parts weigh their sources apart
     st.segments.min_seconds = 1.0;
     st.segments.threshold = 1.0;  // the pose-and-speed criterion would never cut
     st.segment_source_threshold = 0.3;

@@ -124,14 +124,15 @@ struct TransferSettings {
   // WindowSelection::blend: kernel width as a multiple of the median of the pairs' nearest
   // window distances to the target window (as blend_width is for whole clips).
   double window_blend_width = 1.5;
-  // Default blend, width 1.5, with ac = eq5: chosen on the dev splits with disjoint
-  // judges (docs/EVALUATION-disjoint.md): the best mean, over the action and family
-  // protocols, of the smallest gain over the paper's core across the four judges, among
-  // widths {0.5, 0.75, 1, 1.5, 2, 3} and the AC policies below.
+  // Default blend, width 3, with ac = eq5: chosen on the dev split by the rule of
+  // scripts/eval/select-default.py (docs/EVALUATION-variants.md): the best mean dev
+  // recognition over the action and family protocols and the four judges, among the
+  // variants that keep their action and stay within 1.25x the real clips' jerk and
+  // low-foot speed, by more than 2 points over the previous default (width 1.5).
   SourceSelection selection = SourceSelection::blend;
   // SourceSelection::blend: kernel width σ as a multiple of the median power distance
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
-  double blend_width = 1.5;
+  double blend_width = 3.0;
   BlendParts blend_parts = BlendParts::whole;
   PostureGoal posture_goal = PostureGoal::spectral;
   // PostureGoal::descriptors: the ridge weight toward the spectral Δμ, relative to the
