@@ -197,6 +197,15 @@ TEST_CASE("judges: the copy control is recognized as its style and fails the con
         CHECK(std::find(g.begin(), g.end(), f.ridge_weights[j]) != g.end());
       }
   CHECK(!eval::parse_method_spec("copy+nofoot").ok());
+  // With disjoint judges the style judges train on half the actions, but every action's
+  // neutral clips stay the content judge's prototypes: the input still reads as itself.
+  o.disjoint_judges = true;
+  auto half = eval::run_eval(*c, o);
+  REQUIRE_MESSAGE(half.ok(), half.error().to_string());
+  const auto hs = eval::summarize(*half, {eval::Protocol::action, std::nullopt, 0, "ridge"});
+  REQUIRE(hs.size() == 3);
+  CHECK(hs[0].content_identity == 1.0);
+  CHECK(!hs[1].keeps_action);
 }
 
 TEST_CASE("judges (Bandai): real held-out clips are recognized above the bar on test, copy fails the content judge, core keeps its action") {

@@ -284,13 +284,15 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
   std::vector<std::string> neutral_a, styled_a;
   for (std::size_t i = 0; i < cap.size(); ++i) {
     const auto& rec = cap[i].record;
-    if (!sh.neutral_mean.count(rec.action) || !judge_ok(rec.action)) continue;
+    if (!sh.neutral_mean.count(rec.action)) continue;
+    // Every action's neutral clips are visible (they are the fills' inputs): each is a
+    // prototype of the content judge, whichever half the style judges train on.
     if (rec.style == sh.neutral) {
       neutral_x.push_back(sh.features[i]);
       neutral_a.push_back(rec.action);
       continue;
     }
-    if (!fold.judge_may_see(rec.action, rec.style, sh.neutral)) continue;
+    if (!judge_ok(rec.action) || !fold.judge_may_see(rec.action, rec.style, sh.neutral)) continue;
     per_action[rec.action].first.push_back(sh.features[i]);
     per_action[rec.action].second.push_back(rec.style);
     styled_x.push_back(sh.features[i]);
