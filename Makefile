@@ -100,7 +100,7 @@ screenshot: build
 	  --bvh-dir $(EVAL_DATA) --cell kick:angry --screenshot docs/report.png
 
 # ASan + UBSan (GCC) build in build-asan/ (CMakePresets.json: -O1, assertions on, no benchmarks);
-# runs the tests, or those ASAN_CTEST selects (.ci/run runs a subset, see the README).
+# runs the tests, or those ASAN_CTEST selects (.ci/run runs a subset, see docs/TESTING.md).
 ASAN_CTEST ?=
 SAN_ENV = ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 asan: deps

@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   // (128 KiB, raised only as buffers are freed): each such buffer was a fresh mapping,
   // page-faulted in and unmapped on free, and page faults take the process's mmap lock,
   // so a 2-thread fill's workers queued on it (Bandai-1: 1.29 s at 2 threads against
-  // 1.16 s at 1). From the heap, freed buffers are reused (README, Performance, row J).
+  // 1.16 s at 1). From the heap, freed buffers are reused (docs/PERFORMANCE.md).
   // 32 MiB is the largest threshold every glibc accepts; the trim threshold is set only
   // if it was (setting it alone would freeze the mmap threshold at 128 KiB).
   if (mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1) mallopt(M_TRIM_THRESHOLD, 64 << 20);

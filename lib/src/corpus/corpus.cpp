@@ -185,7 +185,7 @@ Result<Corpus> Corpus::open(const std::string& path, OpenMode mode) {
     // A new corpus gets 64 KiB pages (SQLite's default is 4 KiB): a clip's frames are
     // 0.1-1 MB, so each was an overflow chain of 25-250 pages, every one written twice
     // (WAL, then checkpoint) with its own system call. Bandai-1's fill spends half the
-    // write time it did (README, Performance). Set before WAL mode and the first table;
+    // write time it did (docs/PERFORMANCE.md). Set before WAL mode and the first table;
     // an existing file keeps its page size.
     if (state.empty) SF_TRY(db.exec("PRAGMA page_size = 65536"));
     SF_TRY(db.exec("PRAGMA journal_mode = WAL"));

@@ -1,5 +1,5 @@
 #pragma once
-// Sharded fills, for clusters (README, Running on a Slurm cluster): `enhance --shard K/N
+// Sharded fills, for clusters (docs/SLURM.md): `enhance --shard K/N
 // --output SHARD.db` stylizes the items of shard K of N into a shard file and never
 // writes the corpus; `merge` checks a complete set of shards and writes their clips
 // into the corpus in one transaction, with the ids, takes, provenance and content

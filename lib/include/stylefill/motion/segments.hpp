@@ -18,8 +18,8 @@
 
 namespace stylefill::motion {
 
-// threshold and min_seconds were chosen on the dev split (README, How the transfer
-// works: segmented) among thresholds {0.1, 0.2, 0.3, 0.5} × shortest segments
+// threshold and min_seconds were chosen on the dev split (docs/DESIGN.md,
+// segmented) among thresholds {0.1, 0.2, 0.3, 0.5} × shortest segments
 // {0.5, 1} s and fixed grids of {0.5, 1, 2} s, by the smallest gain over core across
 // the heterogeneous benchmark's two segments and the homogeneous family protocol, then
 // the mean gain: 0.1 and 0.5 s scored +8.9 / 0 / 0 points (0.1 and 1 s: +5.3 / 0 / 0).

@@ -94,7 +94,7 @@ enum class SegmentBy {
 struct TransferSettings {
   // Default from the evaluation on Bandai-Namco (docs/EVALUATION.md): core well ahead
   // of windowed and generalized under every protocol; segmented ties it on dev's single
-  // actions and gains only on joined clips (README, How the transfer works).
+  // actions and gains only on joined clips (docs/DESIGN.md).
   Method method = Method::core;
   DcPolicy dc = DcPolicy::signed_mean;
   // s[ω] = R[ω] / max R (Eq. 5). With a large mean angle the DC bin is the maximum
@@ -104,22 +104,21 @@ struct TransferSettings {
   // over the scales. One 2 s window covers a step cycle or a gesture at any frame rate
   // (the paper's 17, 19, 21 frames at 120 fps, paper_window_seconds(), all round to 5
   // frames at 30 fps: one scale of a sixth of a second). Chosen on the dev split with
-  // disjoint judges among the paper's, 1 s and 2 s (README, How the transfer works).
+  // disjoint judges among the paper's, 1 s and 2 s (docs/DESIGN.md).
   std::vector<double> window_seconds = {2.0};
   int k_neighbours = 1;            // WindowSelection::nearest: reference windows blended per target window
   // Windowed/generalized: σ in seconds of a Gaussian over time applied to each frame's
   // blended style difference (ΔR, Δμ) before Eq. 5, and (generalized) to Eq. 8's phase
   // targets; three box filters (spectral/smoothing.hpp). 0 leaves it per frame (the paper),
   // where the nearest window, and so the change, may switch from frame to frame. 0.5
-  // was chosen on the dev split with disjoint judges among {0, 0.25, 0.5, 1} (README,
-  // How the transfer works): jerk of the paper windows' output 793 -> 61.5 (real 60.3),
+  // was chosen on the dev split with disjoint judges among {0, 0.25, 0.5, 1} (docs/DESIGN.md): jerk of the paper windows' output 793 -> 61.5 (real 60.3),
   // measured with the nearest-window pick, the default then.
   double delta_smoothing_seconds = 0.5;
   Pairing pairing = Pairing::dtw;
   // blend, width 1.5: chosen on the dev split with disjoint judges by the rule that chose
   // core's blend (the mean over action and family of the smallest gain over the paper's
   // core across the four judges): 0.0 against nearest's −7.45, among widths {0.5, 0.75,
-  // 1, 1.5, 2, 3} (−2.7, −1.5, −0.6, 0.0, −0.3, −0.3). README, How the transfer works.
+  // 1, 1.5, 2, 3} (−2.7, −1.5, −0.6, 0.0, −0.3, −0.3). docs/DESIGN.md.
   WindowSelection window_selection = WindowSelection::blend;
   // WindowSelection::blend: kernel width as a multiple of the median of the pairs' nearest
   // window distances to the target window (as blend_width is for whole clips).
@@ -141,7 +140,7 @@ struct TransferSettings {
   // Core: the AC change (ratio: P^s/P^r, Eq. 6 power of styled over neutral, clamped to
   // [1/4, 4]). Default eq5. `ratio` scores higher with judges that share the sources'
   // training clips, but not with disjoint judges, where it loses on dynamics: it fits the
-  // judge rather than carrying style (README, Evaluation).
+  // judge rather than carrying style (docs/QUALITY.md).
   AcPolicy ac = AcPolicy::eq5;
   // κ of the amplitude ratio's prior (transfer/style_delta.hpp): 0 takes P^s/P^r as is.
   // 0.5 was best on dev for `ratio` with the shared judges.
@@ -156,7 +155,7 @@ struct TransferSettings {
   // which one segment's change gives way to the next's (centred on the cut; shortened
   // to fit the segments on either side).
   motion::SegmentSettings segments;
-  // `motion` by default: `sources` lost on dev (README, How the transfer works).
+  // `motion` by default: `sources` lost on dev (docs/DESIGN.md).
   SegmentBy segment_by = SegmentBy::motion;
   // SegmentBy::sources: the total-variation distance between the two parts' pair
   // weights a cut needs (transfer/segment_sources.hpp); above 1 never cuts. 0.3 finds
