@@ -135,4 +135,6 @@ TEST_CASE("downstream (Bandai): eval --downstream --protocol family scores 70 te
                       tmp.path / "eval").code == 2);
   CHECK(test::run_cli({"eval", db.string(), "--downstream", "--disjoint-judges", "--report", out.string()},
                       tmp.path / "eval").code == 2);
+  CHECK(test::run_cli({"eval", db.string(), "--downstream", "--protocol", "cell", "--report", out.string()},
+                      tmp.path / "eval").code == 2);
 }

@@ -287,8 +287,16 @@ TEST_CASE("feet: soft reach straightens a stretched leg without the hard clamp's
   const double hard = knee_jerk(0.0), soft = knee_jerk(0.03);
   MESSAGE("knee third difference, hard clamp " << hard << " cm, soft reach " << soft << " cm");
   CHECK(soft < 0.25 * hard);
-  // The unstretched input itself: soft reach changes no value.
-  Animation same = input;
-  remove_foot_sliding(same, c, {});
-  for (std::size_t i = 0; i < same.values.size(); ++i) REQUIRE(std::abs(same.values[i] - input.values[i]) < 1e-9);
+  // Where the IK does not stretch a leg, soft reach changes no bit of the hard clamp's
+  // output: the bent input itself, and a straight standing leg at full extension (where a
+  // soft reach that ignored the pose would pull the foot up).
+  for (const Animation& still : {input, standing(60)}) {
+    const Contacts cs = detect_contacts(still, *legs, {});
+    Animation soft_out = still, hard_out = still;
+    FootSettings hard;
+    hard.soft_reach = 0;
+    remove_foot_sliding(soft_out, cs, {});
+    remove_foot_sliding(hard_out, cs, hard);
+    CHECK(soft_out.values == hard_out.values);
+  }
 }

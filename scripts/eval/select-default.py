@@ -9,7 +9,8 @@ The rule, fixed before the variants are read:
   2. Score: the mean dev recognition over the protocols (action, family) and the four
      judges (ridge, ridge-posture, ridge-dynamics, knn).
   3. The default moves to the best eligible method only when its score beats the
-     current default's by more than MARGIN points (2.0: about two dev cells).
+     current default's by more than MARGIN points (2.0: about two dev cells), whether or
+     not the current default is eligible itself.
 Test figures are printed beside, and used for nothing.
 
 Usage: select-default.py EVAL_JSON [--current core] [--markdown]
@@ -85,9 +86,12 @@ def main():
     if cur is None or best is None:
         print("rule: no decision (current default or an eligible method missing)")
         return
-    moves = best[0] != cur[0] and (cur[3] or best[1] > cur[1] + MARGIN)
+    # Step 3 as stated: a move needs the margin, also when the current default is not
+    # eligible itself (a lower score is never a reason to move).
+    moves = best[0] != cur[0] and best[1] > cur[1] + MARGIN
     print("rule: best eligible %s (dev %.1f); current %s (dev %.1f%s) -> default %s" %
-          (best[0], best[1], cur[0], cur[1], ", not eligible" if cur[3] else "", best[0] if moves else cur[0]))
+          (best[0], best[1], cur[0], cur[1], ", not eligible: " + "; ".join(cur[3]) if cur[3] else "",
+           best[0] if moves else cur[0]))
 
 
 if __name__ == "__main__":

@@ -329,6 +329,10 @@ class FoldRunner {
 Result<DownstreamReport> run_downstream(const corpus::Corpus& corpus, const DownstreamOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const int threads = o.threads > 0 ? o.threads : omp_get_max_threads();
+  // The judges read a hidden action's clips against the mean of its styles; a cell fold
+  // hides one style, which would be read against itself.
+  if (o.protocol == Protocol::cell)
+    return make_error(ErrorCode::usage, "--downstream hides whole actions: use --protocol action or family, not cell");
   SF_ASSIGN(const EvalCorpus ec, load_eval_corpus(corpus, o.families, threads));
   std::vector<std::pair<std::string, std::string>> cells = o.cells.empty() ? ec.evaluable : o.cells;
   for (const auto& c : cells)

@@ -28,6 +28,7 @@ RelativePositions root_relative_positions(const motion::Animation& anim, double 
     const Eigen::Quaterniond q(rot[static_cast<std::size_t>(f) * J + root]);
     const double heading_deg = 2.0 * std::atan2(q.vec()[up], q.w()) * 180.0 / 3.14159265358979323846;
     const Eigen::Matrix3d unturn = motion::axis_rotation(up, -heading_deg);
+    out.unturn.push_back(unturn);
     const Eigen::Vector3d r = pos[static_cast<std::size_t>(f) * J + root];
     for (int j = 0; j < J; ++j) {
       Eigen::Vector3d p = pos[static_cast<std::size_t>(f) * J + j] - r;
@@ -79,20 +80,34 @@ Eigen::VectorXd clip_features(const motion::Animation& anim, int up) {
     }
     extent += (hi - lo) / F;
   }
+  // The root's mean travel in its own heading frame (heights/s): forward, back or
+  // sideways, whichever way the clip faces in the world.
+  Eigen::Vector3d travel = Eigen::Vector3d::Zero();
+  for (int f = 1; f < F; ++f)
+    travel += rp.unturn[static_cast<std::size_t>(f)] *
+              (world[static_cast<std::size_t>(f) * J + root] - world[static_cast<std::size_t>(f - 1) * J + root]) /
+              anim.frame_time / H / (F - 1);
   x[8 * J] = hm;
   x[8 * J + 1] = std::sqrt(hs);
   x.segment<3>(8 * J + 2) = extent;
-  x.segment(kPositionBlock(J), 7 * J) = rotation_features(anim);
+  x.segment<3>(8 * J + 5) = travel;
+  x.segment(kPositionBlock(J), 7 * J) = rotation_features(anim, rp.root);
   return x;
 }
 
-Eigen::VectorXd rotation_features(const motion::Animation& anim) {
+Eigen::VectorXd rotation_features(const motion::Animation& anim, int root) {
   const int F = anim.frame_count, J = anim.skeleton->joint_count();
   Eigen::VectorXd x = Eigen::VectorXd::Zero(7 * J);
   if (F < 1) return x;
+  auto above_root = [&](int j) {  // the motion root or one of its ancestors
+    for (int k = root; k >= 0; k = anim.skeleton->parent(k))
+      if (k == j) return true;
+    return false;
+  };
   for (int j = 0; j < J; ++j) {
-    // The root's local rotation carries the heading: left out, like the world placement.
-    if (anim.skeleton->parent(j) < 0) continue;
+    // The motion root's rotation (and its ancestors') carries the heading: left out,
+    // like the world placement; its tilt shows in the root-relative positions.
+    if (anim.skeleton->parent(j) < 0 || above_root(j)) continue;
     Eigen::Matrix3d mean = Eigen::Matrix3d::Zero(), prev = motion::local_rotation(anim, j, 0);
     double speed = 0;
     for (int f = 0; f < F; ++f) {
@@ -125,7 +140,7 @@ std::vector<int> feature_indices(FeatureGroup g, int J) {
   std::vector<int> out;
   auto posture = [&](int i) {
     if (i >= kPositionBlock(J)) return (i - kPositionBlock(J)) % 7 < 6;  // mean local rotation
-    if (i >= 8 * J) return i == 8 * J || i >= 8 * J + 2;                  // root height mean, extents
+    if (i >= 8 * J) return i == 8 * J || (i >= 8 * J + 2 && i < 8 * J + 5);  // root height mean, extents
     return i % 8 < 3;                                                      // mean relative position
   };
   for (int i = 0; i < feature_count(J); ++i)

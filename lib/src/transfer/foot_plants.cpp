@@ -50,13 +50,19 @@ std::vector<std::pair<int, int>> segments(const std::vector<char>& planted) {
 Eigen::Vector2d horizontal(const Eigen::Vector3d& p, int up) { return {p[(up + 1) % 3], p[(up + 2) % 3]}; }
 
 // The IK's weight at frame f: 1 inside a contact, ramping to 0 over `blend` frames
-// outside it, with the contact it comes from (-1: none near).
+// outside it, with the contact it comes from (-1: none near). `segs` are in time order.
+// Toward a neighbouring contact the ramp is at most half the free frames between them,
+// so the two ramps never overlap and the target never jumps from one lock to the next.
 std::pair<double, int> lock_weight(const std::vector<std::pair<int, int>>& segs, int f, int blend) {
   double w = 0;
   int seg = -1;
   for (std::size_t k = 0; k < segs.size(); ++k) {
-    const int dist = f < segs[k].first ? segs[k].first - f : f > segs[k].second ? f - segs[k].second : 0;
-    const double wk = dist == 0 ? 1.0 : dist <= blend ? 1.0 - double(dist) / (blend + 1) : 0.0;
+    const bool before = f < segs[k].first, after = f > segs[k].second;
+    const int dist = before ? segs[k].first - f : after ? f - segs[k].second : 0;
+    int ramp = blend;
+    if (before && k > 0) ramp = std::min(ramp, (segs[k].first - segs[k - 1].second - 2) / 2);
+    if (after && k + 1 < segs.size()) ramp = std::min(ramp, (segs[k + 1].first - segs[k].second - 2) / 2);
+    const double wk = dist == 0 ? 1.0 : dist <= ramp ? 1.0 - double(dist) / (ramp + 1) : 0.0;
     if (wk > w) {
       w = wk;
       seg = static_cast<int>(k);

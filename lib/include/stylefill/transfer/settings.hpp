@@ -131,7 +131,7 @@ struct TransferSettings {
   SourceSelection selection = SourceSelection::blend;
   // SourceSelection::blend: kernel width σ as a multiple of the median power distance
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
-  double blend_width = 3.0;
+  double blend_width = 1.5;
   BlendParts blend_parts = BlendParts::whole;
   PostureGoal posture_goal = PostureGoal::spectral;
   // PostureGoal::descriptors: the ridge weight toward the spectral Δμ, relative to the
