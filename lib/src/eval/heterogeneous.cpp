@@ -11,6 +11,7 @@
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/library/library.hpp"
 #include "stylefill/library/synthesize.hpp"
+#include "stylefill/eval/centre.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/judge.hpp"
 #include "stylefill/eval/metrics.hpp"
@@ -115,19 +116,32 @@ class PairRunner {
 
     // The judges: visible styled clips only, none of either family (judge_may_see of
     // the family protocol).
-    std::vector<Eigen::VectorXd> x;
-    std::vector<std::string> y;
+    // Each action's clips are centred on its own mean over styles (eval/centre.hpp).
+    std::map<std::string, std::pair<std::vector<Eigen::VectorXd>, std::vector<std::string>>> per_action;
     for (std::size_t i = 0; i < cap.size(); ++i) {
       const auto& r = cap[i].record;
       if (r.style == ec_.neutral || in_pair_family(r.action)) continue;
       if (!ec_.neutral_mean.count(r.action)) continue;
-      x.push_back(ec_.delta(ec_.features[i], r.action));
-      y.push_back(r.style);
+      per_action[r.action].first.push_back(ec_.features[i]);
+      per_action[r.action].second.push_back(r.style);
+    }
+    std::vector<Eigen::VectorXd> x;
+    std::vector<std::string> y, groups;
+    for (const auto& [action, set] : per_action) {
+      const Eigen::VectorXd c = action_centre(set.first, set.second);
+      for (std::size_t i = 0; i < set.first.size(); ++i) {
+        x.push_back(set.first[i] - c);
+        y.push_back(set.second[i]);
+        groups.push_back(ec_.families.at(action));
+      }
     }
     if (x.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
     const int joints = cap.front().animation.skeleton->joint_count();
     std::vector<Judge> judges;
-    for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints));
+    for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints, groups));
+    // Segment features kept until every style is done: each set (the joined real clips'
+    // segment s, a method's outputs' segment s) is read against its own centre.
+    std::vector<std::array<Eigen::VectorXd, 2>> truth_x, item_x;
 
     auto joined = motion::splice(cap[na].animation, cap[nb].animation, crossfade, motion_.up_axis);
     if (!joined.ok())
@@ -150,10 +164,8 @@ class PairRunner {
         return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ", style '" + style + "': " + joined_truth.error().message);
       const motion::Animation truth = std::move(*joined_truth);
       const std::array<Eigen::VectorXd, 2> x_truth = segment_features(truth, cap[sa].animation.frame_count, crossfade);
-      HeterogeneousTruth t{a_, b_, style, split, {}};
-      for (int s = 0; s < 2; ++s)
-        for (const Judge& j : judges) t.verdict[s][j.spec().name] = j.judge(x_truth[s], style);
-      out.truths.push_back(std::move(t));
+      out.truths.push_back(HeterogeneousTruth{a_, b_, style, split, {}});
+      truth_x.push_back(x_truth);
       const double truth_jerk = jerk(truth);
 
       // Scores one output of the joined clip as an item.
@@ -168,8 +180,8 @@ class PairRunner {
         for (int s = 0; s < 2; ++s) item.frames[s] = seg[s].second - seg[s].first;
         item.skate_out = skate;
         const std::array<Eigen::VectorXd, 2> x_out = segment_features(output, cap[na].animation.frame_count, crossfade);
+        item_x.push_back(x_out);
         for (int s = 0; s < 2; ++s) {
-          for (const Judge& j : judges) item.segment[s].verdict[j.spec().name] = j.judge(x_out[s], style);
           const double base = judges.front().distance(x_in[s], x_truth[s]);
           item.segment[s].distance_ratio = base > 0 ? judges.front().distance(x_out[s], x_truth[s]) / base : 1.0;
         }
@@ -205,7 +217,39 @@ class PairRunner {
         }
       }
     }
+    judge_sets(judges, truth_x, item_x, out);
     return {};
+  }
+
+  // The verdicts: the truths' segment s against the centre of every truth's segment s,
+  // each method's against the centre of that method's outputs.
+  static void judge_sets(const std::vector<Judge>& judges, const std::vector<std::array<Eigen::VectorXd, 2>>& truth_x,
+                         const std::vector<std::array<Eigen::VectorXd, 2>>& item_x, PairOutput& out) {
+    auto centre = [](const std::vector<std::array<Eigen::VectorXd, 2>>& x, const std::vector<std::string>& styles,
+                     const std::vector<std::size_t>& rows, int s) {
+      std::vector<Eigen::VectorXd> v;
+      std::vector<std::string> st;
+      for (std::size_t r : rows) v.push_back(x[r][s]), st.push_back(styles[r]);
+      return action_centre(v, st);
+    };
+    std::vector<std::string> truth_styles, item_styles;
+    std::vector<std::size_t> all_truths;
+    for (std::size_t t = 0; t < out.truths.size(); ++t) truth_styles.push_back(out.truths[t].style), all_truths.push_back(t);
+    for (const auto& it : out.items) item_styles.push_back(it.style);
+    for (int s = 0; s < 2 && !all_truths.empty(); ++s) {
+      const Eigen::VectorXd c = centre(truth_x, truth_styles, all_truths, s);
+      for (std::size_t t = 0; t < out.truths.size(); ++t)
+        for (const Judge& j : judges) out.truths[t].verdict[s][j.spec().name] = j.judge(truth_x[t][s] - c, out.truths[t].style);
+    }
+    std::map<std::string, std::vector<std::size_t>> by_method;
+    for (std::size_t i = 0; i < out.items.size(); ++i) by_method[out.items[i].method].push_back(i);
+    for (const auto& [method, rows] : by_method)
+      for (int s = 0; s < 2; ++s) {
+        const Eigen::VectorXd c = centre(item_x, item_styles, rows, s);
+        for (std::size_t i : rows)
+          for (const Judge& j : judges)
+            out.items[i].segment[s].verdict[j.spec().name] = j.judge(item_x[i][s] - c, out.items[i].style);
+      }
   }
 
   const EvalCorpus& ec_;
