@@ -18,4 +18,14 @@ Eigen::VectorXd action_centre(std::span<const Eigen::VectorXd> x, std::span<cons
   return c / static_cast<double>(per.size());
 }
 
+void CentredRows::add(std::span<const Eigen::VectorXd> clips, std::span<const std::string> clip_styles,
+                      const std::string& group) {
+  const Eigen::VectorXd c = action_centre(clips, clip_styles);
+  for (std::size_t i = 0; i < clips.size(); ++i) {
+    x.push_back(clips[i] - c);
+    styles.push_back(clip_styles[i]);
+    groups.push_back(group);
+  }
+}
+
 }  // namespace stylefill::eval

@@ -80,20 +80,12 @@ class FoldRunner {
       set.first.push_back(f->features);
       set.second.push_back(style);
     }
-    std::vector<Eigen::VectorXd> x;
-    std::vector<std::string> y, groups;
-    for (const auto& [key, set] : sets) {
-      const Eigen::VectorXd c = action_centre(set.first, set.second);
-      for (std::size_t i = 0; i < set.first.size(); ++i) {
-        x.push_back(set.first[i] - c);
-        y.push_back(set.second[i]);
-        groups.push_back(ec_.families.at(key.first));
-      }
-    }
+    CentredRows rows;
+    for (const auto& [key, set] : sets) rows.add(set.first, set.second, ec_.families.at(key.first));
     record->filled = static_cast<int>(filled.size());
     std::vector<Judge> out;
     const int joints = ec_.captured.front().animation.skeleton->joint_count();
-    for (const auto& spec : downstream_judges()) out.push_back(Judge::train(spec, x, y, joints, groups));
+    for (const auto& spec : downstream_judges()) out.push_back(Judge::train(spec, rows.x, rows.styles, joints, rows.groups));
     return out;
   }
 

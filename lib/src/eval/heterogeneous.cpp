@@ -125,20 +125,12 @@ class PairRunner {
       per_action[r.action].first.push_back(ec_.features[i]);
       per_action[r.action].second.push_back(r.style);
     }
-    std::vector<Eigen::VectorXd> x;
-    std::vector<std::string> y, groups;
-    for (const auto& [action, set] : per_action) {
-      const Eigen::VectorXd c = action_centre(set.first, set.second);
-      for (std::size_t i = 0; i < set.first.size(); ++i) {
-        x.push_back(set.first[i] - c);
-        y.push_back(set.second[i]);
-        groups.push_back(ec_.families.at(action));
-      }
-    }
-    if (x.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
+    CentredRows rows;
+    for (const auto& [action, set] : per_action) rows.add(set.first, set.second, ec_.families.at(action));
+    if (rows.x.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
     const int joints = cap.front().animation.skeleton->joint_count();
     std::vector<Judge> judges;
-    for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints, groups));
+    for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, rows.x, rows.styles, joints, rows.groups));
     // Segment features kept until every style is done: each set (the joined real clips'
     // segment s, a method's outputs' segment s) is read against its own centre.
     std::vector<std::array<Eigen::VectorXd, 2>> truth_x, item_x;

@@ -298,24 +298,20 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
     styled_x.push_back(sh.features[i]);
     styled_a.push_back(rec.action);
   }
-  std::vector<Eigen::VectorXd> x;
-  std::vector<std::string> y, groups;
+  CentredRows rows;
+  for (const auto& [action, set] : per_action) rows.add(set.first, set.second, sh.family.at(action));
+  const std::vector<Eigen::VectorXd>& x = rows.x;
+  const std::vector<std::string>& y = rows.styles;
   Sha256 jd;
-  for (const auto& [action, set] : per_action) {
-    const Eigen::VectorXd centre = action_centre(set.first, set.second);
-    for (std::size_t i = 0; i < set.first.size(); ++i) {
-      x.push_back(set.first[i] - centre);
-      y.push_back(set.second[i]);
-      groups.push_back(sh.family.at(action));
-      hash_doubles(jd, {x.back().data(), static_cast<std::size_t>(x.back().size())});
-      jd.update(y.back() + "\n");
-    }
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    hash_doubles(jd, {x[i].data(), static_cast<std::size_t>(x[i].size())});
+    jd.update(y[i] + "\n");
   }
   fo.info.judge_clips = static_cast<int>(x.size());
   fo.info.judge_digest = jd.hex();
   const int joints = cap.front().animation.skeleton->joint_count();
   std::vector<Judge> judges;
-  for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints, groups));
+  for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints, rows.groups));
   for (const Judge& j : judges) fo.info.ridge_weights.push_back(j.ridge_weight());
   const ContentJudge content = ContentJudge::train(neutral_x, neutral_a, styled_x, styled_a);
   std::vector<Pending> pending;

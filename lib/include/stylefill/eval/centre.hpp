@@ -17,4 +17,13 @@ namespace stylefill::eval {
 // same whatever their take counts. `x` and `styles` are parallel and not empty.
 Eigen::VectorXd action_centre(std::span<const Eigen::VectorXd> x, std::span<const std::string> styles);
 
+// A judge's training rows: clips centred on their set's action_centre, with their
+// styles and each row's group (its family, for choosing the ridge weight).
+struct CentredRows {
+  std::vector<Eigen::VectorXd> x;
+  std::vector<std::string> styles, groups;
+  // Appends one action's clips `x` (styles parallel), centred on their own centre.
+  void add(std::span<const Eigen::VectorXd> x, std::span<const std::string> styles, const std::string& group);
+};
+
 }  // namespace stylefill::eval
