@@ -34,7 +34,7 @@ if(STYLEFILL_FUZZ)
 endif()
 
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -79,7 +79,11 @@ target_include_directories(stylefill_lib PUBLIC lib/include ${GEN_DIR})
 add_dependencies(stylefill_lib stylefill_version)
 target_compile_options(stylefill_lib PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(stylefill_lib PUBLIC EIGEN_DONT_PARALLELIZE)
-target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::FFTW3 SQLite::SQLite3
+# Same bits on every x86-64 CPU (README, Determinism): never contract a*b+c into an FMA,
+# and never -march (the baseline x86-64 the compiler targets has no FMA or AVX; meta_test
+# checks the binary for them). Transcendentals come from SLEEF (base/dmath.hpp).
+target_compile_options(stylefill_lib PUBLIC -ffp-contract=off)
+target_link_libraries(stylefill_lib PUBLIC Eigen3::Eigen PkgConfig::SLEEF SQLite::SQLite3
   nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX OpenSSL::Crypto Threads::Threads ZLIB::ZLIB)
 
 # Fuzz targets (tests/fuzz/fuzz_NAME.cpp). STYLEFILL_FUZZ builds them as libFuzzer

@@ -11,9 +11,10 @@
 set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config
-  libfftw3-dev libeigen3-dev libsqlite3-dev sqlite3
+  libsleef-dev libeigen3-dev libsqlite3-dev sqlite3
   nlohmann-json3-dev doctest-dev libcli11-dev libssl-dev
   python3 python3-jsonschema zlib1g-dev
+  qemu-user
   chromium chromium-driver
 )
 slurm=""

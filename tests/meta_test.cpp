@@ -85,3 +85,26 @@ TEST_CASE("meta: every library file includes only its own module and those below
   CHECK(files > 100);
   CHECK(includes > 300);
 }
+
+namespace {
+// What a shell command prints on stdout ("(failed)" when it exits non-zero).
+std::string command_output(const std::string& cmd, const fs::path& log) {
+  if (std::system((cmd + " > " + log.string() + " 2>/dev/null").c_str()) != 0) return "(failed)";
+  return test::slurp(log);
+}
+}  // namespace
+
+TEST_CASE("meta: the binary calls no libm transcendental and has no AVX or FMA instruction (same bits on every x86-64 CPU)") {
+  // glibc picks FMA or SSE2 code per CPU for these; the library's come from base/dmath.hpp.
+  // An AVX or FMA instruction would mean -march crept into the build (README, Determinism).
+  test::TempDir tmp("meta-cpu");
+  const std::string imports = command_output("nm -D --undefined-only " + std::string(STYLEFILL_BINARY), tmp.path / "nm");
+  REQUIRE(imports != "(failed)");
+  const std::regex libm(R"(\b(sin|cos|tan|sincos|asin|acos|atan|atan2|sinh|cosh|tanh|exp|exp2|expm1|log|log2|log10|log1p|pow|hypot|cbrt|erf|erfc|lgamma|tgamma|cabs|carg|cexp|clog|cpow|csin|ccos)[fl]?@)");
+  std::smatch m;
+  CHECK_MESSAGE(!std::regex_search(imports, m, libm), "the binary imports " << m.str() << " from libm");
+  CHECK(imports.find("fftw") == std::string::npos);
+  const std::string vex = command_output("objdump -d --no-show-raw-insn " + std::string(STYLEFILL_BINARY) +
+                                             " | grep -m3 -E '^ +[0-9a-f]+:[[:space:]]+v[a-z0-9]+ '", tmp.path / "objdump");
+  CHECK_MESSAGE(vex == "(failed)", "VEX-encoded (AVX/FMA) instructions in the binary:\n" << vex);
+}

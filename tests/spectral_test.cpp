@@ -191,3 +191,44 @@ TEST_CASE("sliding spectra: every Hann window's spectrum and mean match an FFT o
     for (int j = 0; j < J; ++j) CHECK(std::abs(fresh_re[j] - re[j]) < 1e-9);
   }
 }
+
+TEST_CASE("fft: every length agrees with a long-double DFT, inverse undoes forward, and DC and Nyquist are exactly real") {
+  // Lengths 1..130 cover every Stockham radix mix up to 31; 37, 74, 97·2, 997 and 1994
+  // have a prime factor above 31 and run through Bluestein; 1024 and 4·3·5·7·2 are long
+  // mixed-radix ones.
+  std::vector<int> lengths;
+  for (int n = 1; n <= 130; ++n) lengths.push_back(n);
+  for (int n : {194, 997, 1994, 1024, 840}) lengths.push_back(n);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  FftPlans plans;
+  for (int n : lengths) plans.prepare(n);
+  FftScratch scratch(plans.max_length());
+  double worst = 0, worst_round = 0;
+  for (int n : lengths) {
+    std::vector<double> x(static_cast<std::size_t>(n));
+    for (double& v : x) v = u(rng);
+    std::copy(x.begin(), x.end(), scratch.real(n).begin());
+    forward(*plans.find(n), scratch);
+    const auto X = scratch.complex(n);
+    CHECK(X[0].imag() == 0.0);
+    if (n % 2 == 0) CHECK(X[n / 2].imag() == 0.0);
+    double scale = 0;
+    for (double v : x) scale += v * v;
+    scale = std::sqrt(scale);
+    for (int k = 0; k <= n / 2; ++k) {
+      long double re = 0, im = 0;
+      for (int j = 0; j < n; ++j) {
+        const long double a = -2.0L * std::numbers::pi_v<long double> * ((static_cast<long long>(j) * k) % n) / n;
+        re += x[j] * std::cos(a);
+        im += x[j] * std::sin(a);
+      }
+      worst = std::max(worst, static_cast<double>(std::hypot(X[k].real() - re, X[k].imag() - im)) / scale);
+    }
+    inverse(*plans.find(n), scratch);
+    for (int j = 0; j < n; ++j) worst_round = std::max(worst_round, std::abs(scratch.real(n)[j] - x[j]));
+  }
+  INFO("worst bin error / |x|: " << worst << ", worst round trip: " << worst_round);
+  CHECK(worst < 1e-14);
+  CHECK(worst_round < 1e-14);
+}

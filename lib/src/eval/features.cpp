@@ -7,6 +7,8 @@
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/motion/fk.hpp"
 #include "stylefill/motion/motion.hpp"
+#include "stylefill/base/dmath.hpp"
+#include "stylefill/motion/angle_axis.hpp"
 
 namespace stylefill::eval {
 
@@ -26,7 +28,7 @@ RelativePositions root_relative_positions(const motion::Animation& anim, double 
   for (int f = 0; f < F; ++f) {
     // Heading of the root's world rotation (even when it is constant over the clip).
     const Eigen::Quaterniond q(rot[static_cast<std::size_t>(f) * J + root]);
-    const double heading_deg = 2.0 * std::atan2(q.vec()[up], q.w()) * 180.0 / 3.14159265358979323846;
+    const double heading_deg = 2.0 * dmath::atan2(q.vec()[up], q.w()) * 180.0 / 3.14159265358979323846;
     const Eigen::Matrix3d unturn = motion::axis_rotation(up, -heading_deg);
     out.unturn.push_back(unturn);
     const Eigen::Vector3d r = pos[static_cast<std::size_t>(f) * J + root];
@@ -71,7 +73,7 @@ Eigen::VectorXd clip_features(const motion::Animation& anim, int up) {
   Eigen::Vector3d extent = Eigen::Vector3d::Zero();
   const int root = rp.root;
   for (int f = 0; f < F; ++f) hm += rel[static_cast<std::size_t>(f) * J + root][up] / F;
-  for (int f = 0; f < F; ++f) hs += std::pow(rel[static_cast<std::size_t>(f) * J + root][up] - hm, 2) / F;
+  for (int f = 0; f < F; ++f) hs += dmath::pow(rel[static_cast<std::size_t>(f) * J + root][up] - hm, 2) / F;
   for (int f = 0; f < F; ++f) {
     Eigen::Vector3d lo = rel[static_cast<std::size_t>(f) * J], hi = lo;
     for (int j = 1; j < J; ++j) {
@@ -113,7 +115,7 @@ Eigen::VectorXd rotation_features(const motion::Animation& anim, int root) {
     for (int f = 0; f < F; ++f) {
       const Eigen::Matrix3d R = motion::local_rotation(anim, j, f);
       mean += R / F;
-      if (f > 0) speed += Eigen::AngleAxisd(prev.transpose() * R).angle() / anim.frame_time / (F - 1);
+      if (f > 0) speed += motion::to_angle_axis(Eigen::Matrix3d(prev.transpose() * R)).angle() / anim.frame_time / (F - 1);
       prev = R;
     }
     x.segment<3>(7 * j) = mean.col(0);

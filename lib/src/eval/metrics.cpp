@@ -11,6 +11,7 @@
 #include "stylefill/transfer/core.hpp"
 #include "stylefill/transfer/foot_plants.hpp"
 #include "stylefill/transfer/settings.hpp"
+#include "stylefill/base/dmath.hpp"
 
 namespace stylefill::eval {
 
@@ -86,7 +87,7 @@ double jerk(const motion::Animation& anim) {
   const int F = anim.frame_count, J = anim.skeleton->joint_count();
   if (F < 4) return 0.0;
   const auto p = motion::world_positions(anim);
-  const double H = motion::skeleton_height(anim), dt3 = std::pow(anim.frame_time, 3);
+  const double H = motion::skeleton_height(anim), dt3 = dmath::pow(anim.frame_time, 3);
   double sum = 0;
   for (int f = 3; f < F; ++f)
     for (int j = 0; j < J; ++j) {

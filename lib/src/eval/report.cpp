@@ -47,8 +47,14 @@ std::vector<std::string> methods_of(const EvalReport& rep) {
 double sign_test_p(int won, int lost) {
   const int n = won + lost, m = std::min(won, lost);
   if (n == 0) return 1.0;
-  double tail = 0;
-  for (int i = 0; i <= m; ++i) tail += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) - n * std::log(2.0));
+  // P(X = i) for X ~ Binomial(n, 1/2), from P(X = 0) = 2^-n by C(n, i+1) = C(n, i)·(n−i)/(i+1):
+  // arithmetic only, so the same bits on every CPU. 2^-n underflows past n = 1074, where
+  // the tail of any m < n/2 is far below what a report prints.
+  double term = std::ldexp(1.0, -n), tail = 0;
+  for (int i = 0; i <= m; ++i) {
+    tail += term;
+    term = term * (n - i) / (i + 1);
+  }
   return std::min(1.0, 2 * tail);
 }
 

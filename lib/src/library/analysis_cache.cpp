@@ -8,6 +8,7 @@
 #include <cstring>
 #include <utility>
 
+#include "stylefill/base/dmath.hpp"
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/generated/source_state.hpp"
 #include "stylefill/generated/version.hpp"
@@ -122,7 +123,8 @@ std::string tool_stamp() {
   s += " fast-math";
 #endif
   // The instruction sets a build may use change how Eigen groups its sums and whether
-  // multiply-adds fuse; the math library's version changes atan2 and acos.
+  // multiply-adds fuse (the build uses neither: README, Determinism); the math library's
+  // version changes atan2 and acos.
 #if defined(__SSE4_2__)
   s += " sse4.2";
 #endif
@@ -143,7 +145,7 @@ std::string tool_stamp() {
 #endif
   s += " eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
        std::to_string(EIGEN_MINOR_VERSION);
-  s += std::string(" libc ") + gnu_get_libc_version();
+  s += std::string(" libc ") + gnu_get_libc_version() + " " + dmath::implementation();
   return s + "\n";
 }
 

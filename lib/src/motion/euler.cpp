@@ -1,4 +1,5 @@
 #include "stylefill/motion/euler.hpp"
+#include "stylefill/base/dmath.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -16,7 +17,7 @@ double distance2(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a
 Eigen::Matrix3d axis_rotation(int axis, double deg) {
   // The elementary rotation, written out (AngleAxis::toRotationMatrix does the general
   // axis's arithmetic for it, in the FK's innermost loop).
-  const double a = deg / kDeg, c = std::cos(a), s = std::sin(a);
+  const double a = deg / kDeg, c = dmath::cos(a), s = dmath::sin(a);
   Eigen::Matrix3d R;
   switch (axis) {
     case 0: R << 1, 0, 0, 0, c, -s, 0, s, c; break;
@@ -40,7 +41,7 @@ Eigen::Vector3d matrix_to_euler(const EulerOrder& order, const Eigen::Matrix3d& 
   const int i = order[0], j = order[1], k = order[2];
   const double sign = parity(order);
   const double sb = std::clamp(sign * R(i, k), -1.0, 1.0);
-  const double b = std::asin(sb);
+  const double b = dmath::asin(sb);
   Eigen::Vector3d first;
   if (std::sqrt(std::max(0.0, 1.0 - sb * sb)) < 1e-9) {
     // Gimbal lock: only a ± c is defined. Keep the first angle where it was and
@@ -48,14 +49,14 @@ Eigen::Vector3d matrix_to_euler(const EulerOrder& order, const Eigen::Matrix3d& 
     const double a = near_deg[0];
     const Eigen::Matrix3d M = axis_rotation(j, b * kDeg).transpose() * axis_rotation(i, a).transpose() * R;
     const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-    const double c = std::atan2(M(k2, k1), M(k1, k1));
+    const double c = dmath::atan2(M(k2, k1), M(k1, k1));
     first = {a, b * kDeg, c * kDeg};
     first[1] = unwrap_near(first[1], near_deg[1]);
     first[2] = unwrap_near(first[2], near_deg[2]);
     return first;
   }
-  const double a = std::atan2(-sign * R(j, k), R(k, k));
-  const double c = std::atan2(-sign * R(i, j), R(i, i));
+  const double a = dmath::atan2(-sign * R(j, k), R(k, k));
+  const double c = dmath::atan2(-sign * R(i, j), R(i, i));
   first = {a * kDeg, b * kDeg, c * kDeg};
   // The other triple of the same rotation: (a + 180, 180 - b, c + 180).
   Eigen::Vector3d second{first[0] + 180.0, 180.0 - first[1], first[2] + 180.0};

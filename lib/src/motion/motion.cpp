@@ -10,6 +10,8 @@
 
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/motion/fk.hpp"
+#include "stylefill/base/dmath.hpp"
+#include "stylefill/motion/angle_axis.hpp"
 
 namespace stylefill::motion {
 
@@ -39,9 +41,9 @@ void parent_transform(const Animation& anim, int j, Eigen::Matrix3d& R, Eigen::V
 // of a world rotation: W = R_up(heading) · exp(tilt).
 void split_heading(const Eigen::Matrix3d& W, int up, double& heading_deg, Eigen::Vector2d& tilt_deg) {
   const Eigen::Quaterniond q(W);
-  heading_deg = 2.0 * std::atan2(q.vec()[up], q.w()) * kDeg;
+  heading_deg = 2.0 * dmath::atan2(q.vec()[up], q.w()) * kDeg;
   const Eigen::Matrix3d S = axis_rotation(up, -heading_deg) * W;
-  const Eigen::AngleAxisd aa(S);
+  const Eigen::AngleAxisd aa = to_angle_axis(S);
   const Eigen::Vector3d v = aa.axis() * aa.angle() * kDeg;
   tilt_deg = {v[(up + 1) % 3], v[(up + 2) % 3]};
 }
@@ -52,7 +54,7 @@ Eigen::Matrix3d join_heading(int up, double heading_deg, const Eigen::Vector2d& 
   v[(up + 2) % 3] = tilt_deg[1];
   const double angle = v.norm();
   const Eigen::Matrix3d S =
-      angle > 0 ? Eigen::AngleAxisd(angle / kDeg, v / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+      angle > 0 ? angle_axis_matrix(angle / kDeg, v / angle) : Eigen::Matrix3d::Identity();
   return axis_rotation(up, heading_deg) * S;
 }
 
@@ -324,7 +326,7 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, 
       const int j = m.dofs[d].joint;
       const Eigen::Matrix3d Rt = reference->joint[j].toRotationMatrix().transpose();
       for (int f = 0; f < F; ++f) {
-        const Eigen::AngleAxisd aa(Rt * local_rotation(anim, j, f));
+        const Eigen::AngleAxisd aa = to_angle_axis(Eigen::Matrix3d(Rt * local_rotation(anim, j, f)));
         Eigen::Vector3d v = aa.axis() * aa.angle() * kDeg;
         // Continuity across the 180° shell: v and v − 360°·axis are the same rotation.
         if (f > 0 && aa.angle() > 0) {
@@ -411,7 +413,7 @@ Animation compose(const Motion& m) {
         const Eigen::Vector3d v(m.dof(d)[f], m.dof(d + 1)[f], m.dof(d + 2)[f]);
         const double angle = v.norm();
         const Eigen::Matrix3d E =
-            angle > 0 ? Eigen::AngleAxisd(angle / kDeg, v / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+            angle > 0 ? angle_axis_matrix(angle / kDeg, v / angle) : Eigen::Matrix3d::Identity();
         const Eigen::Vector3d e = matrix_to_euler(jc.order, Rref * E, prev);
         for (int n = 0; n < 3; ++n) anim.channel(jc.rotations[n])[f] = e[n];
         prev = e;

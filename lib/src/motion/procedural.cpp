@@ -1,4 +1,5 @@
 #include "stylefill/motion/procedural.hpp"
+#include "stylefill/base/dmath.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -126,15 +127,15 @@ Result<Animation> procedural_action(const std::string& action, double seconds, d
   for (int f = 0; f < a.frame_count; ++f) {
     const double t = f * a.frame_time;
     a.channel(0)[f] = 0.0;
-    a.channel(1)[f] = leg - def->bob + def->bob * std::cos(2 * kPi * 2 * f0 * t + 2 * shift);
+    a.channel(1)[f] = leg - def->bob + def->bob * dmath::cos(2 * kPi * 2 * f0 * t + 2 * shift);
     a.channel(2)[f] = def->speed * t;
-    a.channel(4)[f] = 3.0 * std::cos(2 * kPi * f0 * t + shift);  // slight pelvis pitch
+    a.channel(4)[f] = 3.0 * dmath::cos(2 * kPi * f0 * t + shift);  // slight pelvis pitch
     for (const Track& tr : def->tracks) {
       const int j = sk->find(tr.joint);
       assert(j >= 0);
       // Rotation channels are Z X Y: axis X -> +1, Y -> +2, Z -> +0.
       const int slot = tr.axis == 2 ? 0 : tr.axis == 0 ? 1 : 2;
-      a.channel(sk->channel_begin(j) + slot)[f] += tr.mean + tr.amp * std::cos(2 * kPi * tr.mult * f0 * t + tr.phase + shift);
+      a.channel(sk->channel_begin(j) + slot)[f] += tr.mean + tr.amp * dmath::cos(2 * kPi * tr.mult * f0 * t + tr.phase + shift);
     }
   }
   return a;

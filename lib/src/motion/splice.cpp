@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "stylefill/motion/euler.hpp"
+#include "stylefill/motion/angle_axis.hpp"
 
 namespace stylefill::motion {
 
@@ -92,7 +93,7 @@ Result<Animation> splice(const Animation& a, const Animation& b, int crossfade, 
       const Eigen::Vector3d ea(a.at(e.channels[0], fa), a.at(e.channels[1], fa), a.at(e.channels[2], fa));
       const Eigen::Vector3d eb(bval(e.channels[0], i), bval(e.channels[1], i), bval(e.channels[2], i));
       const Eigen::Quaterniond qa(euler_to_matrix(e.order, ea)), qb(euler_to_matrix(e.order, eb));
-      const Eigen::Quaterniond q = qa.slerp(w, qb);
+      const Eigen::Quaterniond q = slerp(qa, w, qb);
       Eigen::Vector3d near = ea;
       if (fo > 0)
         for (int k = 0; k < 3; ++k) near[k] = out.values[static_cast<std::size_t>(e.channels[k]) * T + fo - 1];

@@ -1,4 +1,5 @@
 #include "stylefill/spectral/sliding.hpp"
+#include "stylefill/base/dmath.hpp"
 
 #include <algorithm>
 #include <cassert>
@@ -14,14 +15,14 @@ SlidingHann::SlidingHann(int n)
   assert(n >= 3 && n % 2 == 1);
   plan_ = &plans_->prepare(n);
   const double alpha = 2.0 * std::numbers::pi / (n - 1);
-  const double ca = std::cos(alpha), sa = std::sin(alpha);
+  const double ca = dmath::cos(alpha), sa = dmath::sin(alpha);
   const int J = state_size();
   rot_re_.resize(J), rot_im_.resize(J), in_re_.resize(J), in_im_.resize(J);
   for (int j = 0; j < J; ++j) {
     const int k = j % bins_, block = j / bins_;
     const double omega = 2.0 * std::numbers::pi * k / n + (block == 1 ? -alpha : block == 2 ? alpha : 0.0);
-    rot_re_[j] = std::cos(omega);
-    rot_im_[j] = std::sin(omega);
+    rot_re_[j] = dmath::cos(omega);
+    rot_im_[j] = dmath::sin(omega);
     // e^{−iωn}, exactly: ω_k·n is k whole turns and α·n = 2π + α, so it is 1 for the
     // bin sums, e^{iα} for ω_k − α and e^{−iα} for ω_k + α.
     in_re_[j] = block == 0 ? 1.0 : ca;
@@ -29,8 +30,8 @@ SlidingHann::SlidingHann(int n)
   }
   alpha_re_.resize(n), alpha_im_.resize(n);
   for (int u = 0; u < n; ++u) {
-    alpha_re_[u] = std::cos(alpha * u);
-    alpha_im_[u] = std::sin(alpha * u);
+    alpha_re_[u] = dmath::cos(alpha * u);
+    alpha_im_[u] = dmath::sin(alpha * u);
   }
   // W[k] = 0.5·D(ω_k) − 0.25·D(ω_k − α) − 0.25·D(ω_k + α) with the geometric sum
   // D(ω) = Σ_{u<n} e^{−iωu} = (1 − e^{−iωn}) / (1 − e^{−iω}), which is n at ω = 0 and 0

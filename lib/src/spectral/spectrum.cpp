@@ -1,4 +1,5 @@
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/base/dmath.hpp"
 
 #include <cassert>
 #include <cmath>
@@ -13,7 +14,7 @@ void analyze(const FftPlanPair& plan, FftScratch& scratch, std::span<const doubl
   assert(static_cast<int>(R.size()) == bin_count(n) && A.size() == R.size());
   analyze_amplitudes(plan, scratch, signal, R);
   const auto c = scratch.complex(n);  // the transform analyze_amplitudes left there
-  for (int k = 0; k < bin_count(n); ++k) A[k] = std::arg(c[k]);
+  for (int k = 0; k < bin_count(n); ++k) A[k] = dmath::arg(c[k]);
 }
 
 double analyze_amplitudes(const FftPlanPair& plan, FftScratch& scratch, std::span<const double> signal,
@@ -24,8 +25,8 @@ double analyze_amplitudes(const FftPlanPair& plan, FftScratch& scratch, std::spa
   for (int t = 0; t < n; ++t) in[t] = signal[t];
   forward(plan, scratch);
   const auto c = scratch.complex(n);
-  for (int k = 0; k < bin_count(n); ++k) R[k] = std::abs(c[k]) * amplitude_scale(k, n);
-  return std::arg(c[0]);
+  for (int k = 0; k < bin_count(n); ++k) R[k] = dmath::abs(c[k]) * amplitude_scale(k, n);
+  return dmath::arg(c[0]);
 }
 
 double wrap_phase(double a) {
@@ -40,7 +41,7 @@ void synthesize(const FftPlanPair& plan, FftScratch& scratch, std::span<const do
   const int n = plan.n;
   assert(static_cast<int>(out.size()) == n);
   auto c = scratch.complex(n);
-  for (int k = 0; k < bin_count(n); ++k) c[k] = std::polar(R[k] / amplitude_scale(k, n), A[k]);
+  for (int k = 0; k < bin_count(n); ++k) c[k] = dmath::polar(R[k] / amplitude_scale(k, n), A[k]);
   inverse(plan, scratch);
   const auto r = scratch.real(n);
   for (int t = 0; t < n; ++t) out[t] = r[t];
@@ -49,9 +50,9 @@ void synthesize(const FftPlanPair& plan, FftScratch& scratch, std::span<const do
 double synthesize_sample(std::span<const double> R, std::span<const double> A, int n, int t) {
   const int bins = bin_count(n);
   // DC and Nyquist are real for a real signal: only their cosine part survives (c2r).
-  double v = R[0] * std::cos(A[0]);
+  double v = R[0] * dmath::cos(A[0]);
   const double w = 2.0 * std::numbers::pi * t / n;
-  for (int k = 1; k < bins; ++k) v += R[k] * std::cos(w * k + A[k]);
+  for (int k = 1; k < bins; ++k) v += R[k] * dmath::cos(w * k + A[k]);
   return v;
 }
 

@@ -9,6 +9,8 @@
 
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/motion/fk.hpp"
+#include "stylefill/base/dmath.hpp"
+#include "stylefill/motion/angle_axis.hpp"
 
 namespace stylefill::transfer {
 
@@ -80,7 +82,7 @@ double ik_reach(double raw, double now, double l1, double l2, double soft) {
   const double lo = std::abs(l1 - l2) + 1e-6, full = l1 + l2 - 1e-6;
   const double knee = std::max((1 - soft) * full, now);
   if (soft <= 0 || raw <= knee || knee >= full) return std::clamp(raw, lo, full);
-  return knee + (full - knee) * (1 - std::exp(-(raw - knee) / (full - knee)));
+  return knee + (full - knee) * (1 - dmath::exp(-(raw - knee) / (full - knee)));
 }
 
 // Per contact: the stylized foot's mean position over it, at the input's mean height.
@@ -145,7 +147,7 @@ double reach_deficit(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double 
 std::vector<double> smooth_need(const std::vector<double>& need, int k) {
   const int F = static_cast<int>(need.size());
   std::vector<double> weight(2 * static_cast<std::size_t>(k) + 1);
-  for (int d = -k; d <= k; ++d) weight[d + k] = 0.5 * (1 + std::cos(std::numbers::pi * d / (k + 1)));
+  for (int d = -k; d <= k; ++d) weight[d + k] = 0.5 * (1 + dmath::cos(std::numbers::pi * d / (k + 1)));
   std::vector<double> peak(F, 0.0), out(F, 0.0);
   for (int f = 0; f < F; ++f)
     for (int g = std::max(0, f - k); g <= std::min(F - 1, f + k); ++g) peak[f] = std::max(peak[f], need[g]);
@@ -389,9 +391,9 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       Eigen::Vector3d n = u.cross(v);
       if (n.norm() < 1e-9 * l1 * l2) n = rot[leg.hip] * Eigen::Vector3d::UnitX();  // straight leg
       n.normalize();
-      const double cur = std::acos(std::clamp(u.dot(v) / (l1 * l2), -1.0, 1.0));
-      const double want = std::acos(std::clamp((l1 * l1 + l2 * l2 - d * d) / (2 * l1 * l2), -1.0, 1.0));
-      const Eigen::Matrix3d dK = Eigen::AngleAxisd(want - cur, n).toRotationMatrix();
+      const double cur = dmath::acos(std::clamp(u.dot(v) / (l1 * l2), -1.0, 1.0));
+      const double want = dmath::acos(std::clamp((l1 * l1 + l2 * l2 - d * d) / (2 * l1 * l2), -1.0, 1.0));
+      const Eigen::Matrix3d dK = motion::angle_axis_matrix(want - cur, n);
       const Eigen::Vector3d A1 = K + dK * v;
       // Hip: swing the whole leg so the ankle points at the target.
       const Eigen::Matrix3d dH = Eigen::Quaterniond::FromTwoVectors(A1 - H, T - H).toRotationMatrix();

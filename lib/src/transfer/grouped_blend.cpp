@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/base/dmath.hpp"
 
 namespace stylefill::transfer {
 
@@ -57,7 +58,7 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
       g.present[d] = 1;
       const std::size_t at = static_cast<std::size_t>(k) * D + d;
       g.count[at] += 1;
-      g.log_ratio[at] += std::log(x.ratio[d]);
+      g.log_ratio[at] += dmath::log(x.ratio[d]);
       if (norm[part_of(d)] > 0) g.dir[at] += x.dmu[d] / norm[part_of(d)];
     }
   }
@@ -99,10 +100,10 @@ void group_weights(std::span<const double> distance, std::span<const int> multip
     for (std::size_t k = 0; k < G; ++k) w[k] = distance[k] == nearest ? 1.0 : 0.0;
     return;
   }
-  for (std::size_t k = 0; k < G; ++k) w[k] = std::exp(-distance[k] * distance[k] / (2 * sigma * sigma));
+  for (std::size_t k = 0; k < G; ++k) w[k] = dmath::exp(-distance[k] * distance[k] / (2 * sigma * sigma));
   if (*std::max_element(w.begin(), w.end()) == 0.0)
     for (std::size_t k = 0; k < G; ++k)
-      w[k] = std::exp(-(distance[k] - nearest) * (distance[k] + nearest) / (2 * sigma * sigma));
+      w[k] = dmath::exp(-(distance[k] - nearest) * (distance[k] + nearest) / (2 * sigma * sigma));
 }
 
 StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
@@ -140,7 +141,7 @@ StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGr
     if (dir_norm2[q] > 0 && length_w[q] > 0) scale[q] = (length[q] / length_w[q]) / std::sqrt(dir_norm2[q]);
   for (int d = 0; d < D; ++d) {
     if (!out.present[d] || !(wsum[d] > 0)) continue;
-    out.ratio[d] = std::exp(log_ratio[d] / wsum[d]);
+    out.ratio[d] = dmath::exp(log_ratio[d] / wsum[d]);
     out.dmu[d] = dir[d] * scale[part_of(d)];
   }
   // ΔR = Σ_p w_p (S_p − R_p) / Σ_p w_p per DOF, per clip: a neutral clip's coefficient is

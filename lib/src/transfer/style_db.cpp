@@ -17,6 +17,7 @@
 #include "stylefill/transfer/spectrum_cache.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 #include "stylefill/transfer/window_search.hpp"
+#include "stylefill/base/dmath.hpp"
 
 namespace stylefill::transfer {
 
@@ -381,8 +382,8 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
             for (int b = 0; b < sc.bins; ++b) sc.dR[at + b] = static_cast<float>(Rs[b] - Rr[b]);
             if (phases)
               for (int b = 0; b < sc.bins; ++b) {
-                sc.zdA[at + b] = std::complex<float>(std::polar(1.0, As[b] - Ar[b]));
-                sc.zAs[at + b] = std::complex<float>(std::polar(1.0, As[b]));
+                sc.zdA[at + b] = std::complex<float>(dmath::polar(1.0, As[b] - Ar[b]));
+                sc.zAs[at + b] = std::complex<float>(dmath::polar(1.0, As[b]));
               }
           }
         }
@@ -452,7 +453,7 @@ std::vector<std::pair<int, double>> StyleDb::rank_pairs_validated(const Eigen::V
     double sum = 0, wsum = 0;
     for (int c = 0; c < P; ++c) {
       if (pairs_[c].action == pairs_[b].action) continue;
-      const double w = std::exp(-dist[c] / std::max(mean_d, 1e-12));
+      const double w = dmath::exp(-dist[c] / std::max(mean_d, 1e-12));
       sum += w * validation_(b, c);
       wsum += w;
     }

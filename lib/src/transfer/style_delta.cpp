@@ -8,6 +8,7 @@
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/spectral/power.hpp"
 #include "stylefill/spectral/spectrum.hpp"
+#include "stylefill/base/dmath.hpp"
 
 namespace stylefill::transfer {
 
@@ -83,14 +84,14 @@ void blend_weights(std::span<const double> distances, double width, std::span<do
     for (std::size_t p = 0; p < w.size(); ++p) w[p] = distances[p] == sorted.front() ? 1.0 : 0.0;
     return;
   }
-  for (std::size_t p = 0; p < w.size(); ++p) w[p] = std::exp(-distances[p] * distances[p] / (2 * sigma * sigma));
+  for (std::size_t p = 0; p < w.size(); ++p) w[p] = dmath::exp(-distances[p] * distances[p] / (2 * sigma * sigma));
   // A narrow kernel can underflow every weight to 0. Every use of the weights divides by
   // their sum, so the same weights times exp(d_min²/2σ²) (the nearest pair at 1) mean
   // the same; taken only then, so the usual weights keep their exact values.
   if (*std::max_element(w.begin(), w.end()) == 0.0) {
     const double d0 = sorted.front();
     for (std::size_t p = 0; p < w.size(); ++p)
-      w[p] = std::exp(-(distances[p] - d0) * (distances[p] + d0) / (2 * sigma * sigma));
+      w[p] = dmath::exp(-(distances[p] - d0) * (distances[p] + d0) / (2 * sigma * sigma));
   }
 }
 
@@ -136,7 +137,7 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
       const double* src = x.dR.data() + static_cast<std::size_t>(d) * bins;
       double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
       for (int k = 0; k < bins; ++k) dst[k] += w * src[k];
-      log_ratio[d] += w * std::log(x.ratio[d]);
+      log_ratio[d] += w * dmath::log(x.ratio[d]);
       if (norm[g] > 0) dir[d] += w * x.dmu[d] / norm[g];
     }
   }
@@ -148,7 +149,7 @@ StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const doub
     if (!out.present[d] || !(wsum[d] > 0)) continue;
     double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
     for (int k = 0; k < bins; ++k) dst[k] /= wsum[d];
-    out.ratio[d] = std::exp(log_ratio[d] / wsum[d]);
+    out.ratio[d] = dmath::exp(log_ratio[d] / wsum[d]);
     out.dmu[d] = dir[d] * scale[part_of(d)];
   }
   return out;

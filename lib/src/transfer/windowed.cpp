@@ -8,6 +8,7 @@
 #include "stylefill/spectral/spectrum.hpp"
 #include "stylefill/transfer/core.hpp"
 #include "stylefill/transfer/style_delta.hpp"
+#include "stylefill/base/dmath.hpp"
 
 namespace stylefill::transfer {
 
@@ -368,7 +369,7 @@ void WindowedTransferJob::run() const {
       }
       if (!style_change) {
         const double* tA = ws.target_A.data() + t * per;
-        const double a = tA[i] - tA[j], c = std::cos(a), sn = std::sin(a);
+        const double a = tA[i] - tA[j], c = dmath::cos(a), sn = dmath::sin(a);
         const double r2 = re * c + im * sn;
         im = im * c - re * sn;
         re = r2;
@@ -378,8 +379,8 @@ void WindowedTransferJob::run() const {
     };
     // The target of a mean phasor: its angle times its length (at most 1).
     auto edge_target = [](const double* cs) {
-      const double length = std::min(1.0, std::hypot(cs[0], cs[1]));
-      return length > 0 ? length * std::atan2(cs[1], cs[0]) : 0.0;
+      const double length = std::min(1.0, dmath::hypot(cs[0], cs[1]));
+      return length > 0 ? length * dmath::atan2(cs[1], cs[0]) : 0.0;
     };
     const std::size_t ac_bins = static_cast<std::size_t>(bins - 1);
     const bool smoothed_phases = smooth && ac_bins > 0 && E > 0;

@@ -7,6 +7,7 @@
 
 #include "stylefill/spectral/spectrum.hpp"
 #include "stylefill/transfer/core.hpp"
+#include "stylefill/base/dmath.hpp"
 
 namespace stylefill::transfer {
 
@@ -19,7 +20,7 @@ int window_frames(double seconds, double fps) {
 std::vector<double> hann_window(int N) {
   assert(N >= 3 && N % 2 == 1);
   std::vector<double> w(N);
-  for (int i = 0; i < N; ++i) w[i] = 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * i / (N - 1)));
+  for (int i = 0; i < N; ++i) w[i] = 0.5 * (1.0 - dmath::cos(2.0 * std::numbers::pi * i / (N - 1)));
   return w;
 }
 
@@ -50,8 +51,8 @@ WindowScratch::WindowScratch(int N_, int dofs_)
       Xre(bins), Xim(bins) {
   for (int k = 0; k < bins; ++k) {
     const double a = 2.0 * std::numbers::pi * k * (N / 2) / N;
-    cos_h[k] = std::cos(a);
-    sin_h[k] = std::sin(a);
+    cos_h[k] = dmath::cos(a);
+    sin_h[k] = dmath::sin(a);
     scale[k] = spectral::amplitude_scale(k, N);
   }
 }
@@ -113,7 +114,7 @@ void analyze_window(WindowScratch& ws, int t, WindowParts parts) {
       for (int k = 1; k < B; ++k) C[k] = (Xr[k] * ws.cos_h[k] - Xi[k] * ws.sin_h[k]) * ws.scale[k];
     }
     if (parts.phases)
-      for (int k = 0; k < B; ++k) A[k] = std::atan2(Xi[k], Xr[k]);
+      for (int k = 0; k < B; ++k) A[k] = dmath::atan2(Xi[k], Xr[k]);
   }
   ws.position = t;
 }

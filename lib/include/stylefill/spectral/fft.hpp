@@ -1,38 +1,38 @@
 #pragma once
-// FFTW3 plans and scratch for per-DOF real transforms. FFTW's planner is not thread
-// safe, so plans are made up front (FftPlans::prepare, under a global lock) with
-// FFTW_ESTIMATE, which is deterministic, and then only executed (new-array API) from
-// any number of threads, each with its own FftScratch. Nothing allocates after that.
+// Real transforms of any length, computed by code that does not depend on the CPU: the
+// same bits on every x86-64 machine (FFTW picks SIMD codelets per CPU and makes its
+// twiddles with libm's sincos, which glibc also picks per CPU). A mixed-radix Stockham
+// FFT (radices 4, 2 and the primes up to 31) with twiddles from base/dmath.hpp, and
+// Bluestein's chirp transform for lengths with a larger prime factor. An even length
+// runs as a complex transform of half the length. Plans are made up front
+// (FftPlans::prepare) and then only read, from any number of threads, each with its own
+// FftScratch. Nothing allocates after that.
 
 #include <complex>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <span>
 #include <vector>
 
 namespace stylefill::spectral {
 
-// Real-to-complex / complex-to-real plan pair for one length.
+namespace detail {
+struct RealFft;
+}
+
+// The plan for one length: forward (real to complex) and inverse (complex to real).
 struct FftPlanPair {
   int n = 0;
-  void* r2c = nullptr;  // fftw_plan
-  void* c2r = nullptr;  // fftw_plan
+  std::shared_ptr<const detail::RealFft> fft;
 };
 
 // Plans cached per length. prepare() must not run concurrently on the same object;
-// different FftPlans may prepare on different threads (FFTW's planner is guarded by
-// one process-wide lock). find() is read-only and safe from many threads.
+// find() is read-only and safe from many threads.
 class FftPlans {
  public:
-  FftPlans() = default;
-  ~FftPlans();
-  FftPlans(const FftPlans&) = delete;
-  FftPlans& operator=(const FftPlans&) = delete;
-
-  // Creates the plans for length n (n >= 1) if missing. Not thread safe.
+  // Creates the plan for length n (n >= 1) if missing. Not thread safe.
   const FftPlanPair& prepare(int n);
-  // The plans for n, or nullptr if prepare(n) was never called.
+  // The plan for n, or nullptr if prepare(n) was never called.
   const FftPlanPair* find(int n) const;
   int max_length() const { return max_n_; }
 
@@ -41,31 +41,38 @@ class FftPlans {
   int max_n_ = 0;
 };
 
-// Per-thread aligned buffers sized for the longest prepared length.
+// Per-thread buffers sized for any length up to max_length: the real signal, its n/2 + 1
+// bins, and the complex transform's work space (Bluestein's included).
 class FftScratch {
  public:
   explicit FftScratch(int max_length);
-  ~FftScratch();
-  FftScratch(const FftScratch&) = delete;
-  FftScratch& operator=(const FftScratch&) = delete;
 
-  std::span<double> real(int n) { return {real_, static_cast<std::size_t>(n)}; }
+  std::span<double> real(int n) { return {real_.data(), static_cast<std::size_t>(n)}; }
   std::span<std::complex<double>> complex(int n) {
-    return {reinterpret_cast<std::complex<double>*>(complex_), static_cast<std::size_t>(n / 2 + 1)};
+    return {bins_.data(), static_cast<std::size_t>(n / 2 + 1)};
   }
   int capacity() const { return capacity_; }
+  // The complex work space: at least work_size(capacity()) values.
+  std::span<std::complex<double>> work() {
+    return {reinterpret_cast<std::complex<double>*>(work_.get()), work_size(capacity_)};
+  }
+  // Work space a transform of length n needs, at most 9n.
+  static std::size_t work_size(int n);
 
  private:
-  double* real_ = nullptr;
-  void* complex_ = nullptr;  // fftw_complex*
   int capacity_ = 0;
+  std::vector<double> real_;
+  std::vector<std::complex<double>> bins_;
+  std::unique_ptr<double[]> work_;  // 2·work_size values, left uninitialised (written before read)
 };
 
 // Forward transform of scratch.real(n) into scratch.complex(n) (unnormalised, Eq. 1).
+// The DC bin's imaginary part (and the Nyquist bin's for even n) is exactly zero.
 void forward(const FftPlanPair& plan, FftScratch& scratch);
 // Inverse transform of scratch.complex(n) into scratch.real(n), divided by n (Eq. 4),
-// so forward then inverse is the identity. The input is treated as Hermitian: the
-// output is exactly real.
+// so forward then inverse is the identity up to rounding. The input is read as
+// Hermitian: the imaginary parts of DC (and Nyquist for even n) are ignored, which is
+// the projection onto Im{f'} = 0 (Eq. 5).
 void inverse(const FftPlanPair& plan, FftScratch& scratch);
 
 }  // namespace stylefill::spectral
