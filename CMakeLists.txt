@@ -72,10 +72,12 @@ add_custom_target(stylefill_version
   BYPRODUCTS ${GEN_DIR}/stylefill/generated/version.hpp ${GEN_DIR}/stylefill/generated/source_state.hpp
   COMMENT "Stamping the git commit")
 
+include(GNUInstallDirs)
 file(GLOB_RECURSE LIB_SOURCES CONFIGURE_DEPENDS lib/src/*.cpp)
 add_library(stylefill_lib STATIC ${LIB_SOURCES} ${GEN_DIR}/stylefill/generated/schemas.hpp
   ${GEN_DIR}/stylefill/generated/report_assets.hpp)
-target_include_directories(stylefill_lib PUBLIC lib/include ${GEN_DIR})
+target_include_directories(stylefill_lib PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/lib/include>
+  $<BUILD_INTERFACE:${GEN_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 add_dependencies(stylefill_lib stylefill_version)
 target_compile_options(stylefill_lib PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(stylefill_lib PUBLIC EIGEN_DONT_PARALLELIZE)
@@ -115,6 +117,7 @@ set_source_files_properties(tests/main.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION
 target_link_libraries(stylefill_tests PRIVATE stylefill_lib doctest::doctest)
 target_compile_definitions(stylefill_tests PRIVATE
   STYLEFILL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  STYLEFILL_BUILD_DIR="${CMAKE_BINARY_DIR}"
   STYLEFILL_BINARY="$<TARGET_FILE:stylefill>")
 add_dependencies(stylefill_tests stylefill)
 include(doctest)
@@ -153,3 +156,56 @@ if(Python3_Interpreter_FOUND)
             --stylefill $<TARGET_FILE:stylefill> --workdir ${CMAKE_BINARY_DIR}/browser-e2e)
   set_tests_properties(report_browser_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+
+# Install (README, Install): the binary; the static library libstylefill.a, its headers
+# and a CMake package (find_package(stylefill CONFIG), target stylefill::stylefill, its
+# dependencies found by the package); a pkg-config file; the schemas; the man page
+# (help2man, from every subcommand's --help) and bash completion. `make package`
+# (CPack) makes stylefill_VERSION_amd64.deb of the same files under /usr.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+# Installing builds nothing (make install and make package build first): CPack's
+# preinstall step must not relink the binary under a running test suite.
+set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
+set_target_properties(stylefill_lib PROPERTIES OUTPUT_NAME stylefill EXPORT_NAME stylefill)
+install(TARGETS stylefill RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS stylefill_lib EXPORT stylefillTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY lib/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(STYLEFILL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/stylefill)
+install(EXPORT stylefillTargets NAMESPACE stylefill:: DESTINATION ${STYLEFILL_CMAKE_DIR})
+configure_package_config_file(scripts/install/stylefillConfig.cmake.in ${CMAKE_BINARY_DIR}/stylefillConfig.cmake
+  INSTALL_DESTINATION ${STYLEFILL_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/stylefillConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/stylefillConfig.cmake ${CMAKE_BINARY_DIR}/stylefillConfigVersion.cmake
+  DESTINATION ${STYLEFILL_CMAKE_DIR})
+# The .pc file finds its prefix from where it lies, so `cmake --install --prefix P` works.
+file(RELATIVE_PATH STYLEFILL_PC_UP /${CMAKE_INSTALL_LIBDIR}/pkgconfig /)
+configure_file(scripts/install/stylefill.pc.in ${CMAKE_BINARY_DIR}/stylefill.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/stylefill.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(DIRECTORY schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/stylefill/schemas)
+install(FILES scripts/install/stylefill.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+  RENAME stylefill)
+find_program(HELP2MAN help2man REQUIRED)
+add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/stylefill.1.gz
+  COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/install/man-include.sh $<TARGET_FILE:stylefill> ${CMAKE_BINARY_DIR}/man-include
+  COMMAND ${HELP2MAN} --no-info --no-discard-stderr --version-string "stylefill ${PROJECT_VERSION}"
+          --name "fill the missing action x style cells of a BVH corpus"
+          --include ${CMAKE_BINARY_DIR}/man-include --output ${CMAKE_BINARY_DIR}/stylefill.1 $<TARGET_FILE:stylefill>
+  COMMAND gzip -9nf ${CMAKE_BINARY_DIR}/stylefill.1
+  DEPENDS stylefill ${CMAKE_SOURCE_DIR}/scripts/install/man-include.sh
+  COMMENT "Writing the man page stylefill(1)")
+add_custom_target(stylefill_man ALL DEPENDS ${CMAKE_BINARY_DIR}/stylefill.1.gz)
+install(FILES ${CMAKE_BINARY_DIR}/stylefill.1.gz DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME stylefill)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "fill the missing action x style cells of a BVH motion-capture corpus")
+set(CPACK_PACKAGE_CONTACT "stylefill maintainers <stylefill@localhost>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)   # stylefill_VERSION_amd64.deb
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)    # Depends from dpkg-shlibdeps on the binary
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+# What the headers and the CMake package need to build against the library.
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "libeigen3-dev, libsqlite3-dev, libsleef-dev, nlohmann-json3-dev, libssl-dev, zlib1g-dev, pkg-config")
+include(CPack)

@@ -12,7 +12,7 @@ DATA ?=
 TEMPLATE ?= dataset-1_{action}_{style}_{take}.bvh
 NEUTRAL ?= normal
 
-.PHONY: all deps deps-clang build test demo eval clean asan tsan screenshot
+.PHONY: all deps deps-clang build test demo eval clean asan tsan screenshot install package
 
 all: build
 
@@ -32,6 +32,16 @@ build: deps $(BUILD)/CMakeCache.txt
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The binary, library, headers, CMake and pkg-config files, schemas, man page and bash
+# completion under PREFIX (README, Install).
+PREFIX ?= /usr/local
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
+
+# $(BUILD)/stylefill_VERSION_amd64.deb (CPack), the same files under /usr.
+package: build
+	cd $(BUILD) && cpack -G DEB
 
 demo: build
 	rm -rf demo && mkdir -p demo

@@ -14,7 +14,7 @@ PKGS=(
   libsleef-dev libeigen3-dev libsqlite3-dev sqlite3
   nlohmann-json3-dev doctest-dev libcli11-dev libssl-dev
   python3 python3-jsonschema zlib1g-dev
-  qemu-user
+  qemu-user help2man
   chromium chromium-driver
 )
 slurm=""
