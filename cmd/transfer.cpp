@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/bvh/writer.hpp"
+#include "stylefill/enhance/provenance.hpp"
 #include "stylefill/library/library.hpp"
 #include "stylefill/motion/builder.hpp"
 #include "stylefill/transfer/pipeline.hpp"
@@ -100,17 +101,7 @@ int run_transfer(const TransferOptions& o) {
                         {"method", transfer::to_string(st.method)},
                         {"style", style},
                         {"used", used},
-                        {"metrics",
-                         {{"skate_input", m.skate_input},
-                          {"skate_raw", m.skate_raw},
-                          {"skate_clean", m.skate_clean},
-                          {"contact_frames", m.contact_frames},
-                          {"mean_abs_dof_change", m.mean_abs_dof_change},
-                          {"max_root_path_deviation", m.max_root_path_deviation},
-                          {"max_root_drop", m.max_root_drop},
-                          {"max_foot_lift", m.max_foot_lift},
-                          {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr)
-                                                                        : nlohmann::json(m.root_drop_joint)}}},
+                        {"quality", enhance::quality_json(m)},  // provenance's `quality`, key for key
                         {"settings", transfer::to_json(st)}};
     if (st.method == transfer::Method::segmented) j["segment_starts"] = result->usage.segment_starts;
     std::cout << j.dump(2) << '\n';

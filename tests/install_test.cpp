@@ -1,5 +1,5 @@
 // Installed like a tool (README, Install): `cmake --install` into a temporary prefix,
-// then the installed binary runs from outside the source tree, the consumer project
+// then the installed binary imports and fills a corpus from outside the source tree, the consumer project
 // (tests/consumer) builds against the prefix with find_package and again with
 // pkg-config, the man page lists every subcommand and completion completes them; the
 // .deb (CPack) holds the same files under /usr and declares what the binary links.
@@ -69,6 +69,12 @@ TEST_CASE("install: cmake --install gives a working binary, find_package and pkg
   for (std::size_t at = by_cmake.find("\nmissing "); at != std::string::npos; at = by_cmake.find("\nmissing ", at + 1)) ++missing;
   CHECK(missing == 3);
   CHECK_MESSAGE(cov.find("3 missing") != std::string::npos, cov);
+  // The installed binary fills them; the consumer then sees no hole.
+  CHECK(sh(bin + " --help", work, log).find("enhance") != std::string::npos);
+  sh(bin + " enhance c.db --quiet", work, log);
+  const std::string filled = sh("build/coverage_of c.db", work, log);
+  CHECK(filled.find("\nmissing ") == std::string::npos);
+  CHECK(filled.find(" 1\n") != std::string::npos);  // a cell with a generated clip
 
   // Every subcommand is in the man page and completes.
   const std::string man = sh("zcat " + shell_quote((prefix / "share/man/man1/stylefill.1.gz").string()), work, log);

@@ -77,11 +77,19 @@ TEST_CASE("transfer (Bandai): kick as angry from the corpus reads back with the 
       CHECK(std::is_sorted(starts.begin(), starts.end()));
     }
     for (const auto& u : j["used"]) CHECK(u["action"].get<std::string>() != "kick");
-    const auto& m = j["metrics"];
-    MESSAGE(method << ": skate input " << m["skate_input"] << " raw " << m["skate_raw"] << " cleaned "
-                   << m["skate_clean"] << ", mean |dof change| " << m["mean_abs_dof_change"]);
+    // The same object, key for key, as a generated clip's provenance `quality`.
+    const auto provenance_schema =
+        nlohmann::json::parse(test::slurp(fs::path(STYLEFILL_SOURCE_DIR) / "schemas" / "provenance.schema.json"));
+    const auto& m = j["quality"];
+    std::vector<std::string> keys;
+    for (const auto& [k, v] : m.items()) keys.push_back(k);
+    std::vector<std::string> schema_keys;
+    for (const auto& [k, v] : provenance_schema["properties"]["quality"]["properties"].items()) schema_keys.push_back(k);
+    CHECK(keys == schema_keys);
+    MESSAGE(method << ": skate input " << m["foot_skate_input"] << " raw " << m["foot_skate_raw"] << " cleaned "
+                   << m["foot_skate_cleaned"] << ", mean |dof change| " << m["mean_abs_dof_change"]);
     CHECK(m["contact_frames"].get<int>() > 20);
-    CHECK(m["skate_clean"].get<double>() <= m["skate_input"].get<double>() + 0.01);
+    CHECK(m["foot_skate_cleaned"].get<double>() <= m["foot_skate_input"].get<double>() + 0.01);
     CHECK(m["max_root_path_deviation"].get<double>() == 0.0);
     CHECK(m["mean_abs_dof_change"].get<double>() > 0.5);
     check_same_path(euler_motion(target), euler_motion(out));

@@ -37,6 +37,21 @@ nlohmann::json document_but_used(const ProvenanceInput& in);
 
 }  // namespace
 
+nlohmann::json quality_json(const transfer::ClipMetrics& m) {
+  return {{"foot_skate_input", m.skate_input},
+          {"foot_skate_raw", m.skate_raw},
+          {"foot_skate_cleaned", m.skate_clean},
+          {"foot_skate_unit", "skeleton heights per second"},
+          {"contact_frames", m.contact_frames},
+          {"legs", m.legs},
+          {"legs_without_ik", m.legs_skipped},
+          {"mean_abs_dof_change", m.mean_abs_dof_change},
+          {"max_root_path_deviation", m.max_root_path_deviation},
+          {"max_root_drop", m.max_root_drop},
+          {"max_foot_lift", m.max_foot_lift},
+          {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.root_drop_joint)}};
+}
+
 nlohmann::json provenance_document(const ProvenanceInput& in) {
   const auto& db = *in.db;
   std::vector<double> share;
@@ -143,19 +158,7 @@ nlohmann::json document_but_used(const ProvenanceInput& in) {
          {{"style", db.style()}, {"actions", db.actions()}, {"pairs", db.pairs().size()}}}}},
       {"wasDerivedFrom", clip_ref(*in.target)},
       {"corpus", {{"captured_digest", in.corpus_digest}, {"captured_clips", in.captured_clips}}},
-      {"quality",
-       {{"foot_skate_input", m.skate_input},
-        {"foot_skate_raw", m.skate_raw},
-        {"foot_skate_cleaned", m.skate_clean},
-        {"foot_skate_unit", "skeleton heights per second"},
-        {"contact_frames", m.contact_frames},
-        {"legs", m.legs},
-        {"legs_without_ik", m.legs_skipped},
-        {"mean_abs_dof_change", m.mean_abs_dof_change},
-        {"max_root_path_deviation", m.max_root_path_deviation},
-        {"max_root_drop", m.max_root_drop},
-        {"max_foot_lift", m.max_foot_lift},
-        {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.root_drop_joint)}}},
+      {"quality", quality_json(m)},
       {"volatile", {{"job_id", in.job_id}, {"created_at", in.created_at}}},
   };
   // Where a segmented transfer cut the target: the first frame of every segment.

@@ -33,6 +33,11 @@ struct ProvenanceInput {
 
 nlohmann::json provenance_document(const ProvenanceInput& in);
 
+// Its `quality` object: foot skate of the input, the raw transfer and the cleaned output
+// (skeleton heights per second), contacts, legs, the DOF change and the cleanup's root
+// drop and foot lift. `stylefill transfer --json` prints the same object.
+nlohmann::json quality_json(const transfer::ClipMetrics& m);
+
 // The JSON text a corpus stores for a document: nlohmann's compact dump, invalid UTF-8
 // replaced (as Corpus::insert_clip writes a NewClip's `provenance`).
 std::string provenance_json_text(const nlohmann::json& doc);
