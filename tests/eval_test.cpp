@@ -2,6 +2,7 @@
 // and the leave-one-cell-out harness end to end on the procedural corpus.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <functional>
 #include <random>
 
@@ -296,4 +297,18 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
   CHECK(eval::parse_method_spec("windowed+wbw=0.5")->settings.window_blend_width == 0.5);
   CHECK(!eval::parse_method_spec("windowed+wsel=closest").ok());
   CHECK(eval::parse_method_spec("default")->settings.selection == transfer::SourceSelection::blend);
+}
+
+TEST_CASE("eval report: the sign test's p is exact on small counts and right for counts past 2^-n's underflow") {
+  CHECK(eval::sign_test_p(0, 0) == 1.0);
+  CHECK(eval::sign_test_p(0, 10) == 2.0 / 1024);                  // 2·C(10,0)/2^10
+  CHECK(eval::sign_test_p(2, 8) == 2.0 * (1 + 10 + 45) / 1024);   // 2·(C(10,0)+C(10,1)+C(10,2))/2^10
+  CHECK(eval::sign_test_p(8, 2) == eval::sign_test_p(2, 8));
+  CHECK(eval::sign_test_p(600, 600) == 1.0);                       // n = 1200: 2^-n is 0 in a double
+  // 550 against 650 (n = 1200), against lgamma in long double.
+  long double tail = 0;
+  for (int i = 0; i <= 550; ++i)
+    tail += std::exp(std::lgamma(1201.0L) - std::lgamma(i + 1.0L) - std::lgamma(1201.0L - i) - 1200 * std::log(2.0L));
+  CHECK(eval::sign_test_p(550, 650) == doctest::Approx(static_cast<double>(2 * tail)).epsilon(1e-12));
+  CHECK(eval::sign_test_p(550, 650) > 0.002);
 }

@@ -82,13 +82,13 @@ TEST_CASE("install: cmake --install gives a working binary, find_package and pkg
   for (const char* sub : {"import", "coverage", "plan", "enhance", "merge", "export", "eval", "report", "verify"}) {
     CHECK_MESSAGE(man.find(std::string(".SS ") + sub) != std::string::npos, sub << " is not in stylefill(1)");
     const std::string word = std::string(sub).substr(0, 3);
-    const std::string got = sh("bash -c 'source " + completion + "; COMP_WORDS=(" + bin + " " + word +
-                                   "); COMP_CWORD=1; _stylefill; echo \"${COMPREPLY[*]}\"'",
+    const std::string got = sh("bash -c " + shell_quote("source " + completion + "; COMP_WORDS=(" + bin + " " + word +
+                                                        "); COMP_CWORD=1; _stylefill; echo \"${COMPREPLY[*]}\""),
                                work, log);
     CHECK_MESSAGE(got.find(sub) != std::string::npos, word << " completes to " << got);
   }
-  const std::string opts = sh("bash -c 'source " + completion + "; COMP_WORDS=(" + bin +
-                                  " enhance --thr); COMP_CWORD=2; _stylefill; echo \"${COMPREPLY[*]}\"'",
+  const std::string opts = sh("bash -c " + shell_quote("source " + completion + "; COMP_WORDS=(" + bin +
+                                                       " enhance --thr); COMP_CWORD=2; _stylefill; echo \"${COMPREPLY[*]}\""),
                               work, log);
   CHECK(opts == "--threads\n");
 

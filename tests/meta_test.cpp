@@ -104,7 +104,16 @@ TEST_CASE("meta: the binary calls no libm transcendental and has no AVX or FMA i
   std::smatch m;
   CHECK_MESSAGE(!std::regex_search(imports, m, libm), "the binary imports " << m.str() << " from libm");
   CHECK(imports.find("fftw") == std::string::npos);
-  const std::string vex = command_output("objdump -d --no-show-raw-insn " + std::string(STYLEFILL_BINARY) +
-                                             " | grep -m3 -E '^ +[0-9a-f]+:[[:space:]]+v[a-z0-9]+ '", tmp.path / "objdump");
-  CHECK_MESSAGE(vex == "(failed)", "VEX-encoded (AVX/FMA) instructions in the binary:\n" << vex);
+  const std::string code = command_output("objdump -d --no-show-raw-insn " + std::string(STYLEFILL_BINARY), tmp.path / "objdump");
+  REQUIRE(code != "(failed)");
+  REQUIRE(code.find("<main>:") != std::string::npos);  // a disassembly, not an empty file
+  // Lines "  addr:\tmnemonic operands": a mnemonic starting with 'v' is VEX-encoded.
+  std::string first_vex;
+  std::istringstream lines(code);
+  for (std::string line; first_vex.empty() && std::getline(lines, line);) {
+    const std::size_t colon = line.find(":\t");
+    if (colon == std::string::npos || line.find_first_not_of(" 0123456789abcdef") != colon) continue;
+    if (line.size() > colon + 2 && line[colon + 2] == 'v') first_vex = line;
+  }
+  CHECK_MESSAGE(first_vex.empty(), "a VEX-encoded (AVX/FMA) instruction in the binary: " << first_vex);
 }

@@ -47,15 +47,21 @@ std::vector<std::string> methods_of(const EvalReport& rep) {
 double sign_test_p(int won, int lost) {
   const int n = won + lost, m = std::min(won, lost);
   if (n == 0) return 1.0;
-  // P(X = i) for X ~ Binomial(n, 1/2), from P(X = 0) = 2^-n by C(n, i+1) = C(n, i)·(n−i)/(i+1):
-  // arithmetic only, so the same bits on every CPU. 2^-n underflows past n = 1074, where
-  // the tail of any m < n/2 is far below what a report prints.
-  double term = std::ldexp(1.0, -n), tail = 0;
+  // Σ_{i ≤ m} C(n, i) by C(n, i+1) = C(n, i)·(n−i)/(i+1), then times 2^-n: arithmetic
+  // only, so the same bits on every CPU. The sum is kept as tail·2^e and rescaled by
+  // 2^-900 (exact) before it could overflow, so any n works.
+  double term = 1, tail = 0;
+  int e = -n;
   for (int i = 0; i <= m; ++i) {
     tail += term;
     term = term * (n - i) / (i + 1);
+    if (term > 0x1p900) {
+      term = std::ldexp(term, -900);
+      tail = std::ldexp(tail, -900);
+      e += 900;
+    }
   }
-  return std::min(1.0, 2 * tail);
+  return std::min(1.0, 2 * std::ldexp(tail, e));
 }
 
 std::vector<MethodSummary> summarize(const EvalReport& rep, const SummaryScope& sc) {

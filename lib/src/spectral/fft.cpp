@@ -184,7 +184,7 @@ FftScratch::FftScratch(int max_length)
     : capacity_(std::max(1, max_length)),
       real_(static_cast<std::size_t>(capacity_)),
       bins_(static_cast<std::size_t>(capacity_ / 2 + 1)),
-      work_(new double[2 * work_size(capacity_)]) {}
+      work_(std::make_unique<std::complex<double>[]>(work_size(capacity_))) {}
 
 namespace {
 // A transform's plan and its buffers in the scratch: the signal x, its bins X, the

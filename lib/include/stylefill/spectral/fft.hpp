@@ -53,9 +53,7 @@ class FftScratch {
   }
   int capacity() const { return capacity_; }
   // The complex work space: at least work_size(capacity()) values.
-  std::span<std::complex<double>> work() {
-    return {reinterpret_cast<std::complex<double>*>(work_.get()), work_size(capacity_)};
-  }
+  std::span<std::complex<double>> work() { return {work_.get(), work_size(capacity_)}; }
   // Work space a transform of length n needs, at most 9n.
   static std::size_t work_size(int n);
 
@@ -63,7 +61,7 @@ class FftScratch {
   int capacity_ = 0;
   std::vector<double> real_;
   std::vector<std::complex<double>> bins_;
-  std::unique_ptr<double[]> work_;  // 2·work_size values, left uninitialised (written before read)
+  std::unique_ptr<std::complex<double>[]> work_;
 };
 
 // Forward transform of scratch.real(n) into scratch.complex(n) (unnormalised, Eq. 1).
