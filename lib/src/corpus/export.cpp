@@ -133,10 +133,12 @@ Result<std::pair<std::string, Dir>> make_staging(const Dir& parent, const std::s
   return make_error(ErrorCode::io, "cannot create a staging folder: every name is taken", parent.child(name));
 }
 
+}  // namespace
+
 nlohmann::ordered_json manifest_entry(const ClipRecord& r, const std::string& rel,
                                       const std::optional<nlohmann::json>& provenance) {
   nlohmann::ordered_json e;
-  e["path"] = rel;
+  if (!rel.empty()) e["path"] = rel;
   e["id"] = r.id;
   e["name"] = r.name;
   e["action"] = r.action;
@@ -153,7 +155,16 @@ nlohmann::ordered_json manifest_entry(const ClipRecord& r, const std::string& re
   return e;
 }
 
-}  // namespace
+nlohmann::ordered_json manifest_head(const std::string& format, const std::string& corpus_path) {
+  nlohmann::ordered_json m;
+  m["format"] = format;
+  m["format_version"] = 1;
+  m["tool"] = kToolName;
+  m["version"] = kVersion;
+  m["commit"] = kGitCommit;
+  m["corpus"] = corpus_path;
+  return m;
+}
 
 std::string corpus_digest(std::span<const ClipRecord> clips) {
   std::vector<std::string> lines;
@@ -212,13 +223,7 @@ Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, cons
   ExportReport rep;
   rep.clips = static_cast<int>(records.size());
   rep.digest = corpus_digest(records);
-  nlohmann::ordered_json m;
-  m["format"] = "stylefill-export";
-  m["format_version"] = 1;
-  m["tool"] = kToolName;
-  m["version"] = kVersion;
-  m["commit"] = kGitCommit;
-  m["corpus"] = corpus.path();
+  nlohmann::ordered_json m = manifest_head("stylefill-export", corpus.path());
   m["neutral_style"] = neutral.value_or(std::string(kDefaultNeutralStyle));
   m["generated_only"] = options.generated_only;
   m["form"] = options.portable ? "portable" : "stored";

@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -47,5 +49,14 @@ Result<ExportReport> export_corpus(const Corpus& corpus, const std::string& outd
 // content hash, by "<content hash> <action> <style> <take> <origin>\n": it changes when
 // any clip's content, labels or origin change, and not with ids or import order.
 std::string corpus_digest(std::span<const ClipRecord> clips);
+
+// The first keys of an export manifest: format, format_version 1, tool, version,
+// commit, corpus.
+nlohmann::ordered_json manifest_head(const std::string& format, const std::string& corpus_path);
+
+// A clip's entry in an export manifest: `rel` (its file, as "path"; omitted when empty),
+// id, name, labels, origin, timing, content and skeleton hashes, source path, provenance.
+nlohmann::ordered_json manifest_entry(const ClipRecord& r, const std::string& rel,
+                                      const std::optional<nlohmann::json>& provenance);
 
 }  // namespace stylefill::corpus
