@@ -146,6 +146,33 @@ if(STYLEFILL_BENCHES)
   endforeach()
 endif()
 
+# The Python module `stylefill` (lib/python/module.cpp, pybind11 from Debian's
+# pybind11-dev): a corpus read-only, clips as NumPy arrays. Built for Debian's python3
+# unless -DPython_EXECUTABLE says otherwise, into build/python, and installed into
+# lib/python3/dist-packages (Debian's folder for modules of every python3 version).
+# Sanitizer builds leave it out (an ASan library cannot be loaded into python3).
+option(STYLEFILL_PYTHON "Build the Python module (needs pybind11-dev)" ON)
+if(STYLEFILL_PYTHON AND NOT STYLEFILL_SANITIZE AND NOT STYLEFILL_TSAN)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG)
+  if(pybind11_FOUND)
+    set_target_properties(stylefill_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    pybind11_add_module(stylefill_python MODULE NO_EXTRAS lib/python/module.cpp)
+    set_target_properties(stylefill_python PROPERTIES OUTPUT_NAME stylefill
+      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+    target_compile_options(stylefill_python PRIVATE -Wall -Wextra)
+    target_link_libraries(stylefill_python PRIVATE stylefill_lib)
+    add_dependencies(stylefill_tests stylefill_python)
+    set(STYLEFILL_PYTHON_DIR lib/python3/dist-packages CACHE STRING "Where the Python module installs, below the prefix")
+    install(TARGETS stylefill_python LIBRARY DESTINATION ${STYLEFILL_PYTHON_DIR})
+  else()
+    message(STATUS "pybind11 not found: the Python module is not built (apt-get install pybind11-dev)")
+  endif()
+endif()
+
 # The report page in headless Chromium (tests/browser/report_e2e.py, WebDriver over
 # HTTP, standard library only). Exit 77 = skipped where Chromium is absent, unless
 # STYLEFILL_REQUIRE_BROWSER=1 (set by .ci/run).
@@ -207,5 +234,7 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)   # stylefill_VERSION_amd64.deb
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)    # Depends from dpkg-shlibdeps on the binary
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # What the headers and the CMake package need to build against the library.
+# The Python module is built for python3.11 and returns NumPy arrays.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3 (>= 3.11), python3 (<< 3.12), python3-numpy")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "libeigen3-dev, libsqlite3-dev, libsleef-dev, nlohmann-json3-dev, libssl-dev, zlib1g-dev, pkg-config")
 include(CPack)

@@ -57,6 +57,7 @@ int run_npz(const ExportOptions& o, const corpus::Corpus& db) {
     if (rep.error().code == ErrorCode::conflict && !o.force) std::cerr << "stylefill: pass --force to replace it\n";
     return code;
   }
+  for (const std::string& w : rep->warnings) std::cerr << "stylefill: warning: " << w << "\n";
   std::cout << "exported " << rep->clips << " clips (" << rep->captured << " captured, " << rep->generated
             << " generated, " << rep->frames << " frames) to " << o.outdir << " (" << rep->bytes << " bytes, digest "
             << rep->digest << ")";
@@ -109,7 +110,7 @@ void setup_export(CLI::App& app) {
       ->check(CLI::IsMember({"bvh", "npz"}));
   sub->add_option("--split", opts->split,
                   "npz only: held-out folds as index arrays: 'family' (eval's family protocol and dev/test "
-                  "partition) or 'holdout=ACTION:STYLE,...'");
+                  "partition; 'family=SPEC' with eval's --families spec) or 'holdout=ACTION:STYLE,...' (one fold)");
   sub->add_flag("--generated-only", opts->generated_only, "Export only generated clips");
   sub->add_flag("--portable", opts->portable,
                  "Fold constant position channels into OFFSETs so three.js, Blender and others read the same "

@@ -13,7 +13,7 @@ PKGS=(
   build-essential cmake pkg-config
   libsleef-dev libeigen3-dev libsqlite3-dev sqlite3
   nlohmann-json3-dev doctest-dev libcli11-dev libssl-dev
-  python3 python3-jsonschema python3-numpy zlib1g-dev
+  python3 python3-jsonschema python3-numpy python3-dev pybind11-dev zlib1g-dev
   qemu-user help2man
   chromium chromium-driver
 )

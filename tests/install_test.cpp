@@ -76,6 +76,20 @@ TEST_CASE("install: cmake --install gives a working binary, find_package and pkg
   CHECK(filled.find("\nmissing ") == std::string::npos);
   CHECK(filled.find(" 1\n") != std::string::npos);  // a cell with a generated clip
 
+  // The Python module, where the build has one: installed for Debian's python3, it opens
+  // the corpus from outside the build tree.
+  const bool module = fs::exists(fs::path(STYLEFILL_BUILD_DIR) / "python");
+  if (module) {
+    const fs::path site = prefix / "lib/python3/dist-packages";
+    const std::string py = sh("cd / && PYTHONPATH=" + shell_quote(site.string()) +
+                                  " /usr/bin/python3 -c 'import stylefill, sys; c = stylefill.Corpus(sys.argv[1]); "
+                                  "print(stylefill.__file__, c.neutral_style, len(c.clips()))' " +
+                                  shell_quote((work / "c.db").string()),
+                              work, log);
+    CHECK_MESSAGE(py.rfind(site.string(), 0) == 0, py);
+    CHECK(py.find(" neutral 16\n") != std::string::npos);
+  }
+
   // Every subcommand is in the man page and completes.
   const std::string man = sh("zcat " + shell_quote((prefix / "share/man/man1/stylefill.1.gz").string()), work, log);
   const std::string completion = shell_quote((prefix / "share/bash-completion/completions/stylefill").string());
@@ -106,6 +120,10 @@ TEST_CASE("install: cmake --install gives a working binary, find_package and pkg
   for (const char* f : {"./usr/bin/stylefill", "./usr/share/man/man1/stylefill.1.gz", "./usr/share/stylefill/schemas/corpus.sql",
                         "libstylefill.a", "stylefillConfig.cmake", "stylefill.pc", "./usr/include/stylefill/corpus/corpus.hpp"})
     CHECK_MESSAGE(contents.find(f) != std::string::npos, f << " is not in the .deb");
+  if (module) {
+    CHECK(contents.find("./usr/lib/python3/dist-packages/stylefill.cpython-311-x86_64-linux-gnu.so") != std::string::npos);
+    CHECK(sh("dpkg-deb -f " + shell_quote(deb.string()) + " Recommends", tmp.path, log).find("python3-numpy") != std::string::npos);
+  }
   const std::string depends = sh("dpkg-deb -f " + shell_quote(deb.string()) + " Depends", tmp.path, log);
   for (const char* d : {"libsleef3", "libsqlite3-0", "libssl3", "libgomp1", "libc6"})
     CHECK_MESSAGE(depends.find(d) != std::string::npos, "Depends lacks " << d << ": " << depends);

@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <limits>
+#include <tuple>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -54,12 +55,12 @@ std::string raw(const std::vector<double>& v) { return std::string(reinterpret_c
 
 // Writes an archive of every dtype the export uses; `limit` is NpzWriter's zip64_limit.
 void write_sample(const fs::path& path, std::uint64_t limit) {
-  auto w = NpzWriter::create(path.string(), NpzWriter::Options{limit});
+  auto w = NpzWriter::create(path.string(), NpzWriter::Options{limit, /*replace=*/true});
   REQUIRE(w.ok());
   REQUIRE(w->declare("scalar", npy_i8(), {}, std::string("\x2a\0\0\0\0\0\0\0", 8)).ok());
-  auto text = npy_text_array(std::vector<std::string>{"walk", "mixamorig:Hips", ""}, "labels");
+  auto text = npy_text_array(std::vector<std::string>{"walk", "mixamorig:Hips", "", "caf\xc3\xa9"}, "labels");
   REQUIRE(text.ok());
-  REQUIRE(w->declare("nested/text", text->first, {3}, text->second).ok());
+  REQUIRE(w->declare("nested/text", text->first, {4}, text->second).ok());
   REQUIRE(w->declare("json", npy_bytes(9), {}, "{\"a\": 1}\n").ok());
   REQUIRE(w->declare("flags", npy_bool(), {2, 3}, std::string("\1\0\1\0\0\1", 6)).ok());
   REQUIRE(w->declare("empty", npy_f8(), {2, 0}).ok());
@@ -81,7 +82,7 @@ import sys, json, zipfile, numpy as np
 z = np.load(sys.argv[1], allow_pickle=False)
 assert sorted(z.files) == sorted(["scalar", "nested/text", "json", "flags", "empty", "streamed"]), z.files
 assert z["scalar"].shape == () and z["scalar"].dtype == np.int64 and int(z["scalar"]) == 42
-assert list(z["nested/text"]) == ["walk", "mixamorig:Hips", ""], z["nested/text"]
+assert list(z["nested/text"]) == ["walk", "mixamorig:Hips", "", "caf\u00e9"], z["nested/text"]
 assert json.loads(z["json"].item()) == {"a": 1}
 assert z["flags"].dtype == bool and z["flags"].tolist() == [[True, False, True], [False, False, True]]
 assert z["empty"].shape == (2, 0)
@@ -90,6 +91,71 @@ with zipfile.ZipFile(sys.argv[1]) as f:
     assert f.testzip() is None  # every CRC-32
     print("zip64" if any(i.file_size >= 0 and i.header_offset >= 0 and i.extra for i in f.infolist()) else "zip32")
 )";
+
+// stylefill's own figures for the stored clips of `db`, in export (id) order, for
+// check_npz.py: FK positions and contacts (the foot cleanup's rule), heights, each
+// clip's stored OFFSETs, and eval's family folds as eval's own setup makes them.
+void write_reference(const fs::path& db, const fs::path& dir) {
+  auto corpus = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(corpus.ok());
+  auto clips = corpus->list_clips();
+  REQUIRE(clips.ok());
+  const transfer::FootSettings feet = transfer::TransferSettings{}.feet;
+  nlohmann::json ref;
+  std::ofstream positions(dir / "positions.f64", std::ios::binary), contacts(dir / "contacts.u8", std::ios::binary);
+  for (const corpus::ClipRecord& r : *clips) {
+    auto anim = corpus->load_animation(r.id);
+    REQUIRE(anim.ok());
+    const auto world = motion::world_positions(*anim);
+    positions.write(reinterpret_cast<const char*>(world.data()), static_cast<std::streamsize>(world.size() * 24));
+    auto legs = transfer::find_legs(*anim->skeleton, feet);
+    REQUIRE(legs.ok());
+    REQUIRE(legs->size() == 2);
+    const transfer::Contacts c = transfer::detect_contacts(*anim, *legs, feet);
+    for (int f = 0; f < anim->frame_count; ++f)
+      for (std::size_t l = 0; l < legs->size(); ++l) contacts.put(c.planted[l][f] ? 1 : 0);
+    ref["clip_ids"].push_back(r.id);
+    ref["heights"].push_back(motion::skeleton_height(*anim));
+    nlohmann::json offsets = nlohmann::json::array();
+    for (int j = 0; j < anim->skeleton->joint_count(); ++j) {
+      const Eigen::Vector3d& o = anim->skeleton->joint(j).offset;
+      offsets.push_back({o.x(), o.y(), o.z()});
+    }
+    ref["offsets"].push_back(offsets);
+  }
+  auto ec = eval::load_eval_corpus(*corpus, "", 1);
+  REQUIRE(ec.ok());
+  for (const eval::Fold& f : eval::make_folds(eval::Protocol::family, ec->evaluable, ec->families)) {
+    nlohmann::json fold = {{"partition", eval::to_string(ec->split.at(f.name))}, {"test", nlohmann::json::array()}};
+    for (std::size_t i = 0; i < clips->size(); ++i) {
+      const corpus::ClipRecord& r = (*clips)[i];
+      if (r.origin == corpus::Origin::captured && f.hides(r.action, r.style, ec->neutral)) fold["test"].push_back(i);
+    }
+    ref["split"][f.name] = fold;
+  }
+  std::ofstream(dir / "ref.json") << ref.dump();
+}
+
+// Runs tests/python/check_npz.py on `npz` against write_reference(db, dir); its summary.
+nlohmann::json check_npz(const std::string& py, const fs::path& db, const fs::path& npz, const fs::path& dir) {
+  write_reference(db, dir);
+  const fs::path script = fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "python" / "check_npz.py";
+  const std::string cmd = py + " " + test::shell_quote(script.string()) + " " + test::shell_quote(npz.string()) + " " +
+                          test::shell_quote(dir.string()) + " > " + test::shell_quote((dir / "check.json").string());
+  const int rc = std::system(cmd.c_str());
+  const std::string text = test::slurp(dir / "check.json");
+  MESSAGE(text);
+  REQUIRE(WIFEXITED(rc));
+  nlohmann::json got = nlohmann::json::parse(text);
+  CHECK(got["failures"].empty());
+  CHECK(WEXITSTATUS(rc) == 0);
+  CHECK(got["format"] == "stylefill-npz");
+  CHECK(got["worst_position_error_heights"].get<double>() < 1e-9);
+  CHECK(got["unit_quaternions"].get<double>() < 1e-14);
+  CHECK(got["contact_mismatches"] == 0);
+  CHECK(got["generated_shift"].get<double>() > 1e-6);
+  return got;
+}
 
 }  // namespace npz_test
 
@@ -124,7 +190,27 @@ TEST_CASE("npz writer: NumPy reads every dtype, a streamed array, nested keys an
   for (const auto& e : fs::directory_iterator(tmp.path)) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   CHECK(names == std::vector<std::string>{"a.npz", "b.npz", "python.out", "script.py", "zip64.npz"});
-  CHECK_FALSE(npy_text_array(std::vector<std::string>{"caf\xc3\xa9"}, "label").ok());
+  for (const char* bad : {"\xff", "caf\xc3", "\xc0\xaf", "\xed\xa0\x80"})  // stray byte, cut, overlong, surrogate
+    CHECK_FALSE(npy_text_array(std::vector<std::string>{bad}, "label").ok());
+
+  // A live writer's temporary file (locked) survives another writer's sweep; that one
+  // commits first, so the live one's final rename refuses to replace it.
+  {
+    auto live = NpzWriter::create((tmp.path / "race.npz").string());
+    REQUIRE(live.ok());
+    REQUIRE(live->declare("x", npy_f8(), {1}, npz_test::raw({1.0})).ok());
+    REQUIRE(live->lay_out().ok());
+    npz_test::write_sample(tmp.path / "race.npz", 0xFFFFFFFFull);
+    int temporaries = 0;
+    for (const auto& e : fs::directory_iterator(tmp.path))
+      temporaries += e.path().filename().string().rfind(".race.npz.stylefill-npz-", 0) == 0;
+    CHECK(temporaries == 1);
+    const Status st = live->commit();
+    REQUIRE_FALSE(st.ok());
+    CHECK(st.error().code == ErrorCode::conflict);
+  }
+  const auto [rc_race, out_race] = npz_test::python(*py, npz_test::kSampleCheck, {(tmp.path / "race.npz").string()}, tmp.path);
+  CHECK_MESSAGE(rc_race == 0, out_race);
 }
 
 TEST_CASE("export --format npz (procedural): usage errors, an existing file is kept without --force, a holdout fold, a killed export leaves the old file") {
@@ -140,7 +226,7 @@ TEST_CASE("export --format npz (procedural): usage errors, an existing file is k
   CHECK(test::run_cli({"export", d, o, "--format", "npz", "--split", "holdout=walk"}, tmp.path / "log").code == 2);
   const test::CliRun unknown = test::run_cli({"export", d, o, "--format", "npz", "--split", "holdout=jump:proud"}, tmp.path / "log");
   CHECK(unknown.code == 2);
-  CHECK(unknown.err.find("jump:proud has no captured clip") != std::string::npos);
+  CHECK(unknown.err.find("jump:proud cannot be held out") != std::string::npos);
   CHECK_FALSE(fs::exists(out));
 
   const test::CliRun first = test::run_cli({"export", d, o, "--format", "npz", "--split", "holdout=walk:proud,squat:tired"},
@@ -171,15 +257,45 @@ TEST_CASE("export --format npz (procedural): usage errors, an existing file is k
   const char* check = R"(
 import sys, json, numpy as np
 z = np.load(sys.argv[1], allow_pickle=False)
-test = z["split/holdout/test"]
-cells = sorted(zip(z["clip_action"][test], z["clip_style"][test], z["clip_origin"][test]))
-print(json.dumps({"test": [list(map(str, c)) for c in cells], "train": len(z["split/holdout/train"])}))
+def rows(key):
+    return sorted(zip(map(str, z["clip_action"][z[key]]), map(str, z["clip_style"][z[key]]), map(str, z["clip_origin"][z[key]])))
+print(json.dumps({"test": rows("split/holdout/test"), "train": rows("split/holdout/train")}))
 )";
   const auto [rc, text] = npz_test::python(*py, check, {o}, tmp.path);
   REQUIRE_MESSAGE(rc == 0, text);
   const nlohmann::json got = nlohmann::json::parse(text);
   CHECK(got["test"] == nlohmann::json::parse(R"([["squat","tired","captured"],["walk","proud","captured"]])"));
-  CHECK(got["train"].get<int>() <= 14);  // every other captured clip, and only fills that read neither
+  // Every other captured clip, and the one fill of a style no hidden clip has (angry).
+  nlohmann::json train = nlohmann::json::array();
+  for (const auto& [a, st, origin] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"kick", "angry", "generated"}, {"kick", "neutral", "captured"}, {"squat", "angry", "captured"},
+           {"squat", "neutral", "captured"}, {"squat", "proud", "captured"}, {"walk", "angry", "captured"},
+           {"walk", "neutral", "captured"}, {"walk", "tired", "captured"}, {"wave", "angry", "captured"},
+           {"wave", "neutral", "captured"}, {"wave", "proud", "captured"}, {"wave", "tired", "captured"}})
+    train.push_back({a, st, origin});
+  CHECK(got["train"] == train);
+
+  // --force replaces only an earlier stylefill npz: never the corpus, a link or another file.
+  const std::string corpus_bytes = test::slurp(db);
+  const test::CliRun over_db = test::run_cli({"export", d, d, "--format", "npz", "--force"}, tmp.path / "over-db");
+  CHECK(over_db.code == 1);
+  CHECK(over_db.err.find("not a stylefill npz") != std::string::npos);
+  CHECK(test::slurp(db) == corpus_bytes);
+  fs::create_symlink(out, tmp.path / "link.npz");
+  const test::CliRun over_link = test::run_cli({"export", d, (tmp.path / "link.npz").string(), "--format", "npz", "--force"},
+                                               tmp.path / "over-link");
+  CHECK(over_link.code == 1);
+  CHECK(over_link.err.find("symbolic link") != std::string::npos);
+  CHECK(fs::is_symlink(tmp.path / "link.npz"));
+
+  // The whole archive against stylefill's own figures, as on Bandai.
+  const fs::path ref_dir = tmp.path / "ref";
+  fs::create_directories(ref_dir);
+  const fs::path family = tmp.path / "family.npz";
+  REQUIRE(test::run_cli({"export", d, family.string(), "--format", "npz", "--split", "family"}, tmp.path / "family").code == 0);
+  const nlohmann::json full = npz_test::check_npz(*py, db, family, ref_dir);
+  CHECK(full["clips"] == 16);
+  CHECK(full["folds"].size() == 3);  // walk, wave, squat (kick has no styled clip)
 
   // A damaged corpus (a NaN stored behind the library's back, hash made to match) fails
   // the export naming the clip, and writes nothing.
@@ -215,60 +331,9 @@ TEST_CASE("export --format npz (Bandai): NumPy's FK, contacts, captured-only sta
   REQUIRE_MESSAGE(ex.code == 0, ex.err);
   MESSAGE(ex.out);
 
-  // stylefill's own figures for the stored clips, in export (id) order.
-  auto corpus = corpus::Corpus::open(db->string(), corpus::OpenMode::read_only);
-  REQUIRE(corpus.ok());
-  auto clips = corpus->list_clips();
-  REQUIRE(clips.ok());
-  const transfer::FootSettings feet = transfer::TransferSettings{}.feet;
-  nlohmann::json ref;
-  std::ofstream positions(tmp.path / "positions.f64", std::ios::binary), contacts(tmp.path / "contacts.u8", std::ios::binary);
-  for (const corpus::ClipRecord& r : *clips) {
-    auto anim = corpus->load_animation(r.id);
-    REQUIRE(anim.ok());
-    const auto world = motion::world_positions(*anim);
-    positions.write(reinterpret_cast<const char*>(world.data()), static_cast<std::streamsize>(world.size() * 24));
-    auto legs = transfer::find_legs(*anim->skeleton, feet);
-    REQUIRE(legs.ok());
-    REQUIRE(legs->size() == 2);
-    const transfer::Contacts c = transfer::detect_contacts(*anim, *legs, feet);
-    for (int f = 0; f < anim->frame_count; ++f)
-      for (std::size_t l = 0; l < legs->size(); ++l) contacts.put(c.planted[l][f] ? 1 : 0);
-    ref["clip_ids"].push_back(r.id);
-    ref["heights"].push_back(motion::skeleton_height(*anim));
-  }
-  positions.close();
-  contacts.close();
-  // eval's family folds as eval's own setup makes them: hidden clips and partitions.
-  auto ec = eval::load_eval_corpus(*corpus, "", 1);
-  REQUIRE(ec.ok());
-  for (const eval::Fold& f : eval::make_folds(eval::Protocol::family, ec->evaluable, ec->families)) {
-    nlohmann::json fold = {{"partition", eval::to_string(ec->split.at(f.name))}, {"test", nlohmann::json::array()}};
-    for (std::size_t i = 0; i < clips->size(); ++i) {
-      const corpus::ClipRecord& r = (*clips)[i];
-      if (r.origin == corpus::Origin::captured && f.hides(r.action, r.style, ec->neutral)) fold["test"].push_back(i);
-    }
-    ref["split"][f.name] = fold;
-  }
-  std::ofstream(tmp.path / "ref.json") << ref.dump();
-
-  const fs::path script = fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "python" / "check_npz.py";
-  const std::string cmd = *py + " " + test::shell_quote(script.string()) + " " + test::shell_quote(out.string()) + " " +
-                          test::shell_quote(tmp.path.string()) + " > " + test::shell_quote((tmp.path / "check.json").string());
-  const int rc = std::system(cmd.c_str());
-  const std::string text = test::slurp(tmp.path / "check.json");
-  MESSAGE(text);
-  REQUIRE(WIFEXITED(rc));
-  const nlohmann::json got = nlohmann::json::parse(text);
-  CHECK(got["failures"].empty());
-  CHECK(WEXITSTATUS(rc) == 0);
-  CHECK(got["format"] == "stylefill-npz");
+  const nlohmann::json got = npz_test::check_npz(*py, *db, out, tmp.path);
   CHECK(got["clips"] == 300);
-  CHECK(got["worst_position_error_heights"].get<double>() < 1e-9);
-  CHECK(got["unit_quaternions"].get<double>() < 1e-14);
-  CHECK(got["contact_mismatches"] == 0);
   CHECK(got["planted_fraction"].get<double>() > 0.3);
-  CHECK(got["generated_shift"].get<double>() > 1e-6);
   CHECK(got["folds"].size() == 7);
   CHECK(got["folds"]["walk"]["test"] == 70);
   CHECK(got["folds"]["walk"]["partition"] == "dev");

@@ -117,8 +117,15 @@ def main():
     if "generated" in set(z["clip_origin"]) and summary["generated_shift"] < 1e-6:
         failures.append("the statistics do not move when generated clips are left out: were they left out?")
 
-    # Split: eval's folds, hidden clips and partitions; train leaves out any generated
-    # clip whose provenance reads a hidden clip.
+    # The rig: each clip's stored OFFSETs through clip_skeleton.
+    offsets = z["skeleton_offsets"][z["clip_skeleton"]]
+    if not np.array_equal(offsets, np.array(ref["offsets"])):
+        failures.append("skeleton_offsets[clip_skeleton] are not the clips' stored OFFSETs")
+    summary["skeletons"] = int(len(z["skeleton_offsets"]))
+
+    # Split: eval's folds, hidden clips and partitions; train leaves out every generated
+    # clip of a hidden clip's style (its style database held the hidden clips) and any
+    # derived from a hidden clip.
     folds = manifest["split"] or []
     summary["folds"] = {}
     if sorted(f["name"] for f in folds) != sorted(ref["split"].keys()):
@@ -131,14 +138,14 @@ def main():
         if test != want.get("test") or f["partition"] != want.get("partition"):
             failures.append(f"fold {name}: test clips or partition differ from eval's")
         hidden = {int(z["clip_id"][i]) for i in test}
+        hidden_styles = {str(z["clip_style"][i]) for i in test}
         expect_train = []
         for i in everything:
             if i in test:
                 continue
-            prov = manifest["clips"][i].get("provenance")
-            if z["clip_origin"][i] == "generated" and prov:
-                read = {prov["wasDerivedFrom"]["id"]} | {u["id"] for u in prov["used"]}
-                if read & hidden:
+            if z["clip_origin"][i] == "generated":
+                prov = manifest["clips"][i].get("provenance")
+                if not prov or str(z["clip_style"][i]) in hidden_styles or prov["wasDerivedFrom"]["id"] in hidden:
                     continue
             expect_train.append(i)
         if train != expect_train:

@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <set>
 
 #include "stylefill/base/sha256.hpp"
@@ -119,18 +121,45 @@ std::string npy_header(const NpyType& type, std::span<const std::int64_t> shape)
   return h + dict;
 }
 
+namespace {
+
+// The code points of UTF-8 `v`, or nullopt when it is not valid UTF-8.
+std::optional<std::vector<std::uint32_t>> code_points(std::string_view v) {
+  std::vector<std::uint32_t> out;
+  for (std::size_t i = 0; i < v.size();) {
+    const auto b = static_cast<unsigned char>(v[i]);
+    const int extra = b < 0x80 ? 0 : (b >> 5) == 6 ? 1 : (b >> 4) == 14 ? 2 : (b >> 3) == 30 ? 3 : -1;
+    if (extra < 0 || i + static_cast<std::size_t>(extra) >= v.size() + (extra == 0 ? 1 : 0)) return std::nullopt;
+    std::uint32_t cp = extra == 0 ? b : b & (0x3F >> extra);
+    for (int k = 1; k <= extra; ++k) {
+      const auto c = static_cast<unsigned char>(v[i + k]);
+      if ((c >> 6) != 2) return std::nullopt;
+      cp = (cp << 6) | (c & 0x3F);
+    }
+    const std::uint32_t least[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < least[extra] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return std::nullopt;
+    out.push_back(cp);
+    i += static_cast<std::size_t>(extra) + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
 Result<std::pair<NpyType, std::string>> npy_text_array(std::span<const std::string> values, const std::string& what) {
+  std::vector<std::vector<std::uint32_t>> all;
   std::size_t width = 1;
-  for (const std::string& v : values) width = std::max(width, v.size());
+  for (const std::string& v : values) {
+    auto cps = code_points(v);
+    if (!cps) return make_error(ErrorCode::validation, what + ": a value is not valid UTF-8");
+    width = std::max(width, cps->size());
+    all.push_back(std::move(*cps));
+  }
   std::string out;
   out.reserve(values.size() * width * 4);
-  for (const std::string& v : values) {
-    for (const char c : v) {
-      if (static_cast<unsigned char>(c) >= 0x80)
-        return make_error(ErrorCode::validation, what + " '" + v + "' holds a byte outside ASCII");
-      put32(out, static_cast<unsigned char>(c));
-    }
-    out.append(4 * (width - v.size()), '\0');
+  for (const auto& cps : all) {
+    for (const std::uint32_t cp : cps) put32(out, cp);
+    out.append(4 * (width - cps.size()), '\0');
   }
   return std::pair<NpyType, std::string>(npy_text(width), std::move(out));
 }
@@ -152,18 +181,33 @@ Result<NpzWriter> NpzWriter::create(const std::string& path, Options options) {
   w.folder_fd_ = ::open(w.folder_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (w.folder_fd_ < 0) return w.io("cannot open the folder " + w.folder_, errno);
   remove_stale(w.folder_fd_, base);
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    SF_TRY(w.open_temporary(base));
+    // Between the create and the lock another writer's stale sweep may have taken the
+    // file for a killed writer's and unlinked it: then start again with a new name.
+    struct stat held {}, named {};
+    if (::fstat(w.fd_, &held) == 0 && ::fstatat(w.folder_fd_, w.tmp_.c_str(), &named, AT_SYMLINK_NOFOLLOW) == 0 &&
+        held.st_ino == named.st_ino && held.st_dev == named.st_dev)
+      return w;
+    ::close(w.fd_);
+    w.fd_ = -1;
+  }
+  return make_error(ErrorCode::io, "cannot create a temporary file that stays in place", path);
+}
+
+Status NpzWriter::open_temporary(const std::string& base) {
   static std::atomic<unsigned> counter{0};
-  for (int attempt = 0; attempt < 100 && w.fd_ < 0; ++attempt) {
+  for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
     const auto salt = static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
                       (static_cast<unsigned long long>(counter.fetch_add(1)) << 48);
-    w.tmp_ = "." + base + std::string(kTmpTag) + std::to_string(::getpid()) + "-" +
-             sha256_hex(std::to_string(salt)).substr(0, 8);
-    w.fd_ = ::openat(w.folder_fd_, w.tmp_.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-    if (w.fd_ < 0 && errno != EEXIST) return w.io("cannot create a temporary file", errno);
+    tmp_ = "." + base + std::string(kTmpTag) + std::to_string(::getpid()) + "-" +
+           sha256_hex(std::to_string(salt)).substr(0, 8);
+    fd_ = ::openat(folder_fd_, tmp_.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd_ < 0 && errno != EEXIST) return io("cannot create a temporary file", errno);
   }
-  if (w.fd_ < 0) return make_error(ErrorCode::io, "cannot create a temporary file: every name is taken", path);
-  if (::flock(w.fd_, LOCK_EX | LOCK_NB) != 0) return w.io("cannot lock the temporary file", errno);
-  return w;
+  if (fd_ < 0) return make_error(ErrorCode::io, "cannot create a temporary file: every name is taken", path_);
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) return io("cannot lock the temporary file", errno);
+  return {};
 }
 
 NpzWriter::NpzWriter(NpzWriter&& o) noexcept
@@ -337,11 +381,20 @@ Status NpzWriter::commit() {
     SF_TRY(pwrite_all(e.local_offset, local_header(e.name, e.header.size() + e.data_size, e.zip64, crc)));
   }
   SF_TRY(pwrite_all(end_, central_directory(crcs)));
-  if (::fsync(fd_) != 0) return io("fsync failed", errno);
   const std::string base = std::filesystem::path(path_).filename().string();
-  if (::renameat(folder_fd_, tmp_.c_str(), folder_fd_, base.c_str()) != 0) return io("cannot rename into place", errno);
+  struct stat old {};
+  if (options_.replace && ::fstatat(folder_fd_, base.c_str(), &old, AT_SYMLINK_NOFOLLOW) == 0 &&
+      ::fchmod(fd_, old.st_mode & 07777) != 0)
+    return io("cannot keep the replaced file's permissions", errno);
+  if (::fsync(fd_) != 0) return io("fsync failed", errno);
+  const unsigned flags = options_.replace ? 0 : RENAME_NOREPLACE;
+  if (::renameat2(folder_fd_, tmp_.c_str(), folder_fd_, base.c_str(), flags) != 0) {
+    const int err = errno;
+    if (err == EEXIST) return make_error(ErrorCode::conflict, "a file appeared there while the archive was written", path_);
+    return io("cannot rename into place", err);
+  }
   committed_ = true;
-  if (::fsync(folder_fd_) != 0) return io("fsync of the folder failed", errno);
+  if (::fsync(folder_fd_) != 0) warning_ = errno_text("the file is in place but may not be durable yet (folder fsync)", errno);
   return {};
 }
 

@@ -1,4 +1,4 @@
-#include "clip_arrays.hpp"
+#include "stylefill/dataset/clip_arrays.hpp"
 
 #include <Eigen/Geometry>
 #include <cmath>

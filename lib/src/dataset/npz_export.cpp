@@ -2,11 +2,14 @@
 
 #include <sys/stat.h>
 
+#include <bit>
+#include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "clip_arrays.hpp"
+#include "stylefill/dataset/clip_arrays.hpp"
 #include "split.hpp"
 #include "stylefill/base/npz.hpp"
 #include "stylefill/corpus/export.hpp"
@@ -22,6 +25,8 @@ using ojson = nlohmann::ordered_json;
 std::string where_of(const corpus::Corpus& c, const corpus::ClipRecord& r) {
   return c.path() + " clip " + std::to_string(r.id) + " (" + r.name + ")";
 }
+
+static_assert(std::endian::native == std::endian::little, "the .npy arrays are declared little-endian ('<')");
 
 template <class T>
 std::string raw_bytes(const std::vector<T>& v) {
@@ -97,11 +102,12 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const NpzOptions& o) {
   for (const auto& r : p.clips) {
     p.start.push_back(p.start.back() + r.frame_count);
     SF_ASSIGN(const std::optional<nlohmann::json> prov, corpus.provenance(r.id));
-    std::vector<std::int64_t> read;
+    std::optional<std::vector<std::int64_t>> read = std::vector<std::int64_t>{};
+    if (r.origin == corpus::Origin::generated) read.reset();
     if (r.origin == corpus::Origin::generated && prov) {
       SF_ASSIGN(const enhance::ProvenanceLinks links, enhance::read_provenance_links(*prov, where_of(corpus, r)));
-      read.push_back(links.derived_from);
-      for (const auto& u : links.used) read.push_back(u.id);
+      read = std::vector<std::int64_t>{links.derived_from};
+      for (const auto& u : links.used) read->push_back(u.id);
     }
     p.inputs.push_back(std::move(read));
     p.manifest_clips.push_back(corpus::manifest_entry(r, "", prov));
@@ -289,22 +295,47 @@ Status write_stats(NpzWriter& w, const std::vector<int>& handles, const Plan& p,
   return w.write(handles[3], 0, raw_bytes(vel.stddev()));
 }
 
-Status check_target(const std::string& path, bool force) {
+// Whether the regular file at `path` is a stylefill npz: its first entry is manifest.npy
+// holding {"format":"stylefill-npz", ...} (how export_npz writes every archive).
+bool is_stylefill_npz(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(4096, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  const std::string_view entry = "manifest.npy";
+  if (head.size() < 30 + entry.size() || head.compare(0, 4, "PK\x03\x04") != 0 || head.compare(30, entry.size(), entry) != 0)
+    return false;
+  return head.find("{\"format\":\"stylefill-npz\"") != std::string::npos;
+}
+
+// Whether FILE may be written: missing, or with force a stylefill npz (never a link,
+// a folder, a device, the corpus or any other file). Returns whether it exists.
+Result<bool> check_target(const std::string& path, bool force) {
   struct stat st {};
-  if (::lstat(path.c_str(), &st) != 0) return {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return false;
+    return make_error(ErrorCode::io, std::string("cannot look at it: ") + std::strerror(errno), path);
+  }
+  if (S_ISLNK(st.st_mode)) return make_error(ErrorCode::io, "is a symbolic link; links are not followed", path);
   if (S_ISDIR(st.st_mode)) return make_error(ErrorCode::io, "is a folder; give the npz file's name", path);
-  if (!force) return make_error(ErrorCode::conflict, "file exists (force replaces it)", path);
-  return {};
+  if (!S_ISREG(st.st_mode)) return make_error(ErrorCode::io, "exists and is not a regular file", path);
+  if (!force) return make_error(ErrorCode::conflict, "file exists (force replaces an earlier stylefill npz)", path);
+  if (!is_stylefill_npz(path))
+    return make_error(ErrorCode::conflict,
+                      "file exists and is not a stylefill npz export, so force will not replace it; remove it or "
+                      "export to a new name",
+                      path);
+  return true;
 }
 
 }  // namespace
 
 namespace {
 
-Result<NpzReport> write_npz(const corpus::Corpus& corpus, const std::string& path, const NpzOptions& o) {
+Result<NpzReport> write_npz(const corpus::Corpus& corpus, const std::string& path, const NpzOptions& o, bool replace) {
   SF_ASSIGN(const corpus::sql::ReadTransaction snapshot, corpus::sql::ReadTransaction::begin(corpus.database()));
   SF_ASSIGN(const Plan p, make_plan(corpus, o));
-  SF_ASSIGN(NpzWriter w, NpzWriter::create(path, NpzWriter::Options{o.zip64_limit}));
+  SF_ASSIGN(NpzWriter w, NpzWriter::create(path, NpzWriter::Options{o.zip64_limit, replace}));
   SF_ASSIGN(const Streams s, declare_arrays(w, corpus, p, o));
   SF_TRY(w.lay_out());
   SF_ASSIGN(const auto moments, write_clips(w, corpus, p, s, o));
@@ -315,6 +346,7 @@ Result<NpzReport> write_npz(const corpus::Corpus& corpus, const std::string& pat
   if (o.cancel && o.cancel->load()) return make_error(ErrorCode::interrupted, "export interrupted", corpus.path());
   SF_TRY(w.commit());
   NpzReport rep;
+  if (!w.warning().empty()) rep.warnings.push_back(w.warning());
   rep.clips = static_cast<int>(p.clips.size());
   for (const auto& r : p.clips) (r.origin == corpus::Origin::captured ? rep.captured : rep.generated)++;
   rep.frames = p.start.back();
@@ -328,8 +360,8 @@ Result<NpzReport> write_npz(const corpus::Corpus& corpus, const std::string& pat
 }  // namespace
 
 Result<NpzReport> export_npz(const corpus::Corpus& corpus, const std::string& path, const NpzOptions& o) {
-  SF_TRY(check_target(path, o.force));
-  auto rep = write_npz(corpus, path, o);
+  SF_ASSIGN(const bool exists, check_target(path, o.force));
+  auto rep = write_npz(corpus, path, o, exists);
   if (!rep.ok()) {
     Error e = rep.take_error();
     e.message += "; " + path + " was left as it was";

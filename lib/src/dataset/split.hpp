@@ -3,6 +3,7 @@
 // fold hides (its test set) and which it leaves to train on.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,18 +17,23 @@ struct FoldIndex {
   std::vector<std::string> actions;                        // actions whose cells are scored
   std::vector<std::pair<std::string, std::string>> cells;  // the hidden (action, style) cells
   std::vector<std::int64_t> test;   // positions (in the export) of the captured clips hidden
-  std::vector<std::int64_t> train;  // every other position, but generated clips that read a hidden clip
-  int leaking = 0;                  // generated clips left out of train for reading a hidden clip
+  // Every other position but the generated clips that may have read a hidden clip: of
+  // a hidden clip's style (their style database held it), derived from or using one, or
+  // without provenance.
+  std::vector<std::int64_t> train;
+  int leaking = 0;  // generated clips left out of train so
 };
 
-// What a generated clip read: the clip it was derived from and every clip in its `used`
-// list (provenance). Empty for captured clips.
-using ClipInputs = std::vector<std::vector<std::int64_t>>;
+// What each clip read: for a generated clip, the clip it was derived from and every clip
+// in its provenance's `used` list, or nullopt when it has no provenance; empty for
+// captured clips.
+using ClipInputs = std::vector<std::optional<std::vector<std::int64_t>>>;
 
 // The folds of `spec` over `clips` (the export's order). Family folds follow eval's
 // family protocol (a fold hides every captured styled clip of the family's actions;
-// families and their dev/test partition by eval/protocol.hpp's rule). A holdout cell
-// without captured clips is a usage error.
+// families and their dev/test partition by eval/protocol.hpp's rule). A holdout cell must
+// be one eval can hold out (captured clips of a styled cell whose action has neutral
+// clips); another is a usage error.
 Result<std::vector<FoldIndex>> make_fold_indices(const SplitSpec& spec, const std::vector<corpus::ClipRecord>& clips,
                                                  const ClipInputs& inputs, const std::string& neutral);
 

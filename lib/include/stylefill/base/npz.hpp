@@ -34,8 +34,8 @@ inline NpyType npy_bytes(std::size_t width) { return {"|S" + std::to_string(widt
 // The .npy header (magic, version 1.0, the dict padded to a multiple of 64 bytes).
 std::string npy_header(const NpyType& type, std::span<const std::int64_t> shape);
 
-// ASCII strings as the bytes of an "<U{width}" array, width = the longest (at least 1).
-// A byte outside ASCII is an error naming `what`.
+// UTF-8 strings as the bytes of an "<U{width}" array (UTF-32LE), width = the longest in
+// code points (at least 1). Invalid UTF-8 is an error naming `what`.
 Result<std::pair<NpyType, std::string>> npy_text_array(std::span<const std::string> values, const std::string& what);
 
 class NpzWriter {
@@ -44,6 +44,9 @@ class NpzWriter {
     // Entries whose size, or offset, reaches this many bytes get ZIP64 records. Only
     // tests lower it (to check ZIP64 archives on small data).
     std::uint64_t zip64_limit = 0xFFFFFFFFull;
+    // Replace an existing file at the path (keeping its permission bits); false: the
+    // final rename refuses to (renameat2 RENAME_NOREPLACE), a conflict error.
+    bool replace = false;
   };
 
   // A writer for `path`: the folder part is followed as given; the temporary file is
@@ -64,8 +67,11 @@ class NpzWriter {
   Status lay_out();
   // Writes `bytes` into array `array`'s data at byte `offset` (bounds checked).
   Status write(int array, std::uint64_t offset, std::string_view bytes);
-  // Checksums, directories, fsync, then the rename over `path` and an fsync of the folder.
+  // Checksums, directories, fsync, then the rename to `path` and an fsync of the folder.
+  // Once renamed the file is in place: a failing folder fsync is a warning, not an error.
   Status commit();
+  // What went wrong after the file was in place ("" when nothing did).
+  const std::string& warning() const { return warning_; }
   // Bytes of the archive (valid after lay_out).
   std::uint64_t size() const { return end_; }
 
@@ -79,6 +85,7 @@ class NpzWriter {
     bool zip64 = false;
   };
   NpzWriter() = default;
+  Status open_temporary(const std::string& base);  // a new flocked ".BASE.stylefill-npz-..." in the folder
   Status pwrite_all(std::uint64_t offset, std::string_view bytes) const;
   Result<std::uint32_t> crc_of(const Entry& e) const;
   std::string central_directory(const std::vector<std::uint32_t>& crcs) const;
@@ -90,6 +97,7 @@ class NpzWriter {
   std::vector<Entry> entries_;
   std::uint64_t end_ = 0;
   bool laid_out_ = false, committed_ = false;
+  std::string warning_;
 };
 
 // CRC-32 (ISO-HDLC, as ZIP uses) of `bytes`, continuing from `crc` (0 to start).

@@ -1,6 +1,6 @@
 #pragma once
-// One clip as the npz export's per-frame arrays (private to dataset/), and the running
-// moments its normalisation statistics are made of.
+// One clip as the npz export's per-frame arrays (also what the Python module returns),
+// and the running moments its normalisation statistics are made of.
 
 #include <cstdint>
 #include <string>
