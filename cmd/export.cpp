@@ -113,7 +113,7 @@ void setup_export(CLI::App& app) {
   sub->add_flag("--generated-only", opts->generated_only, "Export only generated clips");
   sub->add_flag("--portable", opts->portable,
                  "Fold constant position channels into OFFSETs so three.js, Blender and others read the same "
-                 "skeleton (docs/FORMATS.md)");
+                 "skeleton, and write ': . / [ ] \\' in joint names as '_' (docs/FORMATS.md)");
   sub->add_flag("--force", opts->force, "Replace an earlier stylefill export in OUTDIR as a whole (refused for other folders)");
   sub->callback([opts] { set_exit_code(run_export(*opts)); });
 }

@@ -325,35 +325,47 @@ TEST_CASE("bvh: files are read in pieces to the same result as text in memory, B
         (dir.path / "empty.bvh").string() + ":1:1: file is empty");
 }
 
-TEST_CASE("bvh: joint names three.js would bind wrongly are refused with line and column where import asks, read elsewhere") {
+TEST_CASE("bvh: joint names that cannot come back as they are are refused with line and column where import asks, read elsewhere") {
   struct Case {
     std::string text;
     int line;
     const char* says;
   };
   const std::string t = kTiny;
-  ReaderLimits strict;
-  strict.bindable_joint_names = true;
+  ReaderLimits import;
+  import.storable_joint_names = true;
   for (const Case& c : std::vector<Case>{
            {replace(t, "JOINT Leg", "JOINT Left Leg"), 6, "'Left Leg' contains whitespace"},
-           {replace(t, "ROOT Hips", "ROOT rig:Hips"), 2, "'rig:Hips' contains ':'"},
-           {replace(t, "JOINT Leg", "JOINT Leg.L"), 6, "contains '.'"},
-           {replace(t, "JOINT Leg", "JOINT legs/Leg"), 6, "contains '/'"},
-           {replace(t, "JOINT Leg", "JOINT Leg[0]"), 6, "contains '['"},
+           {replace(t, "JOINT Leg", "JOINT Left\tLeg"), 6, "contains whitespace"},
+           {replace(t, "JOINT Leg", "JOINT Leg\x01"), 6, "contains a byte outside printable ASCII"},
+           {replace(t, "ROOT Hips", "ROOT Hips\xc3\xa9"), 2, "contains a byte outside printable ASCII"},
            {replace(t, "JOINT Leg", "JOINT " + std::string(129, 'a')), 6, "longer than 128"}}) {
     CAPTURE(c.says);
-    const Error e = parse_error(c.text, strict);
+    const Error e = parse_error(c.text, import);
     CHECK(e.line == c.line);
     CHECK(e.column > 0);
     CHECK_MESSAGE(e.message.find(c.says) != std::string::npos, e.to_string());
     CHECK(e.message.find("rename the joint") != std::string::npos);
-    // A stored corpus is read without the rule: clips imported before it stay readable.
+    // A stored corpus is read without the rule: clips imported under other rules stay readable.
     CHECK(read_bvh(c.text, "stored.bvh").ok());
   }
-  CHECK(read_bvh(replace(t, "JOINT Leg", "JOINT Leg_L-2"), "ok.bvh", strict).ok());
+  // Path syntax is stored as it is (Mixamo's "mixamorig:Hips", MotionBuilder's
+  // "Character1:Hips"), and written back the same.
+  for (const std::string name : {"mixamorig:Hips", "Character1:Hips", "rig.L/arm[0]\\x", "a}b", "Leg_L-2"}) {
+    CAPTURE(name);
+    const auto r = read_bvh(replace(t, "ROOT Hips", "ROOT " + name), "ok.bvh", import);
+    REQUIRE_MESSAGE(r.ok(), r.error().to_string());
+    CHECK(r->joints[0].name == name);
+    const auto back = read_bvh(write_bvh(*r), "back.bvh", import);
+    REQUIRE(back.ok());
+    CHECK(back->joints[0].name == name);
+    CHECK(joint_name_problem(name) == "");
+  }
+  // '{' ends a name in the reader, so a document built in code with one cannot round-trip.
+  CHECK(joint_name_problem("a{b") == "contains '{'");
   CHECK(joint_name_problem("a\x7f") != "");
-  CHECK(joint_name_problem("a\\b") != "");
-  CHECK(joint_name_problem("Hips") == "");
+  CHECK(joint_name_problem("") != "");
+  CHECK(joint_name_problem(std::string(128, 'a')) == "");
 }
 
 TEST_CASE("bvh: duplicate joint names are refused") {

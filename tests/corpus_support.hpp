@@ -69,7 +69,7 @@ inline std::vector<BadBvh> malformed_bvhs() {
       {"nan", replace_once(t, "\n0 1 2 ", "\n0 nan 2 ")},
       {"zero-frame-time", replace_once(t, "Frame Time: 0.05", "Frame Time: 0")},
       {"no-motion", t.substr(0, t.find("MOTION"))},
-      {"joint-name", replace_once(t, "JOINT Leg", "JOINT rig:Leg")},
+      {"joint-name", replace_once(t, "JOINT Leg", "JOINT Left Leg")},
   };
 }
 

@@ -58,6 +58,31 @@ TEST_CASE("feet: legs are found by name, and a still clip is planted throughout 
   CHECK(!find_legs(*a.skeleton, named).ok());
 }
 
+TEST_CASE("feet: legs are found on a namespaced rig (Mixamo's mixamorig:LeftFoot, toe below it), and by a configured namespaced name") {
+  std::vector<JointDesc> joints;
+  const SkeletonPtr plain = procedural_skeleton();
+  for (int j = 0; j < plain->joint_count(); ++j) {
+    JointDesc d = plain->joint(j);
+    d.name = "mixamorig:" + (d.name == "LeftToe" || d.name == "RightToe" ? d.name + "Base" : d.name);
+    joints.push_back(d);
+  }
+  const auto sk = Skeleton::create(joints, "mixamo");
+  REQUIRE(sk.ok());
+  auto legs = find_legs(**sk, {});
+  REQUIRE(legs.ok());
+  REQUIRE(legs->size() == 2);
+  CHECK((*legs)[0].name == "mixamorig:LeftFoot");
+  CHECK((*sk)->joint((*legs)[0].knee).name == "mixamorig:LeftLeg");
+  CHECK((*sk)->joint((*legs)[0].hip).name == "mixamorig:LeftUpLeg");
+  CHECK((*legs)[1].name == "mixamorig:RightFoot");
+  FootSettings named;
+  named.foot_joints = {"mixamorig:RightFoot"};
+  auto one = find_legs(**sk, named);
+  REQUIRE(one.ok());
+  REQUIRE(one->size() == 1);
+  CHECK((*one)[0].name == "mixamorig:RightFoot");
+}
+
 TEST_CASE("feet: a foot moving fast or high is not planted") {
   Animation a = standing();
   swing_hips(a, 40.0);  // feet swing ~60 cm: fast and lifted

@@ -4,16 +4,9 @@
 // strict third-party reader takes (checked by an independent line-level checker).
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
-
-#include <clocale>
-#include <cstdio>
-#include <regex>
-#include <set>
-#include <sstream>
-
 #include "cli_support.hpp"
 #include "corpus_support.hpp"
+#include "portable_support.hpp"
 #include "stylefill/bvh/portable.hpp"
 #include "stylefill/bvh/reader.hpp"
 #include "stylefill/bvh/writer.hpp"
@@ -67,80 +60,6 @@ motion::Animation build(const bvh::BvhDocument& doc) {
   auto a = motion::build_animation(doc);
   if (!a.ok()) FAIL(a.error().to_string());
   return std::move(a).value();
-}
-
-// A line-level check of a BVH file, independent of our reader, of what strict readers
-// need: braces, OFFSET and CHANNELS on lines of their own; joint names of one token,
-// unique and free of ': . / [ ]'; whitespace after "Frames:" and "Frame Time:"; one
-// frame per line with exactly the declared number of C-locale, finite numbers; LF only.
-// Returns "" or the first problem, with its line number.
-std::string hygiene_problem(const std::string& text) {
-  std::istringstream in(text);
-  std::string line;
-  int n = 0, channels = 0, frames = -1, frame_lines = 0;
-  bool motion = false, frame_time = false;
-  std::set<std::string> names;
-  const std::regex name_line(R"(^(ROOT|JOINT) ([^\s:./\[\]\\]+)$)"), offset(R"(^OFFSET( \S+){3}$)"),
-      chans(R"(^CHANNELS (\d)((?: [XYZ](?:position|rotation))*)$)"), frames_re(R"(^Frames:[ \t]+(\d+)$)"),
-      time_re(R"(^Frame Time:[ \t]+(\S+)$)");
-  auto number_ok = [](const std::string& tok) {
-    if (tok.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;  // no nan, inf, ','
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    return *end == '\0' && std::isfinite(v);
-  };
-  auto numbers = [&](const std::string& s, int skip) {
-    std::istringstream ss(s);
-    std::string tok;
-    int count = 0;
-    for (int i = 0; ss >> tok; ++i)
-      if (i >= skip) {
-        if (!number_ok(tok)) return -1;
-        ++count;
-      }
-    return count;
-  };
-  while (std::getline(in, line)) {
-    ++n;
-    const std::string where = "line " + std::to_string(n) + ": ";
-    if (line.find('\r') != std::string::npos) return where + "CR";
-    const std::size_t b = line.find_first_not_of(" \t");
-    const std::string t = b == std::string::npos ? "" : line.substr(b);
-    std::smatch m;
-    if (!motion) {
-      if (t == "MOTION") {
-        motion = true;
-      } else if (t.find('{') != std::string::npos || t.find('}') != std::string::npos) {
-        if (t != "{" && t != "}") return where + "a brace shares its line";
-      } else if (std::regex_match(t, m, name_line)) {
-        if (!names.insert(m[2]).second) return where + "duplicate joint name " + m[2].str();
-      } else if (t.rfind("OFFSET", 0) == 0) {
-        if (!std::regex_match(t, offset) || numbers(t, 1) != 3) return where + "bad OFFSET";
-      } else if (std::regex_match(t, m, chans)) {
-        const int k = std::stoi(m[1]);
-        if (numbers(m[2], 0) != -1 && k != 0) return where + "bad CHANNELS";  // names, not numbers
-        std::istringstream ss(m[2]);
-        std::string c;
-        int listed = 0;
-        while (ss >> c) ++listed;
-        if (listed != k) return where + "CHANNELS count differs from the list";
-        channels += k;
-      } else if (t != "HIERARCHY" && t != "End Site") {
-        return where + "unexpected '" + t + "'";
-      }
-    } else if (frames < 0) {
-      if (!std::regex_match(t, m, frames_re)) return where + "expected 'Frames: N'";
-      frames = std::stoi(m[1]);
-    } else if (!frame_time) {
-      if (!std::regex_match(t, m, time_re) || !number_ok(m[1])) return where + "expected 'Frame Time: T'";
-      frame_time = true;
-    } else {
-      if (numbers(t, 0) != channels) return where + "frame without exactly " + std::to_string(channels) + " numbers";
-      ++frame_lines;
-    }
-  }
-  if (frame_lines != frames || frames < 1) return "frame lines " + std::to_string(frame_lines) + " for Frames: " + std::to_string(frames);
-  return "";
 }
 
 // A skeleton with every case: a moving root, a joint with constant position channels
@@ -204,12 +123,64 @@ TEST_CASE("portable form: constant position channels fold into the OFFSET, movin
   // Idempotent, and written text that reads back to itself.
   const bvh::BvhDocument again = bvh::make_portable(p);
   CHECK(bvh::write_bvh(again) == bvh::write_bvh(p));
-  CHECK(hygiene_problem(bvh::write_bvh(p)) == "");
+  CHECK(test::hygiene_problem(bvh::write_bvh(p)) == "");
+}
+
+TEST_CASE("portable names: path syntax becomes '_', one to one, and a collision is refused naming both joints") {
+  CHECK(bvh::portable_joint_name("mixamorig:Hips") == "mixamorig_Hips");
+  CHECK(bvh::portable_joint_name("a:b.c/d[0]\\e") == "a_b_c_d_0__e");
+  CHECK(bvh::portable_joint_name("Leg_L-2}~") == "Leg_L-2}~");
+  for (char c = 0x21; c < 0x7f; ++c) CHECK(bvh::is_binding_syntax(c) == (std::string_view(":./[]\\").find(c) != std::string_view::npos));
+
+  bvh::BvhDocument doc = mixed_document(3);  // root, Hips, Bob, Arm
+  doc.source = "rig.bvh";
+  for (auto& j : doc.joints) j.name = "mixamorig:" + j.name;
+  doc.joints[3].name = "Arm.L";
+  bvh::PortableReport rep;
+  const auto p = bvh::portable_clip(doc, &rep);
+  REQUIRE_MESSAGE(p.ok(), p.error().to_string());
+  const std::vector<std::pair<std::string, std::string>> want = {
+      {"mixamorig:root", "mixamorig_root"}, {"mixamorig:Hips", "mixamorig_Hips"}, {"mixamorig:Bob", "mixamorig_Bob"},
+      {"Arm.L", "Arm_L"}};
+  REQUIRE(p->renamed.size() == want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    CHECK(p->renamed[i].stored == want[i].first);
+    CHECK(p->renamed[i].portable == want[i].second);
+    CHECK(p->doc.joints[i].name == want[i].second);
+  }
+  // Only the names change: the positions are make_portable's.
+  bvh::BvhDocument same = bvh::make_portable(doc);
+  for (std::size_t i = 0; i < same.joints.size(); ++i) same.joints[i].name = p->doc.joints[i].name;
+  CHECK(bvh::write_bvh(same) == bvh::write_bvh(p->doc));
+  CHECK(rep.folded == 1);
+  // Names without path syntax are not listed; a second pass renames nothing.
+  doc.joints[2].name = "Bob";
+  CHECK(bvh::portable_joint_names(doc).value().size() == 3);
+  CHECK(bvh::portable_joint_names(p->doc).value().empty());
+
+  // Two stored names, one portable name: refused, naming both, in joint order.
+  for (const auto& [a, b] : std::vector<std::pair<std::string, std::string>>{{"a:b", "a_b"}, {"a:b", "a.b"}, {"a_b", "a/b"}}) {
+    CAPTURE(a + " " + b);
+    doc.joints[1].name = a;
+    doc.joints[3].name = b;
+    const auto bad = bvh::portable_clip(doc);
+    REQUIRE(!bad.ok());
+    CHECK(bad.error().code == ErrorCode::validation);
+    CHECK(bad.error().file == "rig.bvh");
+    CHECK_MESSAGE(bad.error().message.find("joints '" + a + "' and '" + b + "' would both be named 'a_b'") != std::string::npos,
+                  bad.error().message);
+  }
+  // A stored name import would refuse (from a corpus imported under another rule) has no portable form.
+  doc.joints[1].name = "Spine Lower";
+  doc.joints[3].name = "Arm";
+  const auto spaced = bvh::portable_joint_names(doc);
+  REQUIRE(!spaced.ok());
+  CHECK(spaced.error().message.find("'Spine Lower' contains whitespace") != std::string::npos);
 }
 
 TEST_CASE("writer hygiene: the independent checker catches what strict readers refuse") {
   const std::string good = bvh::write_bvh(mixed_document(3));
-  REQUIRE(hygiene_problem(good) == "");
+  REQUIRE(test::hygiene_problem(good) == "");
   for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
            {"JOINT Hips\n", "JOINT rig:Hips\n"}, {"JOINT Hips\n", "JOINT Hips Lower\n"}, {"JOINT Bob\n", "JOINT Hips\n"},
            {"Frames: 3", "Frames:3"}, {"Frame Time: ", "Frame Time:"}, {"\n0 90 ", "\n0 nan "},
@@ -221,8 +192,17 @@ TEST_CASE("writer hygiene: the independent checker catches what strict readers r
     const auto at = bad.find(from);
     REQUIRE(at != std::string::npos);
     bad.replace(at, from.size(), to);
-    CHECK(hygiene_problem(bad) != "");
+    CHECK(test::hygiene_problem(bad) != "");
   }
+  // The stored form keeps path syntax in names (what import takes), not whitespace or a brace.
+  const auto with = [&](const std::string& name) {
+    std::string t = good;
+    return t.replace(t.find("JOINT Hips\n"), 11, "JOINT " + name + "\n");
+  };
+  CHECK(test::hygiene_problem(with("rig:Hips"), test::NameRule::stored) == "");
+  CHECK(test::hygiene_problem(with("a.b/c[0]\\d"), test::NameRule::stored) == "");
+  CHECK(test::hygiene_problem(with("Hips Lower"), test::NameRule::stored) != "");
+  CHECK(test::hygiene_problem(with("Hips{"), test::NameRule::stored) != "");
 }
 
 TEST_CASE("export --portable (Bandai): every frame of the 174 captured and 126 generated clips keeps its world positions, through a re-import too") {
@@ -250,8 +230,8 @@ TEST_CASE("export --portable (Bandai): every frame of the 174 captured and 126 g
     generated += e["origin"] == "generated";
     const motion::Animation stored = corpus->load_animation(e["id"].get<std::int64_t>()).value();
     const std::string text = test::slurp(portable / path);
-    CHECK(hygiene_problem(text) == "");
-    CHECK(hygiene_problem(test::slurp(plain / path)) == "");
+    CHECK(test::hygiene_problem(text) == "");
+    CHECK(test::hygiene_problem(test::slurp(plain / path)) == "");
     const bvh::BvhDocument doc = bvh::read_bvh(std::string_view(text), path).value();
     CHECK(bvh::is_portable(doc));
     // Bandai: 6 channels on all 22 joints; joint_Root and Hips (the moving one) keep
@@ -269,15 +249,9 @@ TEST_CASE("export --portable (Bandai): every frame of the 174 captured and 126 g
   MESSAGE("portable export of Bandai-1: worst world-position difference " << worst << " x skeleton height, both reader conventions");
 
   // Importing the portable files gives the same world positions as the originals.
-  // The manifest's labels, as a --labels CSV (paths relative to the CSV's folder).
-  std::string csv = "path,action,style,take\n";
-  for (const auto& e : manifest["clips"])
-    csv += e["path"].get<std::string>() + "," + e["action"].get<std::string>() + "," + e["style"].get<std::string>() +
-           "," + e["take"].get<std::string>() + "\n";
-  test::write_text(portable / "labels.csv", csv);
   const fs::path back_db = tmp.path / "back.db";
   const test::CliRun imp = test::run_cli({"import", back_db.string(), portable.string(), "--labels",
-                                          (portable / "labels.csv").string(), "--neutral", "normal"},
+                                          test::manifest_labels_csv(portable).string(), "--neutral", "normal"},
                                          tmp.path / "log");
   REQUIRE_MESSAGE(imp.code == 0, imp.err);
   auto back = corpus::Corpus::open(back_db.string(), corpus::OpenMode::read_only);
@@ -297,88 +271,15 @@ TEST_CASE("export --portable (Bandai): every frame of the 174 captured and 126 g
   }
 }
 
-// ---- three.js's BVHLoader as a client (tests/clients/three_check.mjs) ----
-
-namespace {
-
-// Node and three from tests/clients (scripts/install-deps.sh); false after a skip
-// message, or a failure when STYLEFILL_REQUIRE_CLIENTS=1 (set by .ci/run).
-bool three_available() {
-  const fs::path three = fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "clients" / "node_modules" / "three" / "package.json";
-  const bool node = std::system("command -v node > /dev/null 2>&1") == 0;
-  if (node && fs::exists(three)) return true;
-  const std::string why = !node ? "node is not installed" : "three is not installed in tests/clients";
-  const char* req = std::getenv("STYLEFILL_REQUIRE_CLIENTS");
-  if (req && std::string_view(req) == "1") FAIL("STYLEFILL_REQUIRE_CLIENTS=1 but " << why << " (scripts/install-deps.sh)");
-  MESSAGE("skipping the three.js client test: " << why << " (run scripts/install-deps.sh)");
-  return false;
-}
-
-struct ThreeResult {
-  int code = -1;
-  nlohmann::json summary;
-};
-
-// Writes what our FK says for every clip of the export at its first, middle and last
-// frame (from the stored clip in the corpus, not the exported file), and has three.js
-// play the exported files.
-ThreeResult three_check(const fs::path& db, const fs::path& exported, const fs::path& work) {
-  auto corpus = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
-  REQUIRE(corpus.ok());
-  const nlohmann::json manifest = nlohmann::json::parse(test::slurp(exported / "manifest.json"));
-  nlohmann::json expected = {{"tolerance_rel", test::tolerances()["three_js_world_position_rel"]},
-                             {"clips", nlohmann::json::array()}};
-  for (const auto& e : manifest["clips"]) {
-    const motion::Animation a = corpus->load_animation(e["id"].get<std::int64_t>()).value();
-    const auto world = motion::world_positions(a);
-    const int J = a.skeleton->joint_count(), n = a.frame_count;
-    const std::vector<int> frames = {0, n / 2, n - 1};
-    nlohmann::json positions = nlohmann::json::object();
-    for (int j = 0; j < J; ++j) {
-      nlohmann::json per = nlohmann::json::array();
-      for (int f : frames) {
-        const Eigen::Vector3d& p = world[static_cast<std::size_t>(f) * J + j];
-        per.push_back({p.x(), p.y(), p.z()});
-      }
-      positions[a.skeleton->joint(j).name] = per;
-    }
-    expected["clips"].push_back({{"file", (exported / e["path"].get<std::string>()).string()},
-                                 {"height", motion::skeleton_height(a)},
-                                 {"frame_time", a.frame_time},
-                                 {"frames", frames},
-                                 {"positions", positions}});
-  }
-  const fs::path in = work / "expected.json";
-  test::write_text(in, expected.dump());
-  const std::string script = (fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "clients" / "three_check.mjs").string();
-  const std::string cmd = "node " + test::shell_quote(script) + " " + test::shell_quote(in.string()) + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p);
-  std::string text;
-  char buf[4096];
-  while (std::size_t got = std::fread(buf, 1, sizeof buf, p)) text.append(buf, got);
-  const int status = ::pclose(p);
-  ThreeResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.summary = nlohmann::json::parse(text, nullptr, false);
-  REQUIRE_MESSAGE(!r.summary.is_discarded(), "three_check.mjs printed: " << text);
-  r.summary.erase("mismatches");  // shown by count
-  MESSAGE("three.js r" << r.summary["three"].get<std::string>() << " on " << exported.filename().string() << ": "
-                       << r.summary.dump());
-  return r;
-}
-
-}  // namespace
-
 TEST_CASE("three.js client (Bandai): the portable export of all 300 clips plays with our FK's world positions, and the plain export shows the OFFSET disagreement") {
   const test::TempDir tmp("three-bandai");
   const auto db = test::filled_bandai_corpus(tmp.path);
-  if (!db || !three_available()) return;
+  if (!db || !test::three_available()) return;
   const fs::path portable = tmp.path / "portable", plain = tmp.path / "plain";
   REQUIRE(test::run_cli({"export", db->string(), portable.string(), "--portable"}, tmp.path / "log").code == 0);
   REQUIRE(test::run_cli({"export", db->string(), plain.string()}, tmp.path / "log").code == 0);
 
-  const ThreeResult ok = three_check(*db, portable, tmp.path);
+  const test::ThreeResult ok = test::three_check(*db, portable, tmp.path);
   CHECK(ok.code == 0);
   CHECK(ok.summary["clips"] == 300);
   CHECK(ok.summary["compared"] == 300 * 22 * 3);  // 22 joints, 3 frames
@@ -388,7 +289,7 @@ TEST_CASE("three.js client (Bandai): the portable export of all 300 clips plays 
 
   // The stored form parses without an error, but three.js adds the position channels
   // to the OFFSET where Bandai means them to replace it: bones twice their length.
-  const ThreeResult off = three_check(*db, plain, tmp.path);
+  const test::ThreeResult off = test::three_check(*db, plain, tmp.path);
   CHECK(off.code == 1);
   CHECK(off.summary["parse_errors"].empty());
   CHECK(off.summary["nonfinite"].empty());
@@ -399,11 +300,11 @@ TEST_CASE("three.js client (Bandai): the portable export of all 300 clips plays 
 TEST_CASE("three.js client (procedural demo corpus): the portable export of the filled corpus plays with our FK's world positions") {
   const test::TempDir tmp("three-demo");
   const fs::path db = test::synth_corpus(tmp.path);
-  if (!three_available()) return;
+  if (!test::three_available()) return;
   REQUIRE(test::run_cli({"enhance", db.string(), "--quiet"}, tmp.path / "log").code == 0);
   const fs::path portable = tmp.path / "portable";
   REQUIRE(test::run_cli({"export", db.string(), portable.string(), "--portable"}, tmp.path / "log").code == 0);
-  const ThreeResult ok = three_check(db, portable, tmp.path);
+  const test::ThreeResult ok = test::three_check(db, portable, tmp.path);
   CHECK(ok.code == 0);
   CHECK(ok.summary["clips"] == 16);  // 13 captured, 3 generated
   CHECK(ok.summary["parse_errors"].empty());

@@ -204,6 +204,36 @@ TEST_CASE("cell lists (report --cells, eval --holdout): ACTION:STYLE items are l
   }
 }
 
+TEST_CASE("report cli: joint names as import stores them (path syntax, markup) stay data, and namespaced feet get contacts") {
+  const test::TempDir dir("report-names");
+  const CliRun synth = test::run_cli({"synth", (dir.path / "bvh").string()}, dir.path / "synth");
+  REQUIRE_MESSAGE(synth.code == 0, synth.err);
+  const std::string root = "</script><img\"src=x>";
+  for (const auto& e : fs::directory_iterator(dir.path / "bvh")) {
+    std::string text = test::slurp(e.path());
+    for (std::size_t at = 0; (at = text.find("JOINT ", at)) != std::string::npos; at += 6) text.insert(at + 6, "mixamorig:");
+    test::write_text(dir.path / "in" / e.path().filename(), test::replace_once(text, "ROOT Hips", "ROOT " + root));
+  }
+  const fs::path db = dir.path / "c.db", page = dir.path / "r.html";
+  for (const std::vector<std::string>& args : {test::synth_import_args(db, dir.path / "in"),
+                                               {"enhance", db.string(), "--quiet"},
+                                               {"report", db.string(), "-o", page.string()}}) {
+    const CliRun r = test::run_cli(args, dir.path / "log");
+    REQUIRE_MESSAGE(r.code == 0, args[0] << ": " << r.err);
+  }
+  const std::string html = test::slurp(page);
+  CHECK(count(html, "</script>") == 3);
+  const nlohmann::json d = page_data(html);
+  REQUIRE(d["skeletons"].size() == 1);
+  const nlohmann::json& names = d["skeletons"][0]["names"];
+  CHECK(names[0] == root);
+  CHECK(names[15] == "mixamorig:LeftFoot");
+  int contacts = 0;
+  for (const auto& clip : d["clips"])
+    for (const auto& c : clip["contacts"]) contacts += names[c["joint"].get<int>()] == "mixamorig:LeftFoot";
+  CHECK(contacts == static_cast<int>(d["clips"].size()));
+}
+
 TEST_CASE("report (procedural): grid statuses, comparisons, provenance, contacts and positions from FK") {
   const test::TempDir dir("report-proc");
   // Without squat's neutral and angry clips, squat x angry cannot be filled and

@@ -5,8 +5,10 @@
 //   {"tolerance_rel": r, "clips": [{"file", "height", "frame_time", "frames": [f...],
 //     "positions": {"Joint": [[x, y, z] per frame in "frames"], ...}}]}
 // Prints one JSON summary on stdout: three's revision, clip count, parse errors,
-// non-finite positions, mismatches (distance > r x height; the first 20 listed) and the
-// worst distance / height. Exit 0 when there is no error and no mismatch, else 1.
+// non-finite positions, mismatches (distance > r x height; the first 20 listed), the
+// worst distance / height, and the tracks three's PropertyBinding bound to no node (a
+// joint name it reads as path syntax; its warnings are counted, not printed). Exit 0
+// when there is no error, no mismatch and no unbound track, else 1.
 import { readFileSync } from 'node:fs';
 import * as THREE from 'three';
 import { BVHLoader } from 'three/addons/loaders/BVHLoader.js';
@@ -14,7 +16,12 @@ import { BVHLoader } from 'three/addons/loaders/BVHLoader.js';
 const expected = JSON.parse(readFileSync(process.argv[2], 'utf8'));
 const tol = expected.tolerance_rel;
 const out = { three: THREE.REVISION, clips: 0, parse_errors: [], nonfinite: [], mismatches: [], mismatch_count: 0,
-              worst_rel: 0, compared: 0 };
+              worst_rel: 0, compared: 0, unbound_tracks: 0, warnings: [] };
+console.warn = (...args) => {
+  const text = args.join(' ');
+  if (text.includes('No target node found for track')) out.unbound_tracks++;
+  else if (out.warnings.length < 20) out.warnings.push(text);
+};
 const loader = new BVHLoader();
 const p = new THREE.Vector3();
 
@@ -62,4 +69,4 @@ for (const clip of expected.clips) {
   mixer.uncacheRoot(root);
 }
 process.stdout.write(JSON.stringify(out) + '\n');
-process.exit(out.parse_errors.length || out.nonfinite.length || out.mismatch_count ? 1 : 0);
+process.exit(out.parse_errors.length || out.nonfinite.length || out.mismatch_count || out.unbound_tracks ? 1 : 0);

@@ -1,7 +1,10 @@
 // Fuzz target: the BVH reader and what the corpus does with an accepted file.
 // Properties: a rejected file gets an error with a line (and a column for parse
 // errors); an accepted file writes back to text that reads to the same document
-// (bit-exact numbers) and is a fixed point of read+write; its portable form
+// (bit-exact numbers) and is a fixed point of read+write; under import's name rule, an
+// accepted file's names pass joint_name_problem and come back from a write and a read
+// under the rule, and its portable names are free of path syntax, one to one, and come
+// back too, or the collision is refused naming both joints; its portable form
 // (bvh/portable.hpp) is valid, idempotent and keeps every joint's world position; the builder accepts every
 // document the reader accepts and gives it back; decompose/compose run on it; and the
 // transfer pipeline (style database + stylize_clip, core and windowed) either refuses
@@ -13,6 +16,7 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -67,6 +71,44 @@ void check_error(const Error& e, std::string_view text) {
   if (e.code == ErrorCode::parse) FUZZ_CHECK_MSG(e.column >= 1, e.to_string());
 }
 
+// Import's name rule on `text`: what it accepts has storable names that come back from
+// a write and a read under the rule, and its portable names (portable_clip) are
+// bindable, distinct, each the image of one stored name, and come back too; a collision
+// is refused naming both joints.
+void check_import_names(std::string_view text) {
+  bvh::ReaderLimits import;
+  import.storable_joint_names = true;
+  auto doc = bvh::read_bvh(text, "fuzz.bvh", import);
+  if (!doc.ok()) return check_error(doc.error(), text);
+  for (const auto& j : doc->joints) FUZZ_CHECK_MSG(bvh::joint_name_problem(j.name).empty(), j.name);
+  auto stored = bvh::read_bvh(bvh::write_bvh(*doc), "stored.bvh", import);
+  FUZZ_CHECK_MSG(stored.ok(), stored.ok() ? std::string() : stored.error().to_string());
+  for (std::size_t i = 0; i < doc->joints.size(); ++i) FUZZ_CHECK(stored->joints[i].name == doc->joints[i].name);
+  auto p = bvh::portable_clip(*doc);
+  if (!p.ok()) {
+    FUZZ_CHECK_MSG(p.error().code == ErrorCode::validation, p.error().to_string());
+    FUZZ_CHECK_MSG(p.error().message.find("would both be named") != std::string::npos, p.error().to_string());
+    return;
+  }
+  std::set<std::string> names;
+  std::size_t renamed = 0;
+  for (std::size_t i = 0; i < doc->joints.size(); ++i) {
+    const std::string& name = p->doc.joints[i].name;
+    FUZZ_CHECK(std::none_of(name.begin(), name.end(), bvh::is_binding_syntax));
+    FUZZ_CHECK(names.insert(name).second);
+    FUZZ_CHECK(name == bvh::portable_joint_name(doc->joints[i].name));
+    if (name != doc->joints[i].name) {
+      FUZZ_CHECK(renamed < p->renamed.size() && p->renamed[renamed].stored == doc->joints[i].name &&
+                 p->renamed[renamed].portable == name);
+      ++renamed;
+    }
+  }
+  FUZZ_CHECK(renamed == p->renamed.size());
+  auto back = bvh::read_bvh(bvh::write_bvh(p->doc), "portable.bvh", import);
+  FUZZ_CHECK_MSG(back.ok(), back.ok() ? std::string() : back.error().to_string());
+  for (std::size_t i = 0; i < doc->joints.size(); ++i) FUZZ_CHECK(back->joints[i].name == p->doc.joints[i].name);
+}
+
 // What enhance and `stylefill transfer` do with a captured clip: a style database with
 // the clip as both the neutral and the styled take of one action, then the per-clip
 // pipeline on it.
@@ -117,6 +159,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string diff = difference(*doc, *again);
   FUZZ_CHECK_MSG(diff.empty(), diff + "\n" + written);
   FUZZ_CHECK(bvh::write_bvh(*again) == written);
+  check_import_names(text);
 
   // The runtime tier takes every document the reader accepts, and gives it back.
   auto anim = motion::build_animation(*doc);

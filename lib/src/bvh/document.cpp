@@ -27,24 +27,24 @@ int BvhDocument::channel_count() const {
   return n;
 }
 
-// Why `name` would break a reader that binds animation tracks by name (three.js treats
-// ': . / [ ] \' as property-path syntax; whitespace splits the name), or "" when it is fine.
+// Why `name` would not come back byte for byte from our writer and reader, or a
+// whitespace-splitting reader's (Blender, three.js), or "" when it would.
 std::string joint_name_problem(std::string_view name) {
+  if (name.empty()) return "is empty";
   if (name.size() > 128) return "is longer than 128 characters";
   for (const char c : name) {
     const auto u = static_cast<unsigned char>(c);
     if (u <= 0x20 || u >= 0x7f)
-      return u == ' ' || u == '\t' ? "contains whitespace" : "contains a byte outside printable ASCII";
-    if (std::string_view(":./[]\\").find(c) != std::string_view::npos)
-      return std::string("contains '") + c + "'";
+      return u == ' ' || (u >= '\t' && u <= '\r') ? "contains whitespace" : "contains a byte outside printable ASCII";
+    if (c == '{') return "contains '{'";
   }
   return "";
 }
 
 std::string joint_name_message(std::string_view name, const std::string& why) {
   return "joint name '" + printable(name) + "' " + why +
-         "; joint names may not hold whitespace or any of ': . / [ ] \\' (readers such as three.js bind tracks "
-         "by name and read these as path syntax); rename the joint, e.g. with '_'";
+         "; a joint name is one word of printable ASCII (no whitespace, no '{'), at most 128 characters; rename "
+         "the joint, e.g. with '_'";
 }
 
 Status BvhDocument::validate() const {

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <unordered_map>
+
+#include "stylefill/base/label.hpp"
 
 namespace stylefill::bvh {
 
@@ -104,6 +107,41 @@ bool is_portable(const BvhDocument& doc) {
     if (j.offset[0] != 0 || j.offset[1] != 0 || j.offset[2] != 0) return false;
   }
   return true;
+}
+
+bool is_binding_syntax(char c) { return std::string_view(":./[]\\").find(c) != std::string_view::npos; }
+
+std::string portable_joint_name(std::string_view name) {
+  std::string out(name);
+  std::replace_if(out.begin(), out.end(), is_binding_syntax, '_');
+  return out;
+}
+
+Result<std::vector<JointRename>> portable_joint_names(const BvhDocument& doc) {
+  std::vector<JointRename> renamed;
+  std::unordered_map<std::string, const std::string*> owner;  // portable name -> stored name
+  for (const BvhJoint& j : doc.joints) {
+    // A name import would refuse (a corpus imported under another rule) has no portable form.
+    if (const std::string why = joint_name_problem(j.name); !why.empty())
+      return make_error(ErrorCode::validation, joint_name_message(j.name, why), doc.source, j.line);
+    std::string p = portable_joint_name(j.name);
+    const auto [at, fresh] = owner.emplace(p, &j.name);
+    if (!fresh)
+      return make_error(ErrorCode::validation,
+                        "joints '" + printable(*at->second, 128) + "' and '" + printable(j.name, 128) +
+                            "' would both be named '" + printable(p, 128) +
+                            "' in the portable form (which writes each of ': . / [ ] \\' as '_'); rename one of them",
+                        doc.source, j.line);
+    if (p != j.name) renamed.push_back({j.name, std::move(p)});
+  }
+  return renamed;
+}
+
+Result<PortableClip> portable_clip(const BvhDocument& doc, PortableReport* report) {
+  SF_ASSIGN(std::vector<JointRename> renamed, portable_joint_names(doc));
+  PortableClip out{make_portable(doc, report), std::move(renamed)};
+  for (BvhJoint& j : out.doc.joints) j.name = portable_joint_name(j.name);
+  return out;
 }
 
 }  // namespace stylefill::bvh

@@ -342,7 +342,7 @@ class Parser {
       return error_at(kw, "joint name longer than " + std::to_string(limits_.max_token_bytes) + " bytes");
     std::string name(*rest);
     if (name.empty()) return error_at(kw, "joint without a name");
-    if (const std::string why = limits_.bindable_joint_names ? joint_name_problem(name) : std::string();
+    if (const std::string why = limits_.storable_joint_names ? joint_name_problem(name) : std::string();
         !why.empty()) {
       Token at = kw;  // the name starts after the keyword and one blank
       at.column = kw.column + static_cast<int>(kw.text.size()) + 1;

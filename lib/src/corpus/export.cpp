@@ -181,6 +181,22 @@ std::string corpus_digest(std::span<const ClipRecord> clips) {
 
 namespace {
 
+// `doc` in the portable form (bvh/portable.hpp); `renames` gets the joints it renamed,
+// {stored: portable} in joint order. Two names that would become one are refused,
+// naming the clip.
+Result<bvh::BvhDocument> portable_document(const bvh::BvhDocument& doc, const ClipRecord& r,
+                                           nlohmann::ordered_json& renames) {
+  auto p = bvh::portable_clip(doc);
+  if (!p.ok()) {
+    Error e = p.take_error();
+    e.message = "cannot write clip '" + r.name + "' in the portable form: " + e.message;
+    return e;
+  }
+  renames = nlohmann::ordered_json::object();
+  for (const bvh::JointRename& j : p->renamed) renames[j.stored] = j.portable;
+  return std::move(p->doc);
+}
+
 // Writes every clip and the manifest into `staging`; nothing there is visible as OUTDIR yet.
 Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, const std::string& outdir,
                                   const ExportOptions& options) {
@@ -202,20 +218,16 @@ Result<ExportReport> write_export(const Corpus& corpus, const Dir& staging, cons
     SF_ASSIGN(const motion::Animation anim, corpus.load_animation(r.id));
     bvh::BvhDocument doc = motion::to_document(anim);
     doc.source = corpus.path() + " clip " + std::to_string(r.id);
-    // Every number written is finite and every joint name is one that readers bind.
-    SF_TRY(doc.validate());
-    // The portable form is for readers that bind tracks by name: a stored clip imported
-    // before import refused such names cannot be written in it.
-    if (options.portable)
-      for (const bvh::BvhJoint& j : doc.joints)
-        if (const std::string why = bvh::joint_name_problem(j.name); !why.empty())
-          return make_error(ErrorCode::validation, "cannot write the portable form: " + bvh::joint_name_message(j.name, why),
-                            doc.source);
-    if (options.portable) doc = bvh::make_portable(doc);
+    SF_TRY(doc.validate());  // every number written is finite
+    nlohmann::ordered_json joint_renames;
+    if (options.portable) {
+      SF_ASSIGN(doc, portable_document(doc, r, joint_renames));
+    }
     SF_TRY(style_dir.write_new_file(r.name + ".bvh", bvh::write_bvh(doc)));
     SF_ASSIGN(const std::optional<nlohmann::json> provenance, corpus.provenance(r.id));
     clips.push_back(manifest_entry(r, rel, provenance));
     clips.back()["form"] = options.portable ? "portable" : "stored";
+    if (options.portable) clips.back()["joint_renames"] = std::move(joint_renames);
     ++written;
     if (options.progress) options.progress(written, static_cast<int>(records.size()));
   }

@@ -193,7 +193,7 @@ Result<ParsedClip> read_clip(const std::string& file, const Labeler& labeler) {
   ParsedClip p;
   SF_ASSIGN(p.labels, labeler.label(file));
   bvh::ReaderLimits limits;
-  limits.bindable_joint_names = true;  // nothing enters the corpus that three.js could not play
+  limits.storable_joint_names = true;  // every name exports byte for byte ("mixamorig:Hips" too)
   SF_ASSIGN(const bvh::BvhDocument doc, bvh::read_bvh_file(file, limits));
   SF_ASSIGN(p.animation, motion::build_animation(doc));
   return p;

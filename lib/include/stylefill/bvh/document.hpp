@@ -42,9 +42,10 @@ struct BvhDocument {
   Status validate() const;
 };
 
-// Why a joint name would break a reader that binds animation tracks by name (three.js
-// reads ': . / [ ] \\' as property-path syntax, and a space cuts the name short), e.g.
-// "contains ':'"; "" when the name is fine. Names are at most 128 printable ASCII bytes.
+// Why a joint name cannot be stored and written back byte for byte, e.g. "contains
+// whitespace"; "" when it can. A name is 1 to 128 bytes of printable ASCII without
+// whitespace or '{' (our reader ends a name at a '{'; other readers split at blanks).
+// Path syntax (': . / [ ] \\', as in "mixamorig:Hips") is fine: see portable_joint_name.
 std::string joint_name_problem(std::string_view name);
 // The error message for a name with that problem, saying what to do.
 std::string joint_name_message(std::string_view name, const std::string& why);

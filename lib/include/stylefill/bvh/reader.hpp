@@ -26,11 +26,10 @@ struct ReaderLimits {
   // Frames x channels of one clip: 2^24 values, 128 MiB as doubles (e.g. 35 minutes of
   // a 132-channel skeleton at 60 fps), checked before the frames are read.
   std::size_t max_values = std::size_t{1} << 24;
-  // Refuse joint names that readers binding tracks by name would break (whitespace,
-  // ': . / [ ] \\'; joint_name_problem). Import sets it, so that nothing enters a corpus
-  // that three.js could not play; reading a stored corpus does not, so that corpora
-  // imported before the rule stay readable.
-  bool bindable_joint_names = false;
+  // Refuse joint names that would not come back as they are (whitespace, '{', bytes
+  // outside printable ASCII, over 128 bytes; joint_name_problem). Import sets it; reading
+  // a stored corpus does not, so that corpora imported under other rules stay readable.
+  bool storable_joint_names = false;
 };
 
 // Parses BVH text. `source` names the input in error messages.

@@ -22,7 +22,8 @@ struct ExportOptions {
   bool generated_only = false;  // only clips with origin 'generated'
   // Write each clip in the portable form (bvh/portable.hpp): constant position channels
   // folded into OFFSETs, so additive readers (three.js) and replacing ones (Blender)
-  // agree. Off: the stored clip byte for byte, which re-imports to the same content hash.
+  // agree, and joint names free of property-path syntax (each clip's joint_renames).
+  // Off: the stored clip byte for byte, which re-imports to the same content hash.
   bool portable = false;
   bool force = false;  // replace a non-empty OUTDIR that holds a finished stylefill export, as a whole
   const std::atomic<bool>* cancel = nullptr;  // checked between clips; OUTDIR is left as it was
