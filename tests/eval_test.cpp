@@ -280,9 +280,9 @@ TEST_CASE("eval: the procedural corpus under every protocol writes a complete re
   CHECK(fam[3].skate_output > 0);
   CHECK(fam[3].skate_own != fam[3].skate_output);
   CHECK(fam[0].skate_real > 0);
-  CHECK(eval::parse_method_spec("core+rd=0.05")->settings.feet.max_root_drop == 0.05);
   CHECK(!eval::parse_method_spec("core+nolift")->settings.feet.lift_out_of_reach);
-  CHECK(!eval::parse_method_spec("core+rd=x").ok());
+  CHECK(!eval::parse_method_spec("core+rd=0.05").ok());  // no such modifier
+  CHECK(!eval::parse_method_spec("core+bw=x").ok());
   REQUIRE(eval::write_report(*rep, (dir.path / "report").string()).ok());
   for (const char* f : {"eval.json", "index.md", "recognition.svg"}) CHECK(fs::exists(dir.path / "report" / f));
   const auto j = nlohmann::json::parse(test::slurp(dir.path / "report" / "eval.json"));

@@ -138,7 +138,7 @@ Animation raised_and_turning(const Animation& input, double lift, bool step = fa
 
 }  // namespace
 
-TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) or lowering the root, within its limit") {
+TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default), within its limit, and the root never moves") {
   const Animation input = standing();
   auto legs = find_legs(*input.skeleton, {});
   REQUIRE(legs.ok());
@@ -151,9 +151,7 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) o
   trail_st.lift_out_of_reach = false;
   Animation trail = stylized;
   const FootCleanup trailed = remove_foot_sliding(trail, c, trail_st);
-  CHECK(trailed.max_root_drop == 0.0);
   CHECK(trailed.max_foot_lift == 0.0);
-  CHECK(trailed.root_drop_joint == -1);
   const double trailing = foot_skate(trail, c, H);
   CHECK(trailing > 1e-4);
 
@@ -161,7 +159,6 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) o
   Animation lifted = stylized;
   const FootCleanup lift = remove_foot_sliding(lifted, c, {});
   CHECK(foot_skate(lifted, c, H) < 0.01 * trailing);
-  CHECK(lift.max_root_drop == 0.0);
   CHECK(lift.max_foot_lift * H > 2.0);   // about the 3 cm the hips rose
   CHECK(lift.max_foot_lift * H < 3.01);
   {
@@ -183,43 +180,11 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default) o
   CHECK(capped_done.max_foot_lift == doctest::Approx(0.01).epsilon(1e-6));
   CHECK(foot_skate(capped_lift, c, H) > 0.05 * trailing);
 
-  FootSettings drop_st;  // the root drop instead
-  drop_st.max_root_drop = 0.05;
-  drop_st.lift_out_of_reach = false;
-  Animation out = stylized;
-  const FootCleanup done = remove_foot_sliding(out, c, drop_st);
-  const double clean = foot_skate(out, c, H);
-  MESSAGE("skate raw " << raw << ", trailing " << trailing << ", root drop " << clean << "; drop "
-                       << done.max_root_drop * H << " cm, lift " << lift.max_foot_lift * H << " cm");
-  CHECK(clean < 0.01 * trailing);
-  CHECK(done.max_foot_lift == 0.0);
-  // About the 3 cm lift (less where the raised hip is still in reach), under the limit.
-  CHECK(done.max_root_drop * H > 2.0);
-  CHECK(done.max_root_drop * H < 3.01);
-  CHECK(done.max_root_drop <= drop_st.max_root_drop);
-  const auto p_in = world_positions(stylized), p_out = world_positions(out);
-  const int J = input.skeleton->joint_count();
-  const int k = static_cast<int>(std::lround(drop_st.reach_smoothing_seconds * 30));
-  for (int f = 0; f < out.frame_count; ++f) {
-    const Eigen::Vector3d d = p_out[f * J] - p_in[f * J];
-    CHECK(std::hypot(d.x(), d.z()) < 1e-12);  // the ground path is kept
-    CHECK(d.y() <= 1e-12);                    // the root only comes down
-    // Only near the lift by more than a hair (straight legs under turning hips need 0.015 cm).
-    if (f < 30 - 2 * k || f > 60 + 2 * k) CHECK(d.y() > -0.05);
-    if (f == 45) CHECK(d.y() < -2.5);
-  }
-
-  // A limit below what is needed is kept, and the feet trail again.
-  FootSettings tight = drop_st;
-  tight.max_root_drop = 0.004;
-  Animation capped = stylized;
-  const FootCleanup some = remove_foot_sliding(capped, c, tight);
-  CHECK(some.max_root_drop == doctest::Approx(0.004).epsilon(1e-9));
-  CHECK(foot_skate(capped, c, H) > 0.1 * trailing);
-  CHECK(foot_skate(capped, c, H) > 100 * clean);
+  MESSAGE("skate raw " << raw << ", trailing " << trailing << ", lifted " << foot_skate(lifted, c, H) << "; lift "
+                       << lift.max_foot_lift * H << " cm");
 }
 
-TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays where the transfer put it") {
+TEST_CASE("feet: a foot the IK does not hold stays where the transfer put it, and the root never moves") {
   // The left leg swings (fast: not planted but at its turning points), the right stands.
   Animation input = standing();
   const int lx = input.skeleton->channel_begin(input.skeleton->find("LeftUpLeg")) + 1;
@@ -229,52 +194,67 @@ TEST_CASE("feet: the root drop is smooth, and a foot the IK does not hold stays 
   const Contacts c = detect_contacts(input, *legs, {});
   const Animation stylized = raised_and_turning(input, 3.0, /*step=*/true);
   Animation out = stylized;
-  FootSettings drop_st;
-  drop_st.max_root_drop = 0.05;
-  const FootCleanup done = remove_foot_sliding(out, c, drop_st);
-  CHECK(done.root_drop_joint == 0);  // the procedural root, Hips, carries the translation
-  CHECK(done.max_root_drop * skeleton_height(input) > 2.0);
+  const FootCleanup done = remove_foot_sliding(out, c, {});
+  CHECK(done.max_foot_lift > 0);  // the right foot was lifted to reach its lock
   const auto p_st = world_positions(stylized), p_out = world_positions(out);
   const int J = input.skeleton->joint_count(), left = (*legs)[0].foot;
   REQUIRE(input.skeleton->joint(left).name == "LeftFoot");
   const FootSettings fs;
-  int free_frames_dropped = 0;
-  double steepest = 0;
+  int free_frames = 0;
   for (int f = 0; f < out.frame_count; ++f) {
-    const double d = p_out[f * J].y() - p_st[f * J].y();
-    if (f > 0) steepest = std::max(steepest, std::abs(d - (p_out[(f - 1) * J].y() - p_st[(f - 1) * J].y())));
+    CHECK((p_out[f * J] - p_st[f * J]).norm() < 1e-12);  // the root is where the transfer put it
     bool near_contact = false;  // within blend_frames of a left contact: the IK holds the foot
     for (int g = std::max(0, f - fs.blend_frames); g <= std::min(out.frame_count - 1, f + fs.blend_frames); ++g)
       near_contact |= c.planted[0][g] != 0;
     if (near_contact) continue;
     CHECK((p_out[f * J + left] - p_st[f * J + left]).norm() < 1e-6);
-    free_frames_dropped += d < -1.0;
+    ++free_frames;
   }
-  CHECK(free_frames_dropped > 5);  // the check above met a dropped root
-  // The 3 cm step in the hips becomes a ramp: at most the step times the raised cosine's
-  // peak weight over its sum (about 1/9 at ±8 frames: 0.33 cm) per frame, where no
-  // smoothing would jump 3 cm.
-  MESSAGE("steepest root drop change " << steepest << " cm/frame");
-  CHECK(steepest < 0.5);
+  CHECK(free_frames > 5);  // the check above met free frames
 }
 
-TEST_CASE("feet: the root drop's and lift's settings round-trip through JSON and are range-checked") {
+TEST_CASE("feet: two_bone_ik puts the ankle on a reachable target, points it at an unreachable one, and refuses a zero bone") {
+  const Eigen::Vector3d H(0, 90, 0), K(0, 50, 5), A(0, 10, 0);
+  const Eigen::Matrix3d hip = Eigen::Matrix3d::Identity(), knee = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  // Where the ankle goes: the rotations' change applied to the bones.
+  auto ankle = [&](const LegRotations& r) {
+    const Eigen::Vector3d k = H + r.hip * hip.transpose() * (K - H);
+    return Eigen::Vector3d(k + r.knee * knee.transpose() * (A - K));
+  };
+  const double l1 = (K - H).norm(), l2 = (A - K).norm();
+  for (const Eigen::Vector3d T : {Eigen::Vector3d(10, 20, 15), Eigen::Vector3d(-5, 30, -20), Eigen::Vector3d(0, 12, 1)}) {
+    CAPTURE(T.transpose());
+    const LegRotations r = two_bone_ik(H, K, A, T, hip, knee, /*soft_reach=*/0.0);
+    REQUIRE(r.solved);
+    CHECK((ankle(r) - T).norm() < 1e-9);
+    // The knee keeps its bone lengths.
+    CHECK((ankle(r) - (H + r.hip * hip.transpose() * (K - H))).norm() == doctest::Approx(l2).epsilon(1e-12));
+  }
+  const Eigen::Vector3d far(0, -200, 0);
+  const LegRotations r = two_bone_ik(H, K, A, far, hip, knee, 0.0);
+  REQUIRE(r.solved);
+  const Eigen::Vector3d a = ankle(r);
+  CHECK((a - H).normalized().dot((far - H).normalized()) == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK((a - H).norm() <= l1 + l2 + 1e-9);
+  CHECK_FALSE(two_bone_ik(H, H, A, far, hip, knee, 0.0).solved);
+}
+
+TEST_CASE("feet: the lift's settings round-trip through JSON and are range-checked") {
   auto s = settings_from_json(
-      nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.02, "reach_smoothing_seconds": 0.5, "lift_out_of_reach": false, "soft_reach": 0.1}})"), "t.json");
+      nlohmann::json::parse(R"({"feet": {"reach_smoothing_seconds": 0.5, "lift_out_of_reach": false, "soft_reach": 0.1}})"), "t.json");
   REQUIRE(s.ok());
   CHECK(s->feet.soft_reach == 0.1);
   CHECK(FootSettings{}.soft_reach == 0.03);
   CHECK(!s->feet.lift_out_of_reach);
-  CHECK(s->feet.max_root_drop == 0.02);
   CHECK(s->feet.reach_smoothing_seconds == 0.5);
   const nlohmann::json back = to_json(*s);
-  CHECK(back["feet"]["max_root_drop"] == 0.02);
+  CHECK_FALSE(back["feet"].contains("max_root_drop"));
   CHECK(back["feet"]["reach_smoothing_seconds"] == 0.5);
   CHECK(back["feet"]["lift_out_of_reach"] == false);
   CHECK(back["feet"]["soft_reach"] == 0.1);
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"soft_reach": 0.6}})"), "t.json").ok());
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"lift_out_of_reach": 1}})"), "t.json").ok());
-  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.9}})"), "t.json").ok());
+  CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"max_root_drop": 0.05}})"), "t.json").ok());  // unknown
   CHECK(!settings_from_json(nlohmann::json::parse(R"({"feet": {"reach_smoothing_seconds": 5}})"), "t.json").ok());
 }
 

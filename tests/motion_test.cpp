@@ -8,7 +8,6 @@
 #include <random>
 
 #include "stylefill/bvh/reader.hpp"
-#include "stylefill/motion/body_parts.hpp"
 #include "stylefill/motion/builder.hpp"
 #include "stylefill/motion/euler.hpp"
 #include "stylefill/motion/fk.hpp"
@@ -140,32 +139,6 @@ TEST_CASE("skeleton: create checks depth-first order, not only parent before chi
   CHECK(!make({-1, 0, 0, 1}).ok());  // j3 under j1 after j2 (a sibling of j1)
   CHECK(!make({-1, 1}).ok());        // parent after child
   CHECK(!make({-1, -1}).ok());       // a second root
-}
-
-TEST_CASE("body parts: trunk, head, arms and legs from the topology, unequal siblings as parts of their own") {
-  // The procedural humanoid: Hips(0) → Spine → Chest → {Neck → Head, LeftShoulder…, RightShoulder…};
-  // Hips → LeftUpLeg…, RightUpLeg… (joint indices in procedural.cpp).
-  const auto sk = procedural_skeleton();
-  const std::vector<int> part = body_parts(*sk);
-  const std::vector<int> want = {0, 0, 0, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3, 3, 3, 3};
-  CHECK(part == want);
-  const auto make = [](std::vector<int> parents) {
-    std::vector<JointDesc> joints(parents.size());
-    for (std::size_t i = 0; i < parents.size(); ++i) {
-      joints[i].name = "j" + std::to_string(i);
-      joints[i].parent = parents[i];
-    }
-    auto r = Skeleton::create(joints, "t.bvh");
-    REQUIRE(r.ok());
-    return r.value();
-  };
-  CHECK(body_parts(*make({-1, 0, 1, 2})) == std::vector<int>{0, 0, 0, 0});  // a chain: all trunk
-  // j0 branches into a 2-joint limb (j1, j2), a 1-joint limb (j3) and a 2-joint limb (j4, j5):
-  // the two equal limbs share a part, the short one has its own.
-  CHECK(body_parts(*make({-1, 0, 1, 0, 0, 4})) == std::vector<int>{0, 1, 1, 2, 1, 1});
-  // A branching joint is trunk: j1 branches into j2…j3 and j4…j5 (one part, equal
-  // sizes), so j1 stays with j0; j6 hangs from j0 alone.
-  CHECK(body_parts(*make({-1, 0, 1, 2, 1, 4, 0})) == std::vector<int>{0, 0, 1, 1, 1, 1, 2});
 }
 
 TEST_CASE("motion: CMU fixture round trip and a ±180 unwrap on its root") {

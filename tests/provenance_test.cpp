@@ -20,7 +20,6 @@ TEST_CASE("provenance writer: the text of provenance_document byte for byte, eac
   std::shared_ptr<const StyleDb> db = *built;
   REQUIRE(db->pairs().size() == 3);  // walk: 1 neutral x 2 styled; squat: 1 x 1
   transfer::ClipResult result;       // provenance reads its usage and metrics
-  result.metrics.root_drop_joint = "LeftFoot";
   enhance::ProvenanceInput in;
   in.name = "walk_proud_g1";
   in.action = "walk";

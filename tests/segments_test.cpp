@@ -14,7 +14,6 @@
 #include "stylefill/corpus/export.hpp"
 #include "stylefill/motion/segments.hpp"
 #include "stylefill/motion/splice.hpp"
-#include "stylefill/transfer/segment_sources.hpp"
 #include "transfer_support.hpp"
 namespace fs = std::filesystem;
 
@@ -103,71 +102,6 @@ TEST_CASE("change points: a walk joined to a squat is cut once near the join, an
   SegmentSettings longer = st;
   longer.min_seconds = 4.5;  // the clip is 7.8 s
   CHECK(change_points(*both, longer).empty());
-}
-
-TEST_CASE("change points by sources: cut where the two parts' pair weights differ, not inside one action") {
-  const std::vector<LibraryClip> clips = lean_clips(25, -25);
-  const Animation a = action("walk", 4.0, 30.0, 2), b = action("squat", 4.0, 30.0, 2);
-  const auto both = motion_of(joined(a, b));
-  const int join = a.frame_count - 3;
-  for (SourceSelection sel : {SourceSelection::power, SourceSelection::blend}) {
-    CAPTURE(to_string(sel));
-    TransferSettings st;
-    st.method = Method::segmented;
-    st.segment_by = SegmentBy::sources;
-    st.selection = sel;
-    st.blend_width = 1.5;  // narrow enough that the two parts weigh their sources apart
-    st.segments.min_seconds = 1.0;
-    st.segments.threshold = 1.0;  // the pose-and-speed criterion would never cut
-    st.segment_source_threshold = 0.3;
-    Engine e(clips, "lean", st);
-    const std::vector<int> cuts = source_change_points(*both, *e.db, st);
-    std::string at;
-    for (int c : cuts) at += " " + std::to_string(c);
-    MESSAGE(to_string(sel) << ": cuts by sources at" << at << ", join at " << join);
-    REQUIRE(cuts.size() == 1);
-    CHECK(std::abs(cuts[0] - join) <= 5);  // measured: 2 frames early
-    for (const std::string name : {"walk", "squat"}) {
-      CAPTURE(name);
-      CHECK(source_change_points(*motion_of(action(name, 8.0, 30.0, 3)), *e.db, st).empty());
-    }
-    // Through stylize, which cuts by sources: the walk part leans +25°, the squat part −25°.
-    e.plans.prepare(both->frame_count);
-    e.ws = std::make_unique<Workspace>(*e.db, e.plans, st);
-    const auto outcome = stylize(*both, *e.db, st, e.plans, *e.ws);
-    REQUIRE(outcome.ok());
-    CHECK(outcome->usage.segment_starts == std::vector<int>{0, cuts[0]});
-    const Motion& out = outcome->motion;
-    CHECK(mean_change(out, *both, "Spine", 0, join - 15) > 5);
-    CHECK(mean_change(out, *both, "Spine", join + 15, both->frame_count) < -5);
-  }
-}
-
-TEST_CASE("change points by sources: a part's power from running sums is clip_power of that part") {
-  // Against the spectral route (FFT, Parseval), for odd and even lengths, with and
-  // without DC, on a target that lacks a DOF of the database's layout (the squat's root
-  // height; the database's first neutral clip is the walk's).
-  const auto target = motion_of(joined(action("squat", 4.0, 30.0, 2), action("walk", 4.0, 30.0, 2)));
-  for (bool dc : {false, true}) {
-    CAPTURE(dc);
-    TransferSettings st;
-    st.power.include_dc = dc;
-    Engine e(lean_clips(25, -25), "lean", st);
-    const PartPowers parts(*target, e.db->layout(), dc);
-    std::vector<double> mine(e.db->layout().size());
-    for (const auto [a, b] : {std::pair{0, 40}, std::pair{17, 118}, std::pair{100, 201}, std::pair{0, target->frame_count}}) {
-      CAPTURE(a);
-      CAPTURE(b);
-      const Motion piece = slice_motion(*target, a, b);
-      e.plans.prepare(piece.frame_count);
-      spectral::FftScratch fft(e.plans.max_length());
-      const Eigen::VectorXd theirs = e.db->clip_power(piece, e.plans, fft);
-      parts.power(a, b, mine);
-      double worst = 0;
-      for (std::size_t d = 0; d < mine.size(); ++d) worst = std::max(worst, std::abs(mine[d] - theirs[static_cast<Eigen::Index>(d)]));
-      CHECK(worst < 1e-9);
-    }
-  }
 }
 
 TEST_CASE("slice_motion keeps the frames from begin to end of every signal") {

@@ -50,17 +50,16 @@ TEST_CASE("transfer: source equal to reference leaves the target unchanged (all 
     Method method;
     SourceSelection selection;
   };
-  for (const Case c : {Case{Method::core, SourceSelection::validated}, Case{Method::core, SourceSelection::blend},
-                       Case{Method::core, SourceSelection::power}, Case{Method::windowed, SourceSelection::power},
-                       Case{Method::generalized, SourceSelection::power}, Case{Method::segmented, SourceSelection::blend},
-                       Case{Method::segmented, SourceSelection::validated}}) {
+  for (const Case c : {Case{Method::core, SourceSelection::blend}, Case{Method::core, SourceSelection::power},
+                       Case{Method::windowed, SourceSelection::power}, Case{Method::generalized, SourceSelection::power},
+                       Case{Method::segmented, SourceSelection::blend}, Case{Method::segmented, SourceSelection::power}}) {
     const Method method = c.method;
     CAPTURE(to_string(method));
     CAPTURE(to_string(c.selection));
     TransferSettings st;
     st.method = method;
     // "copy" is the neutral clip itself: R^s = R^r everywhere (two actions, so the
-    // validated and blended source selections have something to work with). The
+    // blended source selection has something to work with). The
     // amplitude ratio is then 1.
     st.selection = c.selection;
     if (method == Method::core || method == Method::segmented) st.ac = AcPolicy::ratio;
@@ -303,11 +302,6 @@ TEST_CASE("transfer jobs validate: a database built for other settings, or a tar
   refused(**core, win, "was built with method core (no window index), but the transfer asks for windowed");
   win.method = Method::generalized;
   refused(**core, win, "asks for generalized");
-  // Validated selection on a database without its cross-validation: it used to fall
-  // back to the power ranking while provenance said validated.
-  TransferSettings val = core_st;
-  val.selection = SourceSelection::validated;
-  refused(**core, val, "selection blend (no cross-validation), but the transfer asks for validated");
   // Windows and pairing other than the database's.
   auto windowed = StyleDb::build(clips, "neutral", "proud", [] { TransferSettings s; s.method = Method::windowed; return s; }(), plans);
   REQUIRE(windowed.ok());
@@ -592,37 +586,9 @@ TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' bl
   CHECK(gw == std::vector<double>{1, 1, 1, 0});
 }
 
-TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and records its setting") {
-  // Style given on four actions whose parts move unlike each other (wave: arms; squat: legs).
-  std::vector<LibraryClip> clips;
-  std::int64_t id = 1;
-  for (const char* name : {"walk", "march", "wave", "squat"}) {
-    const Animation a = action(name);
-    clips.push_back(lib(id++, name, "neutral", a));
-    clips.push_back(lib(id++, name, "proud", styled(a, "proud")));
-  }
-  TransferSettings limbs;
-  limbs.blend_parts = BlendParts::limbs;
-  Engine whole_engine(clips, "proud", TransferSettings{}), limbs_engine(clips, "proud", limbs);
-  const auto target = motion_of(action("kick"));
-  const Motion a = whole_engine.run(*target), b = limbs_engine.run(*target), c = limbs_engine.run(*target);
-  CHECK(b.values == c.values);
-  CHECK(max_dof_diff(a, b) > 1e-3);
-  const auto usage = stylize(*target, *limbs_engine.db, limbs, limbs_engine.plans, *limbs_engine.ws);
-  REQUIRE(usage.ok());
-  double share = 0;
-  for (double x : usage.value().usage.pair_share) share += x;
-  CHECK(share == doctest::Approx(1.0));
-  CHECK(to_json(limbs)["blend_parts"] == "limbs");
-  const auto back = settings_from_json(to_json(limbs), "t");
-  REQUIRE(back.ok());
-  CHECK(back.value().blend_parts == BlendParts::limbs);
-  CHECK(!settings_from_json(nlohmann::json{{"blend_parts", "arms"}}, "t").ok());
-  // The segmented settings round-trip too.
+TEST_CASE("settings: the segmented settings round-trip through JSON") {
   TransferSettings seg;
   seg.method = Method::segmented;
-  seg.segment_by = SegmentBy::sources;
-  seg.segment_source_threshold = 0.25;
   seg.segment_crossfade_seconds = 0.3;
   seg.segments.threshold = 0.2;
   seg.segments.min_seconds = 0.75;
@@ -633,7 +599,7 @@ TEST_CASE("stylize: blend_parts limbs changes the result, is deterministic and r
   const auto seg_back = settings_from_json(to_json(seg), "t");
   REQUIRE(seg_back.ok());
   CHECK(to_json(*seg_back) == to_json(seg));
-  CHECK(seg_back->segment_by == SegmentBy::sources);
+  CHECK(seg_back->segment_crossfade_seconds == 0.3);
   CHECK(seg_back->segments.max_segments == 5);
 }
 

@@ -47,9 +47,7 @@ nlohmann::json quality_json(const transfer::ClipMetrics& m) {
           {"legs_without_ik", m.legs_skipped},
           {"mean_abs_dof_change", m.mean_abs_dof_change},
           {"max_root_path_deviation", m.max_root_path_deviation},
-          {"max_root_drop", m.max_root_drop},
-          {"max_foot_lift", m.max_foot_lift},
-          {"root_drop_joint", m.root_drop_joint.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.root_drop_joint)}};
+          {"max_foot_lift", m.max_foot_lift}};
 }
 
 nlohmann::json provenance_document(const ProvenanceInput& in) {

@@ -484,10 +484,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "wsel") j["window_selection"] = value;
     else if (key == "wbw") { SF_ASSIGN(j["window_blend_width"], strict_number<double>(value, what)); }
     else if (key == "phase") j["phase_term"] = value;
-    else if (key == "parts") j["blend_parts"] = value;
-    else if (key == "pg") j["posture_goal"] = value;
     else if (key == "ds") { SF_ASSIGN(j["delta_smoothing_seconds"], strict_number<double>(value, what)); }
-    else if (key == "plam") { SF_ASSIGN(j["posture_lambda"], strict_number<double>(value, what)); }
     else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
     else if (key == "rp") { SF_ASSIGN(j["ratio_prior"], strict_number<double>(value, what)); }
     else if (key == "bw") { SF_ASSIGN(j["blend_width"], strict_number<double>(value, what)); }
@@ -495,13 +492,8 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     else if (key == "segmin") { SF_ASSIGN(j["segments"]["min_seconds"], strict_number<double>(value, what)); }
     else if (key == "segfix") { SF_ASSIGN(j["segments"]["fixed_seconds"], strict_number<double>(value, what)); }
     else if (key == "segpose" && flag) j["segments"]["use_speed"] = false;
-    else if (key == "segsrc") {
-      j["segment_by"] = "sources";
-      SF_ASSIGN(j["segment_source_threshold"], strict_number<double>(value, what));
-    }
     else if (key == "sr") { SF_ASSIGN(j["feet"]["soft_reach"], strict_number<double>(value, what)); }
     else if (key == "bf") { SF_ASSIGN(j["feet"]["blend_frames"], strict_number<int>(value, what)); }
-    else if (key == "rd") { SF_ASSIGN(j["feet"]["max_root_drop"], strict_number<double>(value, what)); }
     else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
     else if (key == "win") {
       j["window_seconds"] = nlohmann::json::array();
@@ -515,7 +507,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
       }
     } else {
       return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, nolift, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, parts=, pg=, plam=, ds=, rp=, phase=, k=, win=, rd=, segth=, segmin=, segfix=, segpose, segx=, segsrc=, sr=, bf=)");
+                                              "' (known: nofoot, nolift, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=, sr=, bf=)");
     }
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }

@@ -104,44 +104,16 @@ std::vector<Eigen::Vector3d> contact_locks(std::span<const Eigen::Vector3d> pos,
   return lock;
 }
 
-// The joint the root drop moves: the nearest common ancestor of every leg's hip with
-// three animated position channels (the pelvis of a BVH humanoid), else the topmost such
-// ancestor with three position channels (moving a joint whose channels hold a constant
-// offset would stretch its bone, except at the root), else -1.
-int drop_joint(const Animation& anim, const std::vector<Leg>& legs) {
-  const Skeleton& sk = *anim.skeleton;
-  if (legs.empty()) return -1;
-  auto above_all = [&](int j) {
-    for (const Leg& leg : legs) {
-      bool found = false;
-      for (int k = sk.parent(leg.hip); k >= 0 && !found; k = sk.parent(k)) found = k == j;
-      if (!found) return false;
-    }
-    return true;
-  };
-  int topmost = -1;
-  for (int j = sk.parent(legs.front().hip); j >= 0; j = sk.parent(j)) {
-    const motion::JointChannels jc = motion::joint_channels(sk, j);
-    if (!above_all(j) || jc.position_count != 3) continue;
-    for (int c : jc.position) {
-      const auto v = anim.channel(c);
-      if (std::any_of(v.begin(), v.end(), [&](double x) { return x != v.front(); })) return j;
-    }
-    topmost = j;
-  }
-  return topmost >= 0 && sk.parent(topmost) < 0 ? topmost : -1;
-}
-
-// How far (world units, >= 0) a hip at H must come straight down, or a target T go
-// straight up, for an ankle on a leg of length `reach` to touch T: 0 when it already
-// can, or when no vertical move would (T out of reach sideways, or above the hip).
+// How far (world units, >= 0) a target T must go straight up for an ankle on a leg of
+// length `reach` below a hip at H to touch it: 0 when it already can, or when no
+// vertical move would (T out of reach sideways, or above the hip).
 double reach_deficit(const Eigen::Vector3d& H, const Eigen::Vector3d& T, double reach, int up) {
   if ((T - H).norm() <= reach) return 0.0;
   const double h = horizontal(T - H, up).norm();
   return h < reach ? std::max(0.0, H[up] - std::sqrt(reach * reach - h * h) - T[up]) : 0.0;
 }
 
-// Smooths a per-frame need (a root drop, a foot lift) so that it never falls below what a frame needs: a running
+// Smooths a per-frame need (a foot lift) so that it never falls below what a frame needs: a running
 // maximum over ±k frames, then a raised-cosine average over the same ±k (each averaged
 // value is a maximum over a window that holds the frame). A need reaches ±2k frames.
 std::vector<double> smooth_need(const std::vector<double>& need, int k) {
@@ -253,12 +225,66 @@ double foot_skate(const Animation& anim, const Contacts& c, double height, int u
   return n && height > 0 ? sum / n / height : 0.0;
 }
 
+LegRotations two_bone_ik(const Eigen::Vector3d& H, const Eigen::Vector3d& K, const Eigen::Vector3d& A,
+                         const Eigen::Vector3d& T, const Eigen::Matrix3d& hip, const Eigen::Matrix3d& knee,
+                         double soft_reach) {
+  const double l1 = (K - H).norm(), l2 = (A - K).norm();
+  if (l1 < 1e-9 || l2 < 1e-9) return {hip, knee, false};
+  const double d = ik_reach((T - H).norm(), (A - H).norm(), l1, l2, soft_reach);
+  // Knee: rotate the shin in the leg's plane to get hip–ankle distance d.
+  const Eigen::Vector3d u = H - K, v = A - K;
+  Eigen::Vector3d n = u.cross(v);
+  if (n.norm() < 1e-9 * l1 * l2) n = hip * Eigen::Vector3d::UnitX();  // straight leg
+  n.normalize();
+  const double cur = dmath::acos(std::clamp(u.dot(v) / (l1 * l2), -1.0, 1.0));
+  const double want = dmath::acos(std::clamp((l1 * l1 + l2 * l2 - d * d) / (2 * l1 * l2), -1.0, 1.0));
+  const Eigen::Matrix3d dK = motion::angle_axis_matrix(want - cur, n);
+  const Eigen::Vector3d A1 = K + dK * v;
+  // Hip: swing the whole leg so the ankle points at the target.
+  const Eigen::Matrix3d dH = Eigen::Quaterniond::FromTwoVectors(A1 - H, T - H).toRotationMatrix();
+  return {dH * hip, dH * dK * knee, true};
+}
+
+namespace {
+
+// Per frame, how far leg l's lock is lifted (world units): what each contact frame needs
+// to reach it from the hip, smoothed (never below the need), at most to the input foot's
+// floor + height_threshold × `height`. `chain` is ancestor_chain of the foot.
+std::vector<double> lock_lift(const Animation& anim, const Contacts& c, std::size_t l,
+                              const std::vector<std::pair<int, int>>& segs, const std::vector<Eigen::Vector3d>& locks,
+                              const std::vector<int>& chain, const FootSettings& st, double height,
+                              std::vector<Eigen::Vector3d>& pos, std::vector<Eigen::Matrix3d>& rot) {
+  const int F = anim.frame_count, up = st.up_axis;
+  const Leg& leg = c.legs[l];
+  const int smoothing_k = static_cast<int>(
+      std::clamp(std::round(st.reach_smoothing_seconds / anim.frame_time), 0.0, static_cast<double>(F)));
+  std::vector<double> need(F, 0.0), lift(F, 0.0);
+  for (int f = 0; f < F; ++f) {
+    if (!c.planted[l][f]) continue;
+    const auto [w, seg] = lock_weight(segs, f, st.blend_frames);
+    motion::chain_transforms(anim, f, chain, pos, rot);
+    const double reach =
+        (pos[leg.knee] - pos[leg.hip]).norm() + (pos[leg.foot] - pos[leg.knee]).norm() - 2e-6;  // inside the IK's clamp
+    need[f] = reach_deficit(pos[leg.hip], locks[seg], reach, up);
+  }
+  if (*std::max_element(need.begin(), need.end()) > 0) lift = smooth_need(need, smoothing_k);
+  const double floor = *std::min_element(c.foot_height[l].begin(), c.foot_height[l].end());
+  const double contact_height = st.height_threshold * height;
+  for (int f = 0; f < F; ++f) {
+    const auto [w, seg] = lock_weight(segs, f, st.blend_frames);
+    lift[f] = seg < 0 ? 0.0 : std::min(lift[f], std::max(0.0, floor + contact_height - locks[seg][up]));
+  }
+  return lift;
+}
+
+}  // namespace
+
 FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSettings& st,
                                 std::span<const Eigen::Vector3d> positions) {
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count, J = sk.joint_count(), up = st.up_axis;
   FootCleanup result;
-  const double height = F > 0 ? motion::skeleton_height(anim) : 0.0;  // the root drop leaves it (bones only)
+  const double height = F > 0 ? motion::skeleton_height(anim) : 0.0;
   std::vector<Eigen::Vector3d> pos(J);
   std::vector<Eigen::Matrix3d> rot(J);
   // World positions before any leg is cleaned; a leg's foot keeps them while no earlier
@@ -272,138 +298,43 @@ FootCleanup remove_foot_sliding(Animation& anim, const Contacts& c, const FootSe
       if (j == ancestor) return true;
     return false;
   };
-  // Which legs the IK can bend (three rotation channels on hip, knee and foot), their
-  // contacts, and their locks from the positions before the cleanup.
-  std::vector<char> bendable(c.legs.size(), 0);
-  std::vector<std::vector<std::pair<int, int>>> segs(c.legs.size());
-  std::vector<std::vector<Eigen::Vector3d>> locks(c.legs.size());
-  for (std::size_t l = 0; l < c.legs.size(); ++l) {
-    const Leg& leg = c.legs[l];
-    bendable[l] = motion::joint_channels(sk, leg.hip).euler3 && motion::joint_channels(sk, leg.knee).euler3 &&
-                  motion::joint_channels(sk, leg.foot).euler3;
-    result.legs_skipped += !bendable[l];
-    if (!bendable[l]) continue;
-    segs[l] = segments(c.planted[l]);
-    locks[l] = contact_locks(start, J, leg.foot, segs[l], c.foot_height[l], up);
-  }
-
-  // Half-width (frames) of the root drop's and the lift's smoothing.
-  const int smoothing_k = static_cast<int>(
-      std::clamp(std::round(st.reach_smoothing_seconds / anim.frame_time), 0.0, static_cast<double>(F)));
-  // The root drop: where a planted foot's lock is beyond its leg's reach, lower the
-  // pelvis straight down (smoothed, at most max_root_drop) so the IK below can reach it.
-  std::vector<double> drop(F, 0.0);
-  const int dj = st.max_root_drop > 0 && F > 0 ? drop_joint(anim, c.legs) : -1;
-  result.root_drop_joint = dj;
-  if (dj >= 0) {
-    std::vector<double> need(F, 0.0);
-    for (std::size_t l = 0; l < c.legs.size(); ++l) {
-      if (!bendable[l]) continue;
-      const Leg& leg = c.legs[l];
-      for (int f = 0; f < F; ++f) {
-        if (!c.planted[l][f]) continue;  // inside a contact, where the IK's weight is 1
-        const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
-        const std::size_t o = static_cast<std::size_t>(f) * J;
-        const double reach = (start[o + leg.knee] - start[o + leg.hip]).norm() +
-                             (start[o + leg.foot] - start[o + leg.knee]).norm() - 2e-6;  // inside the IK's clamp
-        need[f] = std::max(need[f], reach_deficit(start[o + leg.hip], locks[l][seg], reach, up));
-      }
-    }
-    const double limit = st.max_root_drop * height;
-    for (double& v : need) v = std::min(v, limit);
-    if (*std::max_element(need.begin(), need.end()) > 0) {
-      drop = smooth_need(need, smoothing_k);
-      const motion::JointChannels jc = motion::joint_channels(sk, dj);
-      const int parent = sk.parent(dj);
-      const std::vector<int> chain = parent >= 0 ? motion::ancestor_chain(sk, parent) : std::vector<int>{};
-      for (int f = 0; f < F; ++f) {
-        if (drop[f] <= 0) continue;
-        Eigen::Matrix3d Rp = Eigen::Matrix3d::Identity();
-        if (parent >= 0) {
-          motion::chain_transforms(anim, f, chain, pos, rot);
-          Rp = rot[parent];
-        }
-        // Straight down in the world, in the parent's frame.
-        const Eigen::Vector3d local = Rp.transpose() * (-drop[f] * Eigen::Vector3d::Unit(up));
-        for (int a = 0; a < 3; ++a) anim.channel(jc.position[a])[f] += local[a];
-        result.max_root_drop = std::max(result.max_root_drop, drop[f] / height);
-      }
-    }
-  }
-
-  const double contact_height = st.height_threshold * height;
   std::vector<int> cleaned_hips;
   for (std::size_t l = 0; l < c.legs.size(); ++l) {
     const Leg& leg = c.legs[l];
-    if (!bendable[l] || (segs[l].empty() && result.max_root_drop == 0)) continue;
+    // The IK bends legs with three rotation channels on hip, knee and foot.
+    const bool bendable = motion::joint_channels(sk, leg.hip).euler3 && motion::joint_channels(sk, leg.knee).euler3 &&
+                          motion::joint_channels(sk, leg.foot).euler3;
+    result.legs_skipped += !bendable;
+    const std::vector<std::pair<int, int>> segs = bendable ? segments(c.planted[l]) : std::vector<std::pair<int, int>>{};
+    if (segs.empty()) continue;
     const std::vector<int> chain = motion::ancestor_chain(sk, leg.foot);  // hip and knee are on it
-    // A leg below an earlier cleaned leg's hip moved with it: its locks come from the
-    // positions after that cleanup (its root drop was judged from the positions before
-    // it). The root drop moved every foot straight down, which leaves a lock (horizontal
-    // from the stylized foot, height from the input) as it was.
+    // The locks, from the positions before the cleanup; a leg below an earlier cleaned
+    // leg's hip moved with it, so its locks come from the positions after that cleanup.
     bool moved = false;
     for (int h : cleaned_hips) moved |= below(leg.foot, h);
     cleaned_hips.push_back(leg.hip);
-    if (moved) {
-      std::vector<Eigen::Vector3d> now = motion::world_positions(anim);
-      for (int f = 0; f < F; ++f) now[static_cast<std::size_t>(f) * J + leg.foot][up] += drop[f];  // before the drop
-      locks[l] = contact_locks(now, J, leg.foot, segs[l], c.foot_height[l], up);
-    }
-    // Out of reach below the hip (the stylized hips rose or tilted): the lock is lifted
-    // by what each contact frame needs to reach it, smoothed like the root drop (never
-    // below the need), as a person rises onto the toes, rather than let the foot trail
-    // its hip. At most to the input foot's floor + height_threshold (what still counts as
-    // planted); past that, or out of reach sideways, it trails.
-    std::vector<double> lift(F, 0.0);
-    if (st.lift_out_of_reach && !segs[l].empty()) {
-      std::vector<double> need(F, 0.0);
-      for (int f = 0; f < F; ++f) {
-        if (!c.planted[l][f]) continue;
-        const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
-        motion::chain_transforms(anim, f, chain, pos, rot);
-        const double reach =
-            (pos[leg.knee] - pos[leg.hip]).norm() + (pos[leg.foot] - pos[leg.knee]).norm() - 2e-6;  // inside the IK's clamp
-        need[f] = reach_deficit(pos[leg.hip], locks[l][seg], reach, up);
-      }
-      if (*std::max_element(need.begin(), need.end()) > 0) lift = smooth_need(need, smoothing_k);
-      const double floor = *std::min_element(c.foot_height[l].begin(), c.foot_height[l].end());
-      for (int f = 0; f < F; ++f) {
-        const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
-        lift[f] = seg < 0 ? 0.0 : std::min(lift[f], std::max(0.0, floor + contact_height - locks[l][seg][up]));
-        result.max_foot_lift = std::max(result.max_foot_lift, lift[f]);
-      }
-    }
-    const std::vector<Eigen::Vector3d>& lock = locks[l];
+    const std::vector<Eigen::Vector3d> now = moved ? motion::world_positions(anim) : std::vector<Eigen::Vector3d>{};
+    const std::vector<Eigen::Vector3d> lock =
+        contact_locks(moved ? std::span<const Eigen::Vector3d>(now) : start, J, leg.foot, segs, c.foot_height[l], up);
+    // Out of reach below the hip (the stylized hips rose or tilted), the lock is lifted,
+    // as a person rises onto the toes, rather than let the foot trail its hip; past the
+    // lift's limit, or out of reach sideways, it trails.
+    const std::vector<double> lift = st.lift_out_of_reach ? lock_lift(anim, c, l, segs, lock, chain, st, height, pos, rot)
+                                                          : std::vector<double>(F, 0.0);
     for (int f = 0; f < F; ++f) {
-      const auto [w, seg] = lock_weight(segs[l], f, st.blend_frames);
-      if (seg < 0 && drop[f] == 0) continue;
+      result.max_foot_lift = std::max(result.max_foot_lift, lift[f]);
+      const auto [w, seg] = lock_weight(segs, f, st.blend_frames);
+      if (seg < 0) continue;
       motion::chain_transforms(anim, f, chain, pos, rot);
-      const Eigen::Vector3d H = pos[leg.hip], K = pos[leg.knee], A = pos[leg.foot];
-      // A foot the IK does not hold keeps where the stylized clip put it, before the drop.
-      const Eigen::Vector3d free = A + drop[f] * Eigen::Vector3d::Unit(up);
-      const Eigen::Vector3d T =
-          seg < 0 ? free : Eigen::Vector3d(free + w * (lock[seg] + lift[f] * Eigen::Vector3d::Unit(up) - free));
-      const double l1 = (K - H).norm(), l2 = (A - K).norm();
-      if (l1 < 1e-9 || l2 < 1e-9) continue;
-      const double d = ik_reach((T - H).norm(), (A - H).norm(), l1, l2, st.soft_reach);
-      // Knee: rotate the shin in the leg's plane to get hip–ankle distance d.
-      const Eigen::Vector3d u = H - K, v = A - K;
-      Eigen::Vector3d n = u.cross(v);
-      if (n.norm() < 1e-9 * l1 * l2) n = rot[leg.hip] * Eigen::Vector3d::UnitX();  // straight leg
-      n.normalize();
-      const double cur = dmath::acos(std::clamp(u.dot(v) / (l1 * l2), -1.0, 1.0));
-      const double want = dmath::acos(std::clamp((l1 * l1 + l2 * l2 - d * d) / (2 * l1 * l2), -1.0, 1.0));
-      const Eigen::Matrix3d dK = motion::angle_axis_matrix(want - cur, n);
-      const Eigen::Vector3d A1 = K + dK * v;
-      // Hip: swing the whole leg so the ankle points at the target.
-      const Eigen::Matrix3d dH = Eigen::Quaterniond::FromTwoVectors(A1 - H, T - H).toRotationMatrix();
-      const Eigen::Matrix3d Rh = dH * rot[leg.hip];
-      const Eigen::Matrix3d Rk = dH * dK * rot[leg.knee];
+      const Eigen::Vector3d A = pos[leg.foot];
+      const Eigen::Vector3d T = A + w * (lock[seg] + lift[f] * Eigen::Vector3d::Unit(up) - A);
+      const LegRotations r = two_bone_ik(pos[leg.hip], pos[leg.knee], A, T, rot[leg.hip], rot[leg.knee], st.soft_reach);
+      if (!r.solved) continue;
       const int hp = sk.parent(leg.hip);
       const Eigen::Matrix3d Rparent = hp >= 0 ? rot[hp] : Eigen::Matrix3d::Identity();
-      set_local_rotation(anim, leg.hip, f, Rparent.transpose() * Rh);
-      set_local_rotation(anim, leg.knee, f, Rh.transpose() * Rk);
-      set_local_rotation(anim, leg.foot, f, Rk.transpose() * rot[leg.foot]);  // foot keeps its world orientation
+      set_local_rotation(anim, leg.hip, f, Rparent.transpose() * r.hip);
+      set_local_rotation(anim, leg.knee, f, r.hip.transpose() * r.knee);
+      set_local_rotation(anim, leg.foot, f, r.knee.transpose() * rot[leg.foot]);  // foot keeps its world orientation
     }
   }
   if (result.max_foot_lift > 0) result.max_foot_lift /= height;

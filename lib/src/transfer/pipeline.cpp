@@ -41,8 +41,7 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
       t.spectrum = std::make_shared<const ClipSpectrum>(clip_spectrum(m, m.dofs, *plans, scratch));
       if (spectra) spectra->put(t.motion, m.dofs, t.spectrum);
     }
-    if (settings.method == Method::segmented &&
-        (settings.segment_by == SegmentBy::motion || settings.segments.fixed_seconds > 0)) {
+    if (settings.method == Method::segmented) {
       t.change_points = motion::change_points(m, settings.segments);
       t.segments = settings.segments;
     }
@@ -86,9 +85,7 @@ Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, cons
   if (settings.foot_cleanup) {
     const FootCleanup cleanup = remove_foot_sliding(r.animation, t.contacts, settings.feet, pos_out);
     r.metrics.legs_skipped = cleanup.legs_skipped;
-    r.metrics.max_root_drop = cleanup.max_root_drop;
     r.metrics.max_foot_lift = cleanup.max_foot_lift;
-    if (cleanup.root_drop_joint >= 0) r.metrics.root_drop_joint = t.skeleton->joint(cleanup.root_drop_joint).name;
     pos_out = motion::world_positions(r.animation, t.fk_joints);
     r.metrics.skate_clean = foot_skate(r.animation, t.contacts, t.height, up, pos_out);
   } else {

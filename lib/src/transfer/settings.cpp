@@ -30,7 +30,6 @@ std::string to_string(Pairing p) { return p == Pairing::nearest ? "nearest" : "d
 std::string to_string(SourceSelection s) {
   switch (s) {
     case SourceSelection::power: return "power";
-    case SourceSelection::validated: return "validated";
     case SourceSelection::blend: return "blend";
   }
   return "?";
@@ -45,20 +44,7 @@ std::string to_string(AcPolicy p) {
   return "?";
 }
 
-std::string to_string(PostureGoal p) {
-  return p == PostureGoal::descriptors ? "descriptors" : "spectral";
-}
-
-std::string to_string(SegmentBy b) { return b == SegmentBy::sources ? "sources" : "motion"; }
 std::string to_string(WindowSelection w) { return w == WindowSelection::blend ? "blend" : "nearest"; }
-
-std::string to_string(BlendParts p) {
-  switch (p) {
-    case BlendParts::whole: return "whole";
-    case BlendParts::limbs: return "limbs";
-  }
-  return "?";
-}
 
 Result<Method> parse_method(const std::string& s) {
   if (s == "core") return Method::core;

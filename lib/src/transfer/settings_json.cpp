@@ -56,8 +56,8 @@ Result<E> enum_value(const json& j, const std::string& key, const std::string& s
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
   static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "window_selection", "window_blend_width", "selection", "blend_width", "blend_parts", "posture_goal", "posture_lambda", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
-                                              "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "segment_by", "segment_source_threshold", "power_include_dc", "up_axis",
+                                              "pairing", "window_selection", "window_blend_width", "selection", "blend_width", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
+                                              "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "power_include_dc", "up_axis",
                                               "$schema"};
   for (const auto& [key, value] : j.items())
     if (!known.count(key)) return bad(source, key, "unknown key");
@@ -85,18 +85,10 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (j.contains("selection")) {
     SF_ASSIGN(s.selection, enum_value<SourceSelection>(j["selection"], "selection", source,
                                                        {{"power", SourceSelection::power},
-                                                        {"validated", SourceSelection::validated},
                                                         {"blend", SourceSelection::blend}}));
   }
-  if (j.contains("blend_parts")) {
-    SF_ASSIGN(s.blend_parts, enum_value<BlendParts>(j["blend_parts"], "blend_parts", source,
-                                                    {{"whole", BlendParts::whole}, {"limbs", BlendParts::limbs}}));
-  }
-  if (j.contains("posture_goal")) {
-    SF_ASSIGN(s.posture_goal, enum_value<PostureGoal>(j["posture_goal"], "posture_goal", source,
-                                                      {{"spectral", PostureGoal::spectral},
-                                                       {"descriptors", PostureGoal::descriptors}}));
-  }
+
+
   if (j.contains("phase_term")) {
     SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
                                                   {{"style_change", PhaseTerm::style_change}, {"paper", PhaseTerm::paper}}));
@@ -125,7 +117,6 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (j.contains("delta_smoothing_seconds")) {
     SF_ASSIGN(s.delta_smoothing_seconds, number(j["delta_smoothing_seconds"], "delta_smoothing_seconds", source, 0, 60));
   }
-  if (j.contains("posture_lambda")) { SF_ASSIGN(s.posture_lambda, number(j["posture_lambda"], "posture_lambda", source, 0, 1e6)); }
   if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
   if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
   if (j.contains("up_axis")) {
@@ -135,13 +126,8 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (j.contains("segment_crossfade_seconds")) {
     SF_ASSIGN(s.segment_crossfade_seconds, number(j["segment_crossfade_seconds"], "segment_crossfade_seconds", source, 0, 60));
   }
-  if (j.contains("segment_by")) {
-    SF_ASSIGN(s.segment_by, enum_value<SegmentBy>(j["segment_by"], "segment_by", source,
-                                                  {{"motion", SegmentBy::motion}, {"sources", SegmentBy::sources}}));
-  }
-  if (j.contains("segment_source_threshold")) {
-    SF_ASSIGN(s.segment_source_threshold, number(j["segment_source_threshold"], "segment_source_threshold", source, 0, 2));
-  }
+
+
   if (j.contains("segments")) {
     const json& g = j["segments"];
     if (!g.is_object()) return bad(source, "segments", "must be an object");
@@ -163,7 +149,7 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     const json& f = j["feet"];
     if (!f.is_object()) return bad(source, "feet", "must be an object");
     static const std::set<std::string> fk = {"foot_joints", "height_threshold", "speed_threshold", "min_contact_frames", "blend_frames",
-                                           "max_root_drop", "reach_smoothing_seconds", "lift_out_of_reach", "soft_reach"};
+                                           "reach_smoothing_seconds", "lift_out_of_reach", "soft_reach"};
     for (const auto& [key, value] : f.items())
       if (!fk.count(key)) return bad(source, "feet." + key, "unknown key");
     if (f.contains("foot_joints")) {
@@ -182,7 +168,6 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
     if (f.contains("blend_frames")) {
       SF_ASSIGN(s.feet.blend_frames, whole_number(f["blend_frames"], "feet.blend_frames", source, 0, 1000));
     }
-    if (f.contains("max_root_drop")) { SF_ASSIGN(s.feet.max_root_drop, number(f["max_root_drop"], "feet.max_root_drop", source, 0, 0.5)); }
     if (f.contains("lift_out_of_reach")) {
       if (!f["lift_out_of_reach"].is_boolean()) return bad(source, "feet.lift_out_of_reach", "must be true or false");
       s.feet.lift_out_of_reach = f["lift_out_of_reach"].get<bool>();
@@ -239,9 +224,6 @@ json to_json(const TransferSettings& s) {
       {"window_blend_width", s.window_blend_width},
       {"selection", to_string(s.selection)},
       {"blend_width", s.blend_width},
-      {"blend_parts", to_string(s.blend_parts)},
-      {"posture_goal", to_string(s.posture_goal)},
-      {"posture_lambda", s.posture_lambda},
       {"delta_smoothing_seconds", s.delta_smoothing_seconds},
       {"ac_policy", to_string(s.ac)},
       {"ratio_prior", s.ratio_prior},
@@ -257,8 +239,6 @@ json to_json(const TransferSettings& s) {
         {"use_speed", s.segments.use_speed},
         {"fixed_seconds", s.segments.fixed_seconds}}},
       {"segment_crossfade_seconds", s.segment_crossfade_seconds},
-      {"segment_by", to_string(s.segment_by)},
-      {"segment_source_threshold", s.segment_source_threshold},
       {"power_include_dc", s.power.include_dc},
       {"up_axis", s.motion.up_axis},
       {"feet",
@@ -267,7 +247,6 @@ json to_json(const TransferSettings& s) {
         {"speed_threshold", s.feet.speed_threshold},
         {"min_contact_frames", s.feet.min_contact_frames},
         {"blend_frames", s.feet.blend_frames},
-        {"max_root_drop", s.feet.max_root_drop},
         {"reach_smoothing_seconds", s.feet.reach_smoothing_seconds},
         {"lift_out_of_reach", s.feet.lift_out_of_reach},
         {"soft_reach", s.feet.soft_reach}}},

@@ -213,44 +213,6 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     p.match = motion::dtw(a, signals[p.neutral].frames, b, signals[p.styled].frames, static_cast<int>(common.size())).match;
   }
 
-  // Cross-validation of the pairs for SourceSelection::validated (core method).
-  if (settings.selection == SourceSelection::validated && !uses_windows(settings.method)) {
-    const int P = static_cast<int>(db->pairs_.size());
-    db->validation_ = Eigen::MatrixXd::Zero(P, P);
-    TransferSettings st = settings;
-    st.foot_cleanup = false;
-#pragma omp parallel
-    {
-      spectral::FftScratch fft(plans.max_length());
-#pragma omp for schedule(dynamic)
-      for (int b = 0; b < P; ++b)
-        for (int c = 0; c < P; ++c) {
-          if (db->pairs_[c].action == db->pairs_[b].action) continue;
-          const motion::Motion& target = *db->clips_[db->pairs_[c].neutral].motion;
-          const ClipSpectrum src = clip_spectrum(*db->clips_[db->pairs_[b].styled].motion, target.dofs, plans, fft);
-          const ClipSpectrum ref = clip_spectrum(*db->clips_[db->pairs_[b].neutral].motion, target.dofs, plans, fft);
-          const StyleDelta delta = pair_delta(src, ref, target);
-          motion::Motion out = target;
-          CoreTransferJob{&target, &delta, &st, &plans, &fft, &out}.run();
-          const DofSignals real = dof_signals(*db->clips_[db->pairs_[c].styled].motion, target.dofs);
-          double err = 0;
-          for (int d = 0; d < out.dof_count(); ++d) {
-            if (!real.present[d]) continue;
-            auto stats = [](std::span<const double> s) {
-              double m = 0, v = 0;
-              for (double x : s) m += x / s.size();
-              for (double x : s) v += (x - m) * (x - m) / s.size();
-              return std::pair<double, double>(m, std::sqrt(v));
-            };
-            const auto [mo, so] = stats(out.dof(d));
-            const auto [mr, sr] = stats(real.dof(d));
-            err += (mo - mr) * (mo - mr) + (so - sr) * (so - sr);
-          }
-          db->validation_(b, c) = err / out.dof_count();
-        }
-    }
-  }
-
   // Window caches per distinct window length: at 30 fps the paper's 17, 19 and 21
   // frames at 120 fps all round to 5 frames, which is then one scale of weight 1.
   // Only the windowed methods read them; core stops here.
@@ -430,37 +392,9 @@ Status StyleDb::check_settings(const TransferSettings& job) const {
     if (job.method == Method::generalized && built_.method != Method::generalized)
       return mismatch("method", to_string(built_.method) + " (no window phases)", to_string(job.method));
   }
-  if (!uses_windows(job.method) && job.selection == SourceSelection::validated) {
-    if (validation_.rows() != static_cast<Eigen::Index>(pairs_.size()) || built_.selection != SourceSelection::validated)
-      return mismatch("selection", to_string(built_.selection) + " (no cross-validation)", "validated");
-    if (job.dc != built_.dc || job.s_over_ac != built_.s_over_ac || job.ac != built_.ac)
-      return mismatch("the Eq. 5 settings of its cross-validation (dc, s_over_ac, ac)", "of another transfer", "others");
-  }
   if (job.power.include_dc != built_.power.include_dc)
     return mismatch("power include_dc", built_.power.include_dc ? "true" : "false", job.power.include_dc ? "true" : "false");
   return {};
-}
-
-std::vector<std::pair<int, double>> StyleDb::rank_pairs_validated(const Eigen::VectorXd& power) const {
-  // check_settings refuses a validated transfer on a database without the cross-validation.
-  assert(validation_.rows() == static_cast<Eigen::Index>(pairs_.size()));
-  const int P = static_cast<int>(pairs_.size());
-  std::vector<double> dist(P);
-  double mean_d = 0;
-  for (int c = 0; c < P; ++c) mean_d += (dist[c] = (clip_power_[pairs_[c].neutral] - power).squaredNorm()) / P;
-  std::vector<std::pair<int, double>> out;
-  for (int b = 0; b < P; ++b) {
-    double sum = 0, wsum = 0;
-    for (int c = 0; c < P; ++c) {
-      if (pairs_[c].action == pairs_[b].action) continue;
-      const double w = dmath::exp(-dist[c] / std::max(mean_d, 1e-12));
-      sum += w * validation_(b, c);
-      wsum += w;
-    }
-    out.push_back({b, wsum > 0 ? sum / wsum : std::numeric_limits<double>::infinity()});
-  }
-  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-  return out;
 }
 
 std::vector<std::pair<std::string, double>> StyleDb::action_distances(const Eigen::VectorXd& power) const {

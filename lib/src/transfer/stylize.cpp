@@ -5,11 +5,8 @@
 #include <cmath>
 #include <optional>
 
-#include "stylefill/motion/body_parts.hpp"
 #include "stylefill/motion/segments.hpp"
 #include "stylefill/transfer/grouped_blend.hpp"
-#include "stylefill/transfer/segment_sources.hpp"
-#include "stylefill/transfer/posture_goal.hpp"
 #include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
@@ -44,20 +41,8 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
   share.assign(db.pairs().size(), 0.0);
   StyleDelta delta;
   if (settings.selection == SourceSelection::blend) {
-    // Every pair, in database order, weighted by power similarity: over the whole
-    // clip, or per body part over that part's DOFs.
+    // Every pair, in database order, weighted by whole-clip power similarity.
     const int P = static_cast<int>(db.pairs().size());
-    // Parts of the target's DOFs (the blend) and of the database's (the distances).
-    std::vector<int> dof_part, layout_part;
-    int parts = 1;
-    if (settings.blend_parts == BlendParts::limbs) {
-      const std::vector<int> joint_part = motion::body_parts(*target.skeleton);
-      const std::vector<int> db_part = motion::body_parts(*db.clips().front().motion->skeleton);
-      for (const motion::DofInfo& d : target.dofs) dof_part.push_back(joint_part[d.joint]);
-      for (const motion::DofInfo& d : db.layout()) layout_part.push_back(db_part[d.joint]);
-      parts = 1 + std::max(*std::max_element(joint_part.begin(), joint_part.end()),
-                           *std::max_element(db_part.begin(), db_part.end()));
-    }
     // The clips' spectra and the pairs' postures on the target's DOFs: the database's,
     // or its view on the target's layout (made once per layout, not per target).
     const bool same = target.dofs == db.layout();
@@ -65,46 +50,30 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     std::vector<const ClipSpectrum*> spectra(db.clips().size());
     for (std::size_t c = 0; c < spectra.size(); ++c)
       spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &view->spectra[c];
-    // The pairs grouped by neutral clip (grouped_blend.hpp): the database's or the view's,
-    // summed as one part; grouped here for body parts or another ratio prior.
+    // The pairs grouped by neutral clip (grouped_blend.hpp): the database's or the view's;
+    // grouped here for another ratio prior.
     const PairGroups* groups = same ? db.pair_groups(settings.ratio_prior) : &view->groups;
     std::optional<PairGroups> made;
-    if (!groups || groups->dof_part != dof_part) {
+    if (!groups) {
       const auto pairs = db.pair_indices();
       const std::span<const StyleDelta> given = same ? db.pair_posture(settings.ratio_prior) : std::span<const StyleDelta>();
       const std::vector<StyleDelta> posture =
           given.empty() ? pair_postures(spectra, pairs, target, settings.ratio_prior) : std::vector<StyleDelta>();
-      made = group_pairs(spectra, pairs, given.empty() ? std::span<const StyleDelta>(posture) : given, dof_part, parts);
+      made = group_pairs(spectra, pairs, given.empty() ? std::span<const StyleDelta>(posture) : given);
       groups = &*made;
     }
-    // A pair's distance is its neutral clip's, so its weight is its group's: per group
-    // and part, then per pair (for the shares and the posture goal).
+    // A pair's distance is its neutral clip's (as rank_pairs), so its weight is its group's.
     const std::size_t G = groups->neutral.size();
-    std::vector<double> group_w(G * parts), distance(G), w(static_cast<std::size_t>(P) * parts);
-    for (int g = 0; g < parts; ++g) {
-      for (std::size_t k = 0; k < G; ++k) {
-        const Eigen::VectorXd& pn = db.clip_power_of(groups->neutral[k]);
-        double d2 = 0;
-        if (layout_part.empty()) d2 = (pn - power).squaredNorm();  // as rank_pairs
-        for (int d = 0; !layout_part.empty() && d < static_cast<int>(power.size()); ++d)
-          if (layout_part[d] == g) d2 += (pn[d] - power[d]) * (pn[d] - power[d]);
-        distance[k] = std::sqrt(d2);
-      }
-      group_weights(distance, groups->pairs_in, settings.blend_width, std::span<double>(group_w.data() + g * G, G));
-      for (int p = 0; p < P; ++p) w[static_cast<std::size_t>(g) * P + p] = group_w[g * G + groups->group_of_pair[p]];
-    }
+    std::vector<double> group_w(G), distance(G);
+    for (std::size_t k = 0; k < G; ++k) distance[k] = std::sqrt((db.clip_power_of(groups->neutral[k]) - power).squaredNorm());
+    group_weights(distance, groups->pairs_in, settings.blend_width, group_w);
     delta = blend_groups(spectra, *groups, group_w, target);
-    if (settings.posture_goal == PostureGoal::descriptors) {
-      // The whole-clip weights (part 0's when blending per part).
-      SF_TRY(solve_posture_goal(target, db, std::span<const double>(w.data(), static_cast<std::size_t>(P)), settings, delta));
-    }
+    // A pair's share: its group's weight over the sum.
     double wsum = 0;
-    for (double x : w) wsum += x;
-    // A pair's share: its weight summed over the parts.
-    for (std::size_t i = 0; i < w.size(); ++i) share[i % P] += w[i] / wsum;
+    for (int p = 0; p < P; ++p) wsum += group_w[groups->group_of_pair[p]];
+    for (int p = 0; p < P; ++p) share[p] = group_w[groups->group_of_pair[p]] / wsum;
   } else {
-    const auto ranked =
-        settings.selection == SourceSelection::validated ? db.rank_pairs_validated(power) : db.rank_pairs(power);
+    const auto ranked = db.rank_pairs(power);
     assert(!ranked.empty());
     delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
     share[ranked.front().first] = 1.0;
@@ -121,11 +90,8 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
 Status run_segmented(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                      const spectral::FftPlans& plans, Workspace& ws, const TargetAnalysis& analysis,
                      StylizeOutcome& out) {
-  const bool by_sources = settings.segment_by == SegmentBy::sources && !(settings.segments.fixed_seconds > 0);
-  const bool given = !by_sources && analysis.change_points && analysis.segments == settings.segments;
-  const std::vector<int> cuts = by_sources ? source_change_points(target, db, settings)
-                                : given    ? *analysis.change_points
-                                           : motion::change_points(target, settings.segments);
+  const bool given = analysis.change_points && analysis.segments == settings.segments;
+  const std::vector<int> cuts = given ? *analysis.change_points : motion::change_points(target, settings.segments);
   out.usage.segment_starts = {0};
   out.usage.segment_starts.insert(out.usage.segment_starts.end(), cuts.begin(), cuts.end());
   if (cuts.empty()) {

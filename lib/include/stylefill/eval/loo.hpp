@@ -29,14 +29,13 @@ namespace stylefill::eval {
 
 // A method under evaluation: "identity", "core", "windowed", "generalized", "segmented",
 // with '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
-// bins), win=SECONDS[/SECONDS...]|paper, k=N, pair=dtw|nearest, sel=power|validated|blend,
+// bins), win=SECONDS[/SECONDS...]|paper, k=N, pair=dtw|nearest, sel=power|blend,
 // bw=WIDTH (blend width), wsel=nearest|blend and wbw=WIDTH (windowed: window selection
-// and its kernel width), parts=whole|limbs, pg=spectral|descriptors, plam=λ, ds=σ
-// (delta smoothing), rp=κ (ratio prior), ac=eq5|eq5_then_ratio|ratio,
-// phase=paper|style_change; segmented: segth=THRESHOLD, segmin=SECONDS (shortest
-// segment), segfix=SECONDS (a fixed grid), segpose (pose features only), segx=SECONDS
-// (crossfade); rd=DROP, nolift, sr=SOFT (feet.soft_reach), bf=FRAMES (feet.blend_frames),
-// segsrc=THRESHOLD.
+// and its kernel width), ds=σ (delta smoothing), rp=κ (ratio prior),
+// ac=eq5|eq5_then_ratio|ratio, phase=paper|style_change; segmented: segth=THRESHOLD,
+// segmin=SECONDS (shortest segment), segfix=SECONDS (a fixed grid), segpose (pose
+// features only), segx=SECONDS (crossfade); nolift, sr=SOFT (feet.soft_reach),
+// bf=FRAMES (feet.blend_frames).
 // "default" is the shipped TransferSettings (what `enhance` runs without a config).
 // "copy" is the copy control: each fill is the real clip of the cell's style from the
 // nearest source action (skeletal power) that has one, a fill that copies instead of

@@ -28,21 +28,15 @@ struct FootSettings {
   // so a stance leg near straight does not snap: a hard clamp's kink is a jerk spike.
   // 0: the hard clamp. Chosen on the dev split with blend_frames (docs/QUALITY.md).
   double soft_reach = 0.03;
-  // Root drop: where the stylized hips rose or tilted so that a planted foot's lock is
-  // beyond its leg's reach, the pelvis comes straight down by what that frame needs, at
-  // most max_root_drop × skeleton height, smoothed by a running maximum and a raised
-  // cosine over ±reach_smoothing_seconds each (Kovar et al. 2002 adjust the root the same way);
-  // the legs then bend so that no foot moves but the planted ones. 0: the root never
-  // moves (and lift_out_of_reach, or else trailing, handles such a foot).
-  // Off by default: on Bandai-1 it cost style recognition (the pelvis height carries
-  // style; docs/EVALUATION.md, rows +rd=0.05).
-  double max_root_drop = 0.0;
-  double reach_smoothing_seconds = 0.25;  // half-width of the drop's and the lift's smoothing
-  // Where a planted foot's lock is still beyond reach below its hip (after any root
-  // drop), lift it by what each frame needs, smoothed like the drop (a few cm on Bandai;
-  // at most to the input foot's floor + height_threshold × skeleton height, past which
-  // it trails), so the foot keeps its ground position and rises as onto the toes; false:
-  // the foot points at the lock and trails its hip.
+  // Half-width of the lift's smoothing: a running maximum and a raised cosine over
+  // ±reach_smoothing_seconds each.
+  double reach_smoothing_seconds = 0.25;
+  // Where a planted foot's lock is beyond reach below its hip (the stylized hips rose or
+  // tilted), lift it by what each frame needs, smoothed (a few cm on Bandai; at most to
+  // the input foot's floor + height_threshold × skeleton height, past which it trails),
+  // so the foot keeps its ground position and rises as onto the toes; false: the foot
+  // points at the lock and trails its hip. The root never moves (the pelvis height
+  // carries style).
   bool lift_out_of_reach = true;
 };
 
@@ -79,17 +73,29 @@ double foot_skate(const motion::Animation& anim, const Contacts& contacts, doubl
 // What remove_foot_sliding did beyond pinning feet.
 struct FootCleanup {
   int legs_skipped = 0;        // legs without three rotation channels on hip, knee and foot
-  double max_root_drop = 0;    // the largest root drop applied, skeleton heights
-  int root_drop_joint = -1;    // the joint the drop would move; -1: none (or max_root_drop 0)
   double max_foot_lift = 0;    // the largest lift of a planted foot's lock, skeleton heights
 };
 
+// World rotations of a leg's hip and knee after two_bone_ik; `solved` is false (and the
+// rotations the given ones) for a leg with a bone shorter than 1e-9.
+struct LegRotations {
+  Eigen::Matrix3d hip, knee;
+  bool solved = false;
+};
+
+// Analytic two-bone IK: hip at H, knee at K, ankle at A, with world rotations `hip` and
+// `knee`; the knee bends in the leg's plane to the hip–target distance (saturating past
+// 1 − soft_reach of full extension, ik_reach), then the hip swings the ankle onto the
+// line to T. A pure function of its arguments.
+LegRotations two_bone_ik(const Eigen::Vector3d& H, const Eigen::Vector3d& K, const Eigen::Vector3d& A,
+                         const Eigen::Vector3d& T, const Eigen::Matrix3d& hip, const Eigen::Matrix3d& knee,
+                         double soft_reach);
+
 // Pins each planted foot of `anim` at the mean of its positions over the contact
-// (height from the input), solving hip/knee by two-bone IK after the root drop (see
-// FootSettings); legs whose hip, knee or foot lack three rotation channels are left
-// alone. `positions` are anim's before the cleanup; a leg inside another leg's chain
-// gets them recomputed. The root moves only vertically, so its ground path is kept; a
-// foot out of reach sideways gets no drop.
+// (height from the input), solving hip/knee by two-bone IK (see FootSettings); legs
+// whose hip, knee or foot lack three rotation channels are left alone. `positions` are
+// anim's before the cleanup; a leg inside another leg's chain gets them recomputed.
+// The root never moves.
 FootCleanup remove_foot_sliding(motion::Animation& anim, const Contacts& contacts, const FootSettings& settings,
                         std::span<const Eigen::Vector3d> positions = {});
 

@@ -20,8 +20,6 @@ struct ClipMetrics {
   int legs = 0, legs_skipped = 0;
   double mean_abs_dof_change = 0;  // mean |stylized − target| over DOFs and frames (deg / units)
   double max_root_path_deviation = 0;  // must be 0
-  double max_root_drop = 0;            // the foot cleanup's largest root drop, skeleton heights
-  std::string root_drop_joint;         // the joint it moves; empty: none found, or the drop is off
   double max_foot_lift = 0;            // the largest lift of an out-of-reach planted foot, heights
 };
 

@@ -56,25 +56,8 @@ enum class AcPolicy {
 // How the core method picks the (neutral, styled) pair to learn the style from.
 enum class SourceSelection {
   power,      // the pair whose neutral clip is nearest in whole-clip skeletal power (Table 1)
-  validated,  // the pair whose transfer best reproduces the style on the corpus's other
-              // full actions, weighted toward actions near the target in skeletal power
   blend,      // every pair, weighted by a Gaussian kernel on skeletal-power distance;
               // the posture change is direction-averaged (transfer/style_delta.hpp)
-};
-
-// SourceSelection::blend: what one kernel weight covers.
-enum class BlendParts {
-  whole,  // one weight per pair from the whole-clip skeletal power distance (default)
-  limbs,  // per body part (motion/body_parts.hpp): each part's weights from the power
-          // distance of that part's DOFs, its posture change direction-averaged alone
-};
-
-// Core with blend: where the posture change Δμ of the rotation DOFs comes from.
-enum class PostureGoal {
-  spectral,     // the blended per-DOF Δμ of the source actions, joint by joint (default)
-  descriptors,  // the change that moves the target's posture descriptors (motion/posture.hpp:
-                // leans, bends, hand and foot places) as the source pairs' moved, on
-                // average; least squares through the FK Jacobian, ridge toward spectral
 };
 
 // Windowed/generalized: which neutral windows a target window draws its style difference from.
@@ -83,12 +66,6 @@ enum class WindowSelection {
   blend,    // each pair's nearest window, weighted by blend_weights of their power distances
             // (width window_blend_width): ΔR from those windows, the posture change from the
             // pairs' whole clips, direction-averaged as core's blend (default)
-};
-
-// Method::segmented: what decides the cuts (segments.fixed_seconds > 0 overrides both).
-enum class SegmentBy {
-  motion,   // where the pose and speed change (motion/segments.hpp)
-  sources,  // where the two parts' core blend weights differ (transfer/segment_sources.hpp)
 };
 
 struct TransferSettings {
@@ -123,20 +100,14 @@ struct TransferSettings {
   // WindowSelection::blend: kernel width as a multiple of the median of the pairs' nearest
   // window distances to the target window (as blend_width is for whole clips).
   double window_blend_width = 1.5;
-  // Default blend, width 3, with ac = eq5: chosen on the dev split by the rule of
-  // scripts/eval/select-default.py (docs/EVALUATION-variants.md): the best mean dev
-  // recognition over the action and family protocols and the four judges, among the
-  // variants that keep their action and stay within 1.25x the real clips' jerk and
-  // low-foot speed, by more than 2 points over the previous default (width 1.5).
+  // Default blend with ac = eq5, width 1.5: the rule of scripts/eval/select-default.py
+  // (docs/EVALUATION-variants.md) keeps it unless a variant that keeps its action and
+  // stays within 1.25x the real clips' jerk and low-foot speed beats its mean dev
+  // recognition (action and family protocols, four judges) by more than 2 points.
   SourceSelection selection = SourceSelection::blend;
   // SourceSelection::blend: kernel width σ as a multiple of the median power distance
   // of the pairs to the target (small: only the nearest actions count; large: all alike).
   double blend_width = 1.5;
-  BlendParts blend_parts = BlendParts::whole;
-  PostureGoal posture_goal = PostureGoal::spectral;
-  // PostureGoal::descriptors: the ridge weight toward the spectral Δμ, relative to the
-  // mean diagonal of JᵀJ (0: the descriptors alone; large: the spectral Δμ).
-  double posture_lambda = 1.0;
   // Core: the AC change (ratio: P^s/P^r, Eq. 6 power of styled over neutral, clamped to
   // [1/4, 4]). Default eq5. `ratio` scores higher with judges that share the sources'
   // training clips, but not with disjoint judges, where it loses on dynamics: it fits the
@@ -151,17 +122,10 @@ struct TransferSettings {
   // the phase solution unchanged, so there is no setting for their common scale.
   double lambda_b_ratio = 1.0;     // λb / λa
   PhaseTerm phase_term = PhaseTerm::style_change;
-  // Method::segmented: where the target is cut, and the crossfade, in seconds, over
-  // which one segment's change gives way to the next's (centred on the cut; shortened
-  // to fit the segments on either side).
+  // Method::segmented: where the target is cut (where the pose and speed change), and
+  // the crossfade, in seconds, over which one segment's change gives way to the next's
+  // (centred on the cut; shortened to fit the segments on either side).
   motion::SegmentSettings segments;
-  // `motion` by default: `sources` lost on dev (docs/DESIGN.md).
-  SegmentBy segment_by = SegmentBy::motion;
-  // SegmentBy::sources: the total-variation distance between the two parts' pair
-  // weights a cut needs (transfer/segment_sources.hpp); above 1 never cuts. 0.3 finds
-  // the join of the procedural test; on Bandai's dev split nothing is cut at 0.1 or
-  // above. The weights are whole-body ones, also under blend_parts: limbs.
-  double segment_source_threshold = 0.3;
   double segment_crossfade_seconds = 0.5;
   bool foot_cleanup = true;        // remove foot sliding after the transfer (§4)
   FootSettings feet;
@@ -177,9 +141,6 @@ std::vector<double> paper_window_seconds();
 std::string to_string(Pairing p);
 std::string to_string(SourceSelection s);
 std::string to_string(AcPolicy p);
-std::string to_string(BlendParts p);
-std::string to_string(PostureGoal p);
-std::string to_string(SegmentBy b);
 std::string to_string(WindowSelection w);
 Result<Method> parse_method(const std::string& s);
 

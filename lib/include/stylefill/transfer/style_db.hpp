@@ -126,8 +126,7 @@ class StyleDb {
   // The settings the database was built with (what provenance records as used).
   const TransferSettings& built_with() const { return built_; }
   // Whether a transfer with `job` may read this database: a windowed method needs a
-  // window index built with its windows and pairing, validated selection needs the
-  // cross-validation built with its Eq. 5 settings, and the power measure must agree.
+  // window index built with its windows and pairing, and the power measure must agree.
   // The error names the setting, what the database holds and what the job asks for.
   Status check_settings(const TransferSettings& job) const;
 
@@ -137,12 +136,6 @@ class StyleDb {
   // Pairs ranked by the distance of their neutral clip's whole-clip power to `power`
   // (nearest first, ties by index): Table 1's choice of the action to transfer from.
   std::vector<std::pair<int, double>> rank_pairs(const Eigen::VectorXd& power) const;
-  // SourceSelection::validated: pairs ranked by how well their style difference,
-  // applied by the core method to the other pairs' neutral clips, reproduces those
-  // pairs' styled clips (error in per-DOF mean and spread), averaged with weights
-  // exp(−d/d̄) for each other pair's power distance d to `power`. Best first.
-  std::vector<std::pair<int, double>> rank_pairs_validated(const Eigen::VectorXd& power) const;
-
   // Per action: the smallest power distance of its neutral clips to `power`.
   std::vector<std::pair<std::string, double>> action_distances(const Eigen::VectorXd& power) const;
 
@@ -167,7 +160,7 @@ class StyleDb {
   std::span<const StyleDelta> pair_posture(double ratio_prior) const {
     return ratio_prior == built_.ratio_prior ? std::span<const StyleDelta>(pair_posture_) : std::span<const StyleDelta>();
   }
-  // The pairs grouped by neutral clip with their postures summed as one part (BlendParts::whole),
+  // The pairs grouped by neutral clip with their postures summed as one part,
   // made at build time for the core blend; null as pair_posture is empty.
   const PairGroups* pair_groups(double ratio_prior) const {
     return ratio_prior == built_.ratio_prior && !pair_posture_.empty() ? &pair_groups_ : nullptr;
@@ -194,7 +187,6 @@ class StyleDb {
   std::vector<StylePair> pairs_;
   std::vector<StyleDelta> pair_posture_;  // per pair, when the core blend reads them
   PairGroups pair_groups_;                // of pair_posture_, when it is made
-  Eigen::MatrixXd validation_;  // [source pair][validation pair] error, when selection = validated
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;
   TransferSettings built_;

@@ -349,8 +349,7 @@
       ["stylized from", (from.name || "") + " · " + (from.content_hash || "")],
       ["foot skate (heights/s)", "input " + fmt(q.foot_skate_input) + " → raw " + fmt(q.foot_skate_raw) +
         " → cleaned " + fmt(q.foot_skate_cleaned) +
-        (q.max_foot_lift > 0 ? " · feet lifted up to " + fmt(q.max_foot_lift) + " heights" : "") +
-        (q.max_root_drop > 0 ? " · root dropped up to " + fmt(q.max_root_drop) + " heights" : "")],
+        (q.max_foot_lift > 0 ? " · feet lifted up to " + fmt(q.max_foot_lift) + " heights" : "")],
       ["contact frames", String(q.contact_frames ?? "")],
       ["created", (p.volatile || {}).created_at || ""],
     ])));
