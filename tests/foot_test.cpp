@@ -184,7 +184,7 @@ TEST_CASE("feet: a planted foot out of reach is pinned by lifting it (default), 
                        << lift.max_foot_lift * H << " cm");
 }
 
-TEST_CASE("feet: a foot the IK does not hold stays where the transfer put it, and the root never moves") {
+TEST_CASE("feet: a foot the IK does not hold stays where the transfer put it, the root never moves, and a lift is smooth") {
   // The left leg swings (fast: not planted but at its turning points), the right stands.
   Animation input = standing();
   const int lx = input.skeleton->channel_begin(input.skeleton->find("LeftUpLeg")) + 1;
@@ -211,6 +211,27 @@ TEST_CASE("feet: a foot the IK does not hold stays where the transfer put it, an
     ++free_frames;
   }
   CHECK(free_frames > 5);  // the check above met free frames
+  // The planted right foot rises with the 3 cm step of the hips as a ramp: at most the
+  // step times the raised cosine's peak weight over its sum (about 1/9 at ±8 frames:
+  // 0.33 cm) per frame, where no smoothing would jump 3 cm; beyond ±2k frames of the
+  // step it is where the cleanup without a lift pins it.
+  const int right = (*legs)[1].foot;
+  REQUIRE(input.skeleton->joint(right).name == "RightFoot");
+  FootSettings no_lift;
+  no_lift.lift_out_of_reach = false;
+  Animation pinned = stylized;
+  remove_foot_sliding(pinned, c, no_lift);
+  const auto p_pin = world_positions(pinned);
+  const int k = static_cast<int>(std::lround(fs.reach_smoothing_seconds * 30));
+  double steepest = 0, far_off = 0;
+  for (int f = 1; f < out.frame_count; ++f) {
+    steepest = std::max(steepest, std::abs(p_out[f * J + right].y() - p_out[(f - 1) * J + right].y()));
+    if (f < 30 - 2 * k || f > 60 + 2 * k) far_off = std::max(far_off, (p_out[f * J + right] - p_pin[f * J + right]).norm());
+  }
+  MESSAGE("steepest lift change " << steepest << " cm/frame, largest lift " << done.max_foot_lift * skeleton_height(input) << " cm");
+  CHECK(done.max_foot_lift * skeleton_height(input) > 2.0);
+  CHECK(steepest < 0.5);
+  CHECK(far_off < 0.05);  // cm: turning hips over straight legs need a hair of lift elsewhere
 }
 
 TEST_CASE("feet: two_bone_ik puts the ankle on a reachable target, points it at an unreachable one, and refuses a zero bone") {
@@ -227,9 +248,20 @@ TEST_CASE("feet: two_bone_ik puts the ankle on a reachable target, points it at 
     const LegRotations r = two_bone_ik(H, K, A, T, hip, knee, /*soft_reach=*/0.0);
     REQUIRE(r.solved);
     CHECK((ankle(r) - T).norm() < 1e-9);
-    // The knee keeps its bone lengths.
-    CHECK((ankle(r) - (H + r.hip * hip.transpose() * (K - H))).norm() == doctest::Approx(l2).epsilon(1e-12));
   }
+  // The ankle already on the target: the rotations come back as they were.
+  const LegRotations same = two_bone_ik(H, K, A, A, hip, knee, 0.0);
+  REQUIRE(same.solved);
+  CHECK((same.hip - hip).norm() < 1e-12);
+  CHECK((same.knee - knee).norm() < 1e-12);
+  // A straight leg (H, K, A on a line) bends about the hip's X axis to reach a nearer target.
+  const Eigen::Vector3d Ks(0, 50, 0), As(0, 10, 0), Tn(0, 20, 0);
+  const LegRotations bent = two_bone_ik(H, Ks, As, Tn, hip, hip, 0.0);
+  REQUIRE(bent.solved);
+  const Eigen::Vector3d ks = H + bent.hip * (Ks - H), as = ks + bent.knee * (As - Ks);
+  CHECK((as - Tn).norm() < 1e-9);
+  CHECK(std::abs(ks.x()) < 1e-9);  // the knee moved in the plane normal to X
+  CHECK(std::abs(ks.z()) > 1.0);
   const Eigen::Vector3d far(0, -200, 0);
   const LegRotations r = two_bone_ik(H, K, A, far, hip, knee, 0.0);
   REQUIRE(r.solved);

@@ -1,6 +1,7 @@
 #pragma once
 // Procedural clips, libraries and a stylize engine for the transfer tests
-// (transfer_test, posture_test): every clip decomposed around one rotation reference,
+// (transfer, segments, windowed, analysis reuse and provenance tests): every clip
+// decomposed around one rotation reference,
 // as enhance does.
 
 #include <doctest/doctest.h>

@@ -88,7 +88,6 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
                                                         {"blend", SourceSelection::blend}}));
   }
 
-
   if (j.contains("phase_term")) {
     SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
                                                   {{"style_change", PhaseTerm::style_change}, {"paper", PhaseTerm::paper}}));
@@ -126,7 +125,6 @@ Result<TransferSettings> settings_from_json(const json& j, const std::string& so
   if (j.contains("segment_crossfade_seconds")) {
     SF_ASSIGN(s.segment_crossfade_seconds, number(j["segment_crossfade_seconds"], "segment_crossfade_seconds", source, 0, 60));
   }
-
 
   if (j.contains("segments")) {
     const json& g = j["segments"];

@@ -34,8 +34,8 @@ struct ProvenanceInput {
 nlohmann::json provenance_document(const ProvenanceInput& in);
 
 // Its `quality` object: foot skate of the input, the raw transfer and the cleaned output
-// (skeleton heights per second), contacts, legs, the DOF change and the cleanup's root
-// drop and foot lift. `stylefill transfer --json` prints the same object.
+// (skeleton heights per second), contacts, legs, the DOF change and the cleanup's foot
+// lift. `stylefill transfer --json` prints the same object.
 nlohmann::json quality_json(const transfer::ClipMetrics& m);
 
 // The JSON text a corpus stores for a document: nlohmann's compact dump, invalid UTF-8
