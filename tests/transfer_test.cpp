@@ -403,51 +403,16 @@ TEST_CASE("style delta: blend weights follow the median distance, and the blend 
   CHECK(one.ratio[0] == doctest::Approx(4.0));
 }
 
-TEST_CASE("style delta: a per-part blend weighs and direction-averages each body part alone") {
-  // DOFs 0, 1 are part 0 and DOFs 2, 3 part 1. Pair a moves part 0 along DOF 0 (length
-  // 3) and part 1 along DOF 2 (length 2); pair b along DOF 1 (length 1) and DOF 3 (4).
-  StyleDelta a, b;
-  for (StyleDelta* x : {&a, &b}) {
-    x->bins = 1;
-    x->present = {1, 1, 1, 1};
-    x->dR.assign(4, 0.0);
-    x->dmu.assign(4, 0.0);
-    x->ratio.assign(4, 1.0);
-  }
-  a.dmu = {3.0, 0.0, 2.0, 0.0};
-  b.dmu = {0.0, 1.0, 0.0, 4.0};
-  a.dR = {1.0, 1.0, 1.0, 1.0};
-  b.dR = {3.0, 3.0, 3.0, 3.0};
-  const std::vector<StyleDelta> both = {a, b};
-  const std::vector<int> part = {0, 0, 1, 1};
-  // Part 0: equal weights; part 1: pair b alone.
-  const StyleDelta m = blend_deltas(both, std::vector<double>{1.0, 1.0, 0.0, 1.0}, part, 2);
-  CHECK(m.dmu[0] == doctest::Approx(std::sqrt(2.0)));  // mean direction (1,1)/√2, mean length 2
-  CHECK(m.dmu[1] == doctest::Approx(std::sqrt(2.0)));
-  CHECK(m.dmu[2] == doctest::Approx(0.0));             // b's change, as it is
-  CHECK(m.dmu[3] == doctest::Approx(4.0));
-  CHECK(m.dR[0] == doctest::Approx(2.0));
-  CHECK(m.dR[3] == doctest::Approx(3.0));
-  // The whole-body blend normalises over all four DOFs: another result.
-  const StyleDelta whole = blend_deltas(both, std::vector<double>{1.0, 1.0});
-  CHECK(whole.dmu[3] != doctest::Approx(m.dmu[3]));
-  // One part holding every DOF is the whole-body blend, bit for bit.
-  const StyleDelta one = blend_deltas(both, std::vector<double>{1.0, 1.0}, std::vector<int>{0, 0, 0, 0}, 1);
-  CHECK(one.dmu == whole.dmu);
-  CHECK(one.dR == whole.dR);
-}
-
 namespace {
 
 // Two actions with two neutral and two styled takes each: 8 pairs over 8 clips, of
-// different lengths, their spectra on a target's DOFs, and two body parts.
+// different lengths, and their spectra on a target's DOFs.
 struct BlendFixture {
   spectral::FftPlans plans;
   std::shared_ptr<const Motion> target = motion_of(action("march", 4.2));
   std::vector<ClipSpectrum> spectra;
   std::vector<const ClipSpectrum*> ptrs;
   std::vector<std::array<int, 2>> pairs;  // (styled, neutral)
-  std::vector<int> part;
   BlendFixture() {
     std::vector<std::shared_ptr<const Motion>> motions;
     for (const char* name : {"walk", "wave"})
@@ -464,8 +429,6 @@ struct BlendFixture {
     for (int base : {0, 4})
       for (int n : {base, base + 2})
         for (int st : {base + 1, base + 3}) pairs.push_back({st, n});
-    part.resize(target->dof_count());
-    for (int d = 0; d < target->dof_count(); ++d) part[d] = d % 2;
   }
 };
 
@@ -473,13 +436,13 @@ struct BlendFixture {
 
 TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwise blend of pair_delta") {
   BlendFixture fx;
-  auto& [plans, target, spectra, ptrs, pairs, part] = fx;
+  auto& [plans, target, spectra, ptrs, pairs] = fx;
   std::vector<double> w;
-  for (std::size_t i = 0; i < 2 * pairs.size(); ++i) w.push_back(0.2 + 0.1 * static_cast<double>(i % 7));
+  for (std::size_t i = 0; i < pairs.size(); ++i) w.push_back(0.2 + 0.1 * static_cast<double>(i % 7));
   std::vector<StyleDelta> each;
   for (const auto& [st, n] : pairs) each.push_back(pair_delta(spectra[st], spectra[n], *target, 0.5));
-  const StyleDelta slow = blend_deltas(each, w, part, 2);
-  const StyleDelta fast = blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5);
+  const StyleDelta slow = blend_deltas(each, w);
+  const StyleDelta fast = blend_pairs(ptrs, pairs, w, *target, 0.5);
   REQUIRE(fast.bins == slow.bins);
   CHECK(fast.present == slow.present);
   CHECK(fast.dmu == slow.dmu);      // the same code path
@@ -491,29 +454,24 @@ TEST_CASE("style delta: blend_pairs, one resampling per clip, equals the pairwis
   }
   CHECK(scale > 1e-3);  // the test has something to compare
   CHECK(worst <= 1e-12 * scale);
-  // One part (no dof_part), one weight per pair: the same agreement.
-  const std::vector<double> w1(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(pairs.size()));
-  const StyleDelta slow1 = blend_deltas(each, w1), fast1 = blend_pairs(ptrs, pairs, w1, {}, 1, *target, 0.5);
-  CHECK(fast1.dmu == slow1.dmu);
-  for (std::size_t i = 0; i < slow1.dR.size(); ++i) CHECK(std::abs(fast1.dR[i] - slow1.dR[i]) <= 1e-12 * scale);
   // Each pair's posture and ratio given (what a style database makes once per style):
   // the same bits as computing them here, and ΔR is still the clips'.
   std::vector<StyleDelta> posture;
   for (const auto& [st, n] : pairs)
     posture.push_back(pair_delta(spectra[st], dof_powers(spectra[st]), spectra[n], dof_powers(spectra[n]), *target, 0.5, false));
-  const StyleDelta given = blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5, posture);
+  const StyleDelta given = blend_pairs(ptrs, pairs, w, *target, 0.5, posture);
   CHECK(given.present == fast.present);
   CHECK(given.dmu == fast.dmu);
   CHECK(given.ratio == fast.ratio);
   CHECK(given.dR == fast.dR);
   // A wrong posture shows: the given one is what is read.
   posture.front().dmu.assign(posture.front().dmu.size(), 1.0);
-  CHECK(blend_pairs(ptrs, pairs, w, part, 2, *target, 0.5, posture).dmu != fast.dmu);
+  CHECK(blend_pairs(ptrs, pairs, w, *target, 0.5, posture).dmu != fast.dmu);
 }
 
 TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' blend, and the groups' weights its bits") {
   BlendFixture fx;
-  auto& [plans, target, spectra, ptrs, pairs, part] = fx;
+  auto& [plans, target, spectra, ptrs, pairs] = fx;
   // Holes: walk's first styled clip lacks DOF 3 and wave's first neutral clip DOF 5, so
   // some pairs of a group have a DOF and others not (the ΔR coefficients follow presence).
   for (const auto& [c, d] : {std::pair<int, int>{1, 3}, {4, 5}}) {
@@ -527,26 +485,21 @@ TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' bl
   REQUIRE(posture[1].present[3]);        // pair (3, 0)
   // Distances per neutral clip (4 groups of 2 pairs), as a database's blend has them.
   const std::vector<double> clip_distance{0.7, 0, 1.3, 0, 0.9, 0, 2.1, 0};
-  for (int parts : {1, 2}) {
-    CAPTURE(parts);
-    const std::span<const int> dof_part = parts == 1 ? std::span<const int>() : std::span<const int>(part);
-    const PairGroups groups = group_pairs(ptrs, pairs, posture, dof_part, parts);
+  {
+    const PairGroups groups = group_pairs(ptrs, pairs, posture);
     REQUIRE(groups.neutral == std::vector<int>{0, 2, 4, 6});
     CHECK(groups.pairs_in == std::vector<int>{2, 2, 2, 2});
     CHECK(groups.sets.size() == 2);  // walk's styled clips share one set, wave's the other
     // The groups' weights have the bits of blend_weights over the pairs' distances.
     std::vector<double> distance, pair_distance;
-    for (int n : groups.neutral) distance.push_back(clip_distance[n] * (1 + 0.01 * parts));
-    for (const auto& [s, n] : pairs) pair_distance.push_back(clip_distance[n] * (1 + 0.01 * parts));
-    std::vector<double> gw(distance.size() * parts), w;
-    for (int g = 0; g < parts; ++g) {
-      group_weights(distance, groups.pairs_in, 1.5, std::span<double>(gw.data() + g * distance.size(), distance.size()));
-      const std::vector<double> pw = blend_weights(pair_distance, 1.5);
-      for (std::size_t p = 0; p < pairs.size(); ++p) CHECK(pw[p] == gw[g * distance.size() + groups.group_of_pair[p]]);
-      w.insert(w.end(), pw.begin(), pw.end());
-    }
+    for (int n : groups.neutral) distance.push_back(clip_distance[n]);
+    for (const auto& [s, n] : pairs) pair_distance.push_back(clip_distance[n]);
+    std::vector<double> gw(distance.size());
+    group_weights(distance, groups.pairs_in, 1.5, gw);
+    const std::vector<double> w = blend_weights(pair_distance, 1.5);
+    for (std::size_t p = 0; p < pairs.size(); ++p) CHECK(w[p] == gw[groups.group_of_pair[p]]);
     const StyleDelta grouped = blend_groups(ptrs, groups, gw, *target);
-    const StyleDelta pairwise = blend_pairs(ptrs, pairs, w, dof_part, parts, *target, 0.5, posture);
+    const StyleDelta pairwise = blend_pairs(ptrs, pairs, w, *target, 0.5, posture);
     REQUIRE(grouped.bins == pairwise.bins);
     CHECK(grouped.present == pairwise.present);
     double worst = 0, scale = 0;

@@ -12,14 +12,11 @@
 namespace stylefill::transfer {
 
 PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
-                       std::span<const StyleDelta> posture, std::span<const int> dof_part, int parts) {
+                       std::span<const StyleDelta> posture) {
   assert(posture.size() == pairs.size() && !pairs.empty());
   PairGroups g;
   const int D = static_cast<int>(posture.front().present.size());
   g.dofs = D;
-  g.parts = parts;
-  g.dof_part.assign(dof_part.begin(), dof_part.end());
-  auto part_of = [&](int d) { return dof_part.empty() ? 0 : dof_part[d]; };
   std::vector<int> group_of_clip(clips.size(), -1);
   for (const auto& [s, n] : pairs)
     if (group_of_clip[n] < 0) {
@@ -31,10 +28,9 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   g.count.assign(G * D, 0.0);
   g.log_ratio.assign(G * D, 0.0);
   g.dir.assign(G * D, 0.0);
-  g.length.assign(G * parts, 0.0);
-  g.length_count.assign(G * parts, 0.0);
+  g.length.assign(G, 0.0);
+  g.length_count.assign(G, 0.0);
   g.present.assign(D, 0);
-  std::vector<double> norm(parts);
   std::map<int, std::vector<int>> partners;  // styled clip -> its groups
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const auto& [s, n] = pairs[p];
@@ -43,12 +39,10 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
     ++g.pairs_in[k];
     partners[s].push_back(k);
     const StyleDelta& x = posture[p];
-    part_norms(x, dof_part, norm);
-    for (int q = 0; q < parts; ++q) {
-      if (norm[q] > 0) {
-        g.length[k * parts + q] += norm[q];
-        g.length_count[k * parts + q] += 1;
-      }
+    const double norm = posture_norm(x);
+    if (norm > 0) {
+      g.length[k] += norm;
+      g.length_count[k] += 1;
     }
     for (int d = 0; d < D; ++d) {
       if (!x.present[d]) continue;
@@ -59,7 +53,7 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
       const std::size_t at = static_cast<std::size_t>(k) * D + d;
       g.count[at] += 1;
       g.log_ratio[at] += dmath::log(x.ratio[d]);
-      if (norm[part_of(d)] > 0) g.dir[at] += x.dmu[d] / norm[part_of(d)];
+      if (norm > 0) g.dir[at] += x.dmu[d] / norm;
     }
   }
   std::map<std::vector<int>, int> set_index;
@@ -108,11 +102,9 @@ void group_weights(std::span<const double> distance, std::span<const int> multip
 
 StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
                         std::span<const double> weights, const motion::Motion& target) {
-  const int D = groups.dofs, parts = groups.parts, n = target.frame_count, bins = spectral::bin_count(n);
+  const int D = groups.dofs, n = target.frame_count, bins = spectral::bin_count(n);
   const std::size_t G = groups.neutral.size();
-  assert(target.dof_count() == D && weights.size() == G * static_cast<std::size_t>(parts));
-  auto part_of = [&](int d) { return groups.dof_part.empty() ? 0 : groups.dof_part[d]; };
-  auto W = [&](int part, std::size_t k) { return weights[static_cast<std::size_t>(part) * G + k]; };
+  assert(target.dof_count() == D && weights.size() == G);
   StyleDelta out;
   out.bins = bins;
   out.present = groups.present;
@@ -120,36 +112,34 @@ StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGr
   out.dmu.assign(D, 0.0);
   out.ratio.assign(D, 1.0);
   // The posture and ratio, as blend_deltas over the pairs (each group's pairs share its weight).
-  std::vector<double> wsum(D, 0.0), log_ratio(D, 0.0), dir(D, 0.0), length(parts, 0.0), length_w(parts, 0.0);
+  std::vector<double> wsum(D, 0.0), log_ratio(D, 0.0), dir(D, 0.0);
+  double length = 0.0, length_w = 0.0;
   for (std::size_t k = 0; k < G; ++k) {
-    for (int q = 0; q < parts; ++q) {
-      length[q] += W(q, k) * groups.length[k * parts + q];
-      length_w[q] += W(q, k) * groups.length_count[k * parts + q];
-    }
+    length += weights[k] * groups.length[k];
+    length_w += weights[k] * groups.length_count[k];
     const double *count = groups.count.data() + k * D, *lr = groups.log_ratio.data() + k * D,
                  *dr = groups.dir.data() + k * D;
     for (int d = 0; d < D; ++d) {
-      const double w = W(part_of(d), k);
+      const double w = weights[k];
       wsum[d] += w * count[d];
       log_ratio[d] += w * lr[d];
       dir[d] += w * dr[d];
     }
   }
-  std::vector<double> dir_norm2(parts, 0.0), scale(parts, 0.0);
-  for (int d = 0; d < D; ++d) dir_norm2[part_of(d)] += dir[d] * dir[d];
-  for (int q = 0; q < parts; ++q)
-    if (dir_norm2[q] > 0 && length_w[q] > 0) scale[q] = (length[q] / length_w[q]) / std::sqrt(dir_norm2[q]);
+  double dir_norm2 = 0.0, scale = 0.0;
+  for (int d = 0; d < D; ++d) dir_norm2 += dir[d] * dir[d];
+  if (dir_norm2 > 0 && length_w > 0) scale = (length / length_w) / std::sqrt(dir_norm2);
   for (int d = 0; d < D; ++d) {
     if (!out.present[d] || !(wsum[d] > 0)) continue;
     out.ratio[d] = dmath::exp(log_ratio[d] / wsum[d]);
-    out.dmu[d] = dir[d] * scale[part_of(d)];
+    out.dmu[d] = dir[d] * scale;
   }
   // ΔR = Σ_p w_p (S_p − R_p) / Σ_p w_p per DOF, per clip: a neutral clip's coefficient is
   // minus its weight times its pairs with the DOF; a styled clip's, the weights of its
   // groups whose neutral clip has the DOF (when it has it itself).
   std::vector<double> coef(D);
   for (std::size_t k = 0; k < G; ++k) {
-    for (int d = 0; d < D; ++d) coef[d] = -W(part_of(d), k) * groups.count[k * D + d];
+    for (int d = 0; d < D; ++d) coef[d] = -weights[k] * groups.count[k * D + d];
     accumulate_amplitudes(*clips[groups.neutral[k]], coef, n, out);
   }
   std::vector<double> set_weight(groups.sets.size() * static_cast<std::size_t>(D), 0.0);
@@ -157,7 +147,7 @@ StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGr
     for (int k : groups.sets[s]) {
       const ClipSpectrum& neutral = *clips[groups.neutral[k]];
       for (int d = 0; d < D; ++d)
-        if (neutral.present[d]) set_weight[s * D + d] += W(part_of(d), static_cast<std::size_t>(k));
+        if (neutral.present[d]) set_weight[s * D + d] += weights[static_cast<std::size_t>(k)];
     }
   for (std::size_t i = 0; i < groups.styled.size(); ++i) {
     const ClipSpectrum& styled = *clips[groups.styled[i]];

@@ -95,62 +95,54 @@ void blend_weights(std::span<const double> distances, double width, std::span<do
   }
 }
 
-void part_norms(const StyleDelta& x, std::span<const int> dof_part, std::span<double> norm) {
-  std::fill(norm.begin(), norm.end(), 0.0);
+double posture_norm(const StyleDelta& x) {
+  double norm = 0.0;
   for (std::size_t d = 0; d < x.present.size(); ++d)
-    if (x.present[d]) norm[dof_part.empty() ? 0 : dof_part[d]] += x.dmu[d] * x.dmu[d];
-  for (double& v : norm) v = std::sqrt(v);
+    if (x.present[d]) norm += x.dmu[d] * x.dmu[d];
+  return std::sqrt(norm);
 }
 
-StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
-                        std::span<const int> dof_part, int parts) {
-  assert(!deltas.empty() && parts >= 1 && weights.size() == deltas.size() * static_cast<std::size_t>(parts));
+StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights) {
+  assert(!deltas.empty() && weights.size() == deltas.size());
   const int D = static_cast<int>(deltas.front().present.size()), bins = deltas.front().bins;
   const std::size_t P = deltas.size();
-  assert(dof_part.empty() || static_cast<int>(dof_part.size()) == D);
-  auto part_of = [&](int d) { return dof_part.empty() ? 0 : dof_part[d]; };
   StyleDelta out;
   out.bins = bins;
   out.present.assign(D, 0);
   out.dR.assign(static_cast<std::size_t>(D) * bins, 0.0);
   out.dmu.assign(D, 0.0);
   out.ratio.assign(D, 1.0);
-  // Per-DOF weight sums (a pair lacking a DOF does not vote on it); per-part lengths.
+  // Per-DOF weight sums (a pair lacking a DOF does not vote on it); the mean length.
   std::vector<double> wsum(D, 0.0), log_ratio(D, 0.0), dir(D, 0.0);
-  std::vector<double> length(parts, 0.0), length_w(parts, 0.0), norm(parts);
+  double length = 0.0, length_w = 0.0;
   for (std::size_t p = 0; p < P; ++p) {
     const StyleDelta& x = deltas[p];
     assert(x.bins == bins && static_cast<int>(x.present.size()) == D);
-    part_norms(x, dof_part, norm);
-    for (int g = 0; g < parts; ++g) {
-      if (norm[g] > 0) {
-        length[g] += weights[g * P + p] * norm[g];
-        length_w[g] += weights[g * P + p];
-      }
+    const double norm = posture_norm(x), w = weights[p];
+    if (norm > 0) {
+      length += w * norm;
+      length_w += w;
     }
     for (int d = 0; d < D; ++d) {
       if (!x.present[d]) continue;
-      const int g = part_of(d);
-      const double w = weights[g * P + p];
       out.present[d] = 1;
       wsum[d] += w;
       const double* src = x.dR.data() + static_cast<std::size_t>(d) * bins;
       double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
       for (int k = 0; k < bins; ++k) dst[k] += w * src[k];
       log_ratio[d] += w * dmath::log(x.ratio[d]);
-      if (norm[g] > 0) dir[d] += w * x.dmu[d] / norm[g];
+      if (norm > 0) dir[d] += w * x.dmu[d] / norm;
     }
   }
-  std::vector<double> dir_norm2(parts, 0.0), scale(parts, 0.0);
-  for (int d = 0; d < D; ++d) dir_norm2[part_of(d)] += dir[d] * dir[d];
-  for (int g = 0; g < parts; ++g)
-    if (dir_norm2[g] > 0 && length_w[g] > 0) scale[g] = (length[g] / length_w[g]) / std::sqrt(dir_norm2[g]);
+  double dir_norm2 = 0.0, scale = 0.0;
+  for (int d = 0; d < D; ++d) dir_norm2 += dir[d] * dir[d];
+  if (dir_norm2 > 0 && length_w > 0) scale = (length / length_w) / std::sqrt(dir_norm2);
   for (int d = 0; d < D; ++d) {
     if (!out.present[d] || !(wsum[d] > 0)) continue;
     double* dst = out.dR.data() + static_cast<std::size_t>(d) * bins;
     for (int k = 0; k < bins; ++k) dst[k] /= wsum[d];
     out.ratio[d] = dmath::exp(log_ratio[d] / wsum[d]);
-    out.dmu[d] = dir[d] * scale[part_of(d)];
+    out.dmu[d] = dir[d] * scale;
   }
   return out;
 }
@@ -168,20 +160,19 @@ std::vector<StyleDelta> pair_postures(std::span<const ClipSpectrum* const> clips
 }
 
 StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
-                       std::span<const double> weights, std::span<const int> dof_part, int parts,
-                       const motion::Motion& target, double ratio_prior, std::span<const StyleDelta> given_posture) {
-  assert(!pairs.empty() && weights.size() == pairs.size() * static_cast<std::size_t>(parts));
+                       std::span<const double> weights, const motion::Motion& target, double ratio_prior,
+                       std::span<const StyleDelta> given_posture) {
+  assert(!pairs.empty() && weights.size() == pairs.size());
   assert(given_posture.empty() || given_posture.size() == pairs.size());
   const int D = target.dof_count(), n = target.frame_count, bins = spectral::bin_count(n);
   const std::size_t P = pairs.size();
-  auto part_of = [&](int d) { return dof_part.empty() ? 0 : dof_part[d]; };
   // Posture and ratio per pair (D values each), blended as blend_deltas does: the
   // caller's, or made here from each clip's DOF powers (once per clip: a clip is in
   // many pairs).
   const std::vector<StyleDelta> made =
       given_posture.empty() ? pair_postures(clips, pairs, target, ratio_prior) : std::vector<StyleDelta>();
   const std::span<const StyleDelta> posture = given_posture.empty() ? std::span<const StyleDelta>(made) : given_posture;
-  StyleDelta out = blend_deltas(posture, weights, dof_part, parts);
+  StyleDelta out = blend_deltas(posture, weights);
   // ΔR = Σ_p w_p (S_p − R_p) / Σ_p w_p per DOF, gathered per clip: a clip's coefficient
   // is the weight of the pairs it is the styled clip of, minus that of the pairs it is
   // the neutral clip of. One resampling per clip and DOF instead of two per pair.
@@ -190,7 +181,7 @@ StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
     const auto& [s, r] = pairs[p];
     for (int d = 0; d < D; ++d) {
       if (!posture[p].present[d]) continue;
-      const double w = weights[part_of(d) * P + p];
+      const double w = weights[p];
       coef[static_cast<std::size_t>(s) * D + d] += w;
       coef[static_cast<std::size_t>(r) * D + d] -= w;
       wsum[d] += w;

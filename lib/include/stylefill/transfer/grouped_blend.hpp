@@ -16,18 +16,16 @@
 namespace stylefill::transfer {
 
 // A database's pairs grouped by their neutral clip, with the pair sums the blend reads.
-// [group][dof] and [group][part] arrays are row-major.
+// [group][dof] arrays are row-major.
 struct PairGroups {
   int dofs = 0;
-  int parts = 1;
-  std::vector<int> dof_part;       // the parts they were summed with (empty: one part)
   std::vector<int> neutral;        // [group]: its neutral clip, an index into the clips
   std::vector<int> group_of_pair;  // [pair]
   std::vector<int> pairs_in;       // [group]: how many pairs share its distance
   // [group][dof], over the group's pairs that have the DOF: how many, Σ log ratio, and
-  // Σ Δμ/|Δμ of its part| (pairs whose part moves).
+  // Σ Δμ/|Δμ| (pairs whose posture moves).
   std::vector<double> count, log_ratio, dir;
-  // [group][part], over the group's pairs whose part's |Δμ| > 0: Σ |Δμ|, and how many.
+  // [group], over the group's pairs with |Δμ| > 0: Σ |Δμ|, and how many.
   std::vector<double> length, length_count;
   std::vector<char> present;  // [dof]: some pair has it
   // The styled clips, and for each the set of groups it is paired with (an index into
@@ -37,10 +35,9 @@ struct PairGroups {
 };
 
 // Groups `pairs` ((styled, neutral) indices into `clips`) by neutral clip and sums
-// their `posture` (pair_delta with with_dR false, one per pair, on the target's DOFs)
-// with `dof_part` and `parts` as for blend_deltas.
+// their `posture` (pair_delta with with_dR false, one per pair, on the target's DOFs).
 PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
-                       std::span<const StyleDelta> posture, std::span<const int> dof_part = {}, int parts = 1);
+                       std::span<const StyleDelta> posture);
 
 // blend_weights of the pairs' distances, computed per group: `distance` and
 // `multiplicity` per group (each of a group's pairs has its distance), `weights` per
@@ -48,7 +45,7 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
 void group_weights(std::span<const double> distance, std::span<const int> multiplicity, double width,
                    std::span<double> weights);
 
-// blend_pairs over the grouped pairs: `weights` is [part][group] (group_weights per part).
+// blend_pairs over the grouped pairs: `weights` has one weight per group (group_weights).
 StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
                         std::span<const double> weights, const motion::Motion& target);
 

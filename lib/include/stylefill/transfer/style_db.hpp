@@ -96,7 +96,7 @@ struct LayoutView {
   double ratio_prior = 0;
   std::vector<ClipSpectrum> spectra;  // per clip of the database, on `dofs`
   // The pairs grouped by neutral clip with their postures (pair_delta with with_dR
-  // false, on `dofs`) summed as one part; the postures themselves are not kept.
+  // false, on `dofs`) summed; the postures themselves are not kept.
   PairGroups groups;
 };
 
@@ -160,7 +160,7 @@ class StyleDb {
   std::span<const StyleDelta> pair_posture(double ratio_prior) const {
     return ratio_prior == built_.ratio_prior ? std::span<const StyleDelta>(pair_posture_) : std::span<const StyleDelta>();
   }
-  // The pairs grouped by neutral clip with their postures summed as one part,
+  // The pairs grouped by neutral clip with their postures summed,
   // made at build time for the core blend; null as pair_posture is empty.
   const PairGroups* pair_groups(double ratio_prior) const {
     return ratio_prior == built_.ratio_prior && !pair_posture_.empty() ? &pair_groups_ : nullptr;

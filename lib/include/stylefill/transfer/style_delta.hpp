@@ -62,21 +62,16 @@ void blend_weights(std::span<const double> distances, double width, std::span<do
 // posture changes Δμ_p/|Δμ_p| and has the weighted mean length Σw|Δμ_p|/Σw (a plain
 // mean shrinks the change where the pairs disagree); ΔR is the weighted mean and the
 // amplitude ratio the weighted geometric mean. A DOF is present if any pair has it.
-// With body parts (`dof_part[d]` in [0, parts)), each part is blended on its own:
-// `weights` is [part][pair], and directions and lengths are taken per part. With no
-// `dof_part`, every DOF is part 0 and `weights` holds one weight per pair.
-StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights,
-                        std::span<const int> dof_part = {}, int parts = 1);
+// `weights` holds one weight per delta.
+StyleDelta blend_deltas(std::span<const StyleDelta> deltas, std::span<const double> weights);
 
-// |Δμ| of a delta per body part (`dof_part` as for blend_deltas, empty: one part) over
-// its present DOFs, into `norm` (one entry per part): the length the blends average.
-void part_norms(const StyleDelta& x, std::span<const int> dof_part, std::span<double> norm);
+// |Δμ| of a delta over its present DOFs: the length the blends average.
+double posture_norm(const StyleDelta& x);
 
 // The blend of blend_deltas over pair_delta of every pair, at the cost of the clips
 // rather than the pairs: with T takes per cell a database has T² pairs per action but
 // 2T clips, and ΔR is linear in the clips' spectra, so each clip is resampled once.
-// `pairs` are (styled, neutral) indices into `clips`; weights and parts as for
-// blend_deltas. Equal to the pairwise blend up to rounding (a test holds it to 1e-12).
+// `pairs` are (styled, neutral) indices into `clips`; one weight per pair. Equal to the pairwise blend up to rounding (a test holds it to 1e-12).
 // `posture`, if given, is pair_delta(..., with_dR = false) of every pair on the target's
 // DOFs with this ratio_prior (a style database's pair_posture): then only ΔR is computed.
 // pair_delta(…, with_dR = false) of every pair on the target's DOFs: each pair's posture
@@ -85,8 +80,8 @@ std::vector<StyleDelta> pair_postures(std::span<const ClipSpectrum* const> clips
                                       const motion::Motion& target, double ratio_prior);
 
 StyleDelta blend_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
-                       std::span<const double> weights, std::span<const int> dof_part, int parts,
-                       const motion::Motion& target, double ratio_prior, std::span<const StyleDelta> posture = {});
+                       std::span<const double> weights, const motion::Motion& target, double ratio_prior,
+                       std::span<const StyleDelta> posture = {});
 
 // ΔR of `out` (on the bins of an n-frame target) += coef[d] · the clip's amplitudes of
 // DOF d resampled onto those bins, for every DOF with a coefficient (one resampler per
