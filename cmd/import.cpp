@@ -24,6 +24,7 @@ struct ImportOptions {
   std::string labels_csv;
   std::string neutral;
   bool force = false;
+  bool replace = false;
   bool strict = false;
   bool verbose = false;
 };
@@ -93,9 +94,12 @@ int run_import(const ImportOptions& o) {
     ProgressBar bar(::isatty(STDERR_FILENO) == 1);  // cleared when this scope ends
     corpus::ImportOptions io;
     io.strict = o.strict;
+    io.replace = o.replace;
     io.cancel = &interrupt_flag();
     io.progress = [&bar](std::size_t done, std::size_t total) { bar.update(done, total); };
-    io.stored = [&](const corpus::InsertOutcome& c, const motion::Animation& a) { references->add(c, a); };
+    io.stored = [&](const corpus::InsertOutcome& c, const corpus::ClipLabels& l, const motion::Animation& a) {
+      references->add(c, l, a);
+    };
     return corpus::import_files(*db, *files, *labeler, io);
   }();
   if (!rep.ok()) return report(rep.error());
@@ -107,11 +111,15 @@ int run_import(const ImportOptions& o) {
   for (const corpus::FileResult& f : rep->files) {
     if (f.error) report(*f.error);
     if (!o.verbose) continue;
-    if (f.status == corpus::FileStatus::imported) std::cout << f.file << ": imported as clip " << f.clip_id << '\n';
+    if (f.status == corpus::FileStatus::imported)
+      std::cout << f.file << ": imported as clip " << f.clip_id
+                << (f.replaced ? ", replacing clip " + std::to_string(f.replaced) : std::string()) << '\n';
     if (f.status == corpus::FileStatus::duplicate)
       std::cout << f.file << ": skipped, duplicate of clip " << f.clip_id << " (same content hash)\n";
   }
-  std::cout << "imported " << rep->imported << ", skipped " << rep->skipped << " (already present), rejected "
+  std::cout << "imported " << rep->imported;
+  if (o.replace) std::cout << " (" << rep->replaced << " replacing stored clips)";
+  std::cout << ", skipped " << rep->skipped << " (already present), rejected "
             << rep->rejected << '\n';
   if (o.strict && rep->rejected > 0)
     std::cerr << "stylefill: --strict: nothing was imported because " << rep->rejected << " file"
@@ -146,6 +154,9 @@ void setup_import(CLI::App& app) {
   sub->add_option("--neutral", opts->neutral,
                   "The corpus's neutral style, stored once (default '" + std::string(corpus::kDefaultNeutralStyle) + "')");
   sub->add_flag("--force", opts->force, "Allow changing the neutral style of an existing corpus");
+  sub->add_flag("--replace", opts->replace,
+                "A file whose action, style and take are a stored captured clip with other content replaces it (the "
+                "fills that read it become stale: see plan and enhance --refresh)");
   sub->add_flag("--strict", opts->strict, "Import nothing if any file is rejected");
   sub->add_flag("-v,--verbose", opts->verbose, "Print one line per imported or skipped file");
   sub->callback([opts] { set_exit_code(run_import(*opts)); });

@@ -60,6 +60,20 @@ long long rows(const fs::path& db, const std::string& table) {
 
 long long captured(const fs::path& db) { return test::sql_count(db, "SELECT count(*) FROM clips WHERE origin = 'captured'"); }
 
+// The clips the rotation reference averages: the captured neutral ones.
+long long members(const fs::path& db) {
+  return test::sql_count(db, "SELECT count(*) FROM clips WHERE origin = 'captured' AND style = "
+                             "(SELECT value FROM meta WHERE key = 'neutral_style')");
+}
+
+// The first reference of a library: its first decomposed clip's.
+const motion::RotationReference& first_reference(const library::StagedLibrary& lib) {
+  for (const auto& c : lib.clips())
+    if (c.motion) return *c.motion->reference;
+  FAIL("no clip decomposed");
+  throw std::logic_error("unreachable");
+}
+
 std::string hex(std::span<const unsigned char> bytes) {
   static const char* digits = "0123456789abcdef";
   std::string out;
@@ -85,13 +99,13 @@ TEST_CASE("analysis cache: the first fill stores the reference sums, the second 
   const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
   make_procedural_corpus(a, 1, 3.0, 2);
   fs::copy_file(a, b);
-  const int n = static_cast<int>(captured(a));
+  const int n = static_cast<int>(captured(a)), m = static_cast<int>(members(a));
 
   const auto first = fill(a);
   CHECK(first.cache.dofs_hits == 0);
   CHECK(first.cache.dofs_computed == n);  // every style of the corpus has a hole to fill
   CHECK(first.cache.dofs_staged == 0);    // a corpus seen for the first time: the sums only
-  CHECK(first.cache.reference_clips_read == n);
+  CHECK(first.cache.reference_clips_read == m);
   CHECK(rows(a, "analysis_cache") == 0);
   CHECK(rows(a, "analysis_reference") == 1);
 
@@ -104,7 +118,7 @@ TEST_CASE("analysis cache: the first fill stores the reference sums, the second 
 
   const auto second = fill(a, {.regenerate = true});
   CHECK(second.clips_replaced == 12);
-  CHECK(second.cache.reference_clips_reused == n);
+  CHECK(second.cache.reference_clips_reused == m);
   CHECK(second.cache.reference_clips_read == 0);
   CHECK(second.cache.dofs_computed == n);
   CHECK(second.cache.dofs_staged == n);  // the clips as the last fill left them: worth storing
@@ -115,7 +129,7 @@ TEST_CASE("analysis cache: the first fill stores the reference sums, the second 
   CHECK(third.cache.dofs_hits == n);
   CHECK(third.cache.dofs_computed == 0);
   CHECK(third.cache.dofs_staged == 0);
-  CHECK(third.cache.reference_clips_reused == n);
+  CHECK(third.cache.reference_clips_reused == m);
   CHECK(generated(a) == generated(b));
 
   // A fill with nothing to do stores what it analysed too: the sums, then the neutral
@@ -197,12 +211,12 @@ TEST_CASE("analysis cache: damaged or forged rows are detected, recomputed and r
   CHECK(r.cache.dofs_damaged == 4);
   CHECK(r.cache.dofs_computed == 4);
   CHECK(r.cache.dofs_hits == n - 4);
-  CHECK(r.cache.reference_clips_read == n);
+  CHECK(r.cache.reference_clips_read == members(db));
   CHECK(generated(db) == before);
   // The sums were rebuilt (stored again); the damaged rows are replaced once the next
   // fill finds the sums as this one left them.
   const auto again = fill(db, {.regenerate = true});
-  CHECK(again.cache.reference_clips_reused == n);
+  CHECK(again.cache.reference_clips_reused == members(db));
   CHECK(again.cache.dofs_hits == n - 4);
   CHECK(again.cache.dofs_damaged == 4);
   CHECK(again.cache.dofs_staged == 4);
@@ -227,7 +241,7 @@ TEST_CASE("analysis cache: a setting the decomposition reads recomputes every ro
   CHECK(motion_setting.cache.dofs_hits == 0);
   CHECK(motion_setting.cache.dofs_stale == n);
   CHECK(motion_setting.cache.dofs_staged == n);
-  CHECK(motion_setting.cache.reference_clips_reused == n);  // the sums read no setting
+  CHECK(motion_setting.cache.reference_clips_reused == members(db));  // the sums read no setting
   fill(fresh, {.cache = false, .constant_epsilon = 1e-7});
   CHECK(generated(db) == generated(fresh));  // the same bytes as without any cache
   // The rows now hold the new setting's analysis; going back recomputes again.
@@ -240,7 +254,7 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
   const fs::path a = dir.path / "a.db", b = dir.path / "b.db";
   make_procedural_corpus(a);
   fs::copy_file(a, b);
-  const int n = static_cast<int>(captured(a));
+  const int n = static_cast<int>(captured(a)), m = static_cast<int>(members(a));
   fill(a);
   fill(a, {.regenerate = true});
   fill(b, {.cache = false});
@@ -248,12 +262,14 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
   import_extra_kick(b);
   const auto r = fill(a);
   CHECK(r.clips_written == 3);
-  CHECK(r.cache.reference_clips_reused == n);  // only the new clip is read for the sums
-  CHECK(r.cache.reference_clips_read == 1);
+  // The new neutral clip sorts among the summed ones (kick before march): the sums are
+  // recomputed from every neutral clip, in canonical order.
+  CHECK(r.cache.reference_clips_reused == 0);
+  CHECK(r.cache.reference_clips_read == m + 1);
   CHECK(r.cache.dofs_stale == n);  // the reference moved, so every clip's DOFs did
   CHECK(r.cache.dofs_computed == n + 1);
   CHECK(r.cache.dofs_staged == 0);  // just imported into: the sums only
-  CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == n + 1);
+  CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == m + 1);
   fill(b, {.cache = false});
   CHECK(generated(a) == generated(b));
   // The extended sums give the reference of summing every clip again, bit for bit.
@@ -266,9 +282,9 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
     auto lb = library::StagedLibrary::open(*cb, {}, "neutral", library::CacheMode::off);
     REQUIRE(la.ok());
     REQUIRE(lb.ok());
-    CHECK((*la)->cache_counts().reference_clips_reused == n + 1);
-    const auto& ra = *(*la)->clips().front().motion->reference;
-    const auto& rb = *(*lb)->clips().front().motion->reference;
+    CHECK((*la)->cache_counts().reference_clips_reused == m + 1);
+    const auto& ra = first_reference(**la);
+    const auto& rb = first_reference(**lb);
     REQUIRE(ra.joint.size() == rb.joint.size());
     for (std::size_t j = 0; j < ra.joint.size(); ++j) CHECK(ra.joint[j].coeffs() == rb.joint[j].coeffs());
   }
@@ -278,7 +294,7 @@ TEST_CASE("analysis cache: an import adds its clip to the cached reference sums,
   CHECK(rows(a, "analysis_cache") == n - 1);  // the deleted clip's row went with it (ON DELETE CASCADE)
   const auto gone = fill(a, {.regenerate = true});
   CHECK(gone.cache.reference_clips_reused == 0);
-  CHECK(gone.cache.reference_clips_read == n);
+  CHECK(gone.cache.reference_clips_read == m);
   fill(b, {.cache = false, .regenerate = true});
   CHECK(generated(a) == generated(b));
 }
@@ -290,8 +306,12 @@ std::vector<double> reference_bits(const fs::path& db, library::CacheMode mode) 
   auto lib = library::StagedLibrary::open(*c, {}, "neutral", mode);
   REQUIRE_MESSAGE(lib.ok(), lib.error().to_string());
   std::vector<double> out;
-  for (const auto& q : (*lib)->clips().front().motion->reference->joint)
-    for (int k = 0; k < 4; ++k) out.push_back(q.coeffs()[k]);
+  for (const auto& clip : (*lib)->clips()) {
+    if (!clip.motion) continue;  // a styled clip: not decomposed until its style loads
+    for (const auto& q : clip.motion->reference->joint)
+      for (int k = 0; k < 4; ++k) out.push_back(q.coeffs()[k]);
+    break;
+  }
   return out;
 }
 
@@ -301,8 +321,9 @@ std::vector<double> reference_bits(const fs::path& db, library::CacheMode mode) 
 int import_with_references(const fs::path& src, const fs::path& db, std::size_t split, bool disorder = false) {
   auto s = corpus::Corpus::open(src.string(), corpus::OpenMode::read_only);
   REQUIRE(s.ok());
-  const auto records = s->list_clips({});
+  auto records = s->list_clips({});
   REQUIRE(records.ok());
+  corpus::sort_canonical(*records);  // as `stylefill import` stores files sorted by path
   auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::create);
   REQUIRE(c.ok());
   REQUIRE(c->set_neutral_style("neutral", false).ok());
@@ -310,6 +331,9 @@ int import_with_references(const fs::path& src, const fs::path& db, std::size_t 
   for (const auto& [begin, end] : {std::pair<std::size_t, std::size_t>{0, split}, {split, records->size()}}) {
     auto refs = library::ImportReferences::begin(*c);
     REQUIRE_MESSAGE(refs.ok(), refs.error().to_string());
+    std::optional<motion::Animation> last_neutral;
+    corpus::InsertOutcome last_out;
+    corpus::ClipLabels last_labels;
     for (std::size_t k = begin; k < end; ++k) {
       const corpus::ClipRecord& rec = (*records)[k];
       const auto anim = s->load_animation(rec.id);
@@ -317,14 +341,31 @@ int import_with_references(const fs::path& src, const fs::path& db, std::size_t 
       const corpus::NewClip clip{&*anim, {rec.name, rec.action, rec.style, rec.take}, corpus::Origin::captured, "", {}, {}};
       const auto out = c->insert_clip(clip);
       REQUIRE_MESSAGE(out.ok(), out.error().to_string());
-      refs->add(*out, *anim);
-      if (disorder && begin > 0 && k == end - 1) refs->add(*out, *anim);
+      refs->add(*out, clip.labels, *anim);
+      if (rec.style == "neutral") {
+        last_neutral = *anim;
+        last_out = *out;
+        last_labels = clip.labels;
+      }
     }
+    if (disorder && begin > 0 && last_neutral) refs->add(last_out, last_labels, *last_neutral);  // out of order
     const auto added = refs->finish(*c);
     REQUIRE_MESSAGE(added.ok(), added.error().to_string());
     gained += *added;
   }
   return gained;
+}
+
+// The neutral clips among the first `k` captured clips of `db` in canonical order.
+int neutral_in_first(const fs::path& db, std::size_t k) {
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  auto records = c->list_clips({});
+  REQUIRE(records.ok());
+  corpus::sort_canonical(*records);
+  int n = 0;
+  for (std::size_t i = 0; i < k && i < records->size(); ++i) n += (*records)[i].style == "neutral";
+  return n;
 }
 
 TEST_CASE("analysis cache: an import stores the reference sums, so the first fill reads no clip for them, with the bits of a cold fill") {
@@ -333,18 +374,19 @@ TEST_CASE("analysis cache: an import stores the reference sums, so the first fil
   make_procedural_corpus(src);
   fs::copy_file(src, off);
   const std::size_t n = static_cast<std::size_t>(captured(src));
+  const int m = static_cast<int>(members(src));
   fill(off, {.cache = false});
   const std::vector<double> bits = reference_bits(src, library::CacheMode::off);
 
   for (const std::size_t split : {n, std::size_t{5}}) {
     CAPTURE(split);
     const fs::path a = dir.path / ("a" + std::to_string(split) + ".db");
-    CHECK(import_with_references(src, a, split) == static_cast<int>(n));
-    CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == static_cast<long long>(n));
+    CHECK(import_with_references(src, a, split) == m);
+    CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == m);
     CHECK(reference_bits(a, library::CacheMode::read) == bits);
     const auto first = fill(a);
     CHECK(first.cache.reference_clips_read == 0);
-    CHECK(first.cache.reference_clips_reused == static_cast<int>(n));
+    CHECK(first.cache.reference_clips_reused == m);
     CHECK(first.cache.dofs_staged == 0);  // just imported into: no DOF rows yet, as after a fill's own sums
     CHECK(generated(a) == generated(off));
     const auto second = fill(a, {.regenerate = true});
@@ -353,14 +395,17 @@ TEST_CASE("analysis cache: an import stores the reference sums, so the first fil
     CHECK(generated(a) == generated(off));
   }
 
-  // A clip handed over out of id order: that import leaves the sums as they were (the
-  // first import's), and the fill reads the clips after them.
+  // A neutral clip handed over out of canonical order: that import leaves the sums as
+  // they were (the first import's), and the fill reads the neutral clips after them.
   const fs::path d = dir.path / "disorder.db";
-  CHECK(import_with_references(src, d, 5, true) == 5);
-  CHECK(test::sql_count(d, "SELECT clips FROM analysis_reference") == 5);
+  const int first5 = neutral_in_first(src, 5);
+  REQUIRE(first5 > 0);
+  REQUIRE(first5 < m);
+  CHECK(import_with_references(src, d, 5, true) == first5);
+  CHECK(test::sql_count(d, "SELECT clips FROM analysis_reference") == first5);
   const auto disordered = fill(d);
-  CHECK(disordered.cache.reference_clips_reused == 5);
-  CHECK(disordered.cache.reference_clips_read == static_cast<int>(n) - 5);
+  CHECK(disordered.cache.reference_clips_reused == first5);
+  CHECK(disordered.cache.reference_clips_read == m - first5);
   CHECK(generated(d) == generated(off));
 
   // A corpus whose clips have no sums yet: an import does not start them from its own
@@ -375,13 +420,13 @@ TEST_CASE("analysis cache: an import stores the reference sums, so the first fil
     const motion::Animation extra = *motion::procedural_action("kick", 3.2, 30, 9);
     const auto out = c->insert_clip({&extra, {"kick_neutral_009", "kick", "neutral", "009"}, corpus::Origin::captured, "", {}, {}});
     REQUIRE(out.ok());
-    refs->add(*out, extra);
+    refs->add(*out, {"kick_neutral_009", "kick", "neutral", "009"}, extra);
     const auto added = refs->finish(*c);
     REQUIRE(added.ok());
     CHECK(*added == 0);
   }
   CHECK(rows(e, "analysis_reference") == 0);
-  CHECK(fill(e).cache.reference_clips_read == static_cast<int>(n) + 1);
+  CHECK(fill(e).cache.reference_clips_read == m + 1);
 }
 
 TEST_CASE("analysis cache: the DOF codec gives the Motion back bit for bit and refuses what does not fit the clip") {
@@ -617,22 +662,21 @@ TEST_CASE("analysis cache: stylefill cache --stats and --clear, and a fill after
 TEST_CASE("analysis cache: `stylefill import` of BVH files stores the reference sums of the clips as parsed, with the bits of summing them from the corpus") {
   test::TempDir dir("cache-cli-import");
   const fs::path db = test::synth_corpus(dir.path);  // `stylefill synth`, then `stylefill import`
-  const long long n = captured(db);
-  CHECK(test::sql_count(db, "SELECT clips FROM analysis_reference") == n);
+  CHECK(test::sql_count(db, "SELECT clips FROM analysis_reference") == members(db));
   CHECK(reference_bits(db, library::CacheMode::read) == reference_bits(db, library::CacheMode::off));
   const fs::path off = dir.path / "off.db";
   fs::copy_file(db, off);
   test::exec_sql(off, "DELETE FROM analysis_reference");
   const auto first = fill(db);
   CHECK(first.cache.reference_clips_read == 0);
-  CHECK(first.cache.reference_clips_reused == static_cast<int>(n));
+  CHECK(first.cache.reference_clips_reused == members(db));
   fill(off, {.cache = false});
   CHECK(generated(db) == generated(off));
   CHECK(!generated(db).empty());
   // A second import, of one more clip: the sums grow by it, still those of summing all.
   const test::CliRun more = test::run_cli(test::synth_import_args(db, test::extra_clip(dir.path)), dir.path / "more");
   REQUIRE_MESSAGE(more.code == 0, more.err);
-  CHECK(test::sql_count(db, "SELECT clips FROM analysis_reference") == n + 1);
+  CHECK(test::sql_count(db, "SELECT clips FROM analysis_reference") == members(db));  // a styled clip: the sums stay
   CHECK(reference_bits(db, library::CacheMode::read) == reference_bits(db, library::CacheMode::off));
 }
 
@@ -645,11 +689,12 @@ TEST_CASE("analysis cache (Bandai): `stylefill import` stores the reference sums
                                           "dataset-1_{action}_{style}_{take}.bvh", "--neutral", "normal"},
                                          dir.path / "import");
   REQUIRE_MESSAGE(imp.code == 0, imp.err);
-  CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == 174);
+  CHECK(members(a) == 20);
+  CHECK(test::sql_count(a, "SELECT clips FROM analysis_reference") == 20);
   REQUIRE(import_bandai(b));
   const auto first = fill(a);
   CHECK(first.cache.reference_clips_read == 0);
-  CHECK(first.cache.reference_clips_reused == 174);
+  CHECK(first.cache.reference_clips_reused == 20);
   fill(b, {.cache = false});
   CHECK(generated(a) == generated(b));
   CHECK(generated(a).size() == 126);
@@ -662,7 +707,7 @@ TEST_CASE("analysis cache (Bandai): with and without the cache, cold and warm, t
   fs::copy_file(a, b);
   const auto cold = fill(a);
   CHECK(cold.cache.dofs_computed == 174);
-  CHECK(cold.cache.reference_clips_read == 174);
+  CHECK(cold.cache.reference_clips_read == 20);
   fill(b, {.cache = false});
   CHECK(generated(a) == generated(b));
   CHECK(generated(a).size() == 126);

@@ -218,14 +218,13 @@ inline std::vector<std::string> synth_import_args(const fs::path& db, const fs::
   return {"import", db.string(), file.string(), "--name-template", "{action}_{style}_{take}.bvh"};
 }
 
-// One more captured clip for a synth corpus: DIR/extra/jump_proud_001.bvh (jump, a new
-// action without a neutral clip; 2 s). Importing it is not neutral to enhance: the
-// per-joint reference orientation is the mean over every captured clip of the
-// skeleton, so enhance writes other clips after it.
+// One more captured clip for a synth corpus: DIR/extra/walk_proud_002.bvh (a second
+// proud take of walk; 2 s). Importing it is not neutral to enhance: proud's style
+// database gains a pair, so the proud fills come out otherwise after it (and only they).
 inline fs::path extra_clip(const fs::path& dir) {
   const CliRun synth = run_cli({"synth", (dir / "other").string(), "--seconds", "2"}, dir / "synth-other");
   REQUIRE_MESSAGE(synth.code == 0, synth.err);
-  const fs::path clip = dir / "extra" / "jump_proud_001.bvh";
+  const fs::path clip = dir / "extra" / "walk_proud_002.bvh";
   fs::create_directories(clip.parent_path());
   fs::copy_file(dir / "other" / "walk_proud_001.bvh", clip);
   return clip;

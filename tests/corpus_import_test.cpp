@@ -169,7 +169,7 @@ TEST_CASE("corpus import: files parsed in parallel rounds are stored and reporte
     ImportOptions o;
     o.strict = true;
     std::vector<std::int64_t> handed;
-    o.stored = [&](const InsertOutcome& out, const motion::Animation&) { handed.push_back(out.clip_id); };
+    o.stored = [&](const InsertOutcome& out, const ClipLabels&, const motion::Animation&) { handed.push_back(out.clip_id); };
     const auto rep = import_files(c, *files, bandai_labeler(), o);
     REQUIRE(rep.ok());
     CHECK(rep->imported == 65);
@@ -186,7 +186,7 @@ TEST_CASE("corpus import: files parsed in parallel rounds are stored and reporte
     ImportOptions o;
     o.strict = strict;
     std::vector<std::int64_t> handed;
-    o.stored = [&](const InsertOutcome& out, const motion::Animation& a) {
+    o.stored = [&](const InsertOutcome& out, const ClipLabels&, const motion::Animation& a) {
       CHECK(a.frame_count == 3);
       handed.push_back(out.clip_id);
     };

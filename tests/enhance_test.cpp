@@ -233,7 +233,7 @@ TEST_CASE("library: the staged library gives the eager library's numbers, and lo
   // The eager path eval uses: every clip in memory, one rotation_reference per topology.
   const auto captured = library::load_captured(*c);
   REQUIRE(captured.ok());
-  const auto eager = library::build_library(*captured, {}, {}, c->path());
+  const auto eager = library::build_library(*captured, {}, *library::neutral_style_of(*c), {}, c->path());
   REQUIRE(eager.ok());
   // The corpus fits the default budget: its channels are read once and kept; with no
   // budget every clip is read again by load(). The numbers are the same either way.
@@ -242,7 +242,6 @@ TEST_CASE("library: the staged library gives the eager library's numbers, and lo
     auto staged = library::StagedLibrary::open(*c, {}, "neutral", library::CacheMode::off, budget);
     REQUIRE_MESSAGE(staged.ok(), staged.error().to_string());
     library::StagedLibrary& lib = **staged;
-    const std::size_t all = lib.clips().size();
     REQUIRE(lib.clips().size() == eager->size());
     const auto loaded = [&](const std::string& style) {
       int n = 0;
@@ -251,10 +250,12 @@ TEST_CASE("library: the staged library gives the eager library's numbers, and lo
     };
     CHECK(loaded("neutral") == 10);  // walk, wave, squat x 2 takes; kick, march x 2
     CHECK(loaded("tired") == 0);
-    CHECK(lib.kept_clips() == (budget > 0 ? all - 10 : 0));
+    // open() reads only the reference's clips, the neutral ones, and decomposes them
+    // from what it kept: none is left kept; a style's clips are read when it loads.
+    CHECK(lib.kept_clips() == 0);
     REQUIRE(lib.load("tired").ok());
     CHECK(loaded("tired") == 6);
-    CHECK(lib.kept_clips() == (budget > 0 ? all - 16 : 0));
+    CHECK(lib.kept_clips() == 0);
     CHECK(loaded("proud") == 0);
     REQUIRE(lib.load_all().ok());
     for (std::size_t i = 0; i < eager->size(); ++i) {

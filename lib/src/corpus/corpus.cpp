@@ -3,9 +3,11 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <tuple>
 
 #include "stylefill/base/label.hpp"
 #include "stylefill/base/sha256.hpp"
@@ -76,6 +78,7 @@ std::optional<Origin> parse_origin(std::string_view s) {
 }
 
 std::string InsertOutcome::describe() const {
+  if (replaced != 0 && !duplicate) return "clip " + std::to_string(clip_id) + " (replacing clip " + std::to_string(replaced) + ")";
   return duplicate ? "duplicate of clip " + std::to_string(clip_id) + " (same content hash)"
                    : "clip " + std::to_string(clip_id);
 }
@@ -261,6 +264,18 @@ Result<InsertOutcome> Corpus::insert_in_transaction(const NewClip& clip) {
     return outcome;
   }
   const ClipLabels& l = clip.labels;
+  if (clip.replace && clip.origin == Origin::captured) {
+    SF_ASSIGN(sql::Statement same, db_.prepare("SELECT id FROM clips WHERE action = ?1 AND style = ?2 AND take = ?3 "
+                                               "AND origin = 'captured'"));
+    SF_TRY(same.bind_all(l.action, l.style, l.take));
+    SF_ASSIGN(const bool found, same.step());
+    if (found) {
+      outcome.replaced = same.column_int(0);
+      SF_ASSIGN(sql::Statement del, db_.prepare("DELETE FROM clips WHERE id = ?1"));
+      SF_TRY(del.bind_all(outcome.replaced));
+      SF_TRY(del.run());
+    }
+  }
   SF_ASSIGN(sql::Statement taken, db_.prepare("SELECT id, take = ?3 FROM clips WHERE action = ?1 AND style = ?2 "
                                               "AND (take = ?3 OR name = ?4) ORDER BY id LIMIT 1"));
   SF_TRY(taken.bind_all(l.action, l.style, l.take, l.name));
@@ -325,6 +340,12 @@ Result<std::vector<ClipRecord>> Corpus::list_clips(const ClipFilter& filter) con
     out.push_back(read_record(st));
   }
 }
+
+bool canonical_less(const ClipRecord& a, const ClipRecord& b) {
+  return std::tie(a.name, a.action, a.style, a.take) < std::tie(b.name, b.action, b.style, b.take);
+}
+
+void sort_canonical(std::vector<ClipRecord>& clips) { std::sort(clips.begin(), clips.end(), canonical_less); }
 
 Result<ClipRecord> Corpus::clip(std::int64_t id) const {
   SF_ASSIGN(sql::Statement st, db_.prepare(std::string(kRecordSelect) + "WHERE c.id = ?1"));

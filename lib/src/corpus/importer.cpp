@@ -36,7 +36,9 @@ bool cancelled(const ImportOptions& o) { return o.cancel && o.cancel->load(); }
 void set_result(FileResult& r, const InsertOutcome& o, ImportReport& rep) {
   r.clip_id = o.clip_id;
   r.status = o.duplicate ? FileStatus::duplicate : FileStatus::imported;
+  r.replaced = o.replaced;
   ++(o.duplicate ? rep.skipped : rep.imported);
+  rep.replaced += o.replaced != 0;
 }
 
 void reject(FileResult& r, Error e, ImportReport& rep) {
@@ -45,8 +47,9 @@ void reject(FileResult& r, Error e, ImportReport& rep) {
   ++rep.rejected;
 }
 
-NewClip new_clip(const ParsedClip& p, const std::string& file) {
+NewClip new_clip(const ParsedClip& p, const std::string& file, bool replace) {
   NewClip c;
+  c.replace = replace;
   c.animation = &p.animation;
   c.labels = p.labels;
   c.origin = Origin::captured;
@@ -91,10 +94,10 @@ Result<ImportReport> import_each(Corpus& corpus, ImportReport rep, const Labeler
       if (!clip.ok()) {
         reject(r, clip.take_error(), rep);
       } else {
-        auto outcome = corpus.insert_clip(new_clip(*clip, r.file));
+        auto outcome = corpus.insert_clip(new_clip(*clip, r.file, o.replace));
         if (outcome.ok()) {
           set_result(r, *outcome, rep);
-          if (o.stored && !outcome->duplicate) o.stored(*outcome, clip->animation);
+          if (o.stored && !outcome->duplicate) o.stored(*outcome, clip->labels, clip->animation);
         } else if (is_file_problem(outcome.error())) {
           Error e = outcome.take_error();
           e.file = r.file;  // as the user named it, like the parse errors
@@ -142,7 +145,7 @@ Result<ImportReport> import_all_or_nothing(Corpus& corpus, ImportReport rep, con
   }
   std::vector<NewClip> clips;
   clips.reserve(parsed.size());
-  for (std::size_t k = 0; k < parsed.size(); ++k) clips.push_back(new_clip(parsed[k], rep.files[index[k]].file));
+  for (std::size_t k = 0; k < parsed.size(); ++k) clips.push_back(new_clip(parsed[k], rep.files[index[k]].file, o.replace));
   auto outcomes = corpus.insert_clips(clips);
   if (!outcomes.ok()) {
     if (!is_file_problem(outcomes.error())) return outcomes.take_error();
@@ -159,7 +162,7 @@ Result<ImportReport> import_all_or_nothing(Corpus& corpus, ImportReport rep, con
   }
   for (std::size_t k = 0; k < outcomes->size(); ++k) {
     set_result(rep.files[index[k]], (*outcomes)[k], rep);
-    if (o.stored && !(*outcomes)[k].duplicate) o.stored((*outcomes)[k], parsed[k].animation);
+    if (o.stored && !(*outcomes)[k].duplicate) o.stored((*outcomes)[k], parsed[k].labels, parsed[k].animation);
   }
   return rep;
 }
@@ -202,7 +205,7 @@ Result<ParsedClip> read_clip(const std::string& file, const Labeler& labeler) {
 Result<ImportReport> import_files(Corpus& corpus, std::span<const std::string> files, const Labeler& labeler,
                                   const ImportOptions& options) {
   ImportReport rep;
-  for (const std::string& f : files) rep.files.push_back(FileResult{f, FileStatus::not_imported, 0, std::nullopt});
+  for (const std::string& f : files) rep.files.push_back(FileResult{f, FileStatus::not_imported, 0, 0, std::nullopt});
   if (options.strict) return import_all_or_nothing(corpus, std::move(rep), labeler, options);
   return import_each(corpus, std::move(rep), labeler, options);
 }

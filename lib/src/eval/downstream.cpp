@@ -123,7 +123,7 @@ class FoldRunner {
     const int n = static_cast<int>(ec_.captured.size());
     // The limited corpus: every clip the fold does not hide. The fill's library is it.
     SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              library::build_library(ec_.captured, o_.settings.motion,
+              library::build_library(ec_.captured, o_.settings.motion, ec_.neutral,
                                      [&](std::int64_t id) {
                                        for (int i = 0; i < n; ++i)
                                          if (rec(i).id == id) return !hidden(i);

@@ -101,7 +101,7 @@ class PairRunner {
     for (const auto& c : cap)
       if (c.record.style != ec_.neutral && in_pair_family(c.record.action)) hidden_ids.insert(c.record.id);
     SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              library::build_library(cap, motion_, [&](std::int64_t id) { return !hidden_ids.count(id); }, ec_.source));
+              library::build_library(cap, motion_, ec_.neutral, [&](std::int64_t id) { return !hidden_ids.count(id); }, ec_.source));
     std::string topology, topology_b;
     for (const auto& c : library) {
       if (c.id == cap[na].record.id) topology = c.skeleton;

@@ -264,7 +264,7 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
     if (hides(c) || (c.record.style != sh.neutral && !source_ok(c.record.action))) hidden_ids.insert(c.record.id);
   fo.info.hidden_clips = 0;
   for (const auto& c : cap) fo.info.hidden_clips += hides(c);
-  auto lib = library::build_library(cap, sh.motion, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
+  auto lib = library::build_library(cap, sh.motion, sh.neutral, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
   if (!lib.ok()) {
     fo.error = lib.take_error();
     return fo;
@@ -581,7 +581,7 @@ Result<EvalReport> run_eval(const corpus::Corpus& corpus, const EvalOptions& o) 
   }
   std::vector<transfer::LibraryClip> all_clips;
   {
-    SF_ASSIGN(all_clips, library::build_library(captured, sh.motion, {}, corpus.path()));
+    SF_ASSIGN(all_clips, library::build_library(captured, sh.motion, sh.neutral, {}, corpus.path()));
   }
   rep.table1 = table1(all_clips, neutral);
   nlohmann::json methods = nlohmann::json::array();

@@ -318,7 +318,7 @@ std::string reference_key(bool from_import) {
 
 std::string reference_digest(std::span<const std::pair<std::int64_t, std::string>> id_hash) {
   Sha256 h;
-  h.update("stylefill-reference-clips-v1\n");
+  h.update("stylefill-reference-clips-v2\n");
   for (const auto& [id, hash] : id_hash) h.update(std::to_string(id) + " " + hash + "\n");
   return h.hex();
 }

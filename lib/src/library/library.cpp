@@ -24,6 +24,7 @@ Result<std::vector<CapturedClip>> load_captured(const corpus::Corpus& corpus) {
   corpus::ClipFilter filter;
   filter.origin = corpus::Origin::captured;
   SF_ASSIGN(std::vector<corpus::ClipRecord> records, corpus.list_clips(filter));
+  corpus::sort_canonical(records);
   std::vector<CapturedClip> out;
   out.reserve(records.size());
   for (auto& rec : records) {
@@ -33,8 +34,19 @@ Result<std::vector<CapturedClip>> load_captured(const corpus::Corpus& corpus) {
   return out;
 }
 
+std::vector<std::size_t> reference_members(std::span<const std::size_t> members,
+                                           const std::function<const std::string&(std::size_t)>& style_of,
+                                           const std::string& neutral) {
+  std::vector<std::size_t> out;
+  for (std::size_t i : members)
+    if (style_of(i) == neutral) out.push_back(i);
+  if (out.empty()) out.assign(members.begin(), members.end());
+  return out;
+}
+
 Result<std::vector<transfer::LibraryClip>> build_library(std::span<const CapturedClip> all,
                                                          const motion::MotionSettings& settings,
+                                                         const std::string& neutral,
                                                          const std::function<bool(std::int64_t)>& keep,
                                                          const std::string& source) {
   std::vector<const CapturedClip*> clips;
@@ -42,13 +54,18 @@ Result<std::vector<transfer::LibraryClip>> build_library(std::span<const Capture
     if (!keep || keep(c.record.id)) clips.push_back(&c);
   // One rotation reference per skeleton, so every DOF means the same in every clip.
   std::vector<std::string> topology(clips.size());
-  std::map<std::string, std::vector<const motion::Animation*>> by_skeleton;
+  std::map<std::string, std::vector<std::size_t>> by_skeleton;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     topology[i] = topology_key(*clips[i]->animation.skeleton);
-    by_skeleton[topology[i]].push_back(&clips[i]->animation);
+    by_skeleton[topology[i]].push_back(i);
   }
   std::map<std::string, motion::RotationReferencePtr> references;
-  for (const auto& [hash, ptrs] : by_skeleton) references[hash] = motion::rotation_reference(ptrs);
+  for (const auto& [hash, members] : by_skeleton) {
+    std::vector<const motion::Animation*> ptrs;
+    for (std::size_t i : reference_members(members, [&](std::size_t k) -> const std::string& { return clips[k]->record.style; }, neutral))
+      ptrs.push_back(&clips[i]->animation);
+    references[hash] = motion::rotation_reference(ptrs);
+  }
   // Decomposition is per clip and independent: in parallel, results kept in order.
   std::vector<std::optional<Result<motion::Motion>>> motions(clips.size());
 #pragma omp parallel for schedule(dynamic)
@@ -112,11 +129,12 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   AnalysisCache* ac = lib->cache_ && lib->cache_->mode() != CacheMode::off ? &*lib->cache_ : nullptr;
   corpus::ClipFilter filter;
   filter.origin = corpus::Origin::captured;
-  SF_ASSIGN(const std::vector<corpus::ClipRecord> records, corpus.list_clips(filter));
+  SF_ASSIGN(std::vector<corpus::ClipRecord> records, corpus.list_clips(filter));
+  corpus::sort_canonical(records);
   // Each clip's topology, from its stored skeleton (no frames read).
   std::vector<std::string> topology(records.size());
   std::map<std::int64_t, std::string> topology_of_skeleton;
-  std::map<std::string, std::vector<std::size_t>> by_topology;  // clip indices, id order
+  std::map<std::string, std::vector<std::size_t>> by_topology;  // clip indices, canonical order
   for (std::size_t i = 0; i < records.size(); ++i) {
     auto [it, fresh] = topology_of_skeleton.try_emplace(records[i].skeleton_id);
     if (fresh) {
@@ -126,13 +144,18 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
     topology[i] = it->second;
     by_topology[topology[i]].push_back(i);
   }
-  // Pass 1: the rotation reference of each topology, clip by clip in id order (the
-  // order build_library averages in), so the bits are the same. Cached sums over the
-  // same first clips are taken as they are, and only the clips after them are read.
+  // Pass 1: the rotation reference of each topology from its neutral clips, one by one
+  // in canonical order (as build_library averages them), so the bits are the same.
+  // Cached sums over the same first clips are taken as they are, and only the clips
+  // after them are read.
   std::map<std::string, motion::RotationReferenceBuilder> builders;
-  std::vector<char> read(records.size(), 1);
+  std::vector<char> read(records.size(), 0);
   std::set<std::string> from_import;  // topologies whose sums an import wrote
-  for (const auto& [key, members] : by_topology) {
+  std::map<std::string, std::vector<std::size_t>> ref_members;  // by topology: the reference's clips
+  for (const auto& [key, all_members] : by_topology) {
+    const std::vector<std::size_t>& members = ref_members[key] = reference_members(
+        all_members, [&](std::size_t i) -> const std::string& { return records[i].style; }, neutral);
+    for (std::size_t i : members) read[i] = 1;
     std::optional<CachedReference> cached;
     if (ac) {
       SF_ASSIGN(cached, ac->find_reference(key));
@@ -156,7 +179,7 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
     if (ac) ac->note_reference(static_cast<int>(members.size() - prefix), static_cast<int>(prefix));
   }
   // The clips the sums lack are read (their content hashes checked), decoded and added,
-  // in id order. A clip whose sums are cached is not read here: what a fill takes from
+  // in canonical order. A clip whose sums are cached is not read here: what a fill takes from
   // the cache is keyed by the clip's content hash, and the frames of every clip it
   // decomposes are read and checked then.
   std::vector<std::int64_t> ids;
@@ -184,7 +207,7 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   for (const auto& [key, b] : builders) {
     lib->references_[key] = b.finish();
     lib->reference_keys_[key] = dofs_key_prefix(settings, lib->references_[key].get());
-    const std::vector<std::size_t>& members = by_topology.at(key);
+    const std::vector<std::size_t>& members = ref_members.at(key);
     const bool extended = std::any_of(members.begin(), members.end(), [&](std::size_t i) { return read[i] != 0; });
     if (ac && ac->writes() && (extended || from_import.count(key))) {
       std::vector<std::pair<std::int64_t, std::string>> list;

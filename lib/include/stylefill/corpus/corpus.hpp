@@ -52,6 +52,12 @@ struct ClipRecord {
   double duration() const { return frame_time * frame_count; }
 };
 
+// The order fills and evaluations read captured clips in: by name, then action, style
+// and take (unique per clip), bytewise. A function of the clips alone, unlike ids, so a
+// corpus imported in another order sums, blends and fills in the same order, to the bit.
+bool canonical_less(const ClipRecord& a, const ClipRecord& b);
+void sort_canonical(std::vector<ClipRecord>& clips);
+
 // A stored skeleton's facts.
 struct SkeletonRecord {
   std::int64_t id = 0;
@@ -76,6 +82,11 @@ struct NewClip {
   // encode_frames/content_hash give (load_animation re-checks the hash on every read).
   const std::vector<unsigned char>* frames_blob = nullptr;
   std::optional<std::string> content_hash;
+  // A captured clip whose (action, style, take) already belongs to a captured clip of
+  // other content replaces that clip (deleted in the same transaction, its cached
+  // analyses with it) instead of being refused. Generated clips derived from it stay,
+  // and are stale (enhance/staleness.hpp).
+  bool replace = false;
 };
 
 // What an insert did: a new row, or nothing because the same content is already
@@ -84,6 +95,7 @@ struct InsertOutcome {
   std::int64_t clip_id = 0;
   bool duplicate = false;
   std::string hash;
+  std::int64_t replaced = 0;  // NewClip::replace: the captured clip it replaced, or 0
   // "clip N" or "duplicate of clip N (same content hash)".
   std::string describe() const;
 };

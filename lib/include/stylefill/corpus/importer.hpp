@@ -34,7 +34,10 @@ struct ImportOptions {
   // Called for each new clip once it is committed, in id order, with the animation it
   // was stored from: a caller keeps derived data current without reading the clip back
   // (`stylefill import` extends the analysis cache's rotation-reference sums).
-  std::function<void(const InsertOutcome&, const motion::Animation&)> stored;
+  std::function<void(const InsertOutcome&, const ClipLabels&, const motion::Animation&)> stored;
+  // A file whose (action, style, take) is a stored captured clip of other content
+  // replaces that clip (NewClip::replace) instead of being rejected.
+  bool replace = false;
 };
 
 enum class FileStatus {
@@ -48,12 +51,14 @@ struct FileResult {
   std::string file;
   FileStatus status = FileStatus::not_imported;
   std::int64_t clip_id = 0;   // the new clip, or the stored one it duplicates
+  std::int64_t replaced = 0;  // ImportOptions::replace: the clip it replaced, or 0
   std::optional<Error> error; // why it was rejected (file:line:col: reason)
 };
 
 struct ImportReport {
   std::vector<FileResult> files;  // in the order given
   int imported = 0;
+  int replaced = 0;               // of the imported: clips that replaced a stored one
   int skipped = 0;                // duplicates
   int rejected = 0;
   bool interrupted = false;       // cancel was observed; later files were not looked at

@@ -29,28 +29,38 @@ struct CapturedClip {
   motion::Animation animation;
 };
 
-// Every captured clip of the corpus, in id order.
+// Every captured clip of the corpus, in canonical order (corpus::canonical_less).
 Result<std::vector<CapturedClip>> load_captured(const corpus::Corpus& corpus);
 
+// The clips a topology's rotation reference averages, from its `members` (indices, in
+// order): its `neutral` clips, or all of them when it has none (no fill can use such a
+// topology). Neutral only, so that a styled clip added or replaced moves no reference
+// and stales only its own style's fills.
+std::vector<std::size_t> reference_members(std::span<const std::size_t> members,
+                                           const std::function<const std::string&(std::size_t)>& style_of,
+                                           const std::string& neutral);
+
 // The clips `keep` accepts (all when empty), decomposed into DOFs with `settings`
-// around one rotation reference per topology: the mean of the kept clips only, so a
-// clip left out (an evaluation's held-out clip) influences nothing. In input order;
-// LibraryClip::skeleton is the topology key. `source` names the corpus in errors.
+// around one rotation reference per topology: the mean of the kept clips' reference
+// members only, so a clip left out (an evaluation's held-out clip) influences nothing.
+// In input order; LibraryClip::skeleton is the topology key. `source` names the corpus
+// in errors.
 Result<std::vector<transfer::LibraryClip>> build_library(std::span<const CapturedClip> clips,
                                                          const motion::MotionSettings& settings,
+                                                         const std::string& neutral,
                                                          const std::function<bool(std::int64_t)>& keep,
                                                          const std::string& source);
 
-// The captured clips of a corpus for a fill, decomposed in stages so that memory
-// follows the work, not the corpus. Without the analysis cache, open() reads every clip once (in chunks: SQLite on
-// the calling thread, hash checks and decoding in parallel) to build the rotation
-// references, and decomposes the neutral clips, which every style uses. load(style)
-// decomposes that style's clips; release(style) drops them. The numbers are those of
-// build_library over every captured clip. When the captured clips' channels take at
-// most `keep_bytes`, open() keeps them, so that load() decomposes them without reading
-// and checking them again (Bandai-1, 32 MB of channels, is read once); a kept clip's
-// channels go once it is decomposed. A larger corpus keeps none: memory stays bounded
-// by the work, and every clip is read twice.
+// The captured clips of a corpus for a fill, in canonical order, decomposed in stages so
+// that memory follows the work, not the corpus. Without the analysis cache, open() reads
+// each topology's reference members once (in chunks: SQLite on the calling thread, hash
+// checks and decoding in parallel) to build the rotation references, and decomposes the
+// neutral clips, which every style uses. load(style) decomposes that style's clips;
+// release(style) drops them. The numbers are those of build_library over every captured
+// clip. When the clips open() reads take at most `keep_bytes` of channels, it keeps them,
+// so that decomposing them reads and checks nothing again (Bandai-1's neutral clips are
+// read once); a kept clip's channels go once it is decomposed. A larger corpus keeps
+// none: memory stays bounded by the work, and those clips are read twice.
 // With the analysis cache (analysis_cache.hpp), open() reads (and checks) only the clips
 // imported since the cached reference sums (none on a rerun); a clip whose DOFs are
 // cached is neither read nor decomposed, and every clip decomposed is read and checked. What
@@ -64,7 +74,7 @@ class StagedLibrary {
                                                      const motion::MotionSettings& settings,
                                                      const std::string& neutral, CacheMode cache = CacheMode::off,
                                                      std::size_t keep_bytes = kDefaultKeepBytes);
-  // Every captured clip in id order; `motion` is set for neutral clips and loaded styles.
+  // Every captured clip in canonical order; `motion` is set for neutral clips and loaded styles.
   const std::vector<transfer::LibraryClip>& clips() const { return clips_; }
   Status load(const std::string& style);
   void release(const std::string& style);
