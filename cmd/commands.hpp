@@ -6,7 +6,11 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include <nlohmann/json.hpp>
+#include <ostream>
+
 #include "stylefill/base/result.hpp"
+#include "stylefill/enhance/plan.hpp"
 
 namespace stylefill::cli {
 
@@ -24,6 +28,11 @@ void set_exit_code(int code);
 
 // Prints "stylefill: <error>" on stderr and returns the exit code for its kind.
 int report(const Error& e);
+
+// The stale generated clips of a plan, grouped by cell with each clip's reasons
+// (cmd/plan.cpp): as text lines indented by two, and as `plan --json`'s "stale".
+void print_stale(const stylefill::enhance::Plan& plan, std::ostream& out);
+nlohmann::json stale_json(const stylefill::enhance::Plan& plan);
 
 // One setup function per subcommand file.
 void setup_import(CLI::App& app);

@@ -26,8 +26,28 @@ struct EnhanceOptions {
   int threads = 0;
   int max_clips_per_cell = 0;
   int batch_clips = enhance::EnhanceOptions{}.batch_clips;
-  bool dry_run = false, regenerate = false, quiet = false, timings = false, no_cache = false;
+  bool dry_run = false, regenerate = false, refresh = false, check = false, quiet = false, timings = false,
+       no_cache = false;
 };
+
+// The hint every run that leaves stale clips behind prints.
+void stale_hint(const enhance::Plan& plan, const std::string& db) {
+  if (plan.stale.empty()) return;
+  std::cout << "note: " << plan.stale_clips() << " generated clips in " << plan.stale.size()
+            << " cells are stale (their inputs changed): stylefill plan " << db << " lists them, stylefill enhance "
+            << db << " --refresh makes them again\n";
+}
+
+// --check: what a refresh would do, and the verdict (0: nothing; 1: cells or clips to do).
+int print_check(const enhance::EnhanceReport& r) {
+  const int stale = r.plan.stale_clips();
+  const bool clean = r.cells_planned == 0 && stale == 0;
+  std::cout << "check: " << (clean ? "up to date" : "not up to date") << ": " << r.cells_planned
+            << " cells to fill or refresh, " << stale << " stale clips in " << r.plan.stale.size() << " cells, "
+            << r.cells_unfillable << " cells cannot be filled\n";
+  print_stale(r.plan, std::cout);
+  return clean ? kExitOk : kExitFailure;
+}
 
 void draw_progress(const enhance::Progress& p, bool tty) {
   static double last = -1e9;
@@ -137,13 +157,20 @@ int run_enhance(const EnhanceOptions& o) {
   eo.settings = *settings;
   if (!o.config.empty()) eo.job_config_extra = nlohmann::json({{"config_file", o.config}}).dump();
   eo.filter = {o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
+  eo.filter.refresh = o.refresh || o.check;
+  if (o.check && (o.dry_run || !o.shard.empty() || o.regenerate))
+    return report(make_error(ErrorCode::usage, "--check writes nothing and plans the whole refresh: not with --dry-run, "
+                                               "--shard or --regenerate"));
+  if (o.refresh && o.regenerate)
+    return report(make_error(ErrorCode::usage, "--refresh and --regenerate: --regenerate already remakes every "
+                                               "generated clip of the selected cells"));
   eo.threads = o.threads;
   eo.batch_clips = o.batch_clips;
   eo.analysis_cache = !o.no_cache;
   // --threads is the process's choice: every OpenMP region of the run (library loading
   // and style databases too, not only the synthesis) uses it.
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  eo.dry_run = o.dry_run;
+  eo.dry_run = o.dry_run || o.check;
   if (!o.shard.empty()) {
     auto spec = enhance::parse_shard_spec(o.shard);
     if (!spec.ok()) return report(spec.error());
@@ -171,15 +198,18 @@ int run_enhance(const EnhanceOptions& o) {
   install_interrupt_handlers();
   auto r = enhance::run_enhance(*corpus, eo);
   if (!r.ok()) return report(r.error());
+  if (o.check) return print_check(*r);
   if (eo.shard) return print_shard(*r, *eo.shard, o.dry_run, o.timings);
   if (o.dry_run) {
     std::cout << "dry run: " << r->cells_planned << " cells would be filled (" << r->plan.total_frames()
               << " frames), " << r->cells_unfillable << " cannot be filled; nothing written\n";
+    if (!o.refresh) stale_hint(r->plan, o.db);
     return kExitOk;
   }
   if (r->job_id == 0) {
     std::cout << "nothing to do: no missing cell can be filled (" << r->cells_unfillable
               << " unfillable); nothing written\n";
+    stale_hint(r->plan, o.db);
     return kExitOk;
   }
   const double fps = r->seconds > 0 ? r->frames_written / r->seconds : 0;
@@ -188,10 +218,13 @@ int run_enhance(const EnhanceOptions& o) {
             << " frames)";
   if (r->clips_resumed) std::cout << ", " << r->clips_resumed << " already there from an earlier run";
   if (r->clips_replaced) std::cout << ", replaced " << r->clips_replaced << " generated clips";
+  if (r->clips_refreshed) std::cout << ", " << r->clips_refreshed << " replacing stale clips of their take";
+  if (r->clips_removed) std::cout << ", deleted " << r->clips_removed << " stale clips no input makes any more";
   std::cout << " in " << r->seconds << " s (" << static_cast<long long>(fps) << " frames/s)";
   if (r->cells_unfillable) std::cout << "; " << r->cells_unfillable << " cells cannot be filled (see stylefill plan)";
   std::cout << '\n';
   if (o.timings) print_timings(*r);
+  if (!o.refresh) stale_hint(r->plan, o.db);
   return r->interrupted ? kExitInterrupted : kExitOk;
 }
 
@@ -215,6 +248,12 @@ void setup_enhance(CLI::App& app) {
   sub->add_option("--shard", o->shard, "Run only shard K of N (K/N, 1-based); the corpus is only read");
   sub->add_option("--output", o->output, "The shard file to write (with --shard); merge them with stylefill merge");
   sub->add_flag("--regenerate", o->regenerate, "Replace the generated clips of the selected cells");
+  sub->add_flag("--refresh", o->refresh,
+                "Also make the stale generated clips again (each replaces its take's old clip) and delete those no "
+                "input makes any more");
+  sub->add_flag("--check", o->check,
+                "Write nothing: exit 0 when no fillable cell is missing and no generated clip is stale, else 1, "
+                "listing what a --refresh would do");
   sub->add_flag("--quiet", o->quiet, "No progress output");
   sub->add_flag("--timings", o->timings, "Print where the wall time went, and what the analysis cache gave");
   sub->add_flag("--no-cache", o->no_cache,

@@ -16,7 +16,7 @@ struct PlanOptions {
   std::string db, config, method;
   std::vector<std::string> styles, actions;
   int max_clips_per_cell = 0;
-  bool regenerate = false;
+  bool regenerate = false, refresh = false;
   bool json = false;
 };
 
@@ -25,7 +25,8 @@ nlohmann::json to_json(const enhance::Plan& plan) {
   for (const auto& c : plan.cells) {
     nlohmann::json inputs = nlohmann::json::array(), sources = nlohmann::json::array();
     for (const auto& in : c.inputs)
-      inputs.push_back({{"id", in.id}, {"name", in.name}, {"frames", in.frames}, {"already_generated", in.done}});
+      inputs.push_back({{"id", in.id}, {"name", in.name}, {"frames", in.frames}, {"already_generated", in.done},
+                        {"replaces", in.replaces}});
     for (const auto& s : c.source_actions) sources.push_back({{"action", s.action}, {"power_distance", s.power_distance}});
     nlohmann::json j = {{"action", c.action},        {"style", c.style},
                         {"inputs", inputs},          {"source_actions", sources},
@@ -39,7 +40,7 @@ nlohmann::json to_json(const enhance::Plan& plan) {
     }
   }
   return {{"neutral", plan.neutral}, {"cells", cells}, {"unfillable", unfillable},
-          {"total_frames", plan.total_frames()}};
+          {"total_frames", plan.total_frames()}, {"stale", stale_json(plan)}};
 }
 
 int run_plan(const PlanOptions& o) {
@@ -51,6 +52,7 @@ int run_plan(const PlanOptions& o) {
   auto lib = library::load_library(*corpus, st.motion);
   if (!lib.ok()) return report(lib.error());
   enhance::PlanFilter filter{o.styles, o.actions, o.regenerate, o.max_clips_per_cell};
+  filter.refresh = o.refresh;
   auto plan = enhance::make_plan(*corpus, *lib, filter, st);
   if (!plan.ok()) return report(plan.error());
   if (o.json) {
@@ -72,10 +74,41 @@ int run_plan(const PlanOptions& o) {
     if (c.source_actions.size() > 3) std::cout << " +" << c.source_actions.size() - 3 << " more";
     std::cout << '\n';
   }
+  print_stale(*plan, std::cout);
   return kExitOk;
 }
 
 }  // namespace
+
+void print_stale(const enhance::Plan& plan, std::ostream& out) {
+  if (plan.stale.empty()) return;
+  out << plan.stale_clips() << " stale generated clip" << (plan.stale_clips() == 1 ? "" : "s") << " in "
+      << plan.stale.size() << " cell" << (plan.stale.size() == 1 ? "" : "s")
+      << " (made from inputs that have changed since):\n";
+  for (const enhance::StaleCell& cell : plan.stale) {
+    out << "  " << cell.action << " x " << cell.style << '\n';
+    for (const enhance::StaleClip& c : cell.clips) {
+      out << "    " << c.name << " (clip " << c.id << "): ";
+      for (std::size_t k = 0; k < c.reasons.size(); ++k) out << (k ? ", " : "") << enhance::to_string(c.reasons[k]);
+      out << (c.removed ? "; --refresh deletes it" : "; --refresh makes it again") << '\n';
+    }
+  }
+}
+
+nlohmann::json stale_json(const enhance::Plan& plan) {
+  nlohmann::json cells = nlohmann::json::array();
+  for (const enhance::StaleCell& cell : plan.stale) {
+    nlohmann::json clips = nlohmann::json::array();
+    for (const enhance::StaleClip& c : cell.clips) {
+      nlohmann::json reasons = nlohmann::json::array();
+      for (const enhance::StaleReason r : c.reasons) reasons.push_back(enhance::to_string(r));
+      clips.push_back({{"id", c.id}, {"name", c.name}, {"take", c.take}, {"content_hash", c.hash},
+                       {"reasons", reasons}, {"removed_by_refresh", c.removed}});
+    }
+    cells.push_back({{"action", cell.action}, {"style", cell.style}, {"clips", clips}});
+  }
+  return cells;
+}
 
 void setup_plan(CLI::App& app) {
   auto o = std::make_shared<PlanOptions>();
@@ -87,6 +120,7 @@ void setup_plan(CLI::App& app) {
   sub->add_option("--config", o->config, "Transfer settings JSON")->check(CLI::ExistingFile);
   sub->add_option("--max-clips-per-cell", o->max_clips_per_cell, "Stylize at most K neutral clips per cell")->check(CLI::NonNegativeNumber);
   sub->add_flag("--regenerate", o->regenerate, "Also plan cells that hold only generated clips");
+  sub->add_flag("--refresh", o->refresh, "Plan as enhance --refresh: the stale clips are made again");
   sub->add_flag("--json", o->json, "Machine-readable plan");
   sub->callback([o] { set_exit_code(run_plan(*o)); });
 }

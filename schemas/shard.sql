@@ -7,7 +7,8 @@
 -- git_commit of the build that ran it; settings_hash (SHA-256 of the transfer settings
 -- JSON); corpus_state; plan_digest (enhance/shard.hpp, plan_digest); shard_index (K)
 -- and shard_count (N); job_config (JSON, the job record's config); replaced_cells
--- (JSON [[action, style], ...], the cells whose generated clips a --regenerate replaces).
+-- (JSON [[action, style], ...], the cells whose generated clips a --regenerate replaces);
+-- removed_clips (JSON [id, ...], the stale clips a --refresh deletes).
 CREATE TABLE header (
   key   TEXT PRIMARY KEY,
   value TEXT NOT NULL

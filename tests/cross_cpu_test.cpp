@@ -17,6 +17,7 @@
 #include "cli_support.hpp"
 #include "enhance_support.hpp"
 #include "stylefill/base/sha256.hpp"
+#include "stylefill/enhance/staleness.hpp"
 
 // Named, not anonymous: the ASan build compiles the tests as unity batches.
 namespace cross_cpu {
@@ -79,18 +80,31 @@ const fs::path kDigests = fs::path(STYLEFILL_SOURCE_DIR) / "tests" / "data" / "d
 // change the output).
 void check_recorded(const std::string& corpus, const std::map<std::string, std::string>& digests) {
   nlohmann::json all = nlohmann::json::parse(test::slurp(kDigests));
+  const int recorded_engine = all[corpus].value("fill_engine", 0);
   const char* write = std::getenv("STYLEFILL_WRITE_DIGESTS");
   if (write && std::string(write) == "1") {
+    // Other bytes for the same inputs make every stored fill stale: the engine version
+    // provenance records (enhance/staleness.hpp) must rise with them.
+    bool changed = false;
+    for (const auto& [method, d] : digests) changed |= all[corpus].value(method, "") != d;
+    REQUIRE_MESSAGE((!changed || enhance::kFillEngine > recorded_engine),
+                    "the digests change: raise enhance::kFillEngine (now " << enhance::kFillEngine
+                                                                          << ") so that fills made before read as stale");
     for (const auto& [method, d] : digests) all[corpus][method] = d;
+    all[corpus]["fill_engine"] = enhance::kFillEngine;
     std::ofstream(kDigests) << all.dump(2) << "\n";
     MESSAGE("recorded " << corpus << "'s digests in " << kDigests.string());
     return;
   }
+  CHECK_MESSAGE(recorded_engine == enhance::kFillEngine,
+                "tests/data/determinism.json's digests are of fill engine " << recorded_engine << ", the tool's is "
+                                                                              << enhance::kFillEngine);
   for (const auto& [method, d] : digests)
     CHECK_MESSAGE(all[corpus].value(method, "") == d,
                   corpus << " " << method << ": this machine wrote " << d << ", tests/data/determinism.json has "
                          << all[corpus].value(method, "(none)")
-                         << ". If the change is meant to change the output, rerun with STYLEFILL_WRITE_DIGESTS=1.");
+                         << ". If the change is meant to change the output, raise enhance::kFillEngine and rerun with "
+                            "STYLEFILL_WRITE_DIGESTS=1.");
 }
 
 // Makes the corpus on CPU (PREPARE runs there), fills it with each Fill at `threads`,

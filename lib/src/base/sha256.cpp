@@ -1,5 +1,8 @@
 #include "stylefill/base/sha256.hpp"
 
+#include <bit>
+#include <cstdint>
+
 #include <openssl/err.h>
 #include <openssl/evp.h>
 
@@ -60,6 +63,13 @@ std::string sha256_hex(std::string_view bytes) {
   Sha256 h;
   h.update(bytes);
   return h.hex();
+}
+
+void hash_double(Sha256& h, double v) {
+  unsigned char b[8];
+  const auto u = std::bit_cast<std::uint64_t>(v);
+  for (int i = 0; i < 8; ++i) b[i] = static_cast<unsigned char>(u >> (8 * i));
+  h.update(std::span<const unsigned char>(b, 8));
 }
 
 }  // namespace stylefill

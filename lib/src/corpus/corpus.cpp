@@ -371,6 +371,18 @@ Result<std::optional<nlohmann::json>> Corpus::provenance(std::int64_t clip_id) c
   return std::optional<nlohmann::json>(std::move(doc));
 }
 
+Result<std::map<std::int64_t, std::string>> Corpus::provenance_member(std::string_view path) const {
+  SF_ASSIGN(sql::Statement st, db_.prepare("SELECT clip_id, json_extract(document, ?1) FROM provenance ORDER BY clip_id"));
+  SF_TRY(st.bind_all(std::string(path)));
+  std::map<std::int64_t, std::string> out;
+  for (;;) {
+    SF_ASSIGN(const bool row, st.step());
+    if (!row) break;
+    out[st.column_int(0)] = st.column_text(1);
+  }
+  return out;
+}
+
 Result<SkeletonRecord> Corpus::skeleton(std::int64_t skeleton_id) const {
   SF_ASSIGN(sql::Statement st, db_.prepare("SELECT hash, joint_count, channel_count FROM skeletons WHERE id = ?1"));
   SF_TRY(st.bind_all(skeleton_id));

@@ -19,23 +19,32 @@ class CorpusSink final : public ClipSink {
     // transaction, before its clips go in. The deletes then wait on no commit of their
     // own (on the writer thread, while the next round is stylized), and a run that
     // stores nothing leaves the clips it would have replaced.
-    if (o_.filter.regenerate) {
-      to_replace_ = replaced_cells(plan_);
-      report_ = &report;
-    }
+    if (o_.filter.regenerate) to_replace_ = replaced_cells(plan_);
+    // --refresh: the stale clips no input makes any more go with the first round (or at
+    // finish() when there is none); each new clip replaces its take's stale clip in the
+    // transaction that stores it, so a clip is always either the old one or the new one.
+    if (o_.filter.refresh) to_remove_ = plan_.removed();
+    report_ = &report;
     return {};
   }
 
   Status write(std::span<GeneratedClip> clips, std::size_t& stored) override {
     stored = 0;
     SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
-    int replaced = 0;
+    int replaced = 0, removed = 0, refreshed = 0;
     if (!to_replace_.empty()) {
       SF_ASSIGN(replaced, delete_generated(corpus_, to_replace_));
+    }
+    if (!to_remove_.empty()) {
+      SF_ASSIGN(removed, delete_generated_ids(corpus_, to_remove_));
     }
     std::optional<Error> duplicate;
     std::size_t n = 0;
     for (GeneratedClip& g : clips) {
+      if (o_.filter.refresh) {
+        SF_ASSIGN(const int gone, delete_generated_take(corpus_, g.labels));
+        refreshed += gone;
+      }
       corpus::NewClip nc;
       nc.animation = g.animation;
       nc.labels = g.labels;
@@ -62,12 +71,23 @@ class CorpusSink final : public ClipSink {
       report_->clips_replaced = replaced;  // only once they are gone
       to_replace_.clear();
     }
+    if (!to_remove_.empty()) {
+      report_->clips_removed = removed;
+      to_remove_.clear();
+    }
+    report_->clips_refreshed += refreshed;
     if (duplicate) return *duplicate;
     return {};
   }
 
   Status finish(const EnhanceReport& report) override {
     if (job_ == 0) return {};  // nothing was to be done: no job
+    if (!to_remove_.empty() && !report.interrupted) {  // no round was written
+      SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus_.database()));
+      SF_ASSIGN(report_->clips_removed, delete_generated_ids(corpus_, to_remove_));
+      SF_TRY(tx.commit());
+      to_remove_.clear();
+    }
     return finish_job(corpus_, job_, report.interrupted ? "interrupted" : "done", report);
   }
 
@@ -81,6 +101,7 @@ class CorpusSink final : public ClipSink {
   const Plan& plan_;
   std::int64_t job_ = 0;
   std::vector<std::pair<std::string, std::string>> to_replace_;  // cells whose clips the first round deletes
+  std::vector<std::int64_t> to_remove_;                           // refresh: stale clips the first round deletes
   EnhanceReport* report_ = nullptr;                               // begin()'s, for clips_replaced
 };
 

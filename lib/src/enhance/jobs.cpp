@@ -65,4 +65,25 @@ Result<int> delete_generated(corpus::Corpus& corpus, const std::vector<std::pair
   return n;
 }
 
+Result<int> delete_generated_ids(corpus::Corpus& corpus, std::span<const std::int64_t> ids) {
+  auto& db = corpus.database();
+  int n = 0;
+  SF_ASSIGN(auto st, db.prepare("DELETE FROM clips WHERE id = ?1 AND origin = 'generated'"));
+  for (const std::int64_t id : ids) {
+    st.reset();
+    SF_TRY(st.bind_all(id));
+    SF_TRY(st.run());
+    n += sqlite3_changes(db.handle());
+  }
+  return n;
+}
+
+Result<int> delete_generated_take(corpus::Corpus& corpus, const corpus::ClipLabels& labels) {
+  auto& db = corpus.database();
+  SF_ASSIGN(auto st, db.prepare("DELETE FROM clips WHERE action = ?1 AND style = ?2 AND take = ?3 AND origin = 'generated'"));
+  SF_TRY(st.bind_all(labels.action, labels.style, labels.take));
+  SF_TRY(st.run());
+  return sqlite3_changes(db.handle());
+}
+
 }  // namespace stylefill::enhance

@@ -3,6 +3,7 @@
 // fill and a merge of shards write about themselves, and the --regenerate delete.
 
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "stylefill/corpus/corpus.hpp"
@@ -25,5 +26,11 @@ std::vector<std::pair<std::string, std::string>> replaced_cells(const Plan& plan
 // Drops the generated clips of these cells (their provenance goes with them: ON DELETE
 // CASCADE); how many. Runs in the caller's transaction.
 Result<int> delete_generated(corpus::Corpus& corpus, const std::vector<std::pair<std::string, std::string>>& cells);
+// --refresh: drops these generated clips (the stale ones no input makes any more); how
+// many. Runs in the caller's transaction.
+Result<int> delete_generated_ids(corpus::Corpus& corpus, std::span<const std::int64_t> ids);
+// --refresh: drops the generated clip of (action, style, take), which a new clip of that
+// take replaces; how many (0 or 1). Runs in the caller's transaction.
+Result<int> delete_generated_take(corpus::Corpus& corpus, const corpus::ClipLabels& labels);
 
 }  // namespace stylefill::enhance

@@ -173,7 +173,8 @@ Result<MergeReport> merge_shards(corpus::Corpus& corpus, std::span<const std::st
   SF_TRY(check_set(shards, state, by_index));
   const ShardHeader& ref = shards.front().header();
   const std::vector<ShardItem>& items = shards.front().items();
-  if (items.empty() && ref.replaced_cells.empty()) return report;  // as a single run: no job when nothing to do
+  if (items.empty() && ref.replaced_cells.empty() && ref.removed_clips.empty())
+    return report;  // as a single run: no job when nothing to do
 
   SF_ASSIGN(corpus::sql::Transaction tx, corpus::sql::Transaction::begin(corpus.database()));
   SF_TRY(close_stale_jobs(corpus));
@@ -182,6 +183,8 @@ Result<MergeReport> merge_shards(corpus::Corpus& corpus, std::span<const std::st
   config["merged"] = {{"plan_digest", ref.plan_digest}, {"corpus_state", ref.corpus_state}};
   SF_ASSIGN(report.job_id, start_job(corpus, config));
   SF_ASSIGN(report.clips_replaced, delete_generated(corpus, ref.replaced_cells));
+  SF_ASSIGN(const int removed, delete_generated_ids(corpus, ref.removed_clips));
+  report.clips_replaced += removed;
   std::map<std::int64_t, Input> inputs;
   std::map<std::pair<std::string, std::string>, int> cells;
   for (const ShardItem& it : items) {
@@ -207,6 +210,10 @@ Result<MergeReport> merge_shards(corpus::Corpus& corpus, std::span<const std::st
     nc.job_id = report.job_id;
     nc.frames_blob = &c.frames;
     nc.content_hash = c.hash;
+    // A --refresh item replaces its take's stale clip (no other plan has a generated clip
+    // at an item's take: an input with one is done).
+    SF_ASSIGN(const int refreshed, delete_generated_take(corpus, nc.labels));
+    report.clips_replaced += refreshed;
     SF_ASSIGN(const corpus::InsertOutcome out, corpus.insert_clip_in(tx, nc));
     if (out.duplicate)
       return shard_error(ErrorCode::conflict, s, "the clip of item " + std::to_string(it.seq) + " has the same content as " +

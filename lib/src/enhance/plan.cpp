@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -29,7 +30,85 @@ Status check_known(const std::vector<std::string>& asked, const std::vector<std:
   return {};
 }
 
+using CellKey = std::pair<std::string, std::string>;  // (action, style)
+
+// The current inputs of fills on the library: the digests a fill made now would record,
+// per topology and per (style, topology), computed once each.
+class CurrentInputs {
+ public:
+  CurrentInputs(const std::vector<transfer::LibraryClip>& library, const std::string& neutral,
+                const transfer::TransferSettings& settings)
+      : library_(library), neutral_(neutral), settings_(settings_digest(settings)) {}
+
+  FillInputs of(const transfer::LibraryClip& target, const std::string& style) {
+    FillInputs in;
+    in.target = target_digest(target);
+    in.settings = settings_;
+    auto& db = databases_[{style, target.skeleton}];
+    if (db.empty()) db = style_database_digest(style_database_clips(library_, neutral_, style, target.skeleton));
+    in.style_database = db;
+    auto& ref = references_[target.skeleton];
+    if (ref.empty()) ref = rotation_reference_digest(*target.motion->reference);
+    in.rotation_reference = ref;
+    return in;
+  }
+
+ private:
+  const std::vector<transfer::LibraryClip>& library_;
+  const std::string& neutral_;
+  const std::string settings_;
+  std::map<std::pair<std::string, std::string>, std::string> databases_;
+  std::map<std::string, std::string> references_;
+};
+
+// Every generated clip of a wanted cell checked against what a fill would read now:
+// the stale ones by cell. A clip is matched to its target by take (generated_take).
+Result<std::map<CellKey, std::vector<StaleClip>>> find_stale(
+    const corpus::Corpus& corpus, const corpus::Coverage& cov, const std::vector<corpus::ClipRecord>& generated,
+    const std::map<std::string, std::vector<const transfer::LibraryClip*>>& neutral_of, CurrentInputs& current,
+    const std::function<bool(const std::string&, const std::string&)>& wanted) {
+  SF_ASSIGN(const auto recorded, corpus.provenance_member("$.inputs"));
+  std::map<CellKey, std::vector<StaleClip>> out;
+  for (const corpus::ClipRecord& g : generated) {
+    if (!wanted(g.action, g.style)) continue;
+    StaleClip sc{g.id, g.name, g.take, g.hash, {}, false};
+    const transfer::LibraryClip* target = nullptr;
+    if (const auto it = neutral_of.find(g.action); it != neutral_of.end())
+      for (const transfer::LibraryClip* c : it->second)
+        if (generated_take(c->take) == g.take) target = c;
+    const corpus::CoverageCell* cell = cov.find(g.action, g.style);
+    if (cell && cell->captured > 0) {
+      sc.reasons.push_back(StaleReason::cell_captured);
+      sc.removed = true;
+    } else if (!target) {
+      sc.reasons.push_back(StaleReason::target_removed);
+      sc.removed = true;
+    } else if (const auto r = recorded.find(g.id); r == recorded.end() || r->second.empty()) {
+      sc.reasons.push_back(StaleReason::unrecorded);
+    } else {
+      SF_ASSIGN(const FillInputs in, parse_inputs(r->second, corpus.path() + ": clip " + std::to_string(g.id)));
+      sc.reasons = stale_reasons(in, current.of(*target, g.style));
+    }
+    if (!sc.reasons.empty()) out[{g.action, g.style}].push_back(std::move(sc));
+  }
+  return out;
+}
+
 }  // namespace
+
+int Plan::stale_clips() const {
+  int n = 0;
+  for (const auto& c : stale) n += static_cast<int>(c.clips.size());
+  return n;
+}
+
+std::vector<std::int64_t> Plan::removed() const {
+  std::vector<std::int64_t> out;
+  for (const auto& c : stale)
+    for (const auto& g : c.clips)
+      if (g.removed) out.push_back(g.id);
+  return out;
+}
 
 int Plan::fillable() const {
   return static_cast<int>(std::count_if(cells.begin(), cells.end(), [](const PlanCell& c) { return c.unfillable.empty(); }));
@@ -67,8 +146,8 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
   corpus::ClipFilter gen_filter;
   gen_filter.origin = corpus::Origin::generated;
   SF_ASSIGN(const std::vector<corpus::ClipRecord> generated, corpus.list_clips(gen_filter));
-  std::set<std::tuple<std::string, std::string, std::string>> have;
-  for (const auto& g : generated) have.insert({g.action, g.style, g.take});
+  std::map<std::tuple<std::string, std::string, std::string>, std::int64_t> have;  // the clip's id
+  for (const auto& g : generated) have[{g.action, g.style, g.take}] = g.id;
 
   // The neutral clips by action (library order), and each one's whole-clip skeletal
   // power on its skeleton's layout, clip by clip in parallel. The spectra go to
@@ -107,6 +186,17 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
     for (std::size_t i = 0; i < neutral.size(); ++i) power[neutral[i]->id] = std::move(p[i]);
   }
 
+  CurrentInputs current(library, cov.neutral, settings);
+  SF_ASSIGN(const auto stale, find_stale(corpus, cov, generated, neutral_of, current, [&](const std::string& a, const std::string& st) {
+    return wanted(filter.actions, a) && wanted(filter.styles, st);
+  }));
+  std::set<std::int64_t> refreshed;  // with refresh: the stale clips an input makes again
+  for (const auto& [key, clips] : stale) {
+    plan.stale.push_back({key.first, key.second, clips});
+    for (const StaleClip& c : clips)
+      if (!c.removed && filter.refresh) refreshed.insert(c.id);
+  }
+
   for (const std::string& style : cov.styles) {
     if (style == cov.neutral || !wanted(filter.styles, style)) continue;
     for (const std::string& action : cov.actions) {
@@ -131,7 +221,9 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
         pc.inputs.resize(filter.max_clips_per_cell);
       bool all_done = !pc.inputs.empty();
       for (auto& in : pc.inputs) {
-        in.done = !regen && have.count({action, style, generated_take(in.take)});
+        const auto g = have.find({action, style, generated_take(in.take)});
+        in.done = !regen && g != have.end() && !refreshed.count(g->second);
+        if (!regen && g != have.end() && refreshed.count(g->second)) in.replaces = g->second;
         all_done &= in.done;
       }
       if (cell && cell->generated > 0 && all_done) continue;  // filled by an earlier run
@@ -177,6 +269,9 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
     }
   }
   std::stable_sort(plan.cells.begin(), plan.cells.end(), [](const PlanCell& a, const PlanCell& b) {
+    return std::tie(a.style, a.action) < std::tie(b.style, b.action);
+  });
+  std::stable_sort(plan.stale.begin(), plan.stale.end(), [](const StaleCell& a, const StaleCell& b) {
     return std::tie(a.style, a.action) < std::tie(b.style, b.action);
   });
   return plan;

@@ -138,7 +138,7 @@ nlohmann::json document_but_used(const ProvenanceInput& in) {
   const auto& m = in.result->metrics;
   nlohmann::json doc = {
       {"schema", "stylefill-provenance"},
-      {"schema_version", 1},
+      {"schema_version", 2},
       {"entity",
        {{"name", in.name},
         {"action", in.action},
@@ -151,14 +151,16 @@ nlohmann::json document_but_used(const ProvenanceInput& in) {
        {{"tool", {{"name", kToolName}, {"version", kVersion}, {"git_commit", kGitCommit}}},
         {"method", transfer::to_string(in.settings->method)},
         {"parameters", transfer::to_json(*in.settings)},
-        {"rotation_reference", "mean local rotation of the skeleton's captured clips"},
+        {"rotation_reference", "mean local rotation of the skeleton's captured neutral clips"},
         {"style_database",
          {{"style", db.style()}, {"actions", db.actions()}, {"pairs", db.pairs().size()}}}}},
       {"wasDerivedFrom", clip_ref(*in.target)},
       {"corpus", {{"captured_digest", in.corpus_digest}, {"captured_clips", in.captured_clips}}},
+      {"inputs", inputs_json(in.inputs)},
       {"quality", quality_json(m)},
       {"volatile", {{"job_id", in.job_id}, {"created_at", in.created_at}}},
   };
+  if (!in.replaces.is_null()) doc["volatile"]["replaces"] = in.replaces;
   // Where a segmented transfer cut the target: the first frame of every segment.
   if (in.settings->method == transfer::Method::segmented)
     doc["wasGeneratedBy"]["segment_starts"] = in.result->usage.segment_starts;
@@ -194,8 +196,8 @@ Result<ProvenanceLinks> read_provenance_links(const nlohmann::json& doc, const s
     return bad("/schema", "not \"stylefill-provenance\"");
   if (!doc.contains("schema_version") || !doc["schema_version"].is_number_integer())
     return bad("/schema_version", "missing or not an integer");
-  if (doc["schema_version"].get<std::int64_t>() != 1)
-    return bad("/schema_version", "version " + doc["schema_version"].dump() + " is not 1 (written by a newer stylefill?)");
+  if (const auto v = doc["schema_version"].get<std::int64_t>(); v != 1 && v != 2)
+    return bad("/schema_version", "version " + doc["schema_version"].dump() + " is not 1 or 2 (written by a newer stylefill?)");
   auto id_at = [&](const json& obj, const std::string& pointer) -> Result<std::int64_t> {
     if (!obj.is_object() || !obj.contains("id") || !obj["id"].is_number_integer())
       return bad(pointer + "/id", "missing or not an integer");

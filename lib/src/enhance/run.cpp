@@ -29,7 +29,8 @@ using Clock = std::chrono::steady_clock;
 
 // The shard file's header for this run.
 ShardHeader shard_header(const EnhanceOptions& o, const std::string& state, const std::string& plan_hash,
-                         const std::vector<std::pair<std::string, std::string>>& replaced) {
+                         const std::vector<std::pair<std::string, std::string>>& replaced,
+                         const std::vector<std::int64_t>& removed) {
   ShardHeader h;
   h.tool_version = kVersion;
   h.git_commit = kGitCommit;
@@ -41,6 +42,7 @@ ShardHeader shard_header(const EnhanceOptions& o, const std::string& state, cons
   h.job_config = job_config(o);
   h.job_config.erase("threads");  // a shard's thread count is its node's business
   h.replaced_cells = replaced;
+  h.removed_clips = removed;
   return h;
 }
 
@@ -53,6 +55,7 @@ struct Round {
   std::vector<std::vector<unsigned char>> blobs;
   std::vector<Result<transfer::ClipResult>> results;
   std::shared_ptr<const transfer::StyleDb> db;
+  std::string db_digest;  // style_database_digest of the clips db was built from
 };
 
 // A fill, stage by stage: open (lock, library, plan), schedule, count the work, then per
@@ -71,7 +74,8 @@ class Fill {
       SF_ASSIGN(sink, open_shard_file());
     }
     if (o_.dry_run) return done();
-    if (report_.cells_planned == 0 || work_.groups.empty()) {
+    const bool removes = o_.filter.refresh && !report_.plan.removed().empty() && !sharded_;
+    if ((report_.cells_planned == 0 || work_.groups.empty()) && !removes) {
       if (sink) SF_TRY(sink->finish(report_));  // an empty shard still counts towards the set
       SF_TRY(write_cache_rows());  // what open() analysed serves the next run
       return done();
@@ -178,8 +182,10 @@ class Fill {
   Result<std::unique_ptr<ClipSink>> open_shard_file() {
     SF_ASSIGN(const std::string state, corpus_state_digest(corpus_));
     const auto replaced = replaced_cells(report_.plan);
+    const std::vector<std::int64_t> removed = o_.filter.refresh ? report_.plan.removed() : std::vector<std::int64_t>{};
     SF_ASSIGN(std::unique_ptr<ClipSink> sink,
-              shard_sink(o_.shard_output, shard_header(o_, state, plan_digest(work_.all_items, replaced), replaced),
+              shard_sink(o_.shard_output,
+                         shard_header(o_, state, plan_digest(work_.all_items, replaced, removed), replaced, removed),
                          work_.all_items));
     report_.shard_path = o_.shard_output;
     return sink;
@@ -194,6 +200,7 @@ class Fill {
     SF_ASSIGN(const std::vector<corpus::ClipRecord> captured, corpus_.list_clips(f));
     captured_count_ = static_cast<int>(captured.size());
     digest_ = corpus::corpus_digest(captured);
+    settings_digest_ = settings_digest(o_.settings);
     // The worker count goes to the parallel regions as num_threads: a library does not
     // change the process's OpenMP default (cmd/ may).
     threads_ = o_.threads > 0 ? o_.threads : omp_get_max_threads();
@@ -216,7 +223,7 @@ class Fill {
         loaded_style = group.style;
         report_.t_library += lap();
       }
-      auto synth = synthesizer_for(group);
+      auto synth = synthesizer_for(group, db_digest_);
       if (!synth.ok()) return finish_writer(writer, synth.take_error());
       report_.t_style_db += lap();
       const std::size_t batch = static_cast<std::size_t>(std::max(1, o_.batch_clips));
@@ -234,6 +241,18 @@ class Fill {
     return writer.finish();
   }
 
+  // Provenance's `volatile.replaces` for the stale clip `id` of the plan.
+  nlohmann::json replaces_json(std::int64_t id) const {
+    for (const StaleCell& cell : report_.plan.stale)
+      for (const StaleClip& c : cell.clips)
+        if (c.id == id) {
+          nlohmann::json reasons = nlohmann::json::array();
+          for (StaleReason r : c.reasons) reasons.push_back(to_string(r));
+          return {{"clip_id", c.id}, {"content_hash", c.hash}, {"reasons", reasons}};
+        }
+    return nullptr;
+  }
+
   // Joins the writer (it writes what was queued) and returns `e`: the error that stopped
   // the loop, which is the writer's own when it came back from push().
   static Status finish_writer(RoundWriter& writer, Error e) {
@@ -241,11 +260,14 @@ class Fill {
     return e;
   }
 
-  // The database of one group: the neutral clips and the style's of its skeleton.
-  Result<std::unique_ptr<library::StyleSynthesizer>> synthesizer_for(const WorkGroup& group) {
+  // The database of one group: the neutral clips and the style's of its skeleton; `digest`
+  // gets style_database_digest of them, for provenance's inputs.
+  Result<std::unique_ptr<library::StyleSynthesizer>> synthesizer_for(const WorkGroup& group, std::string& digest) {
+    const std::vector<const transfer::LibraryClip*> from =
+        style_database_clips(library_->clips(), report_.plan.neutral, group.style, group.skeleton);
+    digest = style_database_digest(from);
     std::vector<transfer::LibraryClip> clips;
-    for (const auto& c : library_->clips())
-      if (c.skeleton == group.skeleton && (c.style == report_.plan.neutral || c.style == group.style)) clips.push_back(c);
+    for (const transfer::LibraryClip* c : from) clips.push_back(*c);
     std::vector<int> lengths;
     for (const WorkItem& it : group.items) lengths.push_back(it.target->motion->frame_count);
     return library::StyleSynthesizer::build(std::move(clips), report_.plan.neutral, group.style, o_.settings, lengths, threads_,
@@ -281,6 +303,7 @@ class Fill {
     round->content_hashes.resize(n);
     round->blobs.resize(n);
     round->db = synthesizer.db_ptr();
+    round->db_digest = db_digest_;
     round->results = synthesizer.run(targets, [&](int i, const transfer::ClipResult& r) {
       const motion::Animation& a = r.animation;
       round->blobs[i] = corpus::encode_frames(a);
@@ -324,6 +347,9 @@ class Fill {
       pin.settings = &o_.settings;
       pin.corpus_digest = digest_;
       pin.captured_clips = captured_count_;
+      pin.inputs = {target_digest(*it.target), round.db_digest, rotation_reference_digest(*it.target->motion->reference),
+                    settings_digest_, kFillEngine};
+      if (in.replaces != 0) pin.replaces = replaces_json(in.replaces);
       pin.job_id = report_.job_id;
       pin.created_at = utc_now();
       GeneratedClip& g = clips.emplace_back();
@@ -372,6 +398,7 @@ class Fill {
   std::vector<int> remaining_;  // per cell: items not written yet
   Progress progress_;
   std::string digest_;  // of the captured clips, for provenance
+  std::string settings_digest_, db_digest_;  // provenance's inputs: the settings', the current group's database's
   int captured_count_ = 0;
   int threads_ = 1;
   // Each neutral clip is stylized once per style: its DOFs (the library's), analysis,

@@ -54,7 +54,8 @@ Result<std::string> corpus_state_digest(const corpus::Corpus& corpus) {
 }
 
 std::string plan_digest(const std::vector<ShardItem>& items,
-                        const std::vector<std::pair<std::string, std::string>>& replaced_cells) {
+                        const std::vector<std::pair<std::string, std::string>>& replaced_cells,
+                        std::span<const std::int64_t> removed_clips) {
   Sha256 h;
   h.update("stylefill-shard-plan-v1\n");
   for (const ShardItem& it : items)
@@ -62,6 +63,10 @@ std::string plan_digest(const std::vector<ShardItem>& items,
              std::to_string(it.input_id) + ' ' + it.input_hash + '\n');
   h.update("replaced\n");
   for (const auto& [a, s] : replaced_cells) h.update(a + ' ' + s + '\n');
+  if (!removed_clips.empty()) {  // refresh; none keeps the digests of plans without
+    h.update("removed\n");
+    for (const std::int64_t id : removed_clips) h.update(std::to_string(id) + '\n');
+  }
   return h.hex();
 }
 

@@ -71,7 +71,7 @@ Result<std::unique_ptr<ShardWriter>> ShardWriter::create(const std::string& path
       {"settings_hash", h.settings_hash},    {"corpus_state", h.corpus_state},
       {"plan_digest", h.plan_digest},        {"shard_index", std::to_string(h.index)},
       {"shard_count", std::to_string(h.count)}, {"job_config", h.job_config.dump()},
-      {"replaced_cells", replaced.dump()}};
+      {"replaced_cells", replaced.dump()},   {"removed_clips", nlohmann::json(h.removed_clips).dump()}};
   for (const auto& [k, v] : rows) {
     put.reset();
     SF_TRY(put.bind_all(k, v));
@@ -141,7 +141,7 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
   if (kv["shard_version"] != std::to_string(kShardVersion))
     return bad("shard version '" + kv["shard_version"] + "' is not " + std::to_string(kShardVersion));
   for (const char* key : {"tool_version", "git_commit", "settings_hash", "corpus_state", "plan_digest", "shard_index",
-                          "shard_count", "job_config", "replaced_cells"})
+                          "shard_count", "job_config", "replaced_cells", "removed_clips"})
     if (!kv.count(key)) return bad(std::string("header has no '") + key + "'");
   ShardHeader& h = r.header_;
   h.tool_version = kv["tool_version"];
@@ -165,6 +165,12 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
       return bad("replaced_cells holds something other than [action, style]");
     h.replaced_cells.emplace_back(c[0].get<std::string>(), c[1].get<std::string>());
   }
+  const nlohmann::json removed = nlohmann::json::parse(kv["removed_clips"], nullptr, false);
+  if (!removed.is_array()) return bad("removed_clips is not a JSON array");
+  for (const auto& id : removed) {
+    if (!id.is_number_integer() || id.get<std::int64_t>() < 1) return bad("removed_clips holds something other than clip ids");
+    h.removed_clips.push_back(id.get<std::int64_t>());
+  }
   SF_ASSIGN(sql::Statement items,
             r.db_.prepare("SELECT seq, shard, action, style, input_id, input_hash FROM items ORDER BY seq"));
   while (true) {
@@ -186,7 +192,7 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
       return bad("item " + std::to_string(it.seq) + " belongs to shard " + std::to_string(it.shard) + " of " +
                  std::to_string(h.count));
   }
-  if (plan_digest(r.items_, h.replaced_cells) != h.plan_digest)
+  if (plan_digest(r.items_, h.replaced_cells, h.removed_clips) != h.plan_digest)
     return bad("its items do not match its plan digest (the file was changed after it was written)");
   return r;
 }

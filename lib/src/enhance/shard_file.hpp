@@ -20,6 +20,7 @@ struct ShardHeader {
   int index = 0, count = 0;
   nlohmann::json job_config;
   std::vector<std::pair<std::string, std::string>> replaced_cells;
+  std::vector<std::int64_t> removed_clips;  // --refresh: stale clips the merge deletes
 };
 
 // One generated clip as a shard stores it.

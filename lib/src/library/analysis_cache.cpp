@@ -149,13 +149,6 @@ std::string tool_stamp() {
   return s + "\n";
 }
 
-void hash_double(Sha256& h, double v) {
-  unsigned char b[8];
-  const auto u = std::bit_cast<std::uint64_t>(v);
-  for (int i = 0; i < 8; ++i) b[i] = static_cast<unsigned char>(u >> (8 * i));
-  h.update(std::span<const unsigned char>(b, 8));
-}
-
 Error damaged(const std::string& what) { return make_error(ErrorCode::database, "analysis cache: " + what); }
 
 }  // namespace

@@ -67,14 +67,15 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   db->neutral_ = neutral;
   db->power_ = settings.power;
   db->built_ = settings;
-  // Keep the clips of actions that have both styles, in a deterministic order.
+  // Keep the clips of actions that have both styles, in an order that depends on the
+  // clips alone (not their ids, which depend on the import order).
   std::map<std::string, std::pair<bool, bool>> has;
   for (const auto& c : clips) {
     if (c.style == neutral) has[c.action].first = true;
     if (c.style == style) has[c.action].second = true;
   }
   std::sort(clips.begin(), clips.end(), [](const LibraryClip& a, const LibraryClip& b) {
-    return std::tie(a.action, a.style, a.id) < std::tie(b.action, b.style, b.id);
+    return std::tie(a.action, a.style, a.take, a.name) < std::tie(b.action, b.style, b.take, b.name);
   });
   for (auto& c : clips) {
     const auto it = has.find(c.action);

@@ -28,4 +28,7 @@ class Sha256 {
 // One-shot helper.
 std::string sha256_hex(std::string_view bytes);
 
+// Feeds `v`'s bits, little-endian, whatever the host's byte order.
+void hash_double(Sha256& h, double v);
+
 }  // namespace stylefill

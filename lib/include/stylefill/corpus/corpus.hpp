@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -160,6 +161,10 @@ class Corpus {
   Result<ClipRecord> clip(std::int64_t id) const;  // not_found for an unknown id
   Result<std::int64_t> clip_count() const;
   Result<std::optional<nlohmann::json>> provenance(std::int64_t clip_id) const;
+  // One member of every provenance document, by clip id: SQLite's json_extract at
+  // `path` (e.g. "$.inputs"), as JSON text for an object, "" where it is absent. Reads
+  // no document into memory whole.
+  Result<std::map<std::int64_t, std::string>> provenance_member(std::string_view path) const;
   Result<SkeletonRecord> skeleton(std::int64_t skeleton_id) const;
 
   // The clip's animation. Skeletons are cached per id, so clips of one skeleton share

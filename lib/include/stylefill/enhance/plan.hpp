@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "stylefill/corpus/corpus.hpp"
+#include "stylefill/enhance/staleness.hpp"
 #include "stylefill/transfer/settings.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
@@ -23,6 +24,10 @@ namespace stylefill::enhance {
 struct PlanFilter {
   std::vector<std::string> styles, actions;
   bool regenerate = false;      // also plan cells that hold only generated clips
+  // Also plan the stale generated clips (staleness.hpp): each input whose clip is stale
+  // is stylized again, its new clip replacing the old one; stale clips that no input
+  // makes any more (target removed, cell captured) are removed.
+  bool refresh = false;
   int max_clips_per_cell = 0;   // stylize at most this many neutral clips per cell (0: all)
 };
 
@@ -31,6 +36,20 @@ struct PlannedInput {
   std::string name, take, hash;
   int frames = 0;
   bool done = false;  // its generated clip is already stored (an interrupted run)
+  std::int64_t replaces = 0;  // refresh: the stale generated clip its new clip replaces (0: none)
+};
+
+// A generated clip whose inputs changed since it was made, and how.
+struct StaleClip {
+  std::int64_t id = 0;
+  std::string name, take, hash;
+  std::vector<StaleReason> reasons;
+  bool removed = false;  // no input makes it any more: refresh deletes it
+};
+
+struct StaleCell {
+  std::string action, style;
+  std::vector<StaleClip> clips;
 };
 
 struct SourceAction {
@@ -51,14 +70,19 @@ struct PlanCell {
 struct Plan {
   std::string neutral;
   std::vector<PlanCell> cells;  // sorted by (style, action); fillable and not
+  std::vector<StaleCell> stale;  // every cell (of the filter) holding stale clips, sorted the same way
   int fillable() const;
+  int stale_clips() const;
+  // With refresh: the stale clips no input makes any more, to delete.
+  std::vector<std::int64_t> removed() const;
   long long total_frames() const;
 };
 
 // Plans from the library (captured clips, see library.hpp) and the corpus coverage.
 // A cell is planned when it has no clip at all, or only generated clips that do not
-// yet cover every neutral input (an interrupted run), or — with regenerate — only
-// generated clips.
+// yet cover every neutral input (an interrupted run or a new input), or — with
+// regenerate — only generated clips, or — with refresh — stale clips. Stale clips are
+// listed whatever the filter's refresh says.
 // The neutral clips' whole-clip spectra are taken from `spectra` and put there when
 // given (a fill's style databases read the same ones); they are computed on `threads`
 // workers (0: OpenMP's default).

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "stylefill/enhance/staleness.hpp"
 #include "stylefill/transfer/pipeline.hpp"
 #include "stylefill/transfer/style_db.hpp"
 
@@ -27,8 +28,12 @@ struct ProvenanceInput {
   const transfer::TransferSettings* settings = nullptr;
   std::string corpus_digest;  // captured clips before the job
   int captured_clips = 0;
+  FillInputs inputs;          // what the clip was made from, as digests (staleness.hpp)
   std::int64_t job_id = 0;
   std::string created_at;     // ISO-8601 UTC
+  // enhance --refresh: the stale clip this one replaces ({clip_id, content_hash,
+  // reasons}), recorded under `volatile`; null otherwise.
+  nlohmann::json replaces;
 };
 
 nlohmann::json provenance_document(const ProvenanceInput& in);
@@ -74,7 +79,7 @@ struct ProvenanceLinks {
   std::int64_t main_source() const;
 };
 
-// Reads the links strictly: "schema" must be "stylefill-provenance" at version 1, and a
+// Reads the links strictly: "schema" must be "stylefill-provenance" at version 1 or 2, and a
 // missing key or a value of the wrong type is a validation error naming `source` and
 // the key's JSON pointer (e.g. "/used/3/share"). Unrelated keys are not inspected.
 Result<ProvenanceLinks> read_provenance_links(const nlohmann::json& doc, const std::string& source);

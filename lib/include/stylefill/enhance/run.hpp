@@ -50,6 +50,9 @@ struct EnhanceReport {
   std::int64_t job_id = 0;  // 0 for a dry run or when there was nothing to do
   int cells_planned = 0, cells_unfillable = 0, cells_filled = 0;
   int clips_written = 0, clips_resumed = 0, clips_replaced = 0;
+  // --refresh: stale clips replaced by a new clip of their take, and stale clips deleted
+  // because no input makes them any more.
+  int clips_refreshed = 0, clips_removed = 0;
   long long frames_written = 0;
   double seconds = 0;
   // Where the wall time went (seconds): loading and decomposing the library, planning,

@@ -5,6 +5,7 @@
 // into the corpus in one transaction, with the ids, takes, provenance and content
 // hashes of a single `enhance` run.
 
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -44,9 +45,10 @@ struct ShardItem {
   std::string input_hash;
 };
 
-// SHA-256 over every item and the cells whose generated clips a --regenerate replaces:
-// shards of one plan have the same digest.
+// SHA-256 over every item, the cells whose generated clips a --regenerate replaces and
+// the stale clips a --refresh removes: shards of one plan have the same digest.
 std::string plan_digest(const std::vector<ShardItem>& items,
-                        const std::vector<std::pair<std::string, std::string>>& replaced_cells);
+                        const std::vector<std::pair<std::string, std::string>>& replaced_cells,
+                        std::span<const std::int64_t> removed_clips = {});
 
 }  // namespace stylefill::enhance
