@@ -90,7 +90,7 @@ void print_stale(const enhance::Plan& plan, std::ostream& out) {
     for (const enhance::StaleClip& c : cell.clips) {
       out << "    " << c.name << " (clip " << c.id << "): ";
       for (std::size_t k = 0; k < c.reasons.size(); ++k) out << (k ? ", " : "") << enhance::to_string(c.reasons[k]);
-      out << (c.removed ? "; --refresh deletes it" : "; --refresh makes it again") << '\n';
+      out << (c.removed ? "; --refresh deletes it" : "") << '\n';
     }
   }
 }
@@ -100,10 +100,8 @@ nlohmann::json stale_json(const enhance::Plan& plan) {
   for (const enhance::StaleCell& cell : plan.stale) {
     nlohmann::json clips = nlohmann::json::array();
     for (const enhance::StaleClip& c : cell.clips) {
-      nlohmann::json reasons = nlohmann::json::array();
-      for (const enhance::StaleReason r : c.reasons) reasons.push_back(enhance::to_string(r));
       clips.push_back({{"id", c.id}, {"name", c.name}, {"take", c.take}, {"content_hash", c.hash},
-                       {"reasons", reasons}, {"removed_by_refresh", c.removed}});
+                       {"reasons", enhance::reasons_json(c.reasons)}, {"removed_by_refresh", c.removed}});
     }
     cells.push_back({{"action", cell.action}, {"style", cell.style}, {"clips", clips}});
   }

@@ -19,10 +19,11 @@ CREATE TABLE analysis_cache (
 ) STRICT;
 
 -- The running sums of a skeleton topology's rotation reference
--- (motion::RotationReferenceBuilder) over its captured clips with id <= last_id, in id
--- order. digest is the SHA-256 of those clips' (id, content hash) list: when the same
--- clips are still there, a fill adds only the clips imported since (larger ids) and
--- gets the bits of summing them all again. Otherwise the row is stale and rebuilt.
+-- (motion::RotationReferenceBuilder) over its first `clips` reference members (its
+-- neutral clips, library::reference_members) in canonical order, the last one last_id.
+-- digest is the SHA-256 of those clips' (id, content hash) list: when the same clips
+-- still come first, a fill adds only the members after them and gets the bits of
+-- summing them all again. Otherwise the row is stale and rebuilt.
 CREATE TABLE analysis_reference (
   topology TEXT PRIMARY KEY CHECK (length(topology) = 64),
   key      TEXT NOT NULL CHECK (length(key) = 64),

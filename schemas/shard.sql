@@ -3,7 +3,7 @@
 -- complete), read by `stylefill merge`. It never holds captured clips: the corpus
 -- it belongs to is named by corpus_state (enhance/shard.hpp, corpus_state_digest).
 
--- Key/value header. format = 'stylefill-shard', shard_version = '1'; tool_version and
+-- Key/value header. format = 'stylefill-shard', shard_version = '2'; tool_version and
 -- git_commit of the build that ran it; settings_hash (SHA-256 of the transfer settings
 -- JSON); corpus_state; plan_digest (enhance/shard.hpp, plan_digest); shard_index (K)
 -- and shard_count (N); job_config (JSON, the job record's config); replaced_cells

@@ -11,6 +11,7 @@
 
 #include "cli_support.hpp"
 #include "db_support.hpp"
+#include "stylefill/enhance/staleness.hpp"
 #include "support.hpp"
 
 namespace stylefill::staleness_test {
@@ -111,6 +112,58 @@ std::map<std::string, std::string> stale_of(const nlohmann::json& plan) {
 
 int check_code(const fs::path& db, const fs::path& log) { return test::run_cli({"enhance", db.string(), "--check"}, log).code; }
 
+TEST_CASE("staleness (procedural): a late styled clip stales its style's fill only, a late neutral one every fill, the import order changes no bit, and --refresh gives a fresh fill's corpus") {
+  test::TempDir dir("stale-synth");
+  const fs::path log = dir.path / "log";
+  const fs::path a = test::synth_corpus(dir.path, "a.db");  // DIR/bvh, 13 clips, 3 cells
+  const fs::path extra = test::extra_clip(dir.path);          // walk_proud_002
+  // A second neutral take of kick, from the other synth run: a new target for kick's 3 cells.
+  const fs::path kick2 = dir.path / "extra2" / "kick_neutral_002.bvh";
+  fs::create_directories(kick2.parent_path());
+  fs::copy_file(dir.path / "other" / "kick_neutral_001.bvh", kick2);
+  const auto synth_import = [&](const fs::path& db, const fs::path& what) { run_ok(test::synth_import_args(db, what), log); };
+  run_ok({"enhance", a.string(), "--quiet"}, log);
+  CHECK(check_code(a, log) == 0);
+
+  // The styled take: proud's database gains a pair, so kick x proud's fill is stale, alone.
+  synth_import(a, extra);
+  CHECK(stale_of(plan_json(a, log)) == std::map<std::string, std::string>{{"kick/proud/001-gen", "style_database"}});
+  CHECK(check_code(a, log) == 1);
+  run_ok({"enhance", a.string(), "--refresh", "--quiet"}, log);
+  CHECK(check_code(a, log) == 0);
+
+  // The neutral take: a new input for kick's 3 cells (plain enhance fills those), and the
+  // reference moves, so the 3 fills there were are stale.
+  synth_import(a, kick2);
+  const auto stale = stale_of(plan_json(a, log));
+  CHECK(stale.size() == 3);
+  for (const auto& [take, reasons] : stale) CHECK(reasons == "rotation_reference");
+  run_ok({"enhance", a.string(), "--refresh", "--quiet"}, log);
+  CHECK(check_code(a, log) == 0);
+  CHECK(test::sql_count(a, "SELECT count(*) FROM clips WHERE origin = 'generated'") == 6);
+
+  // The same clips imported at once, and in the other order (the new takes first, the
+  // rest in a second import), with and without the analysis cache: the same cells.
+  fs::create_directories(dir.path / "all");
+  for (const auto& e : fs::directory_iterator(dir.path / "bvh")) fs::copy_file(e.path(), dir.path / "all" / e.path().filename());
+  fs::copy_file(extra, dir.path / "all" / extra.filename());
+  fs::copy_file(kick2, dir.path / "all" / kick2.filename());
+  const fs::path fresh = dir.path / "fresh.db", reversed = dir.path / "reversed.db";
+  synth_import(fresh, dir.path / "all");
+  run_ok({"enhance", fresh.string(), "--quiet", "--no-cache"}, log);
+  synth_import(reversed, kick2);
+  synth_import(reversed, extra);
+  synth_import(reversed, dir.path / "bvh");  // its neutral clips sort before kick2: the sums are redone
+  run_ok({"enhance", reversed.string(), "--quiet"}, log);
+  CHECK(cells(a) == cells(fresh));
+  CHECK(cells(reversed) == cells(fresh));
+  CHECK(test::sql_column(reversed, "SELECT name FROM clips WHERE origin = 'captured' ORDER BY id") !=
+        test::sql_column(fresh, "SELECT name FROM clips WHERE origin = 'captured' ORDER BY id"));  // other ids
+  // Every refreshed or fresh clip records this tool's fill engine.
+  for (const std::string& e : test::sql_column(a, "SELECT json_extract(document, '$.inputs.engine') FROM provenance"))
+    CHECK(e == std::to_string(enhance::kFillEngine));
+}
+
 TEST_CASE("staleness (Bandai): a styled clip imported after a fill stales its style's 9 fills only, --refresh makes those and gives a fresh fill's corpus") {
   test::TempDir dir("stale-added");
   const auto data = test::bandai_dir();
@@ -132,6 +185,9 @@ TEST_CASE("staleness (Bandai): a styled clip imported after a fill stales its st
     CHECK(take.find("/old/") != std::string::npos);
     CHECK(reasons == "style_database");
   }
+  // --max-clips-per-cell reaches the plan (1 input per cell, not call's 2).
+  for (const auto& cell : plan_json(a, log, {"--regenerate", "--max-clips-per-cell", "1"})["cells"])
+    CHECK(cell["inputs"].size() == 1);
   const test::CliRun text = test::run_cli({"plan", a.string()}, log);
   CHECK(text.out.find("9 stale generated clips in 6 cells") != std::string::npos);
   // The default enhance fills missing cells only, and says how to refresh.

@@ -42,6 +42,16 @@ class CorpusSink final : public ClipSink {
     std::size_t n = 0;
     for (GeneratedClip& g : clips) {
       if (o_.filter.refresh) {
+        // A clip refused as a duplicate must not have cost its take the old clip.
+        SF_ASSIGN(const std::int64_t other, same_content_elsewhere(corpus_, g.content_hash, g.labels));
+        if (other != 0) {
+          duplicate = make_error(ErrorCode::conflict,
+                                 "the clip generated for " + g.labels.action + "/" + g.labels.style + " from '" +
+                                     g.source_name + "' has the same content as clip " + std::to_string(other) +
+                                     "; nothing was written for it, and its take keeps its stale clip",
+                                 corpus_.path());
+          break;
+        }
         SF_ASSIGN(const int gone, delete_generated_take(corpus_, g.labels));
         refreshed += gone;
       }

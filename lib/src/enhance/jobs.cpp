@@ -13,6 +13,7 @@ nlohmann::json job_config(const EnhanceOptions& o) {
                            {"styles", o.filter.styles},
                            {"actions", o.filter.actions},
                            {"regenerate", o.filter.regenerate},
+                           {"refresh", o.filter.refresh},
                            {"max_clips_per_cell", o.filter.max_clips_per_cell},
                            {"threads", o.threads}};
   if (!o.job_config_extra.empty()) config["extra"] = nlohmann::json::parse(o.job_config_extra, nullptr, false);
@@ -39,6 +40,7 @@ Status finish_job(corpus::Corpus& corpus, std::int64_t job, const std::string& s
   const nlohmann::json counts = {{"cells_planned", r.cells_planned},     {"cells_unfillable", r.cells_unfillable},
                                  {"cells_filled", r.cells_filled},       {"clips_written", r.clips_written},
                                  {"clips_resumed", r.clips_resumed},     {"clips_replaced", r.clips_replaced},
+                                 {"clips_refreshed", r.clips_refreshed}, {"clips_removed", r.clips_removed},
                                  {"frames_written", r.frames_written},   {"seconds", r.seconds}};
   SF_ASSIGN(auto st, corpus.database().prepare("UPDATE jobs SET status = ?1, finished_at = ?2, counts = ?3 WHERE id = ?4"));
   SF_TRY(st.bind_all(status, utc_now(), counts.dump(), job));
@@ -84,6 +86,16 @@ Result<int> delete_generated_take(corpus::Corpus& corpus, const corpus::ClipLabe
   SF_TRY(st.bind_all(labels.action, labels.style, labels.take));
   SF_TRY(st.run());
   return sqlite3_changes(db.handle());
+}
+
+Result<std::int64_t> same_content_elsewhere(corpus::Corpus& corpus, const std::string& hash,
+                                            const corpus::ClipLabels& labels) {
+  SF_ASSIGN(auto st, corpus.database().prepare(
+                         "SELECT id FROM clips WHERE hash = ?1 AND NOT (action = ?2 AND style = ?3 AND take = ?4 AND "
+                         "origin = 'generated')"));
+  SF_TRY(st.bind_all(hash, labels.action, labels.style, labels.take));
+  SF_ASSIGN(const bool row, st.step());
+  return row ? st.column_int(0) : std::int64_t{0};
 }
 
 }  // namespace stylefill::enhance

@@ -32,5 +32,10 @@ Result<int> delete_generated_ids(corpus::Corpus& corpus, std::span<const std::in
 // --refresh: drops the generated clip of (action, style, take), which a new clip of that
 // take replaces; how many (0 or 1). Runs in the caller's transaction.
 Result<int> delete_generated_take(corpus::Corpus& corpus, const corpus::ClipLabels& labels);
+// The clip other than the generated clip of `labels`' take that holds content `hash`, or
+// 0: a refreshed clip that would be refused as a duplicate is found before its take's
+// old clip is deleted.
+Result<std::int64_t> same_content_elsewhere(corpus::Corpus& corpus, const std::string& hash,
+                                            const corpus::ClipLabels& labels);
 
 }  // namespace stylefill::enhance

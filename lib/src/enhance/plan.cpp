@@ -40,6 +40,11 @@ class CurrentInputs {
                 const transfer::TransferSettings& settings)
       : library_(library), neutral_(neutral), settings_(settings_digest(settings)) {}
 
+  // Whether the style has a source on the target's skeleton (a style database to build).
+  bool fillable(const transfer::LibraryClip& target, const std::string& style) {
+    return !style_database_clips(library_, neutral_, style, target.skeleton).empty();
+  }
+
   FillInputs of(const transfer::LibraryClip& target, const std::string& style) {
     FillInputs in;
     in.target = target_digest(target);
@@ -83,15 +88,53 @@ Result<std::map<CellKey, std::vector<StaleClip>>> find_stale(
     } else if (!target) {
       sc.reasons.push_back(StaleReason::target_removed);
       sc.removed = true;
+    } else if (!current.fillable(*target, g.style)) {
+      sc.reasons.push_back(StaleReason::cell_unfillable);
+      sc.removed = true;
     } else if (const auto r = recorded.find(g.id); r == recorded.end() || r->second.empty()) {
       sc.reasons.push_back(StaleReason::unrecorded);
     } else {
-      SF_ASSIGN(const FillInputs in, parse_inputs(r->second, corpus.path() + ": clip " + std::to_string(g.id)));
-      sc.reasons = stale_reasons(in, current.of(*target, g.style));
+      const std::string where = corpus.path() + ": clip " + std::to_string(g.id);
+      SF_ASSIGN(const FillInputs in, parse_inputs(r->second, where));
+      SF_ASSIGN(sc.reasons, stale_reasons(in, current.of(*target, g.style), where));
     }
     if (!sc.reasons.empty()) out[{g.action, g.style}].push_back(std::move(sc));
   }
   return out;
+}
+
+// Each neutral clip's whole-clip skeletal power (Eq. 6) on its skeleton's layout (the
+// first neutral clip's DOFs), clip by clip in parallel, by clip id. The spectra go to
+// `spectra` when given: the style databases read the same ones.
+std::map<std::int64_t, Eigen::VectorXd> neutral_powers(const std::vector<const transfer::LibraryClip*>& neutral,
+                                                       const transfer::TransferSettings& settings,
+                                                       transfer::SpectrumCache* spectra, int threads) {
+  std::map<std::string, std::vector<motion::DofInfo>> layout;  // per skeleton
+  for (const auto* c : neutral)
+    if (!layout.count(c->skeleton)) layout[c->skeleton] = c->motion->dofs;
+  spectral::FftPlans plans;
+  for (const auto* c : neutral) plans.prepare(c->motion->frame_count);
+  std::vector<Eigen::VectorXd> p(neutral.size());
+  const int workers = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel num_threads(workers)
+  {
+    std::optional<spectral::FftScratch> scratch;
+#pragma omp for schedule(dynamic)
+    for (int i = 0; i < static_cast<int>(neutral.size()); ++i) {
+      const transfer::LibraryClip& c = *neutral[i];
+      const std::vector<motion::DofInfo>& on = layout.at(c.skeleton);
+      std::shared_ptr<const transfer::ClipSpectrum> s = spectra ? spectra->find(c.motion, on) : nullptr;
+      if (!s) {
+        if (!scratch) scratch.emplace(std::max(1, plans.max_length()));
+        s = std::make_shared<const transfer::ClipSpectrum>(transfer::clip_spectrum(*c.motion, on, plans, *scratch));
+        if (spectra) spectra->put(c.motion, on, s);
+      }
+      p[i] = transfer::clip_power(*s, settings.power);
+    }
+  }
+  std::map<std::int64_t, Eigen::VectorXd> power;
+  for (std::size_t i = 0; i < neutral.size(); ++i) power[neutral[i]->id] = std::move(p[i]);
+  return power;
 }
 
 }  // namespace
@@ -149,42 +192,15 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
   std::map<std::tuple<std::string, std::string, std::string>, std::int64_t> have;  // the clip's id
   for (const auto& g : generated) have[{g.action, g.style, g.take}] = g.id;
 
-  // The neutral clips by action (library order), and each one's whole-clip skeletal
-  // power on its skeleton's layout, clip by clip in parallel. The spectra go to
-  // `spectra` when given: the style databases read the same ones.
-  std::map<std::string, std::vector<motion::DofInfo>> layout;  // per skeleton
+  // The neutral clips by action (library order), and each one's whole-clip skeletal power.
   std::map<std::string, std::vector<const transfer::LibraryClip*>> neutral_of;
   std::vector<const transfer::LibraryClip*> neutral;
   for (const auto& c : library)
     if (c.style == cov.neutral) {
-      if (!layout.count(c.skeleton)) layout[c.skeleton] = c.motion->dofs;
       neutral_of[c.action].push_back(&c);
       neutral.push_back(&c);
     }
-  std::map<std::int64_t, Eigen::VectorXd> power;
-  {
-    spectral::FftPlans plans;
-    for (const auto* c : neutral) plans.prepare(c->motion->frame_count);
-    std::vector<Eigen::VectorXd> p(neutral.size());
-    const int workers = threads > 0 ? threads : omp_get_max_threads();
-#pragma omp parallel num_threads(workers)
-    {
-      std::optional<spectral::FftScratch> scratch;
-#pragma omp for schedule(dynamic)
-      for (int i = 0; i < static_cast<int>(neutral.size()); ++i) {
-        const transfer::LibraryClip& c = *neutral[i];
-        const std::vector<motion::DofInfo>& on = layout.at(c.skeleton);
-        std::shared_ptr<const transfer::ClipSpectrum> s = spectra ? spectra->find(c.motion, on) : nullptr;
-        if (!s) {
-          if (!scratch) scratch.emplace(std::max(1, plans.max_length()));
-          s = std::make_shared<const transfer::ClipSpectrum>(transfer::clip_spectrum(*c.motion, on, plans, *scratch));
-          if (spectra) spectra->put(c.motion, on, s);
-        }
-        p[i] = transfer::clip_power(*s, settings.power);
-      }
-    }
-    for (std::size_t i = 0; i < neutral.size(); ++i) power[neutral[i]->id] = std::move(p[i]);
-  }
+  const std::map<std::int64_t, Eigen::VectorXd> power = neutral_powers(neutral, settings, spectra, threads);
 
   CurrentInputs current(library, cov.neutral, settings);
   SF_ASSIGN(const auto stale, find_stale(corpus, cov, generated, neutral_of, current, [&](const std::string& a, const std::string& st) {

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <map>
 #include <optional>
@@ -223,8 +224,13 @@ class Fill {
         loaded_style = group.style;
         report_.t_library += lap();
       }
-      auto synth = synthesizer_for(group, db_digest_);
+      auto synth = synthesizer_for(group);
       if (!synth.ok()) return finish_writer(writer, synth.take_error());
+      {
+        std::vector<const transfer::LibraryClip*> kept;
+        for (const transfer::LibraryClip& c : (*synth)->db().clips()) kept.push_back(&c);
+        db_digest_ = style_database_digest(kept);
+      }
       report_.t_style_db += lap();
       const std::size_t batch = static_cast<std::size_t>(std::max(1, o_.batch_clips));
       for (std::size_t b0 = 0; b0 < group.items.size() && !interrupted(); b0 += batch) {
@@ -245,11 +251,8 @@ class Fill {
   nlohmann::json replaces_json(std::int64_t id) const {
     for (const StaleCell& cell : report_.plan.stale)
       for (const StaleClip& c : cell.clips)
-        if (c.id == id) {
-          nlohmann::json reasons = nlohmann::json::array();
-          for (StaleReason r : c.reasons) reasons.push_back(to_string(r));
-          return {{"clip_id", c.id}, {"content_hash", c.hash}, {"reasons", reasons}};
-        }
+        if (c.id == id) return {{"clip_id", c.id}, {"content_hash", c.hash}, {"reasons", reasons_json(c.reasons)}};
+    assert(!"a planned input replaces a clip the plan does not list as stale");
     return nullptr;
   }
 
@@ -260,12 +263,10 @@ class Fill {
     return e;
   }
 
-  // The database of one group: the neutral clips and the style's of its skeleton; `digest`
-  // gets style_database_digest of them, for provenance's inputs.
-  Result<std::unique_ptr<library::StyleSynthesizer>> synthesizer_for(const WorkGroup& group, std::string& digest) {
+  // The database of one group: the neutral clips and the style's of its skeleton.
+  Result<std::unique_ptr<library::StyleSynthesizer>> synthesizer_for(const WorkGroup& group) {
     const std::vector<const transfer::LibraryClip*> from =
         style_database_clips(library_->clips(), report_.plan.neutral, group.style, group.skeleton);
-    digest = style_database_digest(from);
     std::vector<transfer::LibraryClip> clips;
     for (const transfer::LibraryClip* c : from) clips.push_back(*c);
     std::vector<int> lengths;

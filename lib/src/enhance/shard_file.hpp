@@ -13,7 +13,7 @@
 namespace stylefill::enhance {
 
 inline constexpr std::string_view kShardFormat = "stylefill-shard";
-inline constexpr int kShardVersion = 1;
+inline constexpr int kShardVersion = 2;  // 2: the header's removed_clips
 
 struct ShardHeader {
   std::string tool_version, git_commit, settings_hash, corpus_state, plan_digest;

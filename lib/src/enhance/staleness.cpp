@@ -1,6 +1,8 @@
 #include "stylefill/enhance/staleness.hpp"
 
+#include <algorithm>
 #include <map>
+#include <tuple>
 
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/transfer/settings_json.hpp"
@@ -29,9 +31,13 @@ std::vector<const transfer::LibraryClip*> style_database_clips(std::span<const t
 std::string target_digest(const transfer::LibraryClip& target) { return target.hash; }
 
 std::string style_database_digest(std::span<const transfer::LibraryClip* const> clips) {
+  std::vector<const transfer::LibraryClip*> sorted(clips.begin(), clips.end());
+  std::sort(sorted.begin(), sorted.end(), [](const transfer::LibraryClip* a, const transfer::LibraryClip* b) {
+    return std::tie(a->name, a->action, a->style, a->take) < std::tie(b->name, b->action, b->style, b->take);
+  });
   Sha256 h;
   h.update("stylefill-style-database-inputs-v1\n");
-  for (const transfer::LibraryClip* c : clips)
+  for (const transfer::LibraryClip* c : sorted)
     h.update(c->name + '\t' + c->action + '\t' + c->style + '\t' + c->take + '\t' + c->hash + '\n');
   return h.hex();
 }
@@ -45,7 +51,13 @@ std::string rotation_reference_digest(const motion::RotationReference& reference
 }
 
 std::string settings_digest(const transfer::TransferSettings& settings) {
-  return sha256_hex(transfer::to_json(settings).dump());
+  Sha256 h;
+  h.update("stylefill-settings-v1\n" + transfer::to_json(settings).dump() + "\n");
+  // The motion settings the JSON leaves out (only the library sets them): the DOFs read them.
+  const motion::MotionSettings& m = settings.motion;
+  h.update("motion " + std::to_string(m.up_axis) + " " + std::to_string(static_cast<int>(m.rotations)) + " ");
+  hash_double(h, m.constant_epsilon);
+  return h.hex();
 }
 
 nlohmann::json inputs_json(const FillInputs& in) {
@@ -78,6 +90,7 @@ const char* to_string(StaleReason r) {
     case StaleReason::target_changed: return "target_changed";
     case StaleReason::target_removed: return "target_removed";
     case StaleReason::cell_captured: return "cell_captured";
+    case StaleReason::cell_unfillable: return "cell_unfillable";
     case StaleReason::style_database: return "style_database";
     case StaleReason::rotation_reference: return "rotation_reference";
     case StaleReason::settings: return "settings";
@@ -87,7 +100,19 @@ const char* to_string(StaleReason r) {
   return "?";
 }
 
-std::vector<StaleReason> stale_reasons(const FillInputs& recorded, const FillInputs& current) {
+nlohmann::json reasons_json(std::span<const StaleReason> reasons) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const StaleReason r : reasons) out.push_back(to_string(r));
+  return out;
+}
+
+Result<std::vector<StaleReason>> stale_reasons(const FillInputs& recorded, const FillInputs& current,
+                                               const std::string& source) {
+  if (recorded.engine > current.engine)
+    return make_error(ErrorCode::conflict,
+                      "made by fill engine " + std::to_string(recorded.engine) + ", newer than this stylefill's (" +
+                          std::to_string(current.engine) + "); use the newer stylefill",
+                      source);
   std::vector<StaleReason> out;
   if (recorded.target != current.target) out.push_back(StaleReason::target_changed);
   if (recorded.style_database != current.style_database) out.push_back(StaleReason::style_database);

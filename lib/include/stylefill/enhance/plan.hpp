@@ -24,11 +24,11 @@ namespace stylefill::enhance {
 struct PlanFilter {
   std::vector<std::string> styles, actions;
   bool regenerate = false;      // also plan cells that hold only generated clips
+  int max_clips_per_cell = 0;   // stylize at most this many neutral clips per cell (0: all)
   // Also plan the stale generated clips (staleness.hpp): each input whose clip is stale
   // is stylized again, its new clip replacing the old one; stale clips that no input
-  // makes any more (target removed, cell captured) are removed.
+  // makes any more (target removed, cell captured, cell unfillable) are removed.
   bool refresh = false;
-  int max_clips_per_cell = 0;   // stylize at most this many neutral clips per cell (0: all)
 };
 
 struct PlannedInput {

@@ -44,8 +44,9 @@ std::vector<const transfer::LibraryClip*> style_database_clips(std::span<const t
                                                                const std::string& neutral, const std::string& style,
                                                                const std::string& skeleton);
 
-// The digests (see above). `clips` are the style database's input clips, in the
-// library's (canonical) order.
+// The digests (see above). `clips` are a style database's clips, in any order (the
+// digest sorts them canonically): the fill hashes what StyleDb::build kept, the plan
+// style_database_clips, so a plan that disagrees with the build reads stale, never fresh.
 std::string target_digest(const transfer::LibraryClip& target);
 std::string style_database_digest(std::span<const transfer::LibraryClip* const> clips);
 std::string rotation_reference_digest(const motion::RotationReference& reference);
@@ -57,12 +58,18 @@ nlohmann::json inputs_json(const FillInputs& in);
 Result<FillInputs> parse_inputs(const std::string& text, const std::string& source);
 
 // Why a generated clip is stale, one word per input that changed.
-// cell_captured: the cell has captured clips now, so it is no longer filled.
+// target_removed, cell_captured (the cell has captured clips now) and cell_unfillable
+// (the style has no source on the skeleton any more): no input makes the clip any more.
 enum class StaleReason {
-  target_changed, target_removed, cell_captured, style_database, rotation_reference, settings, engine, unrecorded
+  target_changed, target_removed, cell_captured, cell_unfillable, style_database, rotation_reference, settings,
+  engine, unrecorded
 };
 const char* to_string(StaleReason r);
-// The reasons `recorded` differs from `current` (empty: fresh).
-std::vector<StaleReason> stale_reasons(const FillInputs& recorded, const FillInputs& current);
+nlohmann::json reasons_json(std::span<const StaleReason> reasons);  // their names
+// The reasons `recorded` differs from `current` (empty: fresh). A clip made by a newer
+// fill engine than this tool's is an error naming `source`: this tool would make it
+// worse, not fresher.
+Result<std::vector<StaleReason>> stale_reasons(const FillInputs& recorded, const FillInputs& current,
+                                               const std::string& source);
 
 }  // namespace stylefill::enhance

@@ -17,7 +17,7 @@ namespace stylefill::eval {
 struct EvalCorpus {
   std::string neutral;  // the corpus's neutral style
   std::string source;   // the corpus path, for messages
-  std::vector<library::CapturedClip> captured;         // id order
+  std::vector<library::CapturedClip> captured;         // canonical order (corpus::canonical_less)
   std::vector<Eigen::VectorXd> features;               // clip_features per captured clip
   std::map<std::string, Eigen::VectorXd> neutral_mean;  // per action: mean features of its neutral clips
   std::vector<std::string> styles, actions;            // sorted

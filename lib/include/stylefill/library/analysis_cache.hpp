@@ -87,7 +87,7 @@ std::string dofs_key(std::string_view clip_hash, std::string_view prefix);
 // The key of the reference rows: the tool version (the sums depend on the code only),
 // and whether an import or a fill wrote the row.
 std::string reference_key(bool from_import = false);
-// SHA-256 of a topology's clip list, "id hash\n" per clip in id order.
+// SHA-256 of a topology's reference members, "id hash\n" per clip in canonical order.
 std::string reference_digest(std::span<const std::pair<std::int64_t, std::string>> id_hash);
 
 // Reads rows (for every mode but off) and counts what it finds. Not thread-safe: one
