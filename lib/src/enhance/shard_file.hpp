@@ -13,13 +13,14 @@
 namespace stylefill::enhance {
 
 inline constexpr std::string_view kShardFormat = "stylefill-shard";
-inline constexpr int kShardVersion = 1;
+inline constexpr int kShardVersion = 2;  // 2: the header's removed_clips
 
 struct ShardHeader {
   std::string tool_version, git_commit, settings_hash, corpus_state, plan_digest;
   int index = 0, count = 0;
   nlohmann::json job_config;
   std::vector<std::pair<std::string, std::string>> replaced_cells;
+  std::vector<std::int64_t> removed_clips;  // --refresh: stale clips the merge deletes
 };
 
 // One generated clip as a shard stores it.

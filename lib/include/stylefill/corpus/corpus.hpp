@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -52,6 +53,12 @@ struct ClipRecord {
   double duration() const { return frame_time * frame_count; }
 };
 
+// The order fills and evaluations read captured clips in: by name, then action, style
+// and take (unique per clip), bytewise. A function of the clips alone, unlike ids, so a
+// corpus imported in another order sums, blends and fills in the same order, to the bit.
+bool canonical_less(const ClipRecord& a, const ClipRecord& b);
+void sort_canonical(std::vector<ClipRecord>& clips);
+
 // A stored skeleton's facts.
 struct SkeletonRecord {
   std::int64_t id = 0;
@@ -76,6 +83,11 @@ struct NewClip {
   // encode_frames/content_hash give (load_animation re-checks the hash on every read).
   const std::vector<unsigned char>* frames_blob = nullptr;
   std::optional<std::string> content_hash;
+  // A captured clip whose (action, style, take) already belongs to a captured clip of
+  // other content replaces that clip (deleted in the same transaction, its cached
+  // analyses with it) instead of being refused. Generated clips derived from it stay,
+  // and are stale (enhance/staleness.hpp).
+  bool replace = false;
 };
 
 // What an insert did: a new row, or nothing because the same content is already
@@ -84,6 +96,7 @@ struct InsertOutcome {
   std::int64_t clip_id = 0;
   bool duplicate = false;
   std::string hash;
+  std::int64_t replaced = 0;  // NewClip::replace: the captured clip it replaced, or 0
   // "clip N" or "duplicate of clip N (same content hash)".
   std::string describe() const;
 };
@@ -148,6 +161,10 @@ class Corpus {
   Result<ClipRecord> clip(std::int64_t id) const;  // not_found for an unknown id
   Result<std::int64_t> clip_count() const;
   Result<std::optional<nlohmann::json>> provenance(std::int64_t clip_id) const;
+  // One member of every provenance document, by clip id: SQLite's json_extract at
+  // `path` (e.g. "$.inputs"), as JSON text for an object, "" where it is absent. Reads
+  // no document into memory whole.
+  Result<std::map<std::int64_t, std::string>> provenance_member(std::string_view path) const;
   Result<SkeletonRecord> skeleton(std::int64_t skeleton_id) const;
 
   // The clip's animation. Skeletons are cached per id, so clips of one skeleton share
