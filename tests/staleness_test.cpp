@@ -1,6 +1,7 @@
-// Stale fills on the real Bandai corpus: plan lists them with their reasons, --check
-// gates on them, --refresh makes exactly those again, and the corpus it leaves is, cell
-// for cell and hash for hash, the one a fresh fill of the same captured clips makes.
+// Stale fills, on the procedural corpus and the real Bandai one: plan lists them with
+// their reasons, --check gates on them, --refresh makes exactly those again, and the
+// corpus it leaves is, cell for cell and hash for hash, the one a fresh fill of the same
+// captured clips makes.
 #include <doctest/doctest.h>
 #include <signal.h>
 
@@ -159,9 +160,25 @@ TEST_CASE("staleness (procedural): a late styled clip stales its style's fill on
   CHECK(cells(reversed) == cells(fresh));
   CHECK(test::sql_column(reversed, "SELECT name FROM clips WHERE origin = 'captured' ORDER BY id") !=
         test::sql_column(fresh, "SELECT name FROM clips WHERE origin = 'captured' ORDER BY id"));  // other ids
+  // Every source of a style gone: its fills are removed, as a fresh fill would not make them.
+  test::exec_sql(a, "PRAGMA foreign_keys = ON; DELETE FROM clips WHERE style = 'tired' AND origin = 'captured'");
+  CHECK(stale_of(plan_json(a, log)) == std::map<std::string, std::string>{{"kick/tired/001-gen", "cell_unfillable"},
+                                                                          {"kick/tired/002-gen", "cell_unfillable"}});
+  run_ok({"enhance", a.string(), "--refresh", "--quiet"}, log);
+  CHECK(test::sql_count(a, "SELECT count(*) FROM clips WHERE style = 'tired'") == 0);
+  CHECK(check_code(a, log) == 0);
   // Every refreshed or fresh clip records this tool's fill engine.
   for (const std::string& e : test::sql_column(a, "SELECT json_extract(document, '$.inputs.engine') FROM provenance"))
     CHECK(e == std::to_string(enhance::kFillEngine));
+  // A clip of a newer fill engine is listed, and a refresh refuses to make it older.
+  test::exec_sql(a, "UPDATE provenance SET document = json_set(document, '$.inputs.engine', 99) WHERE clip_id = "
+                    "(SELECT min(id) FROM clips WHERE origin = 'generated')");
+  CHECK(stale_of(plan_json(a, log)).size() == 1);
+  CHECK(stale_of(plan_json(a, log)).begin()->second == "engine_newer");
+  const test::CliRun newer = test::run_cli({"enhance", a.string(), "--refresh", "--quiet"}, log);
+  CHECK(newer.code == 1);
+  CHECK(newer.err.find("newer stylefill") != std::string::npos);
+  CHECK(check_code(a, log) == 1);
 }
 
 TEST_CASE("staleness (Bandai): a styled clip imported after a fill stales its style's 9 fills only, --refresh makes those and gives a fresh fill's corpus") {
@@ -185,7 +202,7 @@ TEST_CASE("staleness (Bandai): a styled clip imported after a fill stales its st
     CHECK(take.find("/old/") != std::string::npos);
     CHECK(reasons == "style_database");
   }
-  // --max-clips-per-cell reaches the plan (1 input per cell, not call's 2).
+  // --max-clips-per-cell reaches the plan (1 input per cell; call has 2).
   for (const auto& cell : plan_json(a, log, {"--regenerate", "--max-clips-per-cell", "1"})["cells"])
     CHECK(cell["inputs"].size() == 1);
   const test::CliRun text = test::run_cli({"plan", a.string()}, log);

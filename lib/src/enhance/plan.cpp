@@ -42,7 +42,9 @@ class CurrentInputs {
 
   // Whether the style has a source on the target's skeleton (a style database to build).
   bool fillable(const transfer::LibraryClip& target, const std::string& style) {
-    return !style_database_clips(library_, neutral_, style, target.skeleton).empty();
+    const auto [it, fresh] = fillable_.try_emplace({style, target.skeleton}, false);
+    if (fresh) it->second = !style_database_clips(library_, neutral_, style, target.skeleton).empty();
+    return it->second;
   }
 
   FillInputs of(const transfer::LibraryClip& target, const std::string& style) {
@@ -64,6 +66,7 @@ class CurrentInputs {
   const std::string settings_;
   std::map<std::pair<std::string, std::string>, std::string> databases_;
   std::map<std::string, std::string> references_;
+  std::map<std::pair<std::string, std::string>, bool> fillable_;
 };
 
 // Every generated clip of a wanted cell checked against what a fill would read now:
@@ -94,9 +97,8 @@ Result<std::map<CellKey, std::vector<StaleClip>>> find_stale(
     } else if (const auto r = recorded.find(g.id); r == recorded.end() || r->second.empty()) {
       sc.reasons.push_back(StaleReason::unrecorded);
     } else {
-      const std::string where = corpus.path() + ": clip " + std::to_string(g.id);
-      SF_ASSIGN(const FillInputs in, parse_inputs(r->second, where));
-      SF_ASSIGN(sc.reasons, stale_reasons(in, current.of(*target, g.style), where));
+      SF_ASSIGN(const FillInputs in, parse_inputs(r->second, corpus.path() + ": clip " + std::to_string(g.id)));
+      sc.reasons = stale_reasons(in, current.of(*target, g.style));
     }
     if (!sc.reasons.empty()) out[{g.action, g.style}].push_back(std::move(sc));
   }

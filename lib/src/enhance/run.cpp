@@ -146,7 +146,21 @@ class Fill {
     SF_ASSIGN(report_.plan, make_plan(corpus_, library_->clips(), o_.filter, o_.settings, &spectra_,
                                          o_.threads > 0 ? o_.threads : omp_get_max_threads()));
     report_.t_plan = lap();
+    if (o_.filter.refresh && !o_.dry_run) SF_TRY(refuse_newer_engine());
     for (const auto& c : report_.plan.cells) (c.unfillable.empty() ? report_.cells_planned : report_.cells_unfillable) += 1;
+    return {};
+  }
+
+  // A refresh would remake a clip of a newer fill engine with this older one: refused.
+  Status refuse_newer_engine() const {
+    for (const StaleCell& cell : report_.plan.stale)
+      for (const StaleClip& c : cell.clips)
+        if (std::count(c.reasons.begin(), c.reasons.end(), StaleReason::engine_newer) > 0)
+          return make_error(ErrorCode::conflict,
+                            "clip " + std::to_string(c.id) + " (" + c.name + ") was made by a newer stylefill (its "
+                            "fill engine is newer than this one's, " + std::to_string(kFillEngine) +
+                            "); refresh with that one",
+                            corpus_.path());
     return {};
   }
 

@@ -95,6 +95,7 @@ const char* to_string(StaleReason r) {
     case StaleReason::rotation_reference: return "rotation_reference";
     case StaleReason::settings: return "settings";
     case StaleReason::engine: return "engine";
+    case StaleReason::engine_newer: return "engine_newer";
     case StaleReason::unrecorded: return "unrecorded";
   }
   return "?";
@@ -106,19 +107,14 @@ nlohmann::json reasons_json(std::span<const StaleReason> reasons) {
   return out;
 }
 
-Result<std::vector<StaleReason>> stale_reasons(const FillInputs& recorded, const FillInputs& current,
-                                               const std::string& source) {
-  if (recorded.engine > current.engine)
-    return make_error(ErrorCode::conflict,
-                      "made by fill engine " + std::to_string(recorded.engine) + ", newer than this stylefill's (" +
-                          std::to_string(current.engine) + "); use the newer stylefill",
-                      source);
+std::vector<StaleReason> stale_reasons(const FillInputs& recorded, const FillInputs& current) {
   std::vector<StaleReason> out;
   if (recorded.target != current.target) out.push_back(StaleReason::target_changed);
   if (recorded.style_database != current.style_database) out.push_back(StaleReason::style_database);
   if (recorded.rotation_reference != current.rotation_reference) out.push_back(StaleReason::rotation_reference);
   if (recorded.settings != current.settings) out.push_back(StaleReason::settings);
-  if (recorded.engine != current.engine) out.push_back(StaleReason::engine);
+  if (recorded.engine != current.engine)
+    out.push_back(recorded.engine > current.engine ? StaleReason::engine_newer : StaleReason::engine);
   return out;
 }
 

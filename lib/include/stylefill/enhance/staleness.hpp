@@ -9,7 +9,8 @@
 //                       the actions that have both (labels and content hashes,
 //                       canonical order): the clips its style database is built from;
 //   rotation_reference  K's reference (the mean of K's neutral clips), by its bits;
-//   settings            the transfer settings (their JSON);
+//   settings            the transfer settings (their JSON, and the motion settings
+//                       the JSON leaves out);
 //   engine              kFillEngine, the version of the bytes a fill writes for given
 //                       inputs, raised with any change to the tool that moves them.
 // So a styled clip added, replaced or removed stales only its style's fills on its
@@ -60,16 +61,14 @@ Result<FillInputs> parse_inputs(const std::string& text, const std::string& sour
 // Why a generated clip is stale, one word per input that changed.
 // target_removed, cell_captured (the cell has captured clips now) and cell_unfillable
 // (the style has no source on the skeleton any more): no input makes the clip any more.
+// engine_newer: made by a newer stylefill; listed, but a refresh refuses to remake it.
 enum class StaleReason {
   target_changed, target_removed, cell_captured, cell_unfillable, style_database, rotation_reference, settings,
-  engine, unrecorded
+  engine, engine_newer, unrecorded
 };
 const char* to_string(StaleReason r);
 nlohmann::json reasons_json(std::span<const StaleReason> reasons);  // their names
-// The reasons `recorded` differs from `current` (empty: fresh). A clip made by a newer
-// fill engine than this tool's is an error naming `source`: this tool would make it
-// worse, not fresher.
-Result<std::vector<StaleReason>> stale_reasons(const FillInputs& recorded, const FillInputs& current,
-                                               const std::string& source);
+// The reasons `recorded` differs from `current` (empty: fresh).
+std::vector<StaleReason> stale_reasons(const FillInputs& recorded, const FillInputs& current);
 
 }  // namespace stylefill::enhance
