@@ -90,6 +90,14 @@ fs::path import_fill(const fs::path& db, const fs::path& folder, const fs::path&
   return db;
 }
 
+// The issue's case: DIR/NAME holds Bandai without walk_old_002, filled; walk_old_002 is
+// returned, for the caller to import.
+fs::path filled_without_late_take(const fs::path& dir, const fs::path& data, const std::string& name,
+                                  const fs::path& log, fs::path& late) {
+  late = data / "dataset-1_walk_old_002.bvh";
+  return import_fill(dir / name, bandai_subset(dir / "without", data, {late.filename().string()}), log);
+}
+
 nlohmann::json plan_json(const fs::path& db, const fs::path& log, std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {"plan", db.string(), "--json"};
   args.insert(args.end(), extra.begin(), extra.end());
@@ -186,8 +194,8 @@ TEST_CASE("staleness (Bandai): a styled clip imported after a fill stales its st
   const auto data = test::bandai_dir();
   if (!data) return;
   const fs::path log = dir.path / "log";
-  const fs::path late = *data / "dataset-1_walk_old_002.bvh";
-  const fs::path a = import_fill(dir.path / "a.db", bandai_subset(dir.path / "without", *data, {late.filename().string()}), log);
+  fs::path late;
+  const fs::path a = filled_without_late_take(dir.path, *data, "a.db", log, late);
   const fs::path fresh = import_fill(dir.path / "fresh.db", *data, log);
   CHECK(check_code(a, log) == 0);
   run_ok({"import", a.string(), late.string(), "--name-template", kTemplate}, log);
@@ -298,8 +306,8 @@ TEST_CASE("staleness (Bandai): a sharded --refresh merged equals the single run,
   const auto data = test::bandai_dir();
   if (!data) return;
   const fs::path log = dir.path / "log";
-  const fs::path late = *data / "dataset-1_walk_old_002.bvh";
-  const fs::path base = import_fill(dir.path / "base.db", bandai_subset(dir.path / "without", *data, {late.filename().string()}), log);
+  fs::path late;
+  const fs::path base = filled_without_late_take(dir.path, *data, "base.db", log, late);
   run_ok({"import", base.string(), late.string(), "--name-template", kTemplate}, log);
   const fs::path single = dir.path / "single.db", sharded = dir.path / "sharded.db", killed = dir.path / "killed.db";
   for (const fs::path& p : {single, sharded, killed}) fs::copy_file(base, p);

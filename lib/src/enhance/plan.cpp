@@ -42,18 +42,14 @@ class CurrentInputs {
 
   // Whether the style has a source on the target's skeleton (a style database to build).
   bool fillable(const transfer::LibraryClip& target, const std::string& style) {
-    const auto [it, fresh] = fillable_.try_emplace({style, target.skeleton}, false);
-    if (fresh) it->second = !style_database_clips(library_, neutral_, style, target.skeleton).empty();
-    return it->second;
+    return database(target, style).fillable;
   }
 
   FillInputs of(const transfer::LibraryClip& target, const std::string& style) {
     FillInputs in;
     in.target = target_digest(target);
     in.settings = settings_;
-    auto& db = databases_[{style, target.skeleton}];
-    if (db.empty()) db = style_database_digest(style_database_clips(library_, neutral_, style, target.skeleton));
-    in.style_database = db;
+    in.style_database = database(target, style).digest;
     auto& ref = references_[target.skeleton];
     if (ref.empty()) ref = rotation_reference_digest(*target.motion->reference);
     in.rotation_reference = ref;
@@ -64,9 +60,22 @@ class CurrentInputs {
   const std::vector<transfer::LibraryClip>& library_;
   const std::string& neutral_;
   const std::string settings_;
-  std::map<std::pair<std::string, std::string>, std::string> databases_;
+  struct Database {
+    bool fillable = false;
+    std::string digest;
+  };
+  // The style database of (style, the target's skeleton), its clips listed once.
+  const Database& database(const transfer::LibraryClip& target, const std::string& style) {
+    const auto [it, fresh] = databases_.try_emplace({style, target.skeleton});
+    if (fresh) {
+      const auto clips = style_database_clips(library_, neutral_, style, target.skeleton);
+      it->second = {!clips.empty(), style_database_digest(clips)};
+    }
+    return it->second;
+  }
+
+  std::map<std::pair<std::string, std::string>, Database> databases_;
   std::map<std::string, std::string> references_;
-  std::map<std::pair<std::string, std::string>, bool> fillable_;
 };
 
 // Every generated clip of a wanted cell checked against what a fill would read now:

@@ -82,6 +82,7 @@ void ImportReferences::add(const corpus::InsertOutcome& stored, const corpus::Cl
   }
   Topology& t = topologies_[topology_key(*animation.skeleton)];  // a new topology starts tracked, empty
   if (labels.style == neutral_) t.neutral.add(stored, labels, animation);
+  if (!t.neutral.clips.empty()) t.all.tracked = false;  // the neutral clips are the members now: all's sums are moot
   t.all.add(stored, labels, animation);
 }
 
