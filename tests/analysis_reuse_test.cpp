@@ -145,25 +145,32 @@ TEST_CASE("style database: a styled clip's spectrum has no phases, and the ampli
   CHECK(std::any_of(with.mean.begin(), with.mean.end(), [](double m) { return m < 0; }));
 }
 
-TEST_CASE("style database: every pair's posture and ratio are made once, for the core blend and its ratio prior only") {
+TEST_CASE("style database: every pair's posture and ratio are summed into its group once, for the core blend and its ratio prior only") {
   TransferSettings st;
   spectral::FftPlans plans;
   const std::vector<LibraryClip> clips = reuse_clips();
   const std::shared_ptr<const StyleDb> built = proud_db(clips, st, plans);
   const StyleDb& db = *built;
-  const std::span<const StyleDelta> posture = db.pair_posture(st.ratio_prior);
-  REQUIRE(posture.size() == db.pairs().size());
-  REQUIRE(!posture.empty());
+  const PairGroups* groups = db.pair_groups(st.ratio_prior);
+  REQUIRE(groups);
+  // The bits of grouping every pair's pair_delta, held at once.
   const Motion& on_layout = *db.clips()[db.pairs().front().neutral].motion;
-  for (std::size_t p = 0; p < posture.size(); ++p) {
-    const ClipSpectrum &s = db.clip_spectrum_of(db.pairs()[p].styled), &r = db.clip_spectrum_of(db.pairs()[p].neutral);
-    const StyleDelta want = pair_delta(s, dof_powers(s), r, dof_powers(r), on_layout, st.ratio_prior, false);
-    CHECK(posture[p].present == want.present);
-    CHECK(posture[p].dmu == want.dmu);
-    CHECK(posture[p].ratio == want.ratio);
-    CHECK(posture[p].bins == 0);
-  }
-  CHECK(db.pair_posture(st.ratio_prior + 0.25).empty());  // another prior computes its own
+  std::vector<const ClipSpectrum*> ptrs;
+  for (std::size_t c = 0; c < db.clips().size(); ++c) ptrs.push_back(&db.clip_spectrum_of(static_cast<int>(c)));
+  const PairGroups want = group_pairs(ptrs, db.pair_indices(), pair_postures(ptrs, db.pair_indices(), on_layout, st.ratio_prior));
+  CHECK(groups->neutral == want.neutral);
+  CHECK(groups->group_of_pair == want.group_of_pair);
+  CHECK(groups->pairs_in == want.pairs_in);
+  CHECK(groups->present == want.present);
+  CHECK(same_bits(groups->count, want.count));
+  CHECK(same_bits(groups->log_ratio, want.log_ratio));
+  CHECK(same_bits(groups->dir, want.dir));
+  CHECK(same_bits(groups->length, want.length));
+  CHECK(same_bits(groups->length_count, want.length_count));
+  CHECK(groups->sets == want.sets);
+  CHECK(groups->set_of_styled == want.set_of_styled);
+  CHECK(std::any_of(want.dir.begin(), want.dir.end(), [](double x) { return x != 0; }));  // not vacuous
+  CHECK(db.pair_groups(st.ratio_prior + 0.25) == nullptr);  // another prior groups its own
   // A core stylize that reads them gives the bits of one that computes them per target:
   // the second database was built with another prior, so the job's finds none there.
   Engine reads(clips, "proud", st);
@@ -171,8 +178,8 @@ TEST_CASE("style database: every pair's posture and ratio are made once, for the
   other.ratio_prior = st.ratio_prior + 0.25;
   Engine computes(clips, "proud", other);
   computes.st = st;
-  REQUIRE(!reads.db->pair_posture(st.ratio_prior).empty());
-  REQUIRE(computes.db->pair_posture(st.ratio_prior).empty());
+  REQUIRE(reads.db->pair_groups(st.ratio_prior));
+  REQUIRE_FALSE(computes.db->pair_groups(st.ratio_prior));
   const auto target = motion_of(action("walk", 4.4));
   const Motion a = reads.run(*target), b = computes.run(*target);
   CHECK(same_bits(a.values, b.values));
@@ -181,7 +188,7 @@ TEST_CASE("style database: every pair's posture and ratio are made once, for the
   windowed.method = Method::windowed;
   auto wdb = StyleDb::build(clips, "neutral", "proud", windowed, plans);
   REQUIRE(wdb.ok());
-  CHECK((*wdb)->pair_posture(st.ratio_prior).empty());  // windowed never reads them
+  CHECK_FALSE((*wdb)->pair_groups(st.ratio_prior));  // windowed never reads them
 }
 
 TEST_CASE("style database: a target on other DOFs reads a view made once per layout, with the numbers of recomputing") {

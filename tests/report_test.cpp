@@ -165,7 +165,7 @@ TEST_CASE("provenance links: read strictly, each damage named by its JSON pointe
 
   const std::vector<std::pair<std::string, std::string>> damage = {
       {"/schema", "not \"stylefill-provenance\""},
-      {"/schema_version", "version 3 is not 1 or 2"},
+      {"/schema_version", "version 4 is not 1 to 3"},
       {"/wasDerivedFrom/id", "missing or not an integer"},
       {"/used", "missing or not an array"},
       {"/used/1/role", "missing or not a string"},
@@ -178,7 +178,7 @@ TEST_CASE("provenance links: read strictly, each damage named by its JSON pointe
     const std::string& reason = entry.second;
     nlohmann::json doc = good;
     if (pointer == "/schema") doc["schema"] = "other";
-    if (pointer == "/schema_version") doc["schema_version"] = 3;
+    if (pointer == "/schema_version") doc["schema_version"] = 4;
     if (pointer == "/wasDerivedFrom/id") doc["wasDerivedFrom"]["id"] = "4";
     if (pointer == "/used") doc["used"] = nlohmann::json::object();
     if (pointer == "/used/1/role") doc["used"][1].erase("role");

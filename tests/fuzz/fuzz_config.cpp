@@ -1,6 +1,7 @@
 // Fuzz target: the JSON loaders. The input is parsed once (nlohmann, no exceptions)
 // and every loader in kLoaders gets the document: the transfer config (--config) and
-// the provenance link reader, so the corpus and the regression files serve both.
+// the provenance link reader and its `inputs` reader, so the corpus and the regression
+// files serve them all.
 // Properties of the config loader: an accepted config is reflected exactly (every key
 // given has that value in to_json of the result, so nothing is silently clamped or
 // wrapped), and to_json of the result loads again to the same settings.
@@ -14,6 +15,7 @@
 
 #include "fuzz_check.hpp"
 #include "stylefill/enhance/provenance.hpp"
+#include "stylefill/enhance/staleness.hpp"
 #include "stylefill/transfer/settings_json.hpp"
 
 namespace {
@@ -72,13 +74,45 @@ void provenance_links(const json& j) {
     if (u.id == links->main_source() && u.role == "source_style") main_found = true;
   }
   FUZZ_CHECK(main_found);
+  // Version 3's summary agrees with `used`: at least as many clips as listed, and its
+  // groups hold them all; earlier versions list every clip.
+  FUZZ_CHECK(links->count >= static_cast<int>(links->used.size()));
+  const bool v3 = j.at("schema_version") == 3;
+  FUZZ_CHECK(v3 == !links->digest.empty());
+  if (!v3) {
+    FUZZ_CHECK(links->complete() && links->groups.empty());
+  } else {
+    FUZZ_CHECK(links->digest.size() == 64 && links->used.size() <= enhance::kMaxListedUses);
+    int clips = 0;
+    for (const auto& g : links->groups) clips += g.clips;
+    FUZZ_CHECK(clips == links->count);
+  }
+}
+
+// Properties of provenance's `inputs` reader (what staleness is judged by): accepted
+// digests and engine are reflected exactly by inputs_json; a refusal names the source
+// and /inputs.
+void provenance_inputs(const json& j) {
+  if (!j.is_object() || !j.contains("inputs")) return;
+  auto in = enhance::parse_inputs(j["inputs"].dump(), "fuzz: clip 1");
+  if (!in.ok()) {
+    FUZZ_CHECK(in.error().file == "fuzz: clip 1");
+    FUZZ_CHECK_MSG(in.error().message.rfind("provenance /inputs", 0) == 0, in.error().message);
+    return;
+  }
+  const json back = enhance::inputs_json(*in);
+  for (const auto& [key, value] : back.items())
+    FUZZ_CHECK_MSG(j.at("inputs").at(key) == value, key + ": " + j.at("inputs").at(key).dump());
+  auto again = enhance::parse_inputs(back.dump(), "stored");
+  FUZZ_CHECK(again.ok() && *again == *in);
 }
 
 // Each loader checks its own properties on any JSON document.
 using Loader = void (*)(const json&);
 const Loader kLoaders[] = {
     transfer_settings,  // --config
-    provenance_links,   // provenance documents read back from a corpus (stylefill report)
+    provenance_links,   // provenance documents read back from a corpus (report, npz export, --explain)
+    provenance_inputs,  // their `inputs` (plan's staleness)
 };
 
 }  // namespace

@@ -98,6 +98,8 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const NpzOptions& o) {
   p.skeleton = p.skeletons.front();
   p.root_joint = root_joint_of(*p.skeleton);
   SF_ASSIGN(p.legs, transfer::find_legs(*p.skeleton, o.feet));
+  std::map<std::pair<std::string, std::string>, std::vector<std::int64_t>> by_cell;  // (action, style) -> clips
+  for (const auto& r : p.clips) by_cell[{r.action, r.style}].push_back(r.id);
   p.start.push_back(0);
   for (const auto& r : p.clips) {
     p.start.push_back(p.start.back() + r.frame_count);
@@ -108,6 +110,11 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const NpzOptions& o) {
       SF_ASSIGN(const enhance::ProvenanceLinks links, enhance::read_provenance_links(*prov, where_of(corpus, r)));
       read = std::vector<std::int64_t>{links.derived_from};
       for (const auto& u : links.used) read->push_back(u.id);
+      // `used` lists only the largest shares: every clip of the groups it drew on counts as read.
+      if (!links.complete())
+        for (const auto& g : links.groups)
+          if (const auto it = by_cell.find({g.action, g.style}); it != by_cell.end())
+            read->insert(read->end(), it->second.begin(), it->second.end());
     }
     p.inputs.push_back(std::move(read));
     p.manifest_clips.push_back(corpus::manifest_entry(r, "", prov));

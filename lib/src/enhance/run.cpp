@@ -74,6 +74,7 @@ class Fill {
     if (sharded_ && !o_.dry_run) {
       SF_ASSIGN(sink, open_shard_file());
     }
+    if (o_.explain_clip) return explain();
     if (o_.dry_run) return done();
     const bool removes = o_.filter.refresh && !report_.plan.removed().empty() && !sharded_;
     if ((report_.cells_planned == 0 || work_.groups.empty()) && !removes) {
@@ -125,6 +126,8 @@ class Fill {
   Status open() {
     if (sharded_ && (o_.shard->index < 1 || o_.shard->index > o_.shard->count))
       return make_error(ErrorCode::usage, "shard index out of range");
+    if (o_.explain_clip && (!o_.dry_run || sharded_))
+      return make_error(ErrorCode::usage, "explaining a clip is a dry run of one fill, not of a shard");
     if (sharded_ && !o_.dry_run && o_.shard_output.empty())
       return make_error(ErrorCode::usage, "a shard needs an output file (--output SHARD.db)");
     if (!o_.dry_run && !sharded_) {
@@ -259,6 +262,50 @@ class Fill {
       if (interrupted()) break;
     }
     return writer.finish();
+  }
+
+  // Why a stale clip's weights cannot be recomputed, and what to do.
+  static std::string why_unexplainable(const std::vector<StaleReason>& reasons) {
+    auto has = [&](StaleReason r) { return std::count(reasons.begin(), reasons.end(), r) > 0; };
+    if (has(StaleReason::engine_newer)) return "a newer stylefill made it; explain it with that one";
+    if (has(StaleReason::unrecorded))
+      return "its provenance records no inputs (version 1), so nothing says what it was made from; enhance --refresh "
+             "makes it again";
+    return "the corpus no longer holds what it was made from, so its weights cannot be recomputed; enhance --refresh "
+           "makes it again";
+  }
+
+  // explain_clip: its item stylized again on its own, with the complete list of the
+  // clips its database gave weight to. A stale clip's inputs are gone: refused.
+  Result<EnhanceReport> explain() {
+    for (const StaleCell& cell : report_.plan.stale)
+      for (const StaleClip& c : cell.clips)
+        if (c.id == o_.explain_clip)
+          return make_error(ErrorCode::conflict,
+                            "clip " + std::to_string(c.id) + " (" + c.name + ") is stale (" + reasons_json(c.reasons).dump() +
+                                "): " + why_unexplainable(c.reasons),
+                            corpus_.path());
+    threads_ = o_.threads > 0 ? o_.threads : omp_get_max_threads();
+    for (const WorkGroup& group : work_.groups)
+      for (const WorkItem& it : group.items) {
+        if (it.target->id != o_.explain_target) continue;
+        SF_TRY(library_->load(group.style));
+        SF_ASSIGN(const std::unique_ptr<library::StyleSynthesizer> synth, synthesizer_for(group));
+        SF_ASSIGN(const std::shared_ptr<Round> round, stylize_round(*synth, std::span<const WorkItem>(&it, 1)));
+        if (!round->results[0].ok()) return round->results[0].take_error();
+        const std::vector<ClipUse> uses = clip_uses(synth->db(), *round->results[0]);
+        Recomputed r;
+        r.content_hash = round->content_hashes[0];
+        r.used = nlohmann::json::array();
+        for (const ClipUse& u : uses) r.used.push_back(use_json(synth->db(), u));
+        r.uses = uses_summary(synth->db(), uses, listed_uses(uses));
+        report_.explained = std::move(r);
+        return done();
+      }
+    return make_error(ErrorCode::not_found,
+                      "clip " + std::to_string(o_.explain_clip) + ": the plan of its cell has no input for the neutral clip " +
+                          std::to_string(o_.explain_target) + " it was made from",
+                      corpus_.path());
   }
 
   // Provenance's `volatile.replaces` for the stale clip `id` of the plan.

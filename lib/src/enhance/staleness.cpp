@@ -1,6 +1,7 @@
 #include "stylefill/enhance/staleness.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <tuple>
 
@@ -81,7 +82,9 @@ Result<FillInputs> parse_inputs(const std::string& text, const std::string& sour
     *into = j[key].get<std::string>();
   }
   if (!j.contains("engine") || !j["engine"].is_number_integer()) return bad("/engine missing or not an integer");
-  in.engine = j["engine"].get<int>();
+  if (j["engine"].get<std::int64_t>() < 1 || j["engine"].get<std::int64_t>() > std::numeric_limits<int>::max())
+    return bad("/engine " + j["engine"].dump() + " is not a fill engine version (1 to " + std::to_string(std::numeric_limits<int>::max()) + ")");
+  in.engine = static_cast<int>(j["engine"].get<std::int64_t>());
   return in;
 }
 

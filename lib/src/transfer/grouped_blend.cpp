@@ -13,9 +13,15 @@ namespace stylefill::transfer {
 
 PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
                        std::span<const StyleDelta> posture) {
-  assert(posture.size() == pairs.size() && !pairs.empty());
+  assert(posture.size() == pairs.size());
+  return group_pairs(clips, pairs, [&](std::size_t p, StyleDelta&) -> const StyleDelta& { return posture[p]; });
+}
+
+PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
+                       const PostureOf& posture) {
+  assert(!pairs.empty());
   PairGroups g;
-  const int D = static_cast<int>(posture.front().present.size());
+  const int D = static_cast<int>(clips[pairs.front()[1]]->present.size());
   g.dofs = D;
   std::vector<int> group_of_clip(clips.size(), -1);
   for (const auto& [s, n] : pairs)
@@ -32,30 +38,44 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   g.length_count.assign(G, 0.0);
   g.present.assign(D, 0);
   std::map<int, std::vector<int>> partners;  // styled clip -> its groups
+  std::vector<std::vector<std::size_t>> members(G);  // group -> its pairs, in pair order
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const auto& [s, n] = pairs[p];
     const int k = group_of_clip[n];
     g.group_of_pair.push_back(k);
     ++g.pairs_in[k];
     partners[s].push_back(k);
-    const StyleDelta& x = posture[p];
-    const double norm = posture_norm(x);
-    if (norm > 0) {
-      g.length[k] += norm;
-      g.length_count[k] += 1;
-    }
-    for (int d = 0; d < D; ++d) {
-      if (!x.present[d]) continue;
-      // The blend's ΔR coefficients read the clips' presence (blend_groups): a pair has
-      // a DOF when both its clips do, as pair_delta makes it.
-      assert(clips[s]->present[d] && clips[n]->present[d]);
-      g.present[d] = 1;
-      const std::size_t at = static_cast<std::size_t>(k) * D + d;
-      g.count[at] += 1;
-      g.log_ratio[at] += dmath::log(x.ratio[d]);
-      if (norm > 0) g.dir[at] += x.dmu[d] / norm;
-    }
+    members[k].push_back(p);
   }
+  // Each group's sums over its pairs, in pair order; the DOFs some pair has, per group.
+  std::vector<char> present(G * D, 0);
+#pragma omp parallel
+  {
+    StyleDelta scratch;
+#pragma omp for schedule(dynamic)
+    for (std::size_t k = 0; k < G; ++k)
+      for (const std::size_t p : members[k]) {
+        const StyleDelta& x = posture(p, scratch);
+        const double norm = posture_norm(x);
+        if (norm > 0) {
+          g.length[k] += norm;
+          g.length_count[k] += 1;
+        }
+        for (int d = 0; d < D; ++d) {
+          if (!x.present[d]) continue;
+          // The blend's ΔR coefficients read the clips' presence (blend_groups): a pair has
+          // a DOF when both its clips do, as pair_delta makes it.
+          assert(clips[pairs[p][0]]->present[d] && clips[pairs[p][1]]->present[d]);
+          present[k * D + d] = 1;
+          const std::size_t at = k * D + d;
+          g.count[at] += 1;
+          g.log_ratio[at] += dmath::log(x.ratio[d]);
+          if (norm > 0) g.dir[at] += x.dmu[d] / norm;
+        }
+      }
+  }
+  for (std::size_t k = 0; k < G; ++k)
+    for (int d = 0; d < D; ++d) g.present[d] |= present[k * D + d];
   std::map<std::vector<int>, int> set_index;
   for (auto& [s, ks] : partners) {
     std::sort(ks.begin(), ks.end());

@@ -53,12 +53,6 @@ std::vector<std::array<int, 2>> StyleDb::pair_indices() const {
   return out;
 }
 
-std::vector<std::string> StyleDb::actions() const {
-  std::set<std::string> a;
-  for (const auto& p : pairs_) a.insert(p.action);
-  return {a.begin(), a.end()};
-}
-
 Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
                                                       spectral::FftPlans& plans, SpectrumCache* cache) {
@@ -158,8 +152,8 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       p.neutral = n;
       p.styled = s;
       p.action = db->clips_[n].action;
-      // The whole clips' posture change, for the windowed blend (core reads its own,
-      // pair_posture): 2 x D values per pair, 15 MB at 39 takes per cell.
+      // The whole clips' posture change, for the windowed blend (core sums its own into
+      // pair_groups): 2 x D values per pair, 15 MB at 39 takes per cell.
       if (!windowed) {
         db->pairs_.push_back(std::move(p));
         continue;
@@ -180,8 +174,13 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
       db->pairs_.push_back(std::move(p));
     }
   }
-  // The core blend's per-pair posture and ratio: they depend on the pair only, and every
-  // target reads all of them.
+  {
+    std::set<std::string> a;
+    for (const StylePair& p : db->pairs_) a.insert(p.action);
+    db->actions_.assign(a.begin(), a.end());
+  }
+  // The core blend's per-pair posture and ratio, summed per neutral clip: they depend on
+  // the pair only, and every target reads the sums.
   if (!windowed && settings.selection == SourceSelection::blend) {
     const motion::Motion* on_layout = nullptr;  // a clip whose DOFs are the layout
     for (const auto& c : db->clips_)
@@ -192,16 +191,16 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
     assert(on_layout);
     std::vector<std::vector<double>> power(db->clips_.size());
     for (std::size_t c = 0; c < power.size(); ++c) power[c] = dof_powers(*db->spectra_[c]);
-    db->pair_posture_.resize(db->pairs_.size());
-#pragma omp parallel for schedule(static)
-    for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
-      const StylePair& p = db->pairs_[k];
-      db->pair_posture_[k] = pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral],
-                                        power[p.neutral], *on_layout, settings.ratio_prior, false);
-    }
     std::vector<const ClipSpectrum*> spectra;
     for (const auto& sp : db->spectra_) spectra.push_back(sp.get());
-    db->pair_groups_ = group_pairs(spectra, db->pair_indices(), db->pair_posture_);
+    // Each pair's posture is summed into its group and dropped: T² pairs per action.
+    db->pair_groups_ = group_pairs(spectra, db->pair_indices(), [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
+      const StylePair& p = db->pairs_[k];
+      scratch = pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral], power[p.neutral], *on_layout,
+                           settings.ratio_prior, false);
+      return scratch;
+    });
+    db->grouped_ = true;
   }
   const int dtw_pairs = windowed && settings.pairing == Pairing::dtw ? static_cast<int>(db->pairs_.size()) : 0;
 #pragma omp parallel for schedule(dynamic)

@@ -56,10 +56,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     std::optional<PairGroups> made;
     if (!groups) {
       const auto pairs = db.pair_indices();
-      const std::span<const StyleDelta> given = same ? db.pair_posture(settings.ratio_prior) : std::span<const StyleDelta>();
-      const std::vector<StyleDelta> posture =
-          given.empty() ? pair_postures(spectra, pairs, target, settings.ratio_prior) : std::vector<StyleDelta>();
-      made = group_pairs(spectra, pairs, given.empty() ? std::span<const StyleDelta>(posture) : given);
+      made = group_pairs(spectra, pairs, pair_postures(spectra, pairs, target, settings.ratio_prior));
       groups = &*made;
     }
     // A pair's distance is its neutral clip's (as rank_pairs), so its weight is its group's.

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,43 @@ struct ProvenanceInput {
 
 nlohmann::json provenance_document(const ProvenanceInput& in);
 
+// The provenance schema version stylefill writes (3: `used` lists the largest shares
+// only, `uses` sums up all of them); versions 1 and 2 still read.
+inline constexpr int kProvenanceVersion = 3;
+
+// A clip of the style database with its share of one fill: the summed blend weights of
+// the (neutral, styled) pairs it is in. Each role's shares sum to 1.
+struct ClipUse {
+  int clip = -1;        // index into StyleDb::clips()
+  bool styled = false;  // source_style (else reference_neutral)
+  double share = 0;     // in (0, 1]
+};
+
+// Every clip of `db` with a positive share in `result`, in database order.
+std::vector<ClipUse> clip_uses(const transfer::StyleDb& db, const transfer::ClipResult& result);
+
+// The rule for `used`: the largest shares (ties in database order) while fewer than
+// kMaxListedUses are listed and either the listed hold less than kListedMass of the
+// total or the next share is at least kMinListedShare; returned in database order, as
+// indices into `uses`. A document's size then does not grow with the database.
+inline constexpr std::size_t kMaxListedUses = 32;
+inline constexpr double kListedMass = 0.999;
+inline constexpr double kMinListedShare = 1e-4;
+std::vector<std::size_t> listed_uses(std::span<const ClipUse> uses);
+
+// SHA-256 of the complete weight vector: a line "content_hash role share" per use, in
+// database order, the share as its shortest round-trip JSON number.
+std::string uses_digest(const transfer::StyleDb& db, std::span<const ClipUse> uses);
+
+// `used`'s entry for one use: the clip's id, labels and hash, role and share.
+nlohmann::json use_json(const transfer::StyleDb& db, const ClipUse& use);
+
+// The `uses` object: count (clips with a share), listed (entries in `used`),
+// listed_share (their fraction of the total), digest (uses_digest) and by_action, per
+// (action, role) the style, number of clips and summed share.
+nlohmann::json uses_summary(const transfer::StyleDb& db, std::span<const ClipUse> uses,
+                            std::span<const std::size_t> listed);
+
 // Its `quality` object: foot skate of the input, the raw transfer and the cleaned output
 // (skeleton heights per second), contacts, legs, the DOF change and the cleanup's foot
 // lift. `stylefill transfer --json` prints the same object.
@@ -66,22 +104,37 @@ class ProvenanceWriter {
 nlohmann::json stable_part(const nlohmann::json& provenance);
 
 // The clips a provenance document links to: the neutral clip it was derived from and
-// every clip it used, with role ("source_style", "reference_neutral") and share.
+// every clip it lists as used, with role ("source_style", "reference_neutral") and share.
 struct ProvenanceLinks {
   struct Use {
     std::int64_t id = 0;
     std::string role;
     double share = 0;
   };
+  // A (action, style) group of used clips (version 3's uses.by_action).
+  struct Group {
+    std::string action, style, role;
+    int clips = 0;
+    double share = 0;
+  };
   std::int64_t derived_from = 0;
   std::vector<Use> used;
+  // Version 3: how many clips have a share (`used` lists the largest), the digest of
+  // all of them, and their groups. Versions 1 and 2 list every clip: count is
+  // used.size(), digest empty, groups empty.
+  int count = 0;
+  std::string digest;
+  std::vector<Group> groups;
+  // Whether `used` lists every clip with a share (always so before version 3).
+  bool complete() const { return count == static_cast<int>(used.size()); }
   // The source_style clip with the largest share (the first on ties), or 0 when none.
   std::int64_t main_source() const;
 };
 
-// Reads the links strictly: "schema" must be "stylefill-provenance" at version 1 or 2, and a
-// missing key or a value of the wrong type is a validation error naming `source` and
-// the key's JSON pointer (e.g. "/used/3/share"). Unrelated keys are not inspected.
+// Reads the links strictly (versions 1 to 3): a missing key or a wrong type or range is a
+// validation error naming `source` and the key's JSON pointer (e.g. "/used/3/share").
+// Version 3's `uses` must agree with `used` (listed, count, by_action's clips); keys
+// the links do not need are not inspected.
 Result<ProvenanceLinks> read_provenance_links(const nlohmann::json& doc, const std::string& source);
 
 // ISO-8601 UTC now, e.g. 2026-12-13T14:05:00Z.

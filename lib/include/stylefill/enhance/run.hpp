@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/enhance/plan.hpp"
 #include "stylefill/enhance/shard.hpp"
@@ -44,6 +46,18 @@ struct EnhanceOptions {
   // (required unless dry_run), which appears only when complete.
   std::optional<ShardSpec> shard;
   std::string shard_output;
+  // Recompute one generated clip instead of filling (enhance/explain.hpp; with dry_run
+  // and a filter of its cell): the clip `explain_clip` made from the neutral clip
+  // `explain_target` is stylized again, nothing is written, and the complete list of
+  // the clips it used goes to EnhanceReport::explained. A stale clip is refused.
+  std::int64_t explain_clip = 0, explain_target = 0;
+};
+
+// What explain_clip recomputed: the clip's content hash, every database clip with a
+// share (`used` entries, provenance.hpp's use_json) and their summary (uses_summary).
+struct Recomputed {
+  std::string content_hash;
+  nlohmann::json used, uses;
 };
 
 struct EnhanceReport {
@@ -63,6 +77,7 @@ struct EnhanceReport {
   Plan plan;
   std::vector<ShardItem> shard_items;  // with `shard`: this shard's items (also for a dry run)
   std::string shard_path;              // the shard file written, or ""
+  std::optional<Recomputed> explained;  // with explain_clip
 };
 
 // Runs the job on `corpus` (opened read_write; read_only for a shard or a dry run).

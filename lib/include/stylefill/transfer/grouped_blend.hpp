@@ -8,6 +8,7 @@
 // 39 takes per cell. Equal to blend_pairs up to rounding (a test holds it to 1e-12).
 
 #include <array>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -38,6 +39,14 @@ struct PairGroups {
 // their `posture` (pair_delta with with_dR false, one per pair, on the target's DOFs).
 PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
                        std::span<const StyleDelta> posture);
+
+// The same sums with each pair's posture made on demand (posture(p, scratch), into
+// `scratch` or found elsewhere) and dropped once summed: the T² postures per action are
+// never held. Groups are summed in parallel (`posture` must be thread safe), each over
+// its pairs in pair order, so the bits are the span form's.
+using PostureOf = std::function<const StyleDelta&(std::size_t pair, StyleDelta& scratch)>;
+PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
+                       const PostureOf& posture);
 
 // blend_weights of the pairs' distances, computed per group: `distance` and
 // `multiplicity` per group (each of a group's pairs has its distance), `weights` per

@@ -43,7 +43,7 @@ struct StylePair {
   // [dof of the layout]: the whole clips' posture change μ^s − μ^r (rotations the shorter
   // way round, as pair_delta), 0 where either clip lacks the DOF; what a window of this
   // pair contributes to the posture under WindowSelection::blend. Windowed databases
-  // only: empty, with dR0, for core (whose blend reads pair_posture).
+  // only: empty, with dR0, for core (whose blend reads pair_groups).
   std::vector<double> dmu;
   double dmu_norm = 0;      // |dmu|, for the direction average
   std::vector<double> dR0;  // [dof]: |μ^s| − |μ^r| of the whole clips (DcPolicy::magnitude under blend)
@@ -114,6 +114,7 @@ class StyleDb {
                                                       spectral::FftPlans& plans, SpectrumCache* spectra = nullptr);
 
   const std::string& style() const { return style_; }
+  const std::string& neutral() const { return neutral_; }  // the corpus's neutral style
   const std::vector<motion::DofInfo>& layout() const { return layout_; }
   // The rotation reference every clip was decomposed with; decompose targets with it.
   const motion::RotationReferencePtr& reference() const { return reference_; }
@@ -122,7 +123,8 @@ class StyleDb {
   // Every pair as (styled, neutral) clip indices, in pairs() order (blend_pairs' form).
   std::vector<std::array<int, 2>> pair_indices() const;
   const std::vector<ScaleIndex>& scales() const { return scales_; }  // empty for core
-  std::vector<std::string> actions() const;
+  // The actions of its pairs, sorted.
+  const std::vector<std::string>& actions() const { return actions_; }
   // The settings the database was built with (what provenance records as used).
   const TransferSettings& built_with() const { return built_; }
   // Whether a transfer with `job` may read this database: a windowed method needs a
@@ -153,17 +155,12 @@ class StyleDb {
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }
   // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
   const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
-  // Every pair's posture change and amplitude ratio on the layout (pair_delta with
-  // with_dR false), made at build time for the core blend, which reads them for every
-  // target. Empty for a windowed database, for another selection, or when `ratio_prior`
-  // is not the one they were made with.
-  std::span<const StyleDelta> pair_posture(double ratio_prior) const {
-    return ratio_prior == built_.ratio_prior ? std::span<const StyleDelta>(pair_posture_) : std::span<const StyleDelta>();
-  }
-  // The pairs grouped by neutral clip with their postures summed,
-  // made at build time for the core blend; null as pair_posture is empty.
+  // The pairs grouped by neutral clip with their postures and amplitude ratios summed
+  // (pair_delta with with_dR false, on the layout), made at build time for the core
+  // blend, which reads them for every target. Null for a windowed database, for
+  // another selection, or when `ratio_prior` is not the one they were made with.
   const PairGroups* pair_groups(double ratio_prior) const {
-    return ratio_prior == built_.ratio_prior && !pair_posture_.empty() ? &pair_groups_ : nullptr;
+    return ratio_prior == built_.ratio_prior && grouped_ ? &pair_groups_ : nullptr;
   }
   // The database on the DOFs of `target` (which are not the layout's), made on the first
   // call for those DOFs and `ratio_prior` and kept with the database: the targets of one
@@ -185,8 +182,9 @@ class StyleDb {
   std::vector<std::shared_ptr<const ClipSpectrum>> spectra_;
   std::vector<Eigen::VectorXd> clip_power_;
   std::vector<StylePair> pairs_;
-  std::vector<StyleDelta> pair_posture_;  // per pair, when the core blend reads them
-  PairGroups pair_groups_;                // of pair_posture_, when it is made
+  std::vector<std::string> actions_;
+  PairGroups pair_groups_;  // when the core blend reads them (grouped_)
+  bool grouped_ = false;
   std::vector<ScaleIndex> scales_;
   spectral::PowerSettings power_;
   TransferSettings built_;

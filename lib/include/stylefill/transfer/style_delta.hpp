@@ -73,7 +73,7 @@ double posture_norm(const StyleDelta& x);
 // 2T clips, and ΔR is linear in the clips' spectra, so each clip is resampled once.
 // `pairs` are (styled, neutral) indices into `clips`; one weight per pair. Equal to the pairwise blend up to rounding (a test holds it to 1e-12).
 // `posture`, if given, is pair_delta(..., with_dR = false) of every pair on the target's
-// DOFs with this ratio_prior (a style database's pair_posture): then only ΔR is computed.
+// DOFs with this ratio_prior: then only ΔR is computed.
 // pair_delta(…, with_dR = false) of every pair on the target's DOFs: each pair's posture
 // change and amplitude ratio (each clip's DOF powers computed once).
 std::vector<StyleDelta> pair_postures(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,

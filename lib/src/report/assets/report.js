@@ -358,7 +358,9 @@
       used.append(el("tr", {}, el("td", { text: u.role }), el("td", { text: u.name }), el("td", { text: u.action }),
         el("td", { text: u.style }), el("td", { class: "num", text: pct(u.share) }), el("td", { text: String(u.content_hash || "").slice(0, 16) + "…" })));
     const pairs = ((p.wasGeneratedBy || {}).style_database || {}).pairs;
-    box.append(el("h4", { text: "Clips the style was learned from (" + (p.used || []).length + " clips, " + pairs + " pairs)" }), used);
+    const listed = (p.used || []).length, count = (p.uses || {}).count || listed;
+    const clips = listed < count ? "the " + listed + " largest shares of " + count + " clips" : listed + " clips";
+    box.append(el("h4", { text: "Clips the style was learned from (" + clips + ", " + pairs + " pairs)" }), used);
     box.append(el("details", {}, el("summary", { text: "parameters and the full document" }),
       el("pre", { text: JSON.stringify(p, null, 2) })));
   }
