@@ -240,6 +240,139 @@ Status validate(const Motion& m) {
   return {};
 }
 
+namespace {
+
+// The root's DOFs: its height and the path on the ground plane (translation), its
+// heading and the two tilt angles (rotation), in the parent's frame; none for a
+// clip whose root does not move.
+void decompose_root(const Animation& anim, int up, Motion& m) {
+  const Skeleton& sk = *anim.skeleton;
+  const int F = anim.frame_count;
+  if (m.root_joint >= 0 && (m.root_has_translation || m.root_has_rotation)) {
+    const int r = m.root_joint;
+    const JointChannels jc = joint_channels(sk, r);
+    Eigen::Matrix3d Rp;
+    Eigen::Vector3d pp;
+    parent_transform(anim, r, Rp, pp);
+    const int a_axis = (up + 1) % 3, b_axis = (up + 2) % 3;
+    int d = 0;
+    if (m.root_has_translation) {
+      m.path_a.resize(F);
+      m.path_b.resize(F);
+      auto height = m.dof(d++);
+      for (int f = 0; f < F; ++f) {
+        const Eigen::Vector3d P = Rp * local_translation(anim, r, f) + pp;
+        m.path_a[f] = P[a_axis];
+        m.path_b[f] = P[b_axis];
+        height[f] = P[up];
+      }
+    }
+    if (m.root_has_rotation) {
+      m.heading.resize(F);
+      auto t0 = m.dof(d), t1 = m.dof(d + 1);
+      for (int f = 0; f < F; ++f) {
+        double h;
+        Eigen::Vector2d tilt;
+        split_heading(Rp * local_rotation(anim, r, f), up, h, tilt);
+        // Adding 360° to the heading leaves R_up(heading) unchanged, so the tilt stands.
+        m.heading[f] = f == 0 ? h : unwrap_near(h, m.heading[f - 1]);
+        t0[f] = tilt[0];
+        t1[f] = tilt[1];
+      }
+    }
+  }
+}
+
+// Log-map rotations around the reference (the clip's own mean if none is given),
+// continuous across the 180° shell.
+Status decompose_log_rotations(const Animation& anim, RotationReferencePtr reference, Motion& m) {
+  const Skeleton& sk = *anim.skeleton;
+  const int F = anim.frame_count;
+  bool any_log = false;
+  for (const DofInfo& info : m.dofs) any_log |= info.kind == DofKind::rotation_log;
+  if (any_log) {
+    if (!reference) {
+      const Animation* self[] = {&anim};
+      reference = rotation_reference(self);
+    }
+    if (static_cast<int>(reference->joint.size()) != sk.joint_count())
+      return make_error(ErrorCode::validation, "rotation reference does not match the skeleton");
+    m.reference = reference;
+    for (int d = 0; d < m.dof_count(); d += 1) {
+      if (m.dofs[d].kind != DofKind::rotation_log || m.dofs[d].channel != 0) continue;
+      const int j = m.dofs[d].joint;
+      const Eigen::Matrix3d Rt = reference->joint[j].toRotationMatrix().transpose();
+      for (int f = 0; f < F; ++f) {
+        const Eigen::AngleAxisd aa = to_angle_axis(Eigen::Matrix3d(Rt * local_rotation(anim, j, f)));
+        Eigen::Vector3d v = aa.axis() * aa.angle() * kDeg;
+        // Continuity across the 180° shell: v and v − 360°·axis are the same rotation.
+        if (f > 0 && aa.angle() > 0) {
+          const Eigen::Vector3d prev(m.dof(d)[f - 1], m.dof(d + 1)[f - 1], m.dof(d + 2)[f - 1]);
+          const Eigen::Vector3d alt = v - 360.0 * aa.axis();
+          if ((alt - prev).squaredNorm() < (v - prev).squaredNorm()) v = alt;
+        }
+        for (int k = 0; k < 3; ++k) m.dof(d + k)[f] = v[k];
+      }
+    }
+  }
+  return {};
+}
+
+// Translations as they are; joint rotations through an Euler filter for three-axis
+// joints, 360° unwrapping otherwise.
+void decompose_joints(const Animation& anim, Motion& m) {
+  const Skeleton& sk = *anim.skeleton;
+  const int F = anim.frame_count;
+  for (int d = 0; d < m.dof_count();) {
+    const DofInfo& info = m.dofs[d];
+    if (info.kind == DofKind::translation) {
+      const auto s = anim.channel(info.channel);
+      std::copy(s.begin(), s.end(), m.dof(d).begin());
+      ++d;
+      continue;
+    }
+    if (info.kind != DofKind::rotation) {
+      ++d;
+      continue;
+    }
+    const JointChannels jc = joint_channels(sk, info.joint);
+    if (jc.euler3) {
+      // Start every clip in the same branch: the principal triple (middle angle within
+      // ±90°, all angles within ±180°) of frame 0, so clips of one skeleton compare.
+      Eigen::Vector3d prev = matrix_to_euler(jc.order, local_rotation(anim, info.joint, 0), Eigen::Vector3d::Zero());
+      for (int f = 0; f < F; ++f) {
+        const Eigen::Vector3d e = matrix_to_euler(jc.order, local_rotation(anim, info.joint, f), prev);
+        for (int n = 0; n < 3; ++n) m.dof(d + n)[f] = e[n];
+        prev = e;
+      }
+      d += 3;
+    } else {
+      auto out = m.dof(d);
+      const auto s = anim.channel(info.channel);
+      out[0] = s[0];
+      for (int f = 1; f < F; ++f) out[f] = unwrap_near(s[f], out[f - 1]);
+      ++d;
+    }
+  }
+}
+
+// Each rotation signal shifted by whole turns so its mean lies in (−180°, 180°]: the
+// same posture then has the same DC in every clip.
+void center_rotations(Motion& m) {
+  const int F = m.frame_count;
+  for (int d = 0; d < m.dof_count(); ++d) {
+    if (m.dofs[d].kind != DofKind::rotation) continue;
+    auto s = m.dof(d);
+    double mean = 0;
+    for (double v : s) mean += v / F;
+    const double shift = unwrap_near(mean, 0.0) - mean;
+    if (shift != 0)
+      for (double& v : s) v += shift;
+  }
+}
+
+}  // namespace
+
 Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, RotationReferencePtr reference) {
   const Skeleton& sk = *anim.skeleton;
   const int F = anim.frame_count;
@@ -276,111 +409,10 @@ Result<Motion> decompose(const Animation& anim, const MotionSettings& settings, 
     if (!is_dof_channel[c]) m.add_fixed(c, anim.channel(c));
 
   m.values.assign(static_cast<std::size_t>(m.dofs.size()) * F, 0.0);
-  // Root path, height and tilt.
-  if (m.root_joint >= 0 && (m.root_has_translation || m.root_has_rotation)) {
-    const int r = m.root_joint;
-    const JointChannels jc = joint_channels(sk, r);
-    Eigen::Matrix3d Rp;
-    Eigen::Vector3d pp;
-    parent_transform(anim, r, Rp, pp);
-    const int a_axis = (up + 1) % 3, b_axis = (up + 2) % 3;
-    int d = 0;
-    if (m.root_has_translation) {
-      m.path_a.resize(F);
-      m.path_b.resize(F);
-      auto height = m.dof(d++);
-      for (int f = 0; f < F; ++f) {
-        const Eigen::Vector3d P = Rp * local_translation(anim, r, f) + pp;
-        m.path_a[f] = P[a_axis];
-        m.path_b[f] = P[b_axis];
-        height[f] = P[up];
-      }
-    }
-    if (m.root_has_rotation) {
-      m.heading.resize(F);
-      auto t0 = m.dof(d), t1 = m.dof(d + 1);
-      for (int f = 0; f < F; ++f) {
-        double h;
-        Eigen::Vector2d tilt;
-        split_heading(Rp * local_rotation(anim, r, f), up, h, tilt);
-        // Adding 360° to the heading leaves R_up(heading) unchanged, so the tilt stands.
-        m.heading[f] = f == 0 ? h : unwrap_near(h, m.heading[f - 1]);
-        t0[f] = tilt[0];
-        t1[f] = tilt[1];
-      }
-    }
-  }
-  // Log-map rotations around the reference (the clip's own mean if none is given).
-  bool any_log = false;
-  for (const DofInfo& info : m.dofs) any_log |= info.kind == DofKind::rotation_log;
-  if (any_log) {
-    if (!reference) {
-      const Animation* self[] = {&anim};
-      reference = rotation_reference(self);
-    }
-    if (static_cast<int>(reference->joint.size()) != sk.joint_count())
-      return make_error(ErrorCode::validation, "rotation reference does not match the skeleton");
-    m.reference = reference;
-    for (int d = 0; d < m.dof_count(); d += 1) {
-      if (m.dofs[d].kind != DofKind::rotation_log || m.dofs[d].channel != 0) continue;
-      const int j = m.dofs[d].joint;
-      const Eigen::Matrix3d Rt = reference->joint[j].toRotationMatrix().transpose();
-      for (int f = 0; f < F; ++f) {
-        const Eigen::AngleAxisd aa = to_angle_axis(Eigen::Matrix3d(Rt * local_rotation(anim, j, f)));
-        Eigen::Vector3d v = aa.axis() * aa.angle() * kDeg;
-        // Continuity across the 180° shell: v and v − 360°·axis are the same rotation.
-        if (f > 0 && aa.angle() > 0) {
-          const Eigen::Vector3d prev(m.dof(d)[f - 1], m.dof(d + 1)[f - 1], m.dof(d + 2)[f - 1]);
-          const Eigen::Vector3d alt = v - 360.0 * aa.axis();
-          if ((alt - prev).squaredNorm() < (v - prev).squaredNorm()) v = alt;
-        }
-        for (int k = 0; k < 3; ++k) m.dof(d + k)[f] = v[k];
-      }
-    }
-  }
-  // Joint rotations: an Euler filter for three-axis joints, 360° unwrapping otherwise.
-  for (int d = 0; d < m.dof_count();) {
-    const DofInfo& info = m.dofs[d];
-    if (info.kind == DofKind::translation) {
-      const auto s = anim.channel(info.channel);
-      std::copy(s.begin(), s.end(), m.dof(d).begin());
-      ++d;
-      continue;
-    }
-    if (info.kind != DofKind::rotation) {
-      ++d;
-      continue;
-    }
-    const JointChannels jc = joint_channels(sk, info.joint);
-    if (jc.euler3) {
-      // Start every clip in the same branch: the principal triple (middle angle within
-      // ±90°, all angles within ±180°) of frame 0, so clips of one skeleton compare.
-      Eigen::Vector3d prev = matrix_to_euler(jc.order, local_rotation(anim, info.joint, 0), Eigen::Vector3d::Zero());
-      for (int f = 0; f < F; ++f) {
-        const Eigen::Vector3d e = matrix_to_euler(jc.order, local_rotation(anim, info.joint, f), prev);
-        for (int n = 0; n < 3; ++n) m.dof(d + n)[f] = e[n];
-        prev = e;
-      }
-      d += 3;
-    } else {
-      auto out = m.dof(d);
-      const auto s = anim.channel(info.channel);
-      out[0] = s[0];
-      for (int f = 1; f < F; ++f) out[f] = unwrap_near(s[f], out[f - 1]);
-      ++d;
-    }
-  }
-  // Shift each rotation signal by whole turns so its mean lies in (−180°, 180°]:
-  // the same posture then has the same DC in every clip.
-  for (int d = 0; d < m.dof_count(); ++d) {
-    if (m.dofs[d].kind != DofKind::rotation) continue;
-    auto s = m.dof(d);
-    double mean = 0;
-    for (double v : s) mean += v / F;
-    const double shift = unwrap_near(mean, 0.0) - mean;
-    if (shift != 0)
-      for (double& v : s) v += shift;
-  }
+  decompose_root(anim, up, m);
+  SF_TRY(decompose_log_rotations(anim, std::move(reference), m));
+  decompose_joints(anim, m);
+  center_rotations(m);
   return m;
 }
 

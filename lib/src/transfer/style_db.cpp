@@ -61,12 +61,30 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   db->neutral_ = neutral;
   db->power_ = settings.power;
   db->built_ = settings;
+  SF_TRY(db->keep_clips(std::move(clips)));
+  SF_TRY(db->check_clips(plans));
+  db->make_spectra(plans, cache);
+  // Per-frame signals and DTW paths only for what reads them: the window caches, and
+  // their DTW pairing. The core method reads whole-clip spectra only.
+  const bool windowed = uses_windows(settings.method);
+  std::vector<DofSignals> signals;
+  if (windowed)
+    for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
+  db->make_pairs(windowed);
+  if (!windowed && settings.selection == SourceSelection::blend) db->group_pair_postures();
+  if (!windowed) return std::shared_ptr<const StyleDb>(std::move(db));
+  if (settings.pairing == Pairing::dtw) db->align_pairs(signals);
+  SF_TRY(db->make_window_index(signals));
+  return std::shared_ptr<const StyleDb>(std::move(db));
+}
+
+Status StyleDb::keep_clips(std::vector<LibraryClip> clips) {
   // Keep the clips of actions that have both styles, in an order that depends on the
   // clips alone (not their ids, which depend on the import order).
   std::map<std::string, std::pair<bool, bool>> has;
   for (const auto& c : clips) {
-    if (c.style == neutral) has[c.action].first = true;
-    if (c.style == style) has[c.action].second = true;
+    if (c.style == neutral_) has[c.action].first = true;
+    if (c.style == style_) has[c.action].second = true;
   }
   std::sort(clips.begin(), clips.end(), [](const LibraryClip& a, const LibraryClip& b) {
     return std::tie(a.action, a.style, a.take, a.name) < std::tie(b.action, b.style, b.take, b.name);
@@ -74,151 +92,157 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   for (auto& c : clips) {
     const auto it = has.find(c.action);
     if (it == has.end() || !it->second.first || !it->second.second) continue;
-    if (c.style != neutral && c.style != style) continue;
-    db->clips_.push_back(std::move(c));
+    if (c.style != neutral_ && c.style != style_) continue;
+    clips_.push_back(std::move(c));
   }
-  if (db->clips_.empty())
-    return make_error(ErrorCode::not_found, "style '" + style + "' exists in no action that also has '" + neutral +
+  if (clips_.empty())
+    return make_error(ErrorCode::not_found, "style '" + style_ + "' exists in no action that also has '" + neutral_ +
                                                 "' clips, so there is nothing to learn it from");
-  const motion::Skeleton& sk = *db->clips_.front().motion->skeleton;
-  for (const auto& c : db->clips_)
+  return {};
+}
+
+Status StyleDb::check_clips(spectral::FftPlans& plans) {
+  const motion::Skeleton& sk = *clips_.front().motion->skeleton;
+  for (const auto& c : clips_)
     if (!same_skeleton(sk, *c.motion->skeleton))
       return make_error(ErrorCode::validation, "clip '" + c.name + "' has a different skeleton from '" +
-                                                   db->clips_.front().name + "'; a style database needs one skeleton");
-  db->reference_ = db->clips_.front().motion->reference;
+                                                   clips_.front().name + "'; a style database needs one skeleton");
+  reference_ = clips_.front().motion->reference;
   auto same_reference = [&](const motion::RotationReferencePtr& r) {
-    if (r == db->reference_) return true;
-    if (!r || !db->reference_ || r->joint.size() != db->reference_->joint.size()) return false;
+    if (r == reference_) return true;
+    if (!r || !reference_ || r->joint.size() != reference_->joint.size()) return false;
     for (std::size_t j = 0; j < r->joint.size(); ++j)
-      if (r->joint[j].coeffs() != db->reference_->joint[j].coeffs()) return false;
+      if (r->joint[j].coeffs() != reference_->joint[j].coeffs()) return false;
     return true;
   };
-  for (const auto& c : db->clips_)
+  for (const auto& c : clips_)
     if (!same_reference(c.motion->reference))
       return make_error(ErrorCode::internal, "clip '" + c.name + "' was decomposed with another rotation reference");
   // The layout: the first neutral clip's DOFs.
-  for (const auto& c : db->clips_)
-    if (c.style == neutral) {
-      db->layout_ = c.motion->dofs;
+  for (const auto& c : clips_)
+    if (c.style == neutral_) {
+      layout_ = c.motion->dofs;
       break;
     }
-  const int D = static_cast<int>(db->layout_.size());
-  const double fps = 1.0 / db->clips_.front().motion->frame_time;
-  for (const auto& c : db->clips_) {
+  const double fps = 1.0 / clips_.front().motion->frame_time;
+  for (const auto& c : clips_) {
     if (std::abs(1.0 / c.motion->frame_time - fps) > 1e-6 * fps)
       return make_error(ErrorCode::validation, "clip '" + c.name + "' has another frame rate; a style database needs one");
     plans.prepare(c.motion->frame_count);
   }
+  return {};
+}
 
+void StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache) {
   // Whole-clip spectra (the neutral clips' from the cache when it has them) and power,
   // clip by clip in parallel.
-  {
-    const int C = static_cast<int>(db->clips_.size());
-    db->spectra_.resize(C);
-    db->clip_power_.resize(C);
+  const int C = static_cast<int>(clips_.size());
+  spectra_.resize(C);
+  clip_power_.resize(C);
 #pragma omp parallel
-    {
-      std::optional<spectral::FftScratch> scratch;
+  {
+    std::optional<spectral::FftScratch> scratch;
 #pragma omp for schedule(dynamic)
-      for (int i = 0; i < C; ++i) {
-        const LibraryClip& c = db->clips_[i];
-        const bool shared = cache && c.style == neutral;
-        std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c.motion, db->layout_) : nullptr;
-        if (!s) {
-          if (!scratch) scratch.emplace(plans.max_length());
-          // A styled clip's phases are read by nothing (the blend reads amplitudes and
-          // means); a neutral clip's are, as a target's.
-          s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, db->layout_, plans, *scratch, c.style == neutral));
-          if (shared) cache->put(c.motion, db->layout_, s);
-        }
-        db->clip_power_[i] = transfer::clip_power(*s, settings.power);
-        db->spectra_[i] = std::move(s);
+    for (int i = 0; i < C; ++i) {
+      const LibraryClip& c = clips_[i];
+      const bool shared = cache && c.style == neutral_;
+      std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c.motion, layout_) : nullptr;
+      if (!s) {
+        if (!scratch) scratch.emplace(plans.max_length());
+        // A styled clip's phases are read by nothing (the blend reads amplitudes and
+        // means); a neutral clip's are, as a target's.
+        s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, layout_, plans, *scratch, c.style == neutral_));
+        if (shared) cache->put(c.motion, layout_, s);
       }
+      clip_power_[i] = transfer::clip_power(*s, built_.power);
+      spectra_[i] = std::move(s);
     }
   }
-  // Per-frame signals and DTW paths only for what reads them: the window caches, and
-  // their DTW pairing. The core method reads whole-clip spectra only.
-  const bool windowed = uses_windows(settings.method);
-  std::vector<DofSignals> signals;
-  if (windowed)
-    for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
+}
 
-  // Pairs, and their DTW alignment when the windows are paired by it.
-  for (int n = 0; n < static_cast<int>(db->clips_.size()); ++n) {
-    if (db->clips_[n].style != neutral) continue;
-    for (int s = 0; s < static_cast<int>(db->clips_.size()); ++s) {
-      if (db->clips_[s].style != style || db->clips_[s].action != db->clips_[n].action) continue;
+void StyleDb::make_pairs(bool windowed) {
+  const int D = static_cast<int>(layout_.size());
+  for (int n = 0; n < static_cast<int>(clips_.size()); ++n) {
+    if (clips_[n].style != neutral_) continue;
+    for (int s = 0; s < static_cast<int>(clips_.size()); ++s) {
+      if (clips_[s].style != style_ || clips_[s].action != clips_[n].action) continue;
       StylePair p;
       p.neutral = n;
       p.styled = s;
-      p.action = db->clips_[n].action;
+      p.action = clips_[n].action;
       // The whole clips' posture change, for the windowed blend (core sums its own into
       // pair_groups): 2 x D values per pair, 15 MB at 39 takes per cell.
       if (!windowed) {
-        db->pairs_.push_back(std::move(p));
+        pairs_.push_back(std::move(p));
         continue;
       }
-      const ClipSpectrum& src = *db->spectra_[s];
-      const ClipSpectrum& ref = *db->spectra_[n];
+      const ClipSpectrum& src = *spectra_[s];
+      const ClipSpectrum& ref = *spectra_[n];
       p.dmu.assign(D, 0.0);
       p.dR0.assign(D, 0.0);
       for (int d = 0; d < D; ++d)
         if (src.present[d] && ref.present[d]) {
-          p.dmu[d] = db->layout_[d].kind == motion::DofKind::rotation ? motion::unwrap_near(src.mean[d] - ref.mean[d], 0.0)
+          p.dmu[d] = layout_[d].kind == motion::DofKind::rotation ? motion::unwrap_near(src.mean[d] - ref.mean[d], 0.0)
                                                                       : src.mean[d] - ref.mean[d];
           p.dR0[d] = std::abs(src.mean[d]) - std::abs(ref.mean[d]);
         }
       double norm2 = 0;
       for (int d = 0; d < D; ++d) norm2 += p.dmu[d] * p.dmu[d];
       p.dmu_norm = std::sqrt(norm2);
-      db->pairs_.push_back(std::move(p));
+      pairs_.push_back(std::move(p));
     }
   }
   {
     std::set<std::string> a;
-    for (const StylePair& p : db->pairs_) a.insert(p.action);
-    db->actions_.assign(a.begin(), a.end());
+    for (const StylePair& p : pairs_) a.insert(p.action);
+    actions_.assign(a.begin(), a.end());
   }
-  // The core blend's per-pair posture and ratio, summed per neutral clip: they depend on
-  // the pair only, and every target reads the sums.
-  if (!windowed && settings.selection == SourceSelection::blend) {
-    const motion::Motion* on_layout = nullptr;  // a clip whose DOFs are the layout
-    for (const auto& c : db->clips_)
-      if (c.motion->dofs == db->layout_) {
-        on_layout = c.motion.get();
-        break;
-      }
-    assert(on_layout);
-    std::vector<std::vector<double>> power(db->clips_.size());
-    for (std::size_t c = 0; c < power.size(); ++c) power[c] = dof_powers(*db->spectra_[c]);
-    std::vector<const ClipSpectrum*> spectra;
-    for (const auto& sp : db->spectra_) spectra.push_back(sp.get());
-    // Each pair's posture is summed into its group and dropped: T² pairs per action.
-    db->pair_groups_ = group_pairs(spectra, db->pair_indices(), [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
-      const StylePair& p = db->pairs_[k];
-      scratch = pair_delta(*db->spectra_[p.styled], power[p.styled], *db->spectra_[p.neutral], power[p.neutral], *on_layout,
-                           settings.ratio_prior, false);
-      return scratch;
-    });
-    db->grouped_ = true;
-  }
-  const int dtw_pairs = windowed && settings.pairing == Pairing::dtw ? static_cast<int>(db->pairs_.size()) : 0;
+}
+
+void StyleDb::group_pair_postures() {
+  const motion::Motion* on_layout = nullptr;  // a clip whose DOFs are the layout
+  for (const auto& c : clips_)
+    if (c.motion->dofs == layout_) {
+      on_layout = c.motion.get();
+      break;
+    }
+  assert(on_layout);
+  std::vector<std::vector<double>> power(clips_.size());
+  for (std::size_t c = 0; c < power.size(); ++c) power[c] = dof_powers(*spectra_[c]);
+  std::vector<const ClipSpectrum*> spectra;
+  for (const auto& sp : spectra_) spectra.push_back(sp.get());
+  // Each pair's posture is summed into its group and dropped: T² pairs per action.
+  pair_groups_ = group_pairs(spectra, pair_indices(), [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
+    const StylePair& p = pairs_[k];
+    scratch = pair_delta(*spectra_[p.styled], power[p.styled], *spectra_[p.neutral], power[p.neutral], *on_layout,
+                         built_.ratio_prior, false);
+    return scratch;
+  });
+  grouped_ = true;
+}
+
+void StyleDb::align_pairs(const std::vector<DofSignals>& signals) {
+  const int D = static_cast<int>(layout_.size());
+  const int dtw_pairs = static_cast<int>(pairs_.size());
 #pragma omp parallel for schedule(dynamic)
   for (int k = 0; k < dtw_pairs; ++k) {
-    StylePair& p = db->pairs_[k];
+    StylePair& p = pairs_[k];
     std::vector<int> common;
     for (int d = 0; d < D; ++d)
       if (signals[p.neutral].present[d] && signals[p.styled].present[d]) common.push_back(d);
     const auto a = frame_major(signals[p.neutral], common), b = frame_major(signals[p.styled], common);
     p.match = motion::dtw(a, signals[p.neutral].frames, b, signals[p.styled].frames, static_cast<int>(common.size())).match;
   }
+}
 
+Status StyleDb::make_window_index(const std::vector<DofSignals>& signals) {
+  const int D = static_cast<int>(layout_.size());
+  const double fps = 1.0 / clips_.front().motion->frame_time;
   // Window caches per distinct window length: at 30 fps the paper's 17, 19 and 21
   // frames at 120 fps all round to 5 frames, which is then one scale of weight 1.
   // Only the windowed methods read them; core stops here.
-  if (!uses_windows(settings.method)) return std::shared_ptr<const StyleDb>(std::move(db));
   std::vector<std::pair<int, int>> lengths;  // (N, how many configured scales give it)
-  for (double sec : settings.window_seconds) {
+  for (double sec : built_.window_seconds) {
     if (!(sec * fps <= kMaxWindowFrames))
       return make_error(ErrorCode::validation, "a window of " + std::to_string(sec) + " s at " + std::to_string(fps) +
                                                    " frames per second is longer than " +
@@ -233,10 +257,10 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   // What the caches below will hold, checked before anything is allocated.
   std::size_t windows = 0, bytes = 0;
   int longest = 0;
-  for (const StylePair& p : db->pairs_) windows += static_cast<std::size_t>(signals[p.neutral].frames);
+  for (const StylePair& p : pairs_) windows += static_cast<std::size_t>(signals[p.neutral].frames);
   for (const auto& [N, count] : lengths) {
     longest = std::max(longest, N);
-    const std::size_t spectra = settings.method == Method::generalized ? 5 : 1;  // dR (and the phasors zdA, zAs)
+    const std::size_t spectra = built_.method == Method::generalized ? 5 : 1;  // dR (and the phasors zdA, zAs)
     const std::size_t per_window = static_cast<std::size_t>(D) * (spectra * sizeof(float) * spectral::bin_count(N) +
                                                                   2 * sizeof(float) + sizeof(double)) +
                                    sizeof(double) + sizeof(std::pair<int, int>);
@@ -255,105 +279,108 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
                       "a thread's window scratch would need " + std::to_string(scratch >> 20) + " MiB (" +
                           std::to_string(D) + " DOFs, windows of " + std::to_string(longest) + " frames), more than " +
                           std::to_string(kMaxWindowScratchBytes >> 20) + " MiB: use shorter window_seconds");
-  for (const auto& [N, count] : lengths) {
-    ScaleIndex sc;
-    sc.N = N;
-    sc.weight = static_cast<double>(count) / settings.window_seconds.size();
-    sc.bins = spectral::bin_count(sc.N);
-    std::vector<int> offset(db->pairs_.size() + 1, 0);
-    for (std::size_t k = 0; k < db->pairs_.size(); ++k)
-      offset[k + 1] = offset[k] + signals[db->pairs_[k].neutral].frames;
-    const int W = offset.back();
-    sc.features.resize(W, D);
-    sc.owner.resize(W);
-    const std::size_t per = static_cast<std::size_t>(D) * sc.bins;
-    // Phases only for generalized (Eq. 8's phase terms); windowed changes magnitudes.
-    const bool phases = settings.method == Method::generalized;
-    sc.dR.resize(W * per);
-    sc.zdA.resize(phases ? W * per : 0);
-    sc.zAs.resize(phases ? W * per : 0);
-    sc.dmu.resize(static_cast<std::size_t>(W) * D);
-    sc.dR0.resize(static_cast<std::size_t>(W) * D);
+  for (const auto& [N, count] : lengths) scales_.push_back(build_scale(N, count, signals));
+  return {};
+}
+
+ScaleIndex StyleDb::build_scale(int N, int count, const std::vector<DofSignals>& signals) const {
+  const int D = static_cast<int>(layout_.size());
+  ScaleIndex sc;
+  sc.N = N;
+  sc.weight = static_cast<double>(count) / built_.window_seconds.size();
+  sc.bins = spectral::bin_count(sc.N);
+  std::vector<int> offset(pairs_.size() + 1, 0);
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    offset[k + 1] = offset[k] + signals[pairs_[k].neutral].frames;
+  const int W = offset.back();
+  sc.features.resize(W, D);
+  sc.owner.resize(W);
+  const std::size_t per = static_cast<std::size_t>(D) * sc.bins;
+  // Phases only for generalized (Eq. 8's phase terms); windowed changes magnitudes.
+  const bool phases = built_.method == Method::generalized;
+  sc.dR.resize(W * per);
+  sc.zdA.resize(phases ? W * per : 0);
+  sc.zAs.resize(phases ? W * per : 0);
+  sc.dmu.resize(static_cast<std::size_t>(W) * D);
+  sc.dR0.resize(static_cast<std::size_t>(W) * D);
 #pragma omp parallel
-    {
-      WindowScratch ref(sc.N, D), src(sc.N, D);
-      std::vector<double> pw(D);
-      Eigen::MatrixXd styled_features;
-      // Pairing::nearest: every styled window's R, A and μ, kept from the in-order pass
-      // (a matched window is then read, not analysed out of order: a restart each).
-      std::vector<double> styled_R, styled_A, styled_mu;
+  {
+    WindowScratch ref(sc.N, D), src(sc.N, D);
+    std::vector<double> pw(D);
+    Eigen::MatrixXd styled_features;
+    // Pairing::nearest: every styled window's R, A and μ, kept from the in-order pass
+    // (a matched window is then read, not analysed out of order: a restart each).
+    std::vector<double> styled_R, styled_A, styled_mu;
 #pragma omp for schedule(dynamic)
-      for (int k = 0; k < static_cast<int>(db->pairs_.size()); ++k) {
-        const StylePair& p = db->pairs_[k];
-        const DofSignals& ns = signals[p.neutral];
-        const DofSignals& ss = signals[p.styled];
-        ref.bind(ns);
-        src.bind(ss);
-        if (settings.pairing == Pairing::nearest) {
-          styled_features.resize(ss.frames, D);
-          styled_R.resize(static_cast<std::size_t>(ss.frames) * per);
-          styled_A.resize(phases ? static_cast<std::size_t>(ss.frames) * per : 0);
-          styled_mu.resize(static_cast<std::size_t>(ss.frames) * D);
-          for (int j = 0; j < ss.frames; ++j) {
-            analyze_window(src, j, {.phases = phases});
-            window_power(src, settings.power, pw);
-            for (int d = 0; d < D; ++d) styled_features(j, d) = pw[d];
-            std::copy(src.R.begin(), src.R.end(), styled_R.begin() + static_cast<std::ptrdiff_t>(j * per));
-            if (phases) std::copy(src.A.begin(), src.A.end(), styled_A.begin() + static_cast<std::ptrdiff_t>(j * per));
-            std::copy(src.mean.begin(), src.mean.end(), styled_mu.begin() + static_cast<std::ptrdiff_t>(j) * D);
-          }
+    for (int k = 0; k < static_cast<int>(pairs_.size()); ++k) {
+      const StylePair& p = pairs_[k];
+      const DofSignals& ns = signals[p.neutral];
+      const DofSignals& ss = signals[p.styled];
+      ref.bind(ns);
+      src.bind(ss);
+      if (built_.pairing == Pairing::nearest) {
+        styled_features.resize(ss.frames, D);
+        styled_R.resize(static_cast<std::size_t>(ss.frames) * per);
+        styled_A.resize(phases ? static_cast<std::size_t>(ss.frames) * per : 0);
+        styled_mu.resize(static_cast<std::size_t>(ss.frames) * D);
+        for (int j = 0; j < ss.frames; ++j) {
+          analyze_window(src, j, {.phases = phases});
+          window_power(src, built_.power, pw);
+          for (int d = 0; d < D; ++d) styled_features(j, d) = pw[d];
+          std::copy(src.R.begin(), src.R.end(), styled_R.begin() + static_cast<std::ptrdiff_t>(j * per));
+          if (phases) std::copy(src.A.begin(), src.A.end(), styled_A.begin() + static_cast<std::ptrdiff_t>(j * per));
+          std::copy(src.mean.begin(), src.mean.end(), styled_mu.begin() + static_cast<std::ptrdiff_t>(j) * D);
         }
-        for (int i = 0; i < ns.frames; ++i) {
-          const int w = offset[k] + i;
-          analyze_window(ref, i, {.phases = phases});
-          window_power(ref, settings.power, pw);
-          for (int d = 0; d < D; ++d) sc.features(w, d) = pw[d];
-          int j = settings.pairing == Pairing::dtw ? p.match[i] : 0;  // nearest: found below
-          if (settings.pairing == Pairing::nearest) {
-            double best = std::numeric_limits<double>::infinity();
-            for (int jj = 0; jj < ss.frames; ++jj) {
-              const double dist = (styled_features.row(jj).transpose() - sc.features.row(w).transpose()).squaredNorm();
-              if (dist < best) {
-                best = dist;
-                j = jj;
-              }
+      }
+      for (int i = 0; i < ns.frames; ++i) {
+        const int w = offset[k] + i;
+        analyze_window(ref, i, {.phases = phases});
+        window_power(ref, built_.power, pw);
+        for (int d = 0; d < D; ++d) sc.features(w, d) = pw[d];
+        int j = built_.pairing == Pairing::dtw ? p.match[i] : 0;  // nearest: found below
+        if (built_.pairing == Pairing::nearest) {
+          double best = std::numeric_limits<double>::infinity();
+          for (int jj = 0; jj < ss.frames; ++jj) {
+            const double dist = (styled_features.row(jj).transpose() - sc.features.row(w).transpose()).squaredNorm();
+            if (dist < best) {
+              best = dist;
+              j = jj;
             }
           }
-          // The styled window's R, A and μ: kept (nearest) or analysed now (dtw: its
-          // matches ascend, so this slides).
-          const double *Rs_all = src.R.data(), *As_all = src.A.data(), *mu_s = src.mean.data();
-          if (settings.pairing == Pairing::nearest) {
-            Rs_all = styled_R.data() + static_cast<std::size_t>(j) * per;
-            As_all = phases ? styled_A.data() + static_cast<std::size_t>(j) * per : nullptr;
-            mu_s = styled_mu.data() + static_cast<std::size_t>(j) * D;
-          } else {
-            analyze_window(src, j, {.phases = phases});
-          }
-          sc.owner[w] = {k, i};
-          for (int d = 0; d < D; ++d) {
-            // A posture difference of a rotation is an angle: the shorter way round.
-            const double dmu = db->layout_[d].kind == motion::DofKind::rotation
-                                   ? motion::unwrap_near(mu_s[d] - ref.mean[d], 0.0)
-                                   : mu_s[d] - ref.mean[d];
-            sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(dmu);
-            sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(mu_s[d]) - std::abs(ref.mean[d]));
-            const auto Rr = ref.amplitudes(d), Ar = ref.phases(d);
-            const double* Rs = Rs_all + static_cast<std::size_t>(d) * sc.bins;
-            const double* As = phases ? As_all + static_cast<std::size_t>(d) * sc.bins : nullptr;
-            const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins;
-            for (int b = 0; b < sc.bins; ++b) sc.dR[at + b] = static_cast<float>(Rs[b] - Rr[b]);
-            if (phases)
-              for (int b = 0; b < sc.bins; ++b) {
-                sc.zdA[at + b] = std::complex<float>(dmath::polar(1.0, As[b] - Ar[b]));
-                sc.zAs[at + b] = std::complex<float>(dmath::polar(1.0, As[b]));
-              }
-          }
+        }
+        // The styled window's R, A and μ: kept (nearest) or analysed now (dtw: its
+        // matches ascend, so this slides).
+        const double *Rs_all = src.R.data(), *As_all = src.A.data(), *mu_s = src.mean.data();
+        if (built_.pairing == Pairing::nearest) {
+          Rs_all = styled_R.data() + static_cast<std::size_t>(j) * per;
+          As_all = phases ? styled_A.data() + static_cast<std::size_t>(j) * per : nullptr;
+          mu_s = styled_mu.data() + static_cast<std::size_t>(j) * D;
+        } else {
+          analyze_window(src, j, {.phases = phases});
+        }
+        sc.owner[w] = {k, i};
+        for (int d = 0; d < D; ++d) {
+          // A posture difference of a rotation is an angle: the shorter way round.
+          const double dmu = layout_[d].kind == motion::DofKind::rotation
+                                 ? motion::unwrap_near(mu_s[d] - ref.mean[d], 0.0)
+                                 : mu_s[d] - ref.mean[d];
+          sc.dmu[static_cast<std::size_t>(w) * D + d] = static_cast<float>(dmu);
+          sc.dR0[static_cast<std::size_t>(w) * D + d] = static_cast<float>(std::abs(mu_s[d]) - std::abs(ref.mean[d]));
+          const auto Rr = ref.amplitudes(d), Ar = ref.phases(d);
+          const double* Rs = Rs_all + static_cast<std::size_t>(d) * sc.bins;
+          const double* As = phases ? As_all + static_cast<std::size_t>(d) * sc.bins : nullptr;
+          const std::size_t at = w * per + static_cast<std::size_t>(d) * sc.bins;
+          for (int b = 0; b < sc.bins; ++b) sc.dR[at + b] = static_cast<float>(Rs[b] - Rr[b]);
+          if (phases)
+            for (int b = 0; b < sc.bins; ++b) {
+              sc.zdA[at + b] = std::complex<float>(dmath::polar(1.0, As[b] - Ar[b]));
+              sc.zAs[at + b] = std::complex<float>(dmath::polar(1.0, As[b]));
+            }
         }
       }
     }
-    db->scales_.push_back(std::move(sc));
   }
-  return std::shared_ptr<const StyleDb>(std::move(db));
+  return sc;
 }
 
 Eigen::VectorXd StyleDb::clip_power(const motion::Motion& m, const spectral::FftPlans& plans,

@@ -175,6 +175,23 @@ class StyleDb {
   }
 
  private:
+  // build()'s stages, in order. keep_clips: the clips of actions with both styles, in
+  // canonical order; check_clips: one skeleton, reference and frame rate, the layout, the
+  // FFT plans; then whole-clip spectra and powers, the pairs (with their whole-clip
+  // posture for the windowed methods), and what the method reads of them.
+  Status keep_clips(std::vector<LibraryClip> clips);
+  Status check_clips(spectral::FftPlans& plans);
+  void make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache);
+  void make_pairs(bool windowed);
+  // Core blend: every pair's posture and ratio summed into its neutral clip's group.
+  void group_pair_postures();
+  // Pairing::dtw: each pair's frame match by DTW of its clips' DOF signals.
+  void align_pairs(const std::vector<DofSignals>& signals);
+  // The window caches, one scale per distinct window length, refused up front when
+  // they or a thread's scratch would pass kMaxWindowCacheBytes / kMaxWindowScratchBytes.
+  Status make_window_index(const std::vector<DofSignals>& signals);
+  ScaleIndex build_scale(int N, int count, const std::vector<DofSignals>& signals) const;
+
   std::string style_, neutral_;
   std::vector<motion::DofInfo> layout_;
   motion::RotationReferencePtr reference_;
