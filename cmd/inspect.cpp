@@ -84,6 +84,8 @@ nlohmann::ordered_json explanation_json(const enhance::Explanation& e) {
   nlohmann::ordered_json j;
   j["clip"] = e.clip;
   j["derived_from"] = e.derived_from;
+  j["schema_version"] = e.version;
+  j["stored_listed"] = e.stored_listed;
   j["matches"] = e.ok();
   j["content_hash_matches"] = e.hash_matches;
   j["digest_matches"] = e.digest_matches;

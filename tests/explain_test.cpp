@@ -90,6 +90,18 @@ TEST_CASE("inspect --explain (procedural, 36 clips per database): the full list 
   CHECK(not_generated.code == 2);
   CHECK(not_generated.err.find("is captured") != std::string::npos);
 
+  // A fill whose neutral clip is gone (removed behind the corpus's back here, as a
+  // replace or a removal would) is stale, not damaged.
+  {
+    const std::string other = ids.back();  // march's, made from another neutral clip than kick's
+    const std::string target = provenance_of(db, other)["wasDerivedFrom"]["id"].dump();
+    REQUIRE(target != provenance_of(db, id)["wasDerivedFrom"]["id"].dump());
+    test::exec_sql(db, "PRAGMA foreign_keys = OFF; DELETE FROM clips WHERE id = " + target);
+    const test::CliRun gone = test::run_cli({"inspect", db.string(), other, "--explain"}, log);
+    CHECK(gone.code == 1);
+    CHECK_MESSAGE(gone.err.find("is stale: the neutral clip " + target + " it was made from is gone") != std::string::npos,
+                  gone.err);
+  }
   // A new neutral take moves the rotation reference: every fill is stale, and refused.
   {
     auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_write);

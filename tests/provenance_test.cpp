@@ -90,7 +90,7 @@ TEST_CASE("provenance listing rule: the largest shares, at most kMaxListedUses, 
   // outweighs a listed share; and either the cap is reached or the listed hold 99.9%
   // of the total and every unlisted share is below 1e-4.
   std::vector<ClipUse> mixed;
-  for (int i = 0; i < 60; ++i) mixed.push_back({i, i % 3 == 0, std::exp(-0.2 * ((i * 37) % 60))});
+  for (int i = 0; i < 60; ++i) mixed.push_back({i, i % 3 == 0, std::exp(-0.5 * ((i * 37) % 60))});
   for (const std::vector<ClipUse>* uses : std::initializer_list<const std::vector<ClipUse>*>{&many, &skewed, &mixed}) {
     const std::vector<std::size_t> listed = enhance::listed_uses(*uses);
     CHECK(std::is_sorted(listed.begin(), listed.end()));

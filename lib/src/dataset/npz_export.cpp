@@ -99,7 +99,8 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const NpzOptions& o) {
   p.root_joint = root_joint_of(*p.skeleton);
   SF_ASSIGN(p.legs, transfer::find_legs(*p.skeleton, o.feet));
   std::map<std::pair<std::string, std::string>, std::vector<std::int64_t>> by_cell;  // (action, style) -> clips
-  for (const auto& r : p.clips) by_cell[{r.action, r.style}].push_back(r.id);
+  for (const auto& r : p.clips)
+    if (r.origin == corpus::Origin::captured) by_cell[{r.action, r.style}].push_back(r.id);
   p.start.push_back(0);
   for (const auto& r : p.clips) {
     p.start.push_back(p.start.back() + r.frame_count);

@@ -52,9 +52,17 @@ Result<Explanation> explain_clip(corpus::Corpus& corpus, std::int64_t id, int th
   SF_ASSIGN(const std::optional<nlohmann::json> doc, corpus.provenance(id));
   if (!doc) return make_error(ErrorCode::validation, "clip " + std::to_string(id) + " has no provenance", corpus.path());
   SF_ASSIGN(const ProvenanceLinks links, read_provenance_links(*doc, source));
-  // The neutral clip it names must be its take's (as the plan matches a fill to its target).
+  // The neutral clip it names must be its take's (as the plan matches a fill to its
+  // target); one gone was replaced or removed, which makes the fill stale.
   auto target = corpus.clip(links.derived_from);
-  if (!target.ok() || target->origin != corpus::Origin::captured || target->action != rec.action ||
+  if (!target.ok() && target.error().code == ErrorCode::not_found)
+    return make_error(ErrorCode::conflict,
+                      "clip " + std::to_string(id) + " (" + rec.name + ") is stale: the neutral clip " +
+                          std::to_string(links.derived_from) +
+                          " it was made from is gone (replaced or removed); enhance --refresh makes it again",
+                      corpus.path());
+  if (!target.ok()) return target.take_error();
+  if (target->origin != corpus::Origin::captured || target->action != rec.action ||
       generated_take(target->take) != rec.take)
     return make_error(ErrorCode::validation,
                       "provenance /wasDerivedFrom/id: clip " + std::to_string(links.derived_from) +

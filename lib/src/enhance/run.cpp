@@ -271,8 +271,11 @@ class Fill {
     if (has(StaleReason::unrecorded))
       return "its provenance records no inputs (version 1), so nothing says what it was made from; enhance --refresh "
              "makes it again";
-    return "the corpus no longer holds what it was made from, so its weights cannot be recomputed; enhance --refresh "
-           "makes it again";
+    if (reasons.size() == 1 && has(StaleReason::engine))
+      return "an older stylefill made it, and this one writes other bytes for the same inputs; enhance --refresh makes "
+             "it again";
+    return "the corpus has changed since it was made (the reasons above), so recomputing it would not give its "
+           "weights; enhance --refresh makes it again";
   }
 
   // explain_clip: its item stylized again on its own, with the complete list of the

@@ -240,7 +240,7 @@ Status StyleDb::make_window_index(const std::vector<DofSignals>& signals) {
   const double fps = 1.0 / clips_.front().motion->frame_time;
   // Window caches per distinct window length: at 30 fps the paper's 17, 19 and 21
   // frames at 120 fps all round to 5 frames, which is then one scale of weight 1.
-  // Only the windowed methods read them; core stops here.
+  // Only the windowed methods read them.
   std::vector<std::pair<int, int>> lengths;  // (N, how many configured scales give it)
   for (double sec : built_.window_seconds) {
     if (!(sec * fps <= kMaxWindowFrames))

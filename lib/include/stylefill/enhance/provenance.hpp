@@ -2,9 +2,10 @@
 // Provenance of a generated clip (schemas/provenance.schema.json), in W3C PROV's
 // words where they fit: the clip is an `entity` that `wasGeneratedBy` an activity
 // (tool, method, every parameter), `wasDerivedFrom` its neutral target clip, and
-// `used` source-style and reference-neutral clips with the share of windows each
-// contributed. Everything but the `volatile` object (job id, creation time) is a
-// function of the inputs, so regenerated provenance compares byte for byte.
+// `used` the source-style and reference-neutral clips with the largest shares (the
+// summed blend weight of their pairs); `uses` sums up all of them. Everything but the
+// `volatile` object (job id, time) is a function of the inputs, so regenerated
+// provenance compares byte for byte.
 
 #include <nlohmann/json.hpp>
 #include <cstdint>
