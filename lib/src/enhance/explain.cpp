@@ -86,18 +86,11 @@ Result<Explanation> explain_clip(corpus::Corpus& corpus, std::int64_t id, int th
   e.version = (*doc)["schema_version"].get<int>();
   e.stored_listed = static_cast<int>(links.used.size());
   e.hash_matches = r.content_hash == rec.hash;
-  // What the document would list: the recomputed uses through the listing rule.
-  nlohmann::json listed = nlohmann::json::array();
-  if (links.digest.empty()) {
-    listed = r.used;  // versions 1 and 2 list every clip
-    e.digest_matches = true;
-  } else {
-    std::vector<ClipUse> uses;  // listed_uses needs only the shares
-    for (const auto& u : r.used) uses.push_back({0, false, u["share"].get<double>()});
-    for (std::size_t i : listed_uses(uses)) listed.push_back(r.used[i]);
-    e.digest_matches = r.uses["digest"] == links.digest;
-  }
-  e.listed_matches = without_id(listed) == without_id((*doc)["used"]);
+  // What the document would list: every clip for versions 1 and 2 (no digest), else
+  // the listing rule's entries.
+  const bool v3 = !links.digest.empty();
+  e.digest_matches = !v3 || r.uses["digest"] == links.digest;
+  e.listed_matches = without_id(v3 ? r.listed : r.used) == without_id((*doc)["used"]);
   e.used = std::move(r.used);
   e.uses = std::move(r.uses);
   return e;

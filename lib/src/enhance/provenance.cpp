@@ -60,8 +60,12 @@ std::vector<std::size_t> listed_uses(std::span<const ClipUse> uses) {
 std::string uses_digest(const transfer::StyleDb& db, std::span<const ClipUse> uses) {
   Sha256 h;
   h.update("stylefill-uses-v1\n");
-  for (const ClipUse& u : uses)
-    h.update(db.clips()[u.clip].hash + ' ' + role_of(u.styled) + ' ' + provenance_json_text(nlohmann::json(u.share)) + '\n');
+  for (const ClipUse& u : uses) {  // the line's pieces, with no string made per clip
+    h.update(db.clips()[u.clip].hash);
+    h.update(u.styled ? " source_style " : " reference_neutral ");
+    h.update(provenance_json_text(nlohmann::json(u.share)));
+    h.update("\n");
+  }
   return h.hex();
 }
 
@@ -261,14 +265,13 @@ Status read_uses(const nlohmann::json& doc, ProvenanceLinks& out, const std::str
     return bad("/uses/listed", std::to_string(listed) + " entries, but /used has " + std::to_string(out.used.size()));
   if (listed > static_cast<int>(kMaxListedUses)) return bad("/uses/listed", "more than " + std::to_string(kMaxListedUses));
   if (out.count < listed) return bad("/uses/count", "fewer clips than /used lists");
-  auto fraction_at = [&](const nlohmann::json& obj, const std::string& pointer) -> Result<double> {
-    const char* key = pointer == "/uses" ? "listed_share" : "share";
+  auto fraction_at = [&](const nlohmann::json& obj, const char* key, const std::string& pointer) -> Result<double> {
     if (!obj.contains(key) || !obj[key].is_number()) return bad(pointer + "/" + key, "missing or not a number");
     const double x = obj[key].get<double>();
     if (!(x > 0 && x <= 1.000001)) return bad(pointer + "/" + key, "not in (0, 1]");
     return x;
   };
-  SF_TRY(fraction_at(u, "/uses"));
+  SF_TRY(fraction_at(u, "listed_share", "/uses"));
   if (!u.contains("digest") || !u["digest"].is_string() || u["digest"].get<std::string>().size() != 64 ||
       u["digest"].get<std::string>().find_first_not_of("0123456789abcdef") != std::string::npos)
     return bad("/uses/digest", "missing or not a SHA-256 in hex");
@@ -291,7 +294,7 @@ Status read_uses(const nlohmann::json& doc, ProvenanceLinks& out, const std::str
     if (!seen.insert({group.action, group.role}).second) return bad(at, "a second group of this action and role");
     SF_ASSIGN(group.clips, count_at(g, "clips", at));
     if (group.clips < 1) return bad(at + "/clips", "not 1 or more");
-    SF_ASSIGN(group.share, fraction_at(g, at));
+    SF_ASSIGN(group.share, fraction_at(g, "share", at));
     clips += group.clips;
     out.groups.push_back(std::move(group));
   }

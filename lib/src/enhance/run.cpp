@@ -299,9 +299,11 @@ class Fill {
         const std::vector<ClipUse> uses = clip_uses(synth->db(), *round->results[0]);
         Recomputed r;
         r.content_hash = round->content_hashes[0];
-        r.used = nlohmann::json::array();
+        r.used = r.listed = nlohmann::json::array();
         for (const ClipUse& u : uses) r.used.push_back(use_json(synth->db(), u));
-        r.uses = uses_summary(synth->db(), uses, listed_uses(uses));
+        const std::vector<std::size_t> listed = listed_uses(uses);
+        for (std::size_t i : listed) r.listed.push_back(r.used[i]);
+        r.uses = uses_summary(synth->db(), uses, listed);
         report_.explained = std::move(r);
         return done();
       }

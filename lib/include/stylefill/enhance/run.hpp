@@ -54,10 +54,11 @@ struct EnhanceOptions {
 };
 
 // What explain_clip recomputed: the clip's content hash, every database clip with a
-// share (`used` entries, provenance.hpp's use_json) and their summary (uses_summary).
+// share (`used` entries, provenance.hpp's use_json), the ones provenance lists
+// (listed_uses) and their summary (uses_summary).
 struct Recomputed {
   std::string content_hash;
-  nlohmann::json used, uses;
+  nlohmann::json used, listed, uses;
 };
 
 struct EnhanceReport {
