@@ -183,7 +183,8 @@ void setup_eval(CLI::App& app) {
                   "Family overrides, FAMILY=ACTION+ACTION;... (default: an action's name up to its first '-')");
   sub->add_option("--holdout", o->holdout, "'all' or ACTION:STYLE,... cells to score");
   sub->add_option("--methods", o->methods,
-                  "Methods, e.g. identity,default,core,core+sel=blend+amp,windowed+win=1.0 (modifiers: loo.hpp)")
+                  "Methods, e.g. identity,copy,default,core,core+sel=power,windowed+win=1.0; each '+' modifier is a "
+                  "setting's alias (KEY=VALUE, or a flag that turns it off): " + eval::method_modifiers())
       ->delimiter(',');
   sub->add_option("--restricted", o->restricted, "Also evaluate with only the k nearest source actions (e.g. 1,3)")
       ->delimiter(',');

@@ -2,6 +2,7 @@
 // from a corpus (source and reference chosen by skeletal power, paper §3.1).
 #include <iostream>
 #include <memory>
+#include <span>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -9,6 +10,7 @@
 #include "stylefill/bvh/writer.hpp"
 #include "stylefill/enhance/provenance.hpp"
 #include "stylefill/library/library.hpp"
+#include "stylefill/library/synthesize.hpp"
 #include "stylefill/motion/builder.hpp"
 #include "stylefill/transfer/pipeline.hpp"
 #include "stylefill/transfer/settings_json.hpp"
@@ -76,24 +78,25 @@ int run_transfer(const TransferOptions& o) {
     if (!lib.ok()) return report(lib.error());
     clips = std::move(lib).value();
   }
-  spectral::FftPlans plans;
-  auto db = transfer::StyleDb::build(clips, neutral, style, st, plans);
-  if (!db.ok()) return report(db.error());
-  plans.prepare(target->frame_count);
-  transfer::Workspace ws(**db, plans, st);
-  auto result = transfer::stylize_clip(*target, **db, st, plans, ws);
+  // The one synthesis path enhance and eval take (library/synthesize.hpp), on one thread.
+  const int frames = target->frame_count;
+  auto synth = library::StyleSynthesizer::build(std::move(clips), neutral, style, st, std::span<const int>(&frames, 1), 1);
+  if (!synth.ok()) return report(synth.error());
+  auto results = (*synth)->run(std::span<const motion::Animation>(&*target, 1));
+  auto& result = results.front();
   if (!result.ok()) return report(result.error());
+  const transfer::StyleDb& db = (*synth)->db();
   if (auto s = bvh::write_bvh_file(o.output, motion::to_document(result->animation)); !s.ok()) return report(s.error());
 
   const auto& m = result->metrics;
   nlohmann::json used = nlohmann::json::array();
-  for (std::size_t k = 0; k < (*db)->pairs().size(); ++k) {
+  for (std::size_t k = 0; k < db.pairs().size(); ++k) {
     const double share = result->usage.pair_share[k];
     if (share <= 0) continue;
-    const auto& p = (*db)->pairs()[k];
+    const auto& p = db.pairs()[k];
     used.push_back({{"action", p.action},
-                    {"reference", (*db)->clips()[p.neutral].name},
-                    {"source", (*db)->clips()[p.styled].name},
+                    {"reference", db.clips()[p.neutral].name},
+                    {"source", db.clips()[p.styled].name},
                     {"share", share}});
   }
   if (o.json) {

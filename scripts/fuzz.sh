@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (tests/fuzz/fuzz_*.cpp) with clang, ASan and UBSan in
 # build-fuzz/ and runs each for SECONDS, one after another, one process on one core.
-#   scripts/fuzz.sh SECONDS [TARGET...]     targets: bvh labels config dofs (default: all)
+#   scripts/fuzz.sh SECONDS [TARGET...]     targets: bvh labels config dofs shard (default: all)
 # The working corpus is build-fuzz/corpus/TARGET (kept between runs and minimised
 # after each), seeded from tests/fuzz/seeds/TARGET and tests/fuzz-regressions/TARGET. A crash, leak, timeout
 # or OOM is copied to tests/fuzz-regressions/TARGET/ (ctest replays that folder) and

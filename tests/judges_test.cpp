@@ -211,6 +211,27 @@ TEST_CASE("judges: the copy control is recognized as its style and fails the con
   CHECK(!hs[1].keeps_action);
 }
 
+TEST_CASE("judges: a fold whose disjoint judge half has no styled clip is refused by name, not trained on nothing") {
+  test::TempDir dir("judges-empty-half");
+  const auto db = dir.path / "c.db";
+  test::make_eval_corpus(db, {"walk", "wave", "squat"});
+  auto c = corpus::Corpus::open(db.string(), corpus::OpenMode::read_only);
+  REQUIRE(c.ok());
+  eval::EvalOptions o;
+  o.methods = {*eval::parse_method_spec("identity")};
+  o.protocols = {eval::Protocol::family};
+  o.disjoint_judges = true;
+  // Family folds leave one judge half without a styled clip: refused by the fold's name.
+  auto rep = eval::run_eval(*c, o);
+  REQUIRE(!rep.ok());
+  CHECK(rep.error().code == ErrorCode::usage);
+  CHECK_MESSAGE(rep.error().message.find("judge half") != std::string::npos, rep.error().message);
+  CHECK_MESSAGE(rep.error().message.find("no styled clip is left to train the style judges on") != std::string::npos,
+                rep.error().message);
+  o.disjoint_judges = false;  // the same folds with judges on every visible action
+  CHECK(eval::run_eval(*c, o).ok());
+}
+
 TEST_CASE("judges (Bandai): real held-out clips are recognized above the bar on test, copy fails the content judge, core keeps its action on test") {
   const test::TempDir tmp("judges-bandai");
   const auto data = test::bandai_dir();

@@ -99,7 +99,7 @@ TEST_CASE("euler: matrix_to_euler inverts euler_to_matrix for every order and st
   CHECK((euler_to_matrix({2, 0, 1}, g) - G).norm() < 1e-9);
 }
 
-TEST_CASE("fk: a hand-built two-joint chain") {
+TEST_CASE("fk: a hand-built two-joint chain, and a job whose frames or spans do not fit is refused by validate()") {
   std::vector<JointDesc> joints(2);
   joints[0].name = "root";
   joints[0].channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition, Channel::Zrotation};
@@ -116,6 +116,22 @@ TEST_CASE("fk: a hand-built two-joint chain") {
   const auto p = world_positions(a);
   CHECK((p[0] - Eigen::Vector3d(5, 6, 7)).norm() < 1e-12);
   CHECK((p[1] - Eigen::Vector3d(5, 7, 7)).norm() < 1e-12);
+  // The job checks its frames and spans before run() writes past them.
+  std::vector<Eigen::Vector3d> out(2);
+  std::vector<Eigen::Matrix3d> rot(1);
+  CHECK(FkJob{&a, 0, 1, out, {}}.validate().ok());
+  CHECK(FkJob{&a, 0, 0, {}, {}}.validate().ok());  // no frames, nothing to write
+  const auto refused = [](const FkJob& job, const char* says) {
+    const Status st = job.validate();
+    REQUIRE(!st.ok());
+    CHECK_MESSAGE(st.error().message.find(says) != std::string::npos, st.error().message);
+  };
+  refused(FkJob{nullptr, 0, 1, out, {}}, "no animation");
+  refused(FkJob{&a, 1, 1, out, {}}, "outside the clip's 1");
+  refused(FkJob{&a, -1, 1, out, {}}, "outside the clip's 1");
+  refused(FkJob{&a, 0, 2, out, {}}, "outside the clip's 1");
+  refused(FkJob{&a, 0, 1, std::span(out).first(1), {}}, "fewer than 2 entries");
+  refused(FkJob{&a, 0, 1, out, rot}, "fewer than 2 entries");
 }
 
 TEST_CASE("skeleton: create checks depth-first order, not only parent before child") {

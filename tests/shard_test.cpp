@@ -259,6 +259,15 @@ TEST_CASE("shard (procedural): a merge refuses a bad set, names the shard and th
                    "has provenance that does not name"});
   cases.push_back({"shard whose items name a shard out of range",
                    edited(1, "range-2.db", "UPDATE items SET shard = 7 WHERE seq = 0"), "belongs to shard 7 of 3"});
+  cases.push_back({"shard whose index has trailing text",
+                   edited(1, "suffix-2.db", "UPDATE header SET value = value || 'x' WHERE key = 'shard_index'"),
+                   "not a whole number"});
+  cases.push_back({"shard whose items are numbered past int",
+                   edited(1, "wrap-2.db", "UPDATE items SET seq = seq + 4294967296"), "are not numbered 0, 1"});
+  cases.push_back({"shard whose clips table lost its types",
+                   edited(1, "untyped-2.db",
+                          "CREATE TABLE c2 AS SELECT * FROM clips; DROP TABLE clips; ALTER TABLE c2 RENAME TO clips"),
+                   "tables are not those of schemas/shard.sql"});
   {
     const fs::path s = dir.path / "not-a-shard.db";
     fs::copy_file(other, s);

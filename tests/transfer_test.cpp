@@ -606,4 +606,27 @@ TEST_CASE("style delta: the amplitude ratio of a pair is the styled/neutral moti
   CHECK(rms_diff(out_on, *n) > 1.5 * rms_diff(out_off, *n));
   // The ratio alone (without a prior) reproduces the operator exactly: the styled clip.
   CHECK(rms_diff(out_ratio, big) < 1e-9);
+
+  // validate() names what a job lacks before run() reads past it.
+  auto refused = [](const CoreTransferJob& job, const char* says) {
+    const Status st = job.validate();
+    REQUIRE(!st.ok());
+    CHECK_MESSAGE(st.error().message.find(says) != std::string::npos, st.error().message);
+  };
+  CHECK(CoreTransferJob{n.get(), &delta, &on, &plans, &scratch, &out_on}.validate().ok());
+  refused(CoreTransferJob{n.get(), nullptr, &on, &plans, &scratch, &out_on}, "a pointer is not set");
+  StyleDelta shorter = delta;
+  shorter.dmu.pop_back();
+  refused(CoreTransferJob{n.get(), &shorter, &on, &plans, &scratch, &out_on}, "not on the target's");
+  StyleDelta no_ratio = delta;
+  no_ratio.ratio.clear();
+  CHECK(CoreTransferJob{n.get(), &no_ratio, &off, &plans, &scratch, &out_off}.validate().ok());  // eq5 reads none
+  refused(CoreTransferJob{n.get(), &no_ratio, &ratio, &plans, &scratch, &out_ratio}, "not on the target's");
+  Motion one_frame_less = *n;
+  one_frame_less.frame_count -= 1;
+  refused(CoreTransferJob{n.get(), &delta, &on, &plans, &scratch, &one_frame_less}, "output is not shaped");
+  spectral::FftPlans unprepared;
+  refused(CoreTransferJob{n.get(), &delta, &on, &unprepared, &scratch, &out_on}, "no FFT plan");
+  spectral::FftScratch small(8);
+  refused(CoreTransferJob{n.get(), &delta, &on, &plans, &small, &out_on}, "FFT scratch holds 8");
 }

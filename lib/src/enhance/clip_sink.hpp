@@ -13,7 +13,7 @@
 
 #include "stylefill/corpus/corpus.hpp"
 #include "stylefill/enhance/run.hpp"
-#include "shard_file.hpp"
+#include "stylefill/enhance/shard_file.hpp"
 
 namespace stylefill::enhance {
 

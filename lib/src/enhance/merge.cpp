@@ -5,7 +5,7 @@
 #include <optional>
 
 #include "jobs.hpp"
-#include "shard_file.hpp"
+#include "stylefill/enhance/shard_file.hpp"
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/corpus/lock.hpp"
 #include "stylefill/enhance/plan.hpp"

@@ -1,4 +1,4 @@
-#include "shard_file.hpp"
+#include "stylefill/enhance/shard_file.hpp"
 
 #include <fcntl.h>
 #include <sqlite3.h>
@@ -7,7 +7,9 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <charconv>
 #include <map>
+#include <optional>
 
 #include "stylefill/generated/schemas.hpp"
 
@@ -39,6 +41,39 @@ bool is_shard_file(const std::string& path) {
   if (!st.ok()) return false;
   auto row = st->step();
   return row.ok() && *row && st->column_text(0) == kShardFormat;
+}
+
+// The CREATE statements of the tables of `db`, by name, as SQLite keeps them.
+Result<std::map<std::string, std::string>> table_sql(const sql::Database& db) {
+  SF_ASSIGN(sql::Statement st, db.prepare("SELECT name, sql FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE "
+                                          "'sqlite\\_%' ESCAPE '\\' ORDER BY name"));
+  std::map<std::string, std::string> out;
+  while (true) {
+    SF_ASSIGN(const bool row, st.step());
+    if (!row) break;
+    out[st.column_text(0)] = st.column_text(1);
+  }
+  return out;
+}
+
+// The tables schemas/shard.sql makes, from a database of its own: a shard whose tables
+// differ (a column without STRICT's types, a constraint dropped) is not read.
+const std::map<std::string, std::string>& shard_tables() {
+  static const std::map<std::string, std::string> tables = [] {
+    auto db = sql::Database::open(":memory:", SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_MEMORY);
+    if (!db.ok() || !db->exec(schemas::shard_sql).ok()) return std::map<std::string, std::string>{};
+    auto t = table_sql(*db);
+    return t.ok() ? *t : std::map<std::string, std::string>{};
+  }();
+  return tables;
+}
+
+// A header value that is a whole number written as std::to_string writes it, within int.
+std::optional<int> whole(const std::string& text) {
+  int v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || std::to_string(v) != text) return std::nullopt;
+  return v;
 }
 
 }  // namespace
@@ -140,6 +175,12 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
   if (kv["format"] != kShardFormat) return bad("header format is not '" + std::string(kShardFormat) + "'");
   if (kv["shard_version"] != std::to_string(kShardVersion))
     return bad("shard version '" + kv["shard_version"] + "' is not " + std::to_string(kShardVersion));
+  {
+    auto tables = table_sql(r.db_);
+    if (!tables.ok()) return bad("its schema cannot be read (" + tables.error().message + ")");
+    if (shard_tables().empty()) return make_error(ErrorCode::internal, "the shard schema does not build", path);
+    if (*tables != shard_tables()) return bad("its tables are not those of schemas/shard.sql");
+  }
   for (const char* key : {"tool_version", "git_commit", "settings_hash", "corpus_state", "plan_digest", "shard_index",
                           "shard_count", "job_config", "replaced_cells", "removed_clips"})
     if (!kv.count(key)) return bad(std::string("header has no '") + key + "'");
@@ -149,12 +190,10 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
   h.settings_hash = kv["settings_hash"];
   h.corpus_state = kv["corpus_state"];
   h.plan_digest = kv["plan_digest"];
-  try {
-    h.index = std::stoi(kv["shard_index"]);
-    h.count = std::stoi(kv["shard_count"]);
-  } catch (...) {
-    return bad("shard_index or shard_count is not a number");
-  }
+  const std::optional<int> index = whole(kv["shard_index"]), count = whole(kv["shard_count"]);
+  if (!index || !count) return bad("shard_index or shard_count is not a whole number");
+  h.index = *index;
+  h.count = *count;
   if (h.count < 1 || h.index < 1 || h.index > h.count)
     return bad("shard " + std::to_string(h.index) + "/" + std::to_string(h.count) + " is out of range");
   h.job_config = nlohmann::json::parse(kv["job_config"], nullptr, false);
@@ -177,20 +216,19 @@ Result<ShardReader> ShardReader::open(const std::string& path) {
     SF_ASSIGN(const bool row, items.step());
     if (!row) break;
     ShardItem it;
-    it.seq = static_cast<int>(items.column_int(0));
-    it.shard = static_cast<int>(items.column_int(1));
+    const std::int64_t seq = items.column_int(0), shard = items.column_int(1);
+    if (seq != static_cast<std::int64_t>(r.items_.size()))
+      return bad("its items are not numbered 0, 1, ... (item " + std::to_string(seq) + " at " +
+                 std::to_string(r.items_.size()) + ")");
+    if (shard < 1 || shard > h.count)
+      return bad("item " + std::to_string(seq) + " belongs to shard " + std::to_string(shard) + " of " + std::to_string(h.count));
+    it.seq = static_cast<int>(seq);
+    it.shard = static_cast<int>(shard);
     it.action = items.column_text(2);
     it.style = items.column_text(3);
     it.input_id = items.column_int(4);
     it.input_hash = items.column_text(5);
     r.items_.push_back(std::move(it));
-  }
-  for (std::size_t i = 0; i < r.items_.size(); ++i) {
-    const ShardItem& it = r.items_[i];
-    if (it.seq != static_cast<int>(i)) return bad("its items are not numbered 0.." + std::to_string(r.items_.size() - 1));
-    if (it.shard < 1 || it.shard > h.count)
-      return bad("item " + std::to_string(it.seq) + " belongs to shard " + std::to_string(it.shard) + " of " +
-                 std::to_string(h.count));
   }
   if (plan_digest(r.items_, h.replaced_cells, h.removed_clips) != h.plan_digest)
     return bad("its items do not match its plan digest (the file was changed after it was written)");

@@ -7,8 +7,6 @@
 #include <optional>
 #include <set>
 
-#include "stylefill/library/library.hpp"
-#include "stylefill/library/synthesize.hpp"
 #include "stylefill/eval/centre.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/judge.hpp"
@@ -44,6 +42,9 @@ struct Filled {
 class FoldRunner {
  public:
   FoldRunner(const EvalCorpus& ec, const DownstreamOptions& o, const Fold& fold) : ec_(ec), o_(o), fold_(fold) {}
+  // Its state points into itself (lib_of_ into library_, the judges' sets into filled_).
+  FoldRunner(const FoldRunner&) = delete;
+  FoldRunner& operator=(const FoldRunner&) = delete;
 
   FoldResult run() {
     FoldResult fr;
@@ -66,27 +67,18 @@ class FoldRunner {
 
   // Judges trained on captured clips `idx` plus filled clips, each set centred on its
   // own action centre: the captured clips of an action on theirs, its fills on theirs.
-  std::vector<Judge> train(const std::vector<int>& idx, const std::vector<std::pair<const Filled*, std::string>>& filled,
-                           TrainingSet* record) const {
-    std::map<std::pair<std::string, bool>, std::pair<std::vector<Eigen::VectorXd>, std::vector<std::string>>> sets;
+  Result<std::vector<Judge>> train(const std::vector<int>& idx,
+                                   const std::vector<std::pair<const Filled*, std::string>>& filled,
+                                   TrainingSet* record) const {
+    JudgeSets sets;
     for (int i : idx) {
-      auto& set = sets[{rec(i).action, false}];
-      set.first.push_back(ec_.features[i]);
-      set.second.push_back(rec(i).style);
+      sets.add(rec(i).action, 0, ec_.features[i], rec(i).style);
       record->captured_ids.push_back(rec(i).id);
     }
-    for (const auto& [f, style] : filled) {
-      auto& set = sets[{rec(f->input).action, true}];
-      set.first.push_back(f->features);
-      set.second.push_back(style);
-    }
-    CentredRows rows;
-    for (const auto& [key, set] : sets) rows.add(set.first, set.second, ec_.families.at(key.first));
+    for (const auto& [f, style] : filled) sets.add(rec(f->input).action, 1, f->features, style);
     record->filled = static_cast<int>(filled.size());
-    std::vector<Judge> out;
     const int joints = ec_.captured.front().animation.skeleton->joint_count();
-    for (const auto& spec : downstream_judges()) out.push_back(Judge::train(spec, rows.x, rows.styles, joints, rows.groups));
-    return out;
+    return train_judges(downstream_judges(), sets.rows(ec_.families), joints);
   }
 
   // The centre of captured clips `idx` (one action's), or of filled clips.
@@ -110,45 +102,55 @@ class FoldRunner {
   // (one action): the same-action form of the transfer.
   Result<motion::Animation> same_action_transfer(std::vector<transfer::LibraryClip> library, const std::string& style,
                                                  int input) const {
-    const int len = ec_.captured[input].animation.frame_count;
-    SF_ASSIGN(auto synth, library::StyleSynthesizer::build(std::move(library), ec_.neutral, style, o_.settings,
-                                                           std::span<const int>(&len, 1), 1));
     const std::vector<motion::Animation> targets = {ec_.captured[input].animation};
-    auto res = synth->run(targets);
-    if (!res.front().ok()) return res.front().take_error();
-    return std::move(res.front()->animation);
+    SF_ASSIGN(auto res, synthesize(std::move(library), ec_.neutral, style, o_.settings, targets));
+    return std::move(res.front().animation);
   }
 
   Status run_into(FoldResult& fr) {
-    const int n = static_cast<int>(ec_.captured.size());
-    // The limited corpus: every clip the fold does not hide. The fill's library is it.
-    SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              library::build_library(ec_.captured, o_.settings.motion, ec_.neutral,
-                                     [&](std::int64_t id) {
-                                       for (int i = 0; i < n; ++i)
-                                         if (rec(i).id == id) return !hidden(i);
-                                       return false;
-                                     },
-                                     ec_.source));
-    for (const auto& c : library) fr.fold.library_ids.push_back(c.id);
-    std::map<std::int64_t, const transfer::LibraryClip*> lib_of;
-    for (const auto& c : library) lib_of[c.id] = &c;
+    SF_TRY(hide(fr));
+    SF_TRY(fill());
+    SF_TRY(train_classifiers(fr));
+    // Readings: each action's hidden real clips on their own centre, every synthesized
+    // clip of the action on the centre of its fills (no hidden clip reaches either).
+    for (const auto& [a, s] : fold_.cells) {
+      if (real_centre_.count(a)) continue;
+      std::vector<int> of_action;
+      for (int i : hidden_styled_)
+        if (rec(i).action == a) of_action.push_back(i);
+      real_centre_[a] = centre_of(of_action);
+      synth_centre_[a] = fill_centre(filled_, a);
+    }
+    for (const auto& cell : fold_.cells) SF_TRY(score_cell(cell, fr));
+    return {};
+  }
 
-    // enhanced: the fold's cells filled from the limited corpus, per style.
-    std::map<std::pair<std::string, std::string>, std::vector<Filled>> filled;
-    std::map<std::string, std::vector<int>> neutral_of;  // action -> captured indices
-    for (int i = 0; i < n; ++i)
-      if (rec(i).style == ec_.neutral) neutral_of[rec(i).action].push_back(i);
+  // The limited corpus: every clip the fold does not hide. The fill's library is it.
+  Status hide(FoldResult& fr) {
+    std::set<std::int64_t> hidden_ids;
+    for (int i = 0; i < static_cast<int>(ec_.captured.size()); ++i)
+      if (hidden(i)) hidden_ids.insert(rec(i).id);
+    SF_ASSIGN(library_, visible_library(ec_.captured, o_.settings.motion, ec_.neutral, hidden_ids, ec_.source));
+    for (const auto& c : library_) fr.fold.library_ids.push_back(c.id);
+    for (const auto& c : library_) lib_of_[c.id] = &c;
+    for (int i = 0; i < static_cast<int>(ec_.captured.size()); ++i)
+      if (rec(i).style == ec_.neutral) neutral_of_[rec(i).action].push_back(i);
+    return {};
+  }
+  const transfer::LibraryClip& lib(int i) const { return *lib_of_.at(rec(i).id); }
+
+  // enhanced: the fold's cells filled from the limited corpus, per style and skeleton,
+  // as enhance groups its work.
+  Status fill() {
     std::vector<std::string> styles;
     for (const auto& [a, s] : fold_.cells)
       if (std::find(styles.begin(), styles.end(), s) == styles.end()) styles.push_back(s);
-    // Per style and skeleton, as enhance groups its work.
     std::vector<std::pair<std::string, std::string>> groups;  // (style, topology)
     for (const std::string& style : styles)
       for (const auto& [a, s] : fold_.cells)
         if (s == style)
-          for (int i : neutral_of[a]) {
-            const std::pair<std::string, std::string> g{style, lib_of.at(rec(i).id)->skeleton};
+          for (int i : neutral_of_[a]) {
+            const std::pair<std::string, std::string> g{style, lib(i).skeleton};
             if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
           }
     for (const auto& [style, topology] : groups) {
@@ -156,161 +158,156 @@ class FoldRunner {
       std::vector<std::string> actions;
       for (const auto& [a, s] : fold_.cells)
         if (s == style)
-          for (int i : neutral_of[a])
-            if (lib_of.at(rec(i).id)->skeleton == topology) {
+          for (int i : neutral_of_[a])
+            if (lib(i).skeleton == topology) {
               inputs.push_back(i);
               actions.push_back(a);
             }
-      std::vector<transfer::LibraryClip> clips;
-      for (const auto& c : library)
-        if (c.skeleton == topology) clips.push_back(c);
-      std::vector<int> lengths;
       std::vector<motion::Animation> targets;
-      for (int i : inputs) {
-        lengths.push_back(ec_.captured[i].animation.frame_count);
-        targets.push_back(ec_.captured[i].animation);
-      }
-      SF_ASSIGN(auto synth, library::StyleSynthesizer::build(clips, ec_.neutral, style, o_.settings, lengths, 1));
-      auto results = synth->run(targets);
+      for (int i : inputs) targets.push_back(ec_.captured[i].animation);
+      SF_ASSIGN(auto results, synthesize(of_skeleton(library_, topology), ec_.neutral, style, o_.settings, targets));
       for (std::size_t k = 0; k < results.size(); ++k) {
-        if (!results[k].ok()) return results[k].take_error();
         Filled f;
         f.input = inputs[k];
-        f.animation = std::move(results[k]->animation);
+        f.animation = std::move(results[k].animation);
         f.features = clip_features(f.animation);
-        filled[{actions[k], style}].push_back(std::move(f));
+        filled_[{actions[k], style}].push_back(std::move(f));
       }
-    }
-
-    // The classifiers of limited and enhanced (full is trained per scored clip).
-    std::vector<int> visible_styled, hidden_styled;
-    for (int i = 0; i < n; ++i)
-      if (styled(i)) (hidden(i) ? hidden_styled : visible_styled).push_back(i);
-    if (visible_styled.empty())
-      return make_error(ErrorCode::usage, "fold '" + fold_.name + "' hides every styled clip of the corpus: the limited "
-                                          "corpus has nothing to train a classifier on (use a protocol that hides less)");
-    std::vector<std::pair<const Filled*, std::string>> filled_list;
-    for (const auto& [cell, fs] : filled)
-      for (const auto& f : fs) filled_list.push_back({&f, cell.second});
-    const std::vector<Judge> limited = train(visible_styled, {}, &fr.fold.limited);
-    const std::vector<Judge> enhanced = train(visible_styled, filled_list, &fr.fold.enhanced);
-
-    // Readings: each action's hidden real clips on their own centre, every synthesized
-    // clip of the action on the centre of its fills (no hidden clip reaches either).
-    std::map<std::string, Eigen::VectorXd> real_centre, synth_centre;
-    for (const auto& [a, s] : fold_.cells) {
-      if (real_centre.count(a)) continue;
-      std::vector<int> of_action;
-      for (int i : hidden_styled)
-        if (rec(i).action == a) of_action.push_back(i);
-      real_centre[a] = centre_of(of_action);
-      synth_centre[a] = fill_centre(filled, a);
-    }
-    for (const auto& cell : fold_.cells) {
-      // Named references, not a structured binding: the lambdas below capture them
-      // (clang before 16 cannot capture a binding).
-      const std::string& action = cell.first;
-      const std::string& style = cell.second;
-      DownstreamCell dc;
-      dc.fold = fold_.name;
-      dc.family = ec_.families.at(action);
-      dc.split = ec_.split.at(dc.family);
-      dc.action = action;
-      dc.style = style;
-      std::vector<int> reals;
-      for (int i : hidden_styled)
-        if (rec(i).action == action && rec(i).style == style) reals.push_back(i);
-      dc.real = static_cast<int>(reals.size());
-      for (const auto& j : downstream_judges()) dc.classifier_hits[j.name] = {0, 0, 0};
-
-      for (int c : reals) {
-        const Eigen::VectorXd x = ec_.features[c] - real_centre.at(action);
-        std::vector<int> all_but_c;
-        for (int i = 0; i < n; ++i)
-          if (styled(i) && i != c) all_but_c.push_back(i);
-        const std::vector<Judge> full = train(all_but_c, {}, &fr.fold.full[rec(c).id]);
-        for (std::size_t j = 0; j < limited.size(); ++j) {
-          auto& hits = dc.classifier_hits[limited[j].spec().name];
-          hits[0] += limited[j].judge(x, style).predicted == style;
-          hits[1] += enhanced[j].judge(x, style).predicted == style;
-          hits[2] += full[j].judge(x, style).predicted == style;
-        }
-      }
-
-      // The same-action transfer, per neutral input of the action.
-      const std::vector<Filled>& fills = filled[cell];
-      auto score = [&](int v, const motion::Animation& out) {
-        const Eigen::VectorXd fx = clip_features(out) - synth_centre.at(action);
-        const bool hit = limited.front().judge(fx, style).predicted == style;
-        for (int c : reals) {
-          const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
-          dc.transfer_pairs[v] += 1;
-          dc.transfer_hits[v] += hit;
-          dc.transfer_error[v] += e.mean;
-          dc.transfer_percent[v] += e.percent_height;
-        }
-      };
-      for (const Filled& own : fills) {
-        const int input = own.input;
-        // limited: the fill's own output for this input.
-        score(0, own.animation);
-        // enhanced: the filled clip of another neutral take as the source, if any.
-        const Filled* src = &own;
-        for (const Filled& f : fills)
-          if (f.input != input) src = &f;
-        if (src == &own) dc.copy_back = true;
-        {
-          SF_ASSIGN(motion::Motion m, motion::decompose(src->animation, o_.settings.motion,
-                                                        lib_of.at(rec(src->input).id)->motion->reference));
-          transfer::LibraryClip s = *lib_of.at(rec(src->input).id);
-          s.id = -1;
-          s.name = s.name + "--" + style;
-          s.style = style;
-          s.take = s.take + "-gen";
-          s.motion = std::make_shared<const motion::Motion>(std::move(m));
-          SF_ASSIGN(const motion::Animation out,
-                    same_action_transfer({*lib_of.at(rec(src->input).id), std::move(s)}, style, input));
-          score(1, out);
-        }
-        // full: another real take of the cell as the source, for each real clip scored.
-        for (int c : reals) {
-          std::vector<transfer::LibraryClip> ex;
-          for (int i : neutral_of[action]) ex.push_back(*lib_of.at(rec(i).id));
-          bool any = false;
-          for (int other : reals)
-            if (other != c) {
-              SF_ASSIGN(motion::Motion m, motion::decompose(ec_.captured[other].animation, o_.settings.motion,
-                                                            lib_of.at(rec(input).id)->motion->reference));
-              transfer::LibraryClip s = *lib_of.at(rec(input).id);
-              s.id = rec(other).id;
-              s.name = rec(other).name;
-              s.style = style;
-              s.take = rec(other).take;
-              s.hash = rec(other).hash;
-              s.motion = std::make_shared<const motion::Motion>(std::move(m));
-              ex.push_back(std::move(s));
-              any = true;
-            }
-          if (!any) continue;
-          SF_ASSIGN(const motion::Animation out, same_action_transfer(std::move(ex), style, input));
-          const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
-          const bool hit = limited.front().judge(clip_features(out) - synth_centre.at(action), style).predicted == style;
-          dc.transfer_pairs[2] += 1;
-          dc.transfer_hits[2] += hit;
-          dc.transfer_error[2] += e.mean;
-          dc.transfer_percent[2] += e.percent_height;
-        }
-      }
-      for (int v = 0; v < 3; ++v)
-        if (dc.transfer_pairs[v] > 0) {
-          dc.transfer_error[v] /= dc.transfer_pairs[v];
-          dc.transfer_percent[v] /= dc.transfer_pairs[v];
-        }
-      fr.cells.push_back(std::move(dc));
     }
     return {};
   }
 
+  // The classifiers of limited and enhanced (full is trained per scored clip).
+  Status train_classifiers(FoldResult& fr) {
+    std::vector<int> visible_styled;
+    for (int i = 0; i < static_cast<int>(ec_.captured.size()); ++i)
+      if (styled(i)) (hidden(i) ? hidden_styled_ : visible_styled).push_back(i);
+    if (visible_styled.empty())
+      return make_error(ErrorCode::usage, "fold '" + fold_.name + "' hides every styled clip of the corpus: the limited "
+                                          "corpus has nothing to train a classifier on (use a protocol that hides less)");
+    std::vector<std::pair<const Filled*, std::string>> filled_list;
+    for (const auto& [cell, fs] : filled_)
+      for (const auto& f : fs) filled_list.push_back({&f, cell.second});
+    SF_ASSIGN(limited_, train(visible_styled, {}, &fr.fold.limited));
+    SF_ASSIGN(enhanced_, train(visible_styled, filled_list, &fr.fold.enhanced));
+    return {};
+  }
+
+  Status score_cell(const std::pair<std::string, std::string>& cell, FoldResult& fr) {
+    const auto& [action, style] = cell;
+    DownstreamCell dc;
+    dc.fold = fold_.name;
+    dc.family = ec_.families.at(action);
+    dc.split = ec_.split.at(dc.family);
+    dc.action = action;
+    dc.style = style;
+    std::vector<int> reals;
+    for (int i : hidden_styled_)
+      if (rec(i).action == action && rec(i).style == style) reals.push_back(i);
+    dc.real = static_cast<int>(reals.size());
+    SF_TRY(classify_reals(cell, reals, dc, fr));
+    for (const Filled& own : filled_[cell]) SF_TRY(transfer_input(cell, own, reals, dc));
+    for (int v = 0; v < 3; ++v)
+      if (dc.transfer_pairs[v] > 0) {
+        dc.transfer_error[v] /= dc.transfer_pairs[v];
+        dc.transfer_percent[v] /= dc.transfer_pairs[v];
+      }
+    fr.cells.push_back(std::move(dc));
+    return {};
+  }
+
+  // The classifiers' verdicts on the cell's hidden real clips: limited, enhanced, and
+  // full (every styled clip but the one scored).
+  Status classify_reals(const std::pair<std::string, std::string>& cell, const std::vector<int>& reals, DownstreamCell& dc,
+                        FoldResult& fr) const {
+    const auto& [action, style] = cell;
+    for (const auto& j : downstream_judges()) dc.classifier_hits[j.name] = {0, 0, 0};
+    for (int c : reals) {
+      const Eigen::VectorXd x = ec_.features[c] - real_centre_.at(action);
+      std::vector<int> all_but_c;
+      for (int i = 0; i < static_cast<int>(ec_.captured.size()); ++i)
+        if (styled(i) && i != c) all_but_c.push_back(i);
+      SF_ASSIGN(const std::vector<Judge> full, train(all_but_c, {}, &fr.fold.full[rec(c).id]));
+      for (std::size_t j = 0; j < limited_.size(); ++j) {
+        auto& hits = dc.classifier_hits[limited_[j].spec().name];
+        hits[0] += limited_[j].judge(x, style).predicted == style;
+        hits[1] += enhanced_[j].judge(x, style).predicted == style;
+        hits[2] += full[j].judge(x, style).predicted == style;
+      }
+    }
+    return {};
+  }
+
+  // Variant v's same-action transfer `out` scored against every real clip of the cell.
+  void score_transfer(const std::pair<std::string, std::string>& cell, const std::vector<int>& reals, int v,
+                      const motion::Animation& out, DownstreamCell& dc) const {
+    const auto& [action, style] = cell;
+    const bool hit = limited_.front().judge(clip_features(out) - synth_centre_.at(action), style).predicted == style;
+    for (int c : reals) {
+      const JointError e = dtw_joint_error(out, ec_.captured[c].animation);
+      dc.transfer_pairs[v] += 1;
+      dc.transfer_hits[v] += hit;
+      dc.transfer_error[v] += e.mean;
+      dc.transfer_percent[v] += e.percent_height;
+    }
+  }
+
+  // The same-action transfer of one neutral input: limited (the fill's own output),
+  // enhanced (another take's fill as the styled example) and full (another real take).
+  Status transfer_input(const std::pair<std::string, std::string>& cell, const Filled& own, const std::vector<int>& reals,
+                        DownstreamCell& dc) {
+    const auto& [action, style] = cell;
+    const int input = own.input;
+    score_transfer(cell, reals, 0, own.animation, dc);
+    const Filled* src = &own;
+    for (const Filled& f : filled_[cell])
+      if (f.input != input) src = &f;
+    if (src == &own) dc.copy_back = true;
+    {
+      SF_ASSIGN(motion::Motion m, motion::decompose(src->animation, o_.settings.motion, lib(src->input).motion->reference));
+      transfer::LibraryClip s = lib(src->input);
+      s.id = -1;
+      s.name = s.name + "--" + style;
+      s.style = style;
+      s.take = s.take + "-gen";
+      s.motion = std::make_shared<const motion::Motion>(std::move(m));
+      SF_ASSIGN(const motion::Animation out, same_action_transfer({lib(src->input), std::move(s)}, style, input));
+      score_transfer(cell, reals, 1, out, dc);
+    }
+    // full: another real take of the cell as the source, for each real clip scored.
+    for (int c : reals) {
+      std::vector<transfer::LibraryClip> ex;
+      for (int i : neutral_of_[action]) ex.push_back(lib(i));
+      bool any = false;
+      for (int other : reals)
+        if (other != c) {
+          SF_ASSIGN(motion::Motion m,
+                    motion::decompose(ec_.captured[other].animation, o_.settings.motion, lib(input).motion->reference));
+          transfer::LibraryClip s = lib(input);
+          s.id = rec(other).id;
+          s.name = rec(other).name;
+          s.style = style;
+          s.take = rec(other).take;
+          s.hash = rec(other).hash;
+          s.motion = std::make_shared<const motion::Motion>(std::move(m));
+          ex.push_back(std::move(s));
+          any = true;
+        }
+      if (!any) continue;
+      SF_ASSIGN(const motion::Animation out, same_action_transfer(std::move(ex), style, input));
+      score_transfer(cell, {c}, 2, out, dc);
+    }
+    return {};
+  }
+
+  // The fold's state, stage by stage: hide, fill, train_classifiers, the centres.
+  std::vector<transfer::LibraryClip> library_;
+  std::map<std::int64_t, const transfer::LibraryClip*> lib_of_;
+  std::map<std::string, std::vector<int>> neutral_of_;  // action -> captured indices
+  std::map<std::pair<std::string, std::string>, std::vector<Filled>> filled_;
+  std::vector<int> hidden_styled_;
+  std::vector<Judge> limited_, enhanced_;
+  std::map<std::string, Eigen::VectorXd> real_centre_, synth_centre_;
   const EvalCorpus& ec_;
   const DownstreamOptions& o_;
   const Fold& fold_;

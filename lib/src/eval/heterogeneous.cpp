@@ -9,8 +9,6 @@
 #include <set>
 
 #include "stylefill/base/sha256.hpp"
-#include "stylefill/library/library.hpp"
-#include "stylefill/library/synthesize.hpp"
 #include "stylefill/eval/centre.hpp"
 #include "stylefill/eval/features.hpp"
 #include "stylefill/eval/judge.hpp"
@@ -100,8 +98,7 @@ class PairRunner {
     std::set<std::int64_t> hidden_ids;  // every styled clip of both families
     for (const auto& c : cap)
       if (c.record.style != ec_.neutral && in_pair_family(c.record.action)) hidden_ids.insert(c.record.id);
-    SF_ASSIGN(const std::vector<transfer::LibraryClip> library,
-              library::build_library(cap, motion_, ec_.neutral, [&](std::int64_t id) { return !hidden_ids.count(id); }, ec_.source));
+    SF_ASSIGN(const std::vector<transfer::LibraryClip> library, visible_library(cap, motion_, ec_.neutral, hidden_ids, ec_.source));
     std::string topology, topology_b;
     for (const auto& c : library) {
       if (c.id == cap[na].record.id) topology = c.skeleton;
@@ -110,27 +107,21 @@ class PairRunner {
     if (topology != topology_b)
       return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + ": the two actions' '" + ec_.neutral +
                                               "' clips have different skeletons and cannot be joined");
-    std::vector<transfer::LibraryClip> clips;
-    for (const auto& c : library)
-      if (c.skeleton == topology) clips.push_back(c);
+    const std::vector<transfer::LibraryClip> clips = of_skeleton(library, topology);
 
     // The judges: visible styled clips only, none of either family (judge_may_see of
     // the family protocol).
     // Each action's clips are centred on its own mean over styles (eval/centre.hpp).
-    std::map<std::string, std::pair<std::vector<Eigen::VectorXd>, std::vector<std::string>>> per_action;
+    JudgeSets sets;
     for (std::size_t i = 0; i < cap.size(); ++i) {
       const auto& r = cap[i].record;
       if (r.style == ec_.neutral || in_pair_family(r.action)) continue;
       if (!ec_.neutral_mean.count(r.action)) continue;
-      per_action[r.action].first.push_back(ec_.features[i]);
-      per_action[r.action].second.push_back(r.style);
+      sets.add(r.action, 0, ec_.features[i], r.style);
     }
-    CentredRows rows;
-    for (const auto& [action, set] : per_action) rows.add(set.first, set.second, ec_.families.at(action));
-    if (rows.x.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
+    if (sets.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
     const int joints = cap.front().animation.skeleton->joint_count();
-    std::vector<Judge> judges;
-    for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, rows.x, rows.styles, joints, rows.groups));
+    SF_ASSIGN(const std::vector<Judge> judges, train_judges(eval::judges(), sets.rows(ec_.families), joints));
     // Segment features kept until every style is done: each set (the joined real clips'
     // segment s, a method's outputs' segment s) is read against its own centre.
     std::vector<std::array<Eigen::VectorXd, 2>> truth_x, item_x;
@@ -195,15 +186,10 @@ class PairRunner {
           targets.push_back(cap[na].animation);
           targets.push_back(cap[nb].animation);
         }
-        std::vector<int> lengths;
-        for (const auto& t : targets) lengths.push_back(t.frame_count);
-        SF_ASSIGN(auto synth, library::StyleSynthesizer::build(clips, ec_.neutral, style, method.settings, lengths, 1));
-        auto res = synth->run(targets);
-        for (auto& r : res)
-          if (!r.ok()) return r.take_error();
-        score(method.name, res[0]->animation, own_contact_skate(res[0]->animation));
+        SF_ASSIGN(const auto res, synthesize(clips, ec_.neutral, style, method.settings, targets));
+        score(method.name, res[0].animation, own_contact_skate(res[0].animation));
         if (o_.segment_reference) {
-          auto apart = motion::splice(res[1]->animation, res[2]->animation, crossfade, motion_.up_axis);
+          auto apart = motion::splice(res[1].animation, res[2].animation, crossfade, motion_.up_axis);
           if (!apart.ok()) return make_error(ErrorCode::internal, "pair " + a_ + ">" + b_ + ": " + apart.error().message);
           score(method.name + kApartSuffix, *apart, own_contact_skate(*apart));
         }

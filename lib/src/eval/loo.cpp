@@ -242,44 +242,43 @@ std::optional<int> copy_source(const std::vector<std::string>& sources, const st
   return std::nullopt;
 }
 
-// One fold, all stages. Runs on one thread (called inside the parallel loop).
-FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
-  FoldOutput fo;
-  const auto& cap = *sh.captured;
-  const EvalOptions& o = *sh.options;
-  fo.info.protocol = o.protocols.front();
-  fo.info.name = fold.name;
-  fo.info.half = half;
-  // With disjoint judges: may a clip of this action teach the style (sources), or the judge?
-  auto source_ok = [&](const std::string& action) {
-    return half < 0 || fold.excluded_actions.count(action) || sh.half.at(action) == half;
-  };
-  auto judge_ok = [&](const std::string& action) { return half < 0 || sh.half.at(action) != half; };
-  fo.info.excluded_actions.assign(fold.excluded_actions.begin(), fold.excluded_actions.end());
-  auto hides = [&](const library::CapturedClip& c) { return fold.hides(c.record.action, c.record.style, sh.neutral); };
+// With disjoint judges (half 0 or 1): may a clip of this action teach the style (be a
+// source), or train the judge? Without (half < 0), both.
+bool source_ok(const Shared& sh, const Fold& fold, int half, const std::string& action) {
+  return half < 0 || fold.excluded_actions.count(action) || sh.half.at(action) == half;
+}
+bool judge_ok(const Shared& sh, int half, const std::string& action) { return half < 0 || sh.half.at(action) != half; }
 
-  // split + train: the library and its rotation reference from visible clips only.
+// Stage "hide": the library and its rotation reference from the fold's visible clips
+// (and, with disjoint judges, the styled clips of the source half only).
+Result<std::vector<transfer::LibraryClip>> hide(const Shared& sh, const Fold& fold, int half, FoldInfo& info) {
+  const auto& cap = *sh.captured;
+  auto hides = [&](const library::CapturedClip& c) { return fold.hides(c.record.action, c.record.style, sh.neutral); };
   std::set<std::int64_t> hidden_ids;
   for (const auto& c : cap)
-    if (hides(c) || (c.record.style != sh.neutral && !source_ok(c.record.action))) hidden_ids.insert(c.record.id);
-  fo.info.hidden_clips = 0;
-  for (const auto& c : cap) fo.info.hidden_clips += hides(c);
-  auto lib = library::build_library(cap, sh.motion, sh.neutral, [&](std::int64_t id) { return !hidden_ids.count(id); }, sh.source);
-  if (!lib.ok()) {
-    fo.error = lib.take_error();
-    return fo;
-  }
-  const std::vector<transfer::LibraryClip>& library = *lib;
-  fo.info.library_clips = static_cast<int>(library.size());
-  {
-    Sha256 h;
-    if (!library.empty() && library.front().motion->reference)
-      for (const auto& q : library.front().motion->reference->joint) hash_doubles(h, {q.coeffs().data(), 4});
-    fo.info.reference_digest = h.hex();
-  }
-  // train: the style judges on the visible styled clips, each centred on its action's
-  // mean over styles; the content judge on every neutral clip and the visible styled ones.
-  std::map<std::string, std::pair<std::vector<Eigen::VectorXd>, std::vector<std::string>>> per_action;
+    if (hides(c) || (c.record.style != sh.neutral && !source_ok(sh, fold, half, c.record.action))) hidden_ids.insert(c.record.id);
+  info.hidden_clips = 0;
+  for (const auto& c : cap) info.hidden_clips += hides(c);
+  SF_ASSIGN(auto library, visible_library(cap, sh.motion, sh.neutral, hidden_ids, sh.source));
+  info.library_clips = static_cast<int>(library.size());
+  Sha256 h;
+  if (!library.empty() && library.front().motion->reference)
+    for (const auto& q : library.front().motion->reference->joint) hash_doubles(h, {q.coeffs().data(), 4});
+  info.reference_digest = h.hex();
+  return library;
+}
+
+struct FoldJudges {
+  std::vector<Judge> style;
+  ContentJudge content;
+};
+
+// Stage "train": the style judges on the visible styled clips, each centred on its
+// action's mean over styles; the content judge on every neutral clip and the visible
+// styled ones.
+Result<FoldJudges> train(const Shared& sh, const Fold& fold, int half, FoldInfo& info) {
+  const auto& cap = *sh.captured;
+  JudgeSets sets;
   std::vector<Eigen::VectorXd> neutral_x, styled_x;
   std::vector<std::string> neutral_a, styled_a;
   for (std::size_t i = 0; i < cap.size(); ++i) {
@@ -292,154 +291,189 @@ FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
       neutral_a.push_back(rec.action);
       continue;
     }
-    if (!judge_ok(rec.action) || !fold.judge_may_see(rec.action, rec.style, sh.neutral)) continue;
-    per_action[rec.action].first.push_back(sh.features[i]);
-    per_action[rec.action].second.push_back(rec.style);
+    if (!judge_ok(sh, half, rec.action) || !fold.judge_may_see(rec.action, rec.style, sh.neutral)) continue;
+    sets.add(rec.action, 0, sh.features[i], rec.style);
     styled_x.push_back(sh.features[i]);
     styled_a.push_back(rec.action);
   }
-  CentredRows rows;
-  for (const auto& [action, set] : per_action) rows.add(set.first, set.second, sh.family.at(action));
-  const std::vector<Eigen::VectorXd>& x = rows.x;
-  const std::vector<std::string>& y = rows.styles;
+  const CentredRows rows = sets.rows(sh.family);
   Sha256 jd;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    hash_doubles(jd, {x[i].data(), static_cast<std::size_t>(x[i].size())});
-    jd.update(y[i] + "\n");
+  for (std::size_t i = 0; i < rows.x.size(); ++i) {
+    hash_doubles(jd, {rows.x[i].data(), static_cast<std::size_t>(rows.x[i].size())});
+    jd.update(rows.styles[i] + "\n");
   }
-  fo.info.judge_clips = static_cast<int>(x.size());
-  fo.info.judge_digest = jd.hex();
+  info.judge_clips = static_cast<int>(rows.x.size());
+  info.judge_digest = jd.hex();
   const int joints = cap.front().animation.skeleton->joint_count();
-  std::vector<Judge> judges;
-  for (const auto& spec : eval::judges()) judges.push_back(Judge::train(spec, x, y, joints, rows.groups));
-  for (const Judge& j : judges) fo.info.ridge_weights.push_back(j.ridge_weight());
-  const ContentJudge content = ContentJudge::train(neutral_x, neutral_a, styled_x, styled_a);
+  auto style = train_judges(eval::judges(), rows, joints);
+  if (!style.ok())
+    return make_error(ErrorCode::usage, "fold '" + fold.name + "'" + (half < 0 ? "" : ", judge half " + std::to_string(half)) +
+                                            ": " + style.error().message);
+  FoldJudges out{std::move(*style), ContentJudge::train(neutral_x, neutral_a, styled_x, styled_a)};
+  for (const Judge& j : out.style) info.ridge_weights.push_back(j.ridge_weight());
+  return out;
+}
+
+// One fold's work after hide and train, per style and database group.
+struct FoldWork {
+  const Shared& sh;
+  const Fold& fold;
+  int half;
+  const std::vector<transfer::LibraryClip>& library;
+  const FoldJudges& judges;
+  std::map<std::int64_t, const transfer::LibraryClip*> by_id;
+  std::map<std::int64_t, int> index_of;  // captured clip id -> index
   std::vector<Pending> pending;
 
-  std::map<std::int64_t, const transfer::LibraryClip*> by_id;
-  for (const auto& c : library) by_id[c.id] = &c;
-  std::map<std::int64_t, int> index_of;
-  for (std::size_t i = 0; i < cap.size(); ++i) index_of[cap[i].record.id] = static_cast<int>(i);
+  FoldWork(const Shared& s, const Fold& f, int h, const std::vector<transfer::LibraryClip>& lib, const FoldJudges& j)
+      : sh(s), fold(f), half(h), library(lib), judges(j) {
+    for (const auto& c : library) by_id[c.id] = &c;
+    for (std::size_t i = 0; i < sh.captured->size(); ++i) index_of[(*sh.captured)[i].record.id] = static_cast<int>(i);
+  }
+  const library::CapturedClip& cap(int i) const { return (*sh.captured)[i]; }
+  const transfer::LibraryClip& lib_of(int i) const { return *by_id.at(cap(i).record.id); }
 
-  // synthesize + measure, per style of the fold (one database serves all its actions).
-  std::vector<std::string> styles;
-  for (const auto& [a, s] : fold.cells)
-    if (std::find(styles.begin(), styles.end(), s) == styles.end()) styles.push_back(s);
-  for (const std::string& style : styles) {
+  // Stages "synthesize" and "measure", per style of the fold (one database serves all
+  // its actions; with k > 0 every cell gets its own database of the k nearest sources).
+  Status run_style(const std::string& style) {
     std::vector<std::pair<std::string, std::string>> cells;
     for (const auto& c : fold.cells)
       if (c.second == style) cells.push_back(c);
     // Inputs per cell: the action's neutral clips (indices into captured).
     std::map<std::string, std::vector<int>> inputs;
     std::map<std::string, std::vector<HiddenClip>> hidden;
-    for (std::size_t i = 0; i < cap.size(); ++i) {
-      const auto& rec = cap[i].record;
+    for (std::size_t i = 0; i < sh.captured->size(); ++i) {
+      const auto& rec = cap(static_cast<int>(i)).record;
       for (const auto& [a, s] : cells) {
         if (rec.action != a) continue;
         if (rec.style == sh.neutral) inputs[a].push_back(static_cast<int>(i));
-        if (rec.style == s) hidden[a].push_back(hidden_clip(cap[i].animation, static_cast<int>(i)));
+        if (rec.style == s) hidden[a].push_back(hidden_clip(cap(static_cast<int>(i)).animation, static_cast<int>(i)));
       }
     }
     for (int k : sh.ks) {
-      // With k > 0 every cell gets its own database of the k nearest source actions.
       std::vector<std::vector<std::pair<std::string, std::string>>> groups;
       if (k == 0) groups.push_back(cells);
       else
         for (const auto& c : cells) groups.push_back({c});
-      for (const auto& group : groups) {
-        std::vector<int> targets_idx;
-        for (const auto& [a, s] : group)
-          for (int i : inputs[a]) targets_idx.push_back(i);
-        const std::string topology = by_id.at(cap[targets_idx.front()].record.id)->skeleton;
-        std::vector<transfer::LibraryClip> clips;
-        for (const auto& c : library)
-          if (c.skeleton == topology) clips.push_back(c);
-        // The source ranking (Table 1) of each cell's first input, from a core database.
-        std::map<std::string, std::vector<std::string>> sources;
-        {
-          std::vector<int> lengths;
-          for (int i : targets_idx) lengths.push_back(cap[i].animation.frame_count);
-          auto ranker = library::StyleSynthesizer::build(clips, sh.neutral, style, {}, lengths, 1);
-          if (!ranker.ok()) {
-            fo.error = ranker.take_error();
-            return fo;
-          }
-          for (const auto& [a, s] : group)
-            for (const auto& [src, d] : (*ranker)->action_distances(*by_id.at(cap[inputs[a].front()].record.id)->motion))
-              sources[a].push_back(src);
-          for (const auto& [a, s] : group)
-            for (auto& h : hidden[a])
-              if (!h.motion) {
-                auto m = motion::decompose(cap[h.index].animation, sh.motion, (*ranker)->db().reference());
-                if (m.ok()) h.motion = std::move(*m);
-              }
+      for (const auto& group : groups) SF_TRY(run_group(style, k, group, inputs, hidden));
+    }
+    return {};
+  }
+
+  // The source ranking (Table 1) of each cell's first input, from a core database of
+  // `clips`; decomposes the cells' hidden clips with its reference (NPSS) on first use.
+  Result<std::map<std::string, std::vector<std::string>>> rank_sources(
+      const std::vector<transfer::LibraryClip>& clips, const std::string& style,
+      const std::vector<std::pair<std::string, std::string>>& group, const std::vector<int>& targets_idx,
+      const std::map<std::string, std::vector<int>>& inputs, std::map<std::string, std::vector<HiddenClip>>& hidden) const {
+    std::vector<int> lengths;
+    for (int i : targets_idx) lengths.push_back(cap(i).animation.frame_count);
+    SF_ASSIGN(auto ranker, library::StyleSynthesizer::build(clips, sh.neutral, style, {}, lengths, 1));
+    std::map<std::string, std::vector<std::string>> sources;
+    for (const auto& [a, s] : group)
+      for (const auto& [src, d] : ranker->action_distances(*lib_of(inputs.at(a).front()).motion)) sources[a].push_back(src);
+    for (const auto& [a, s] : group)
+      for (auto& h : hidden[a])
+        if (!h.motion) {
+          auto m = motion::decompose(cap(h.index).animation, sh.motion, ranker->db().reference());
+          if (m.ok()) h.motion = std::move(*m);
         }
-        if (k > 0) {
-          const std::string& a = group.front().first;
-          std::vector<std::string> keep(sources[a].begin(), sources[a].begin() + std::min<std::size_t>(k, sources[a].size()));
-          std::vector<transfer::LibraryClip> kept;
-          for (auto& c : clips)
-            if (c.action == a || std::find(keep.begin(), keep.end(), c.action) != keep.end()) kept.push_back(c);
-          clips = std::move(kept);
-          sources[a] = keep;
+    return sources;
+  }
+
+  Status run_group(const std::string& style, int k, const std::vector<std::pair<std::string, std::string>>& group,
+                   const std::map<std::string, std::vector<int>>& inputs, std::map<std::string, std::vector<HiddenClip>>& hidden) {
+    std::vector<int> targets_idx;
+    for (const auto& [a, s] : group)
+      for (int i : inputs.at(a)) targets_idx.push_back(i);
+    std::vector<transfer::LibraryClip> clips = of_skeleton(library, lib_of(targets_idx.front()).skeleton);
+    SF_ASSIGN(auto sources, rank_sources(clips, style, group, targets_idx, inputs, hidden));
+    if (k > 0) {
+      const std::string& a = group.front().first;
+      std::vector<std::string> keep(sources[a].begin(), sources[a].begin() + std::min<std::size_t>(k, sources[a].size()));
+      std::vector<transfer::LibraryClip> kept;
+      for (auto& c : clips)
+        if (c.action == a || std::find(keep.begin(), keep.end(), c.action) != keep.end()) kept.push_back(c);
+      clips = std::move(kept);
+      sources[a] = keep;
+    }
+    std::vector<motion::Animation> targets;
+    for (int i : targets_idx) targets.push_back(cap(i).animation);
+    for (const MethodSpec& method : sh.options->methods) {
+      SF_ASSIGN(auto results, fills(method, style, group, inputs, sources, clips, targets));
+      std::size_t at = 0;
+      for (const auto& c : group) {
+        const std::vector<int>& in = inputs.at(c.first);
+        std::vector<motion::Animation> cell_out;
+        std::vector<transfer::ClipMetrics> cell_metrics;
+        for (std::size_t n = at; n < at + in.size(); ++n) {
+          cell_out.push_back(std::move(results[n].animation));
+          cell_metrics.push_back(results[n].metrics);
         }
-        std::vector<motion::Animation> targets;
-        std::vector<int> lengths;
-        for (int i : targets_idx) {
-          targets.push_back(cap[i].animation);
-          lengths.push_back(cap[i].animation.frame_count);
-        }
-        for (const MethodSpec& method : o.methods) {
-          std::vector<motion::Animation> outputs;
-          std::vector<transfer::ClipMetrics> metrics;
-          if (method.identity) {
-            outputs = targets;
-            metrics.resize(targets.size());
-          } else if (method.copy) {
-            // One copy per input, so the control is counted like a fill.
-            for (const auto& [a, s] : group) {
-              const auto src = copy_source(sources[a], s, clips, index_of);
-              if (!src) {
-                fo.error = make_error(ErrorCode::not_found, "the copy control of " + a + ":" + s +
-                                                                    " has no visible '" + s + "' clip of another action");
-                return fo;
-              }
-              for (std::size_t n = 0; n < inputs[a].size(); ++n) outputs.push_back(cap[*src].animation);
-            }
-            metrics.resize(outputs.size());
-          } else {
-            auto synth = library::StyleSynthesizer::build(clips, sh.neutral, style, method.settings, lengths, 1);
-            if (!synth.ok()) {
-              fo.error = synth.take_error();
-              return fo;
-            }
-            for (auto& res : (*synth)->run(targets)) {
-              if (!res.ok()) {
-                fo.error = res.take_error();
-                return fo;
-              }
-              outputs.push_back(std::move(res->animation));
-              metrics.push_back(res->metrics);
-            }
-          }
-          std::size_t at = 0;
-          for (const auto& c : group) {
-            const std::vector<int>& in = inputs[c.first];
-            std::vector<motion::Animation> cell_out(std::make_move_iterator(outputs.begin() + at),
-                                                    std::make_move_iterator(outputs.begin() + at + in.size()));
-            std::vector<transfer::ClipMetrics> cell_metrics(metrics.begin() + at, metrics.begin() + at + in.size());
-            at += in.size();
-            Pending p = measure(sh, fold, half, judges.front(), content, c, method, k, in, cell_out, cell_metrics,
-                                hidden[c.first], by_id.at(cap[in.front()].record.id)->motion->reference);
-            p.row.source_actions = sources[c.first];
-            pending.push_back(std::move(p));
-          }
-        }
+        at += in.size();
+        Pending p = measure(sh, fold, half, judges.style.front(), judges.content, c, method, k, in, cell_out, cell_metrics,
+                            hidden[c.first], lib_of(in.front()).motion->reference);
+        p.row.source_actions = sources[c.first];
+        pending.push_back(std::move(p));
       }
     }
+    return {};
   }
-  judge_pending(sh, fold, judges, pending);
-  for (auto& p : pending) fo.rows.push_back(std::move(p.row));
+
+  // One method's outputs for the group's inputs, in order: the inputs themselves
+  // (identity), a real clip of the style per input (copy), or the synthesized fills.
+  Result<std::vector<transfer::ClipResult>> fills(const MethodSpec& method, const std::string& style,
+                                                  const std::vector<std::pair<std::string, std::string>>& group,
+                                                  const std::map<std::string, std::vector<int>>& inputs,
+                                                  const std::map<std::string, std::vector<std::string>>& sources,
+                                                  const std::vector<transfer::LibraryClip>& clips,
+                                                  const std::vector<motion::Animation>& targets) const {
+    if (!method.identity && !method.copy) return synthesize(clips, sh.neutral, style, method.settings, targets);
+    std::vector<transfer::ClipResult> out;
+    if (method.identity) {
+      for (const auto& t : targets) out.push_back({.animation = t, .usage = {}, .metrics = {}});
+      return out;
+    }
+    // One copy per input, so the control is counted like a fill.
+    for (const auto& [a, s] : group) {
+      const auto src = copy_source(sources.at(a), s, clips, index_of);
+      if (!src)
+        return make_error(ErrorCode::not_found,
+                          "the copy control of " + a + ":" + s + " has no visible '" + s + "' clip of another action");
+      for (std::size_t n = 0; n < inputs.at(a).size(); ++n) out.push_back({.animation = cap(*src).animation, .usage = {}, .metrics = {}});
+    }
+    return out;
+  }
+};
+
+// One fold, all stages. Runs on one thread (called inside the parallel loop).
+FoldOutput evaluate_fold(const Shared& sh, const Fold& fold, int half) {
+  FoldOutput fo;
+  fo.info.protocol = sh.options->protocols.front();
+  fo.info.name = fold.name;
+  fo.info.half = half;
+  fo.info.excluded_actions.assign(fold.excluded_actions.begin(), fold.excluded_actions.end());
+  auto library = hide(sh, fold, half, fo.info);
+  if (!library.ok()) {
+    fo.error = library.take_error();
+    return fo;
+  }
+  auto judges = train(sh, fold, half, fo.info);
+  if (!judges.ok()) {
+    fo.error = judges.take_error();
+    return fo;
+  }
+  FoldWork work(sh, fold, half, *library, *judges);
+  std::vector<std::string> styles;
+  for (const auto& [a, s] : fold.cells)
+    if (std::find(styles.begin(), styles.end(), s) == styles.end()) styles.push_back(s);
+  for (const std::string& style : styles)
+    if (auto st = work.run_style(style); !st.ok()) {
+      fo.error = st.take_error();
+      return fo;
+    }
+  judge_pending(sh, fold, judges->style, work.pending);
+  for (auto& p : work.pending) fo.rows.push_back(std::move(p.row));
   return fo;
 }
 
@@ -452,6 +486,52 @@ int judge_half(const std::string& action, const std::vector<std::string>& action
   for (std::size_t i = 0; i < order.size(); ++i)
     if (order[i].second == action) return static_cast<int>(i % 2);
   return 0;
+}
+
+namespace {
+
+// The config JSON of one modifier ("bw=1.5", "nofoot"): its setting's alias (setting_table()).
+Result<nlohmann::json> modifier_json(const std::string& spec, const std::string& part) {
+  const auto eq = part.find('=');
+  const bool flag = eq == std::string::npos;
+  const std::string key = part.substr(0, eq), value = flag ? "" : part.substr(eq + 1);
+  const transfer::SettingSpec* s = transfer::find_setting_alias(key);
+  if (!s || flag != (s->type == transfer::SettingType::boolean))
+    return make_error(ErrorCode::usage, "unknown method modifier '" + part + "' in '" + spec + "' (known: " + method_modifiers() + ")");
+  const std::string what = "method '" + spec + "', " + key;
+  nlohmann::json v;
+  switch (s->type) {
+    case transfer::SettingType::boolean: v = false; break;
+    case transfer::SettingType::number: { SF_ASSIGN(v, strict_number<double>(value, what)); break; }
+    case transfer::SettingType::integer: { SF_ASSIGN(v, strict_number<int>(value, what)); break; }
+    case transfer::SettingType::choice: v = value; break;
+    case transfer::SettingType::numbers:
+      if (!s->preset.empty() && value == s->preset) {
+        v = s->preset_value();
+        break;
+      }
+      v = nlohmann::json::array();
+      for (const auto& w : split_on(value, '/')) {
+        SF_ASSIGN(const double x, strict_number<double>(w, what));
+        v.push_back(x);
+      }
+      break;
+    case transfer::SettingType::names:
+      return make_error(ErrorCode::usage, what + ": a list of names has no modifier");
+  }
+  nlohmann::json j;
+  j[transfer::setting_pointer(*s)] = v;
+  return j;
+}
+
+}  // namespace
+
+std::string method_modifiers() {
+  std::string out;
+  for (const transfer::SettingSpec& s : transfer::setting_table())
+    if (!s.alias.empty())
+      out += (out.empty() ? "" : ", ") + std::string(s.alias) + (s.type == transfer::SettingType::boolean ? "" : "=");
+  return out;
 }
 
 Result<MethodSpec> parse_method_spec(const std::string& spec) {
@@ -468,47 +548,7 @@ Result<MethodSpec> parse_method_spec(const std::string& spec) {
     SF_ASSIGN(m.settings.method, transfer::parse_method(parts[0]));
   }
   for (std::size_t i = 1; i < parts.size(); ++i) {
-    const std::string& p = parts[i];
-    const auto eq = p.find('=');
-    const std::string key = p.substr(0, eq), value = eq == std::string::npos ? "" : p.substr(eq + 1);
-    const std::string what = "method '" + spec + "', " + key;
-    nlohmann::json j;
-    const bool flag = eq == std::string::npos;  // nofoot, nolift, sall and segpose take no value
-    if (key == "nofoot" && flag) j["foot_cleanup"] = false;
-    else if (key == "nolift" && flag) j["feet"]["lift_out_of_reach"] = false;
-    else if (key == "sall" && flag) j["s_over_ac"] = false;
-    else if (key == "ac") j["ac_policy"] = value;
-    else if (key == "dc") j["dc_policy"] = value;
-    else if (key == "pair") j["pairing"] = value;
-    else if (key == "sel") j["selection"] = value;
-    else if (key == "wsel") j["window_selection"] = value;
-    else if (key == "wbw") { SF_ASSIGN(j["window_blend_width"], strict_number<double>(value, what)); }
-    else if (key == "phase") j["phase_term"] = value;
-    else if (key == "ds") { SF_ASSIGN(j["delta_smoothing_seconds"], strict_number<double>(value, what)); }
-    else if (key == "k") { SF_ASSIGN(j["k_neighbours"], strict_number<int>(value, what)); }
-    else if (key == "rp") { SF_ASSIGN(j["ratio_prior"], strict_number<double>(value, what)); }
-    else if (key == "bw") { SF_ASSIGN(j["blend_width"], strict_number<double>(value, what)); }
-    else if (key == "segth") { SF_ASSIGN(j["segments"]["threshold"], strict_number<double>(value, what)); }
-    else if (key == "segmin") { SF_ASSIGN(j["segments"]["min_seconds"], strict_number<double>(value, what)); }
-    else if (key == "segfix") { SF_ASSIGN(j["segments"]["fixed_seconds"], strict_number<double>(value, what)); }
-    else if (key == "segpose" && flag) j["segments"]["use_speed"] = false;
-    else if (key == "sr") { SF_ASSIGN(j["feet"]["soft_reach"], strict_number<double>(value, what)); }
-    else if (key == "bf") { SF_ASSIGN(j["feet"]["blend_frames"], strict_number<int>(value, what)); }
-    else if (key == "segx") { SF_ASSIGN(j["segment_crossfade_seconds"], strict_number<double>(value, what)); }
-    else if (key == "win") {
-      j["window_seconds"] = nlohmann::json::array();
-      if (value == "paper") {
-        for (double sec : transfer::paper_window_seconds()) j["window_seconds"].push_back(sec);
-      } else {
-        for (const auto& w : split_on(value, '/')) {
-          SF_ASSIGN(const double sec, strict_number<double>(w, what));
-          j["window_seconds"].push_back(sec);
-        }
-      }
-    } else {
-      return make_error(ErrorCode::usage, "unknown method modifier '" + p + "' in '" + spec +
-                                              "' (known: nofoot, nolift, sall, ac=, dc=, pair=, sel=, bw=, wsel=, wbw=, ds=, rp=, phase=, k=, win=, segth=, segmin=, segfix=, segpose, segx=, sr=, bf=)");
-    }
+    SF_ASSIGN(const nlohmann::json j, modifier_json(spec, parts[i]));
     SF_ASSIGN(m.settings, transfer::settings_from_json(j, "method '" + spec + "'", m.settings));
   }
   return m;

@@ -201,10 +201,11 @@ nlohmann::json to_json(const EvalReport& rep) {
           {"robustness", robustness}, {"folds", folds}, {"rows", rows}, {"table1", rep.table1}};
 }
 
-std::string to_markdown(const EvalReport& rep) {
-  std::ostringstream md;
-  const auto protocols = protocols_of(rep);
-  const auto methods = methods_of(rep);
+namespace {
+
+// The report's opening: the tool, the protocols, the split, the judges and the columns.
+void markdown_preamble(const EvalReport& rep, const std::vector<Protocol>& protocols, const std::vector<std::string>& methods,
+                       std::ostringstream& md) {
   std::map<Split, std::vector<std::string>> families_of;
   std::map<Split, int> cells_of;
   for (const auto& [family, s] : rep.split) families_of[s].push_back(family);
@@ -259,89 +260,100 @@ std::string to_markdown(const EvalReport& rep) {
         "Jerk: heights/s³. Low-foot speed: on each clip's own frames, wherever a foot is within 3% of the "
         "height above the clip's lowest foot point, its horizontal speed (heights/s), with no contact detection a "
         "cleanup could pin. Hover: the output's foot height above the input's on the input's contacts (heights).\n";
-  for (Protocol p : protocols) {
-    md << "\n## Protocol " << to_string(p) << "\n\n"
-       << "| method | **test** | dev | real test / dev | identity | content test / dev (input) | keeps action | "
-          "jerk out (real) | low-foot speed out (real, input) | hover | distance ratio (test, median) | "
-          "NPSS | DTW error (cm / % height) | skate in → out, own contacts (real) | root dev | bone dev | NaN |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    const auto test = summarize(rep, {p, Split::test, 0, "ridge"});
-    const auto dev = summarize(rep, {p, Split::dev, 0, "ridge"});
-    for (const auto& s : test) {
-      const auto d = std::find_if(dev.begin(), dev.end(), [&](const auto& x) { return x.method == s.method; });
-      md << "| " << s.method << " | **" << pct(s.recognition) << "** | " << (d != dev.end() ? pct(d->recognition) : "—")
-         << " | " << pct(s.recognition_real) << " / " << (d != dev.end() ? pct(d->recognition_real) : "—") << " | "
-         << pct(s.recognition_identity) << " | " << pct(s.content) << " / "
-         << (d != dev.end() ? pct(d->content) : "—") << " (" << pct(s.content_identity) << ") | "
-         << (s.keeps_action && (d == dev.end() || d->keeps_action) ? "yes" : "**no**") << " | " << num(s.jerk_output)
-         << " (" << num(s.jerk_real) << ") | " << num(s.low_foot_output) << " (" << num(s.low_foot_real) << ", "
-         << num(s.low_foot_input) << ") | " << num(s.hover) << " | " << num(s.distance_ratio_median) << " | "
-         << num(s.npss) << " | " << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input)
-         << " → " << num(s.skate_output) << ", " << num(s.skate_own) << " (" << num(s.skate_real) << ") | "
-         << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | " << s.non_finite << " |\n";
+}
+
+// One protocol's headline table: every method's figures, test and dev.
+void markdown_protocol_table(const EvalReport& rep, Protocol p, std::ostringstream& md) {
+  md << "\n## Protocol " << to_string(p) << "\n\n"
+     << "| method | **test** | dev | real test / dev | identity | content test / dev (input) | keeps action | "
+        "jerk out (real) | low-foot speed out (real, input) | hover | distance ratio (test, median) | "
+        "NPSS | DTW error (cm / % height) | skate in → out, own contacts (real) | root dev | bone dev | NaN |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto test = summarize(rep, {p, Split::test, 0, "ridge"});
+  const auto dev = summarize(rep, {p, Split::dev, 0, "ridge"});
+  for (const auto& s : test) {
+    const auto d = std::find_if(dev.begin(), dev.end(), [&](const auto& x) { return x.method == s.method; });
+    md << "| " << s.method << " | **" << pct(s.recognition) << "** | " << (d != dev.end() ? pct(d->recognition) : "—")
+       << " | " << pct(s.recognition_real) << " / " << (d != dev.end() ? pct(d->recognition_real) : "—") << " | "
+       << pct(s.recognition_identity) << " | " << pct(s.content) << " / "
+       << (d != dev.end() ? pct(d->content) : "—") << " (" << pct(s.content_identity) << ") | "
+       << (s.keeps_action && (d == dev.end() || d->keeps_action) ? "yes" : "**no**") << " | " << num(s.jerk_output)
+       << " (" << num(s.jerk_real) << ") | " << num(s.low_foot_output) << " (" << num(s.low_foot_real) << ", "
+       << num(s.low_foot_input) << ") | " << num(s.hover) << " | " << num(s.distance_ratio_median) << " | "
+       << num(s.npss) << " | " << num(s.dtw_error) << " / " << num(s.dtw_percent) << "% | " << num(s.skate_input)
+       << " → " << num(s.skate_output) << ", " << num(s.skate_own) << " (" << num(s.skate_real) << ") | "
+       << num(s.root_deviation) << " | " << num(s.bone_deviation) << " | " << s.non_finite << " |\n";
+  }
+}
+
+// Robustness: every judge, both splits, with the real clips' rate as the ceiling.
+void markdown_robustness(const EvalReport& rep, Protocol p, const std::vector<std::string>& methods, std::ostringstream& md) {
+  md << "\n### Robustness (" << to_string(p) << "): recognition per judge, test / dev\n\n| method |";
+  for (const auto& j : judges()) md << " " << j.name << " |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < judges().size(); ++i) md << "---|";
+  md << "\n";
+  for (const std::string& m : methods) {
+    md << "| " << m << " |";
+    for (const auto& j : judges()) {
+      std::string t = "—", d = "—";
+      for (const auto& s : summarize(rep, {p, Split::test, 0, j.name}))
+        if (s.method == m) t = pct(s.recognition);
+      for (const auto& s : summarize(rep, {p, Split::dev, 0, j.name}))
+        if (s.method == m) d = pct(s.recognition);
+      md << " " << t << " / " << d << " |";
     }
-    // Robustness: every judge, both splits.
-    md << "\n### Robustness (" << to_string(p) << "): recognition per judge, test / dev\n\n| method |";
-    for (const auto& j : judges()) md << " " << j.name << " |";
+    md << "\n";
+  }
+  md << "| *real (ceiling)* |";
+  for (const auto& j : judges()) {
+    const auto t = summarize(rep, {p, Split::test, 0, j.name}), d = summarize(rep, {p, Split::dev, 0, j.name});
+    md << " " << (t.empty() ? "—" : pct(t.front().recognition_real)) << " / "
+       << (d.empty() ? "—" : pct(d.front().recognition_real)) << " |";
+  }
+  md << "\n";
+}
+
+// Cells won and lost against the first transfer method listed (the baseline).
+void markdown_won_lost(const EvalReport& rep, Protocol p, const std::vector<std::string>& methods, std::ostringstream& md) {
+  const auto base = std::find_if(methods.begin(), methods.end(), [](const std::string& m) { return m != "identity"; });
+  if (base != methods.end() && methods.size() > 2) {
+    md << "\n### Cells won / lost against `" << *base << "` (" << to_string(p)
+       << ", headline judge; sign-test p)\n\n| method | test | dev |\n|---|---|---|\n";
+    for (const std::string& m : methods) {
+      if (m == *base || m == "identity") continue;
+      const WinLoss t = compare(rep, {p, Split::test, 0, "ridge"}, m, *base);
+      const WinLoss d = compare(rep, {p, Split::dev, 0, "ridge"}, m, *base);
+      md << "| " << m << " | " << t.won << " W / " << t.lost << " L (p = " << num(t.p, 2) << ") | " << d.won
+         << " W / " << d.lost << " L (p = " << num(d.p, 2) << ") |\n";
+    }
+  }
+}
+
+// Restricted databases (--restricted): recognition with only the k nearest sources.
+void markdown_restricted(const EvalReport& rep, Protocol p, const std::vector<std::string>& methods, std::ostringstream& md) {
+  std::set<int> ks;
+  for (const auto& r : rep.rows)
+    if (r.protocol == p) ks.insert(r.restricted_k);
+  if (ks.size() > 1) {
+    md << "\n### Restricted databases (" << to_string(p)
+       << ", test): only the k source actions nearest in skeletal power\n\n| method |";
+    for (int k : ks) md << " " << (k ? "k = " + std::to_string(k) : std::string("all")) << " |";
     md << "\n|---|";
-    for (std::size_t i = 0; i < judges().size(); ++i) md << "---|";
+    for (std::size_t i = 0; i < ks.size(); ++i) md << "---|";
     md << "\n";
     for (const std::string& m : methods) {
       md << "| " << m << " |";
-      for (const auto& j : judges()) {
-        std::string t = "—", d = "—";
-        for (const auto& s : summarize(rep, {p, Split::test, 0, j.name}))
-          if (s.method == m) t = pct(s.recognition);
-        for (const auto& s : summarize(rep, {p, Split::dev, 0, j.name}))
-          if (s.method == m) d = pct(s.recognition);
-        md << " " << t << " / " << d << " |";
-      }
+      for (int k : ks)
+        for (const auto& s : summarize(rep, {p, Split::test, k, "ridge"}))
+          if (s.method == m) md << " " << pct(s.recognition) << " (real " << pct(s.recognition_real) << ") |";
       md << "\n";
-    }
-    md << "| *real (ceiling)* |";
-    for (const auto& j : judges()) {
-      const auto t = summarize(rep, {p, Split::test, 0, j.name}), d = summarize(rep, {p, Split::dev, 0, j.name});
-      md << " " << (t.empty() ? "—" : pct(t.front().recognition_real)) << " / "
-         << (d.empty() ? "—" : pct(d.front().recognition_real)) << " |";
-    }
-    md << "\n";
-    // Cells won and lost against the first transfer method listed (the baseline).
-    const auto base = std::find_if(methods.begin(), methods.end(), [](const std::string& m) { return m != "identity"; });
-    if (base != methods.end() && methods.size() > 2) {
-      md << "\n### Cells won / lost against `" << *base << "` (" << to_string(p)
-         << ", headline judge; sign-test p)\n\n| method | test | dev |\n|---|---|---|\n";
-      for (const std::string& m : methods) {
-        if (m == *base || m == "identity") continue;
-        const WinLoss t = compare(rep, {p, Split::test, 0, "ridge"}, m, *base);
-        const WinLoss d = compare(rep, {p, Split::dev, 0, "ridge"}, m, *base);
-        md << "| " << m << " | " << t.won << " W / " << t.lost << " L (p = " << num(t.p, 2) << ") | " << d.won
-           << " W / " << d.lost << " L (p = " << num(d.p, 2) << ") |\n";
-      }
-    }
-    std::set<int> ks;
-    for (const auto& r : rep.rows)
-      if (r.protocol == p) ks.insert(r.restricted_k);
-    if (ks.size() > 1) {
-      md << "\n### Restricted databases (" << to_string(p)
-         << ", test): only the k source actions nearest in skeletal power\n\n| method |";
-      for (int k : ks) md << " " << (k ? "k = " + std::to_string(k) : std::string("all")) << " |";
-      md << "\n|---|";
-      for (std::size_t i = 0; i < ks.size(); ++i) md << "---|";
-      md << "\n";
-      for (const std::string& m : methods) {
-        md << "| " << m << " |";
-        for (int k : ks)
-          for (const auto& s : summarize(rep, {p, Split::test, k, "ridge"}))
-            if (s.method == m) md << " " << pct(s.recognition) << " (real " << pct(s.recognition_real) << ") |";
-        md << "\n";
-      }
     }
   }
-  // Per style and the confusion matrix: the strictest protocol, test split.
-  const Protocol strict = std::find(protocols.begin(), protocols.end(), Protocol::family) != protocols.end()
-                              ? Protocol::family
-                              : (protocols.empty() ? Protocol::family : protocols.back());
-  const auto sum = summarize(rep, {strict, Split::test, 0, "ridge"});
+}
+
+// Per style: the real clips' rate and every method's, on the strictest protocol's test split.
+void markdown_per_style(const EvalReport& rep, Protocol strict, const std::vector<MethodSummary>& sum, std::ostringstream& md) {
   md << "\n## Recognition per style (" << to_string(strict) << ", test)\n\n![recognition per style](recognition.svg)\n\n| style | real |";
   for (const auto& s : sum) md << " " << s.method << " |";
   md << "\n|---|---|";
@@ -362,6 +374,10 @@ std::string to_markdown(const EvalReport& rep) {
       md << " " << pct(per[s.method].second ? double(per[s.method].first) / per[s.method].second : 0) << " |";
     md << "\n";
   }
+}
+
+// The confusion matrix of the method recognized best (identity aside).
+void markdown_confusion(const EvalReport& rep, Protocol strict, const std::vector<MethodSummary>& sum, std::ostringstream& md) {
   const MethodSummary* best = nullptr;
   for (const auto& s : sum)
     if (s.method != "identity" && (!best || s.recognition > best->recognition)) best = &s;
@@ -384,6 +400,10 @@ std::string to_markdown(const EvalReport& rep) {
       md << "\n";
     }
   }
+}
+
+// The folds per protocol, and Table 1 when it was run.
+void markdown_folds_and_table1(const EvalReport& rep, const std::vector<Protocol>& protocols, std::ostringstream& md) {
   md << "\n## Folds\n\n| protocol | folds | hidden clips per fold (max) | judge training clips (min) |\n|---|---|---|---|\n";
   for (Protocol p : protocols) {
     int n = 0, hidden = 0, judge = 1 << 30;
@@ -404,6 +424,29 @@ std::string to_markdown(const EvalReport& rep) {
       md << "\n";
     }
   }
+}
+
+}  // namespace
+
+std::string to_markdown(const EvalReport& rep) {
+  std::ostringstream md;
+  const auto protocols = protocols_of(rep);
+  const auto methods = methods_of(rep);
+  markdown_preamble(rep, protocols, methods, md);
+  for (Protocol p : protocols) {
+    markdown_protocol_table(rep, p, md);
+    markdown_robustness(rep, p, methods, md);
+    markdown_won_lost(rep, p, methods, md);
+    markdown_restricted(rep, p, methods, md);
+  }
+  // Per style and the confusion matrix: the strictest protocol, test split.
+  const Protocol strict = std::find(protocols.begin(), protocols.end(), Protocol::family) != protocols.end()
+                              ? Protocol::family
+                              : (protocols.empty() ? Protocol::family : protocols.back());
+  const auto sum = summarize(rep, {strict, Split::test, 0, "ridge"});
+  markdown_per_style(rep, strict, sum, md);
+  markdown_confusion(rep, strict, sum, md);
+  markdown_folds_and_table1(rep, protocols, md);
   return md.str();
 }
 

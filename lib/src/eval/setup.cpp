@@ -5,6 +5,7 @@
 #include <set>
 
 #include "stylefill/eval/features.hpp"
+#include "stylefill/library/synthesize.hpp"
 
 namespace stylefill::eval {
 
@@ -45,6 +46,52 @@ Result<EvalCorpus> load_eval_corpus(const corpus::Corpus& corpus, const std::str
   for (const auto& [a, s] : ec.evaluable) ++per_family[ec.families.at(a)];
   ec.split = assign_split(per_family);
   return ec;
+}
+
+Result<std::vector<transfer::LibraryClip>> visible_library(std::span<const library::CapturedClip> captured,
+                                                           const motion::MotionSettings& motion, const std::string& neutral,
+                                                           const std::set<std::int64_t>& hidden, const std::string& source) {
+  return library::build_library(captured, motion, neutral, [&](std::int64_t id) { return !hidden.count(id); }, source);
+}
+
+std::vector<transfer::LibraryClip> of_skeleton(std::span<const transfer::LibraryClip> library, const std::string& topology) {
+  std::vector<transfer::LibraryClip> out;
+  for (const auto& c : library)
+    if (c.skeleton == topology) out.push_back(c);
+  return out;
+}
+
+void JudgeSets::add(const std::string& action, int kind, const Eigen::VectorXd& x, const std::string& style) {
+  auto& set = sets_[{action, kind}];
+  set.first.push_back(x);
+  set.second.push_back(style);
+}
+
+CentredRows JudgeSets::rows(const Families& families) const {
+  CentredRows rows;
+  for (const auto& [key, set] : sets_) rows.add(set.first, set.second, families.at(key.first));
+  return rows;
+}
+
+Result<std::vector<Judge>> train_judges(std::span<const JudgeSpec> specs, const CentredRows& rows, int joints) {
+  if (rows.x.empty()) return make_error(ErrorCode::usage, "no styled clip is left to train the style judges on");
+  std::vector<Judge> out;
+  for (const auto& spec : specs) out.push_back(Judge::train(spec, rows.x, rows.styles, joints, rows.groups));
+  return out;
+}
+
+Result<std::vector<transfer::ClipResult>> synthesize(std::vector<transfer::LibraryClip> clips, const std::string& neutral,
+                                                     const std::string& style, const transfer::TransferSettings& settings,
+                                                     std::span<const motion::Animation> targets) {
+  std::vector<int> lengths;
+  for (const auto& t : targets) lengths.push_back(t.frame_count);
+  SF_ASSIGN(auto synth, library::StyleSynthesizer::build(std::move(clips), neutral, style, settings, lengths, 1));
+  std::vector<transfer::ClipResult> out;
+  for (auto& r : synth->run(targets)) {
+    if (!r.ok()) return r.take_error();
+    out.push_back(std::move(*r));
+  }
+  return out;
 }
 
 }  // namespace stylefill::eval

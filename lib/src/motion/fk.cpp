@@ -52,11 +52,23 @@ void joint_step(const Animation& anim, int j, int frame, Eigen::Vector3d* pos, E
 
 }  // namespace
 
+Status FkJob::validate() const {
+  if (!animation || !animation->skeleton) return make_error(ErrorCode::internal, "FK job: no animation or skeleton");
+  if (first_frame < 0 || frame_count < 0 || first_frame > animation->frame_count - frame_count)
+    return make_error(ErrorCode::internal, "FK job: frames " + std::to_string(first_frame) + " + " +
+                                               std::to_string(frame_count) + " lie outside the clip's " +
+                                               std::to_string(animation->frame_count));
+  const std::size_t need = static_cast<std::size_t>(frame_count) * animation->skeleton->joint_count();
+  if (positions.size() < need || (!rotations.empty() && rotations.size() < need))
+    return make_error(ErrorCode::internal, "FK job: the output spans hold fewer than " + std::to_string(need) +
+                                               " entries (frames × joints)");
+  return {};
+}
+
 void FkJob::run() const {
+  assert(validate().ok());
   const Skeleton& sk = *animation->skeleton;
   const int J = sk.joint_count();
-  assert(positions.size() >= static_cast<std::size_t>(frame_count) * J);
-  assert(rotations.empty() || rotations.size() >= static_cast<std::size_t>(frame_count) * J);
   // World rotations are needed for the chain even when the caller does not want them:
   // the caller's span holds them, else a stack buffer (skeletons of up to 64 joints;
   // larger ones allocate once per frame).

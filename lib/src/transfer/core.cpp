@@ -101,17 +101,35 @@ void apply_eq5_dc(double& R0, double& A0, double inv_peak, double dR0, double dm
   }
 }
 
+Status CoreTransferJob::validate() const {
+  auto internal = [](const std::string& why) { return Status(make_error(ErrorCode::internal, "core transfer job: " + why)); };
+  if (!target || !delta || !settings || !plans || !scratch || !output) return internal("a pointer is not set");
+  const int n = target->frame_count;
+  const std::size_t D = static_cast<std::size_t>(target->dof_count());
+  if (n < 1) return make_error(ErrorCode::validation, "the target has no frames");
+  if (!plans->find(n)) return internal("no FFT plan was prepared for " + std::to_string(n) + " frames");
+  if (scratch->capacity() < n)
+    return internal("the FFT scratch holds " + std::to_string(scratch->capacity()) + " frames, not " + std::to_string(n));
+  if (output->frame_count != n || output->dof_count() != target->dof_count())
+    return internal("the output is not shaped like the target");
+  const int bins = spectral::bin_count(n);
+  if (delta->bins != bins || delta->present.size() != D || delta->dmu.size() != D ||
+      delta->dR.size() != D * static_cast<std::size_t>(bins) || (settings->ac != AcPolicy::eq5 && delta->ratio.size() != D))
+    return internal("the style difference is not on the target's " + std::to_string(D) + " DOFs and " +
+                    std::to_string(bins) + " bins");
+  if (target_spectrum && (target_spectrum->n != n || target_spectrum->present.size() != D))
+    return internal("the given target spectrum is not the target's");
+  return {};
+}
+
 void CoreTransferJob::run() const {
+  assert(validate().ok());
   const Motion& t = *target;
   const int n = t.frame_count;
   const int bins = spectral::bin_count(n);
   const spectral::FftPlanPair* plan = plans->find(n);
-  assert(plan);
-  assert(output->frame_count == n && output->dof_count() == t.dof_count());
-  assert(delta->bins == bins && static_cast<int>(delta->present.size()) == t.dof_count());
   // The target spectrum of one DOF at a time (sized once per run).
   std::vector<double> R(bins), A(bins), R0(bins);
-  assert(!target_spectrum || (target_spectrum->n == n && static_cast<int>(target_spectrum->present.size()) == t.dof_count()));
   for (int d = 0; d < t.dof_count(); ++d) {
     if (target_spectrum) {
       const auto r = target_spectrum->amplitudes(d), a = target_spectrum->phases(d);

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <set>
 
 #include "stylefill/base/fs.hpp"
 
@@ -40,141 +39,123 @@ Result<int> whole_number(const json& j, const std::string& key, const std::strin
   return static_cast<int>(j.get<std::int64_t>());
 }
 
-template <class E>
-Result<E> enum_value(const json& j, const std::string& key, const std::string& source,
-                     std::initializer_list<std::pair<const char*, E>> values) {
-  std::string known;
-  if (j.is_string())
-    for (const auto& [name, v] : values)
-      if (j.get<std::string>() == name) return v;
-  for (const auto& [name, v] : values) known += std::string(known.empty() ? "" : ", ") + name;
-  return bad(source, key, "must be one of " + known);
+// A list of numbers, each in [lo, hi], 1 to max_items of them.
+Result<json> number_list(const json& j, const SettingSpec& spec, const std::string& key, const std::string& source) {
+  if (!j.is_array() || j.empty() || j.size() > static_cast<std::size_t>(spec.max_items))
+    return bad(source, key, "must be a list of 1 to " + std::to_string(spec.max_items) + " numbers");
+  json out = json::array();
+  for (const auto& v : j) {
+    SF_ASSIGN(const double x, number(v, key, source, spec.lo, spec.hi));
+    out.push_back(x);
+  }
+  return out;
+}
+
+Result<json> name_list(const json& j, const std::string& key, const std::string& source) {
+  if (!j.is_array()) return bad(source, key, "must be a list of names");
+  for (const auto& v : j)
+    if (!v.is_string()) return bad(source, key, "must be a list of names");
+  return j;
+}
+
+// `j` checked against the setting's type and bounds: the value its `set` takes.
+Result<json> checked(const SettingSpec& spec, const json& j, const std::string& source) {
+  const std::string key(spec.key);
+  switch (spec.type) {
+    case SettingType::number: {
+      SF_ASSIGN(const double v, number(j, key, source, spec.lo, spec.hi));
+      return json(v);
+    }
+    case SettingType::integer: {
+      SF_ASSIGN(const int v, whole_number(j, key, source, static_cast<int>(spec.lo), static_cast<int>(spec.hi)));
+      return json(v);
+    }
+    case SettingType::boolean:
+      if (!j.is_boolean()) return bad(source, key, "must be true or false");
+      return j;
+    case SettingType::choice: {
+      std::string known;
+      for (std::size_t i = 0; i < spec.choices.size(); ++i) {
+        if (j.is_string() && j.get<std::string>() == spec.choices[i]) return json(static_cast<int>(i));
+        known += (i == 0 ? "" : ", ") + std::string(spec.choices[i]);
+      }
+      return bad(source, key, "must be one of " + known);
+    }
+    case SettingType::numbers: return number_list(j, spec, key, source);
+    case SettingType::names: return name_list(j, key, source);
+  }
+  return bad(source, key, "has no type");
+}
+
+Status apply(const SettingSpec& spec, const json& j, const std::string& source, TransferSettings& s) {
+  SF_ASSIGN(const json v, checked(spec, j, source));
+  spec.set(s, v);
+  return {};
+}
+
+// True for a key that holds an object of settings ("feet", "segments").
+bool is_group(const std::string& key) {
+  for (const SettingSpec& spec : setting_table())
+    if (spec.key.size() > key.size() && spec.key.starts_with(key) && spec.key[key.size()] == '.') return true;
+  return false;
+}
+
+// A bound as JSON: a whole number as an integer, so the schema reads 60 rather than 60.0.
+json bound(double v) { return v == std::floor(v) && std::abs(v) < 1e15 ? json(static_cast<std::int64_t>(v)) : json(v); }
+
+json schema_of(const SettingSpec& spec) {
+  json p;
+  switch (spec.type) {
+    case SettingType::number: p = {{"type", "number"}, {"minimum", bound(spec.lo)}, {"maximum", bound(spec.hi)}}; break;
+    case SettingType::integer: p = {{"type", "integer"}, {"minimum", bound(spec.lo)}, {"maximum", bound(spec.hi)}}; break;
+    case SettingType::boolean: p = {{"type", "boolean"}}; break;
+    case SettingType::choice:
+      p["enum"] = json::array();
+      for (std::string_view c : spec.choices) p["enum"].push_back(std::string(c));
+      break;
+    case SettingType::numbers:
+      p = {{"type", "array"},
+           {"items", {{"type", "number"}, {"minimum", bound(spec.lo)}, {"maximum", bound(spec.hi)}}},
+           {"minItems", 1},
+           {"maxItems", spec.max_items}};
+      break;
+    case SettingType::names: p = {{"type", "array"}, {"items", {{"type", "string"}}}}; break;
+  }
+  if (!spec.description.empty()) p["description"] = std::string(spec.description);
+  return p;
+}
+
+// The groups' own descriptions in the schema.
+const std::pair<const char*, const char*> kGroupDescriptions[] = {
+    {"segments", "segmented: where the target is cut (motion/segments.hpp)."},
+};
+
+// Every key of `j` is a setting, a group of them or "$schema", and every group's keys are
+// its settings; the first stranger is the error, before any value is read.
+Status check_keys(const json& j, const std::string& source) {
+  for (const auto& [key, value] : j.items()) {
+    if (key == "$schema" || is_group(key)) continue;
+    const SettingSpec* spec = find_setting(key);
+    if (!spec || spec->key.find('.') != std::string_view::npos) return bad(source, key, "unknown key");
+  }
+  if (j.contains("$schema") && !j["$schema"].is_string()) return bad(source, "$schema", "must be a string");
+  for (const auto& [key, value] : j.items()) {
+    if (!is_group(key)) continue;
+    if (!value.is_object()) return bad(source, key, "must be an object");
+    for (const auto& [sub, v] : value.items())
+      if (!find_setting(key + "." + sub)) return bad(source, key + "." + sub, "unknown key");
+  }
+  return {};
 }
 
 }  // namespace
 
 Result<TransferSettings> settings_from_json(const json& j, const std::string& source, TransferSettings s) {
   if (!j.is_object()) return make_error(ErrorCode::validation, "a transfer config must be a JSON object", source);
-  static const std::set<std::string> known = {"method", "dc_policy", "s_over_ac", "window_seconds", "k_neighbours",
-                                              "pairing", "window_selection", "window_blend_width", "selection", "blend_width", "delta_smoothing_seconds", "ac_policy", "ratio_prior", "lambda_s", "lambda_b_ratio",
-                                              "phase_term", "foot_cleanup", "feet", "segments", "segment_crossfade_seconds", "power_include_dc", "up_axis",
-                                              "$schema"};
-  for (const auto& [key, value] : j.items())
-    if (!known.count(key)) return bad(source, key, "unknown key");
-  if (j.contains("$schema") && !j["$schema"].is_string()) return bad(source, "$schema", "must be a string");
-  if (j.contains("method")) {
-    SF_ASSIGN(s.method, enum_value<Method>(j["method"], "method", source,
-                                           {{"core", Method::core}, {"windowed", Method::windowed}, {"generalized", Method::generalized},
-                                            {"segmented", Method::segmented}}));
-  }
-  if (j.contains("dc_policy")) {
-    SF_ASSIGN(s.dc, enum_value<DcPolicy>(j["dc_policy"], "dc_policy", source,
-                                         {{"signed_mean", DcPolicy::signed_mean}, {"magnitude", DcPolicy::magnitude}, {"keep", DcPolicy::keep}}));
-  }
-  if (j.contains("pairing")) {
-    SF_ASSIGN(s.pairing, enum_value<Pairing>(j["pairing"], "pairing", source, {{"dtw", Pairing::dtw}, {"nearest", Pairing::nearest}}));
-  }
-  if (j.contains("window_selection")) {
-    SF_ASSIGN(s.window_selection, enum_value<WindowSelection>(j["window_selection"], "window_selection", source,
-                                                              {{"nearest", WindowSelection::nearest},
-                                                               {"blend", WindowSelection::blend}}));
-  }
-  if (j.contains("window_blend_width")) {
-    SF_ASSIGN(s.window_blend_width, number(j["window_blend_width"], "window_blend_width", source, 1e-3, 1e3));
-  }
-  if (j.contains("selection")) {
-    SF_ASSIGN(s.selection, enum_value<SourceSelection>(j["selection"], "selection", source,
-                                                       {{"power", SourceSelection::power},
-                                                        {"blend", SourceSelection::blend}}));
-  }
-
-  if (j.contains("phase_term")) {
-    SF_ASSIGN(s.phase_term, enum_value<PhaseTerm>(j["phase_term"], "phase_term", source,
-                                                  {{"style_change", PhaseTerm::style_change}, {"paper", PhaseTerm::paper}}));
-  }
-  if (j.contains("ac_policy")) {
-    SF_ASSIGN(s.ac, enum_value<AcPolicy>(j["ac_policy"], "ac_policy", source,
-                                         {{"eq5", AcPolicy::eq5}, {"eq5_then_ratio", AcPolicy::eq5_then_ratio}, {"ratio", AcPolicy::ratio}}));
-  }
-  for (const char* key : {"s_over_ac", "foot_cleanup", "power_include_dc"})
-    if (j.contains(key) && !j[key].is_boolean()) return bad(source, key, "must be true or false");
-  if (j.contains("s_over_ac")) s.s_over_ac = j["s_over_ac"].get<bool>();
-  if (j.contains("foot_cleanup")) s.foot_cleanup = j["foot_cleanup"].get<bool>();
-  if (j.contains("ratio_prior")) { SF_ASSIGN(s.ratio_prior, number(j["ratio_prior"], "ratio_prior", source, 0, 1e3)); }
-  if (j.contains("blend_width")) { SF_ASSIGN(s.blend_width, number(j["blend_width"], "blend_width", source, 1e-3, 1e3)); }
-  if (j.contains("power_include_dc")) s.power.include_dc = j["power_include_dc"].get<bool>();
-  if (j.contains("window_seconds")) {
-    const json& w = j["window_seconds"];
-    if (!w.is_array() || w.empty() || w.size() > 16) return bad(source, "window_seconds", "must be a list of 1 to 16 numbers");
-    s.window_seconds.clear();
-    for (const auto& v : w) {
-      SF_ASSIGN(double sec, number(v, "window_seconds", source, 1e-3, 60.0));
-      s.window_seconds.push_back(sec);
-    }
-  }
-  if (j.contains("k_neighbours")) { SF_ASSIGN(s.k_neighbours, whole_number(j["k_neighbours"], "k_neighbours", source, 1, 64)); }
-  if (j.contains("delta_smoothing_seconds")) {
-    SF_ASSIGN(s.delta_smoothing_seconds, number(j["delta_smoothing_seconds"], "delta_smoothing_seconds", source, 0, 60));
-  }
-  if (j.contains("lambda_s")) { SF_ASSIGN(s.lambda_s, number(j["lambda_s"], "lambda_s", source, 0, 1e6)); }
-  if (j.contains("lambda_b_ratio")) { SF_ASSIGN(s.lambda_b_ratio, number(j["lambda_b_ratio"], "lambda_b_ratio", source, 0, 1e6)); }
-  if (j.contains("up_axis")) {
-    SF_ASSIGN(s.motion.up_axis, whole_number(j["up_axis"], "up_axis", source, 0, 2));
-    s.feet.up_axis = s.motion.up_axis;
-  }
-  if (j.contains("segment_crossfade_seconds")) {
-    SF_ASSIGN(s.segment_crossfade_seconds, number(j["segment_crossfade_seconds"], "segment_crossfade_seconds", source, 0, 60));
-  }
-
-  if (j.contains("segments")) {
-    const json& g = j["segments"];
-    if (!g.is_object()) return bad(source, "segments", "must be an object");
-    static const std::set<std::string> gk = {"threshold", "min_seconds", "max_segments", "speed_seconds", "use_speed", "fixed_seconds"};
-    for (const auto& [key, value] : g.items())
-      if (!gk.count(key)) return bad(source, "segments." + key, "unknown key");
-    motion::SegmentSettings& seg = s.segments;
-    if (g.contains("threshold")) { SF_ASSIGN(seg.threshold, number(g["threshold"], "segments.threshold", source, 0, 1)); }
-    if (g.contains("min_seconds")) { SF_ASSIGN(seg.min_seconds, number(g["min_seconds"], "segments.min_seconds", source, 0, 3600)); }
-    if (g.contains("max_segments")) { SF_ASSIGN(seg.max_segments, whole_number(g["max_segments"], "segments.max_segments", source, 1, 1000)); }
-    if (g.contains("speed_seconds")) { SF_ASSIGN(seg.speed_seconds, number(g["speed_seconds"], "segments.speed_seconds", source, 0, 60)); }
-    if (g.contains("fixed_seconds")) { SF_ASSIGN(seg.fixed_seconds, number(g["fixed_seconds"], "segments.fixed_seconds", source, 0, 3600)); }
-    if (g.contains("use_speed")) {
-      if (!g["use_speed"].is_boolean()) return bad(source, "segments.use_speed", "must be true or false");
-      seg.use_speed = g["use_speed"].get<bool>();
-    }
-  }
-  if (j.contains("feet")) {
-    const json& f = j["feet"];
-    if (!f.is_object()) return bad(source, "feet", "must be an object");
-    static const std::set<std::string> fk = {"foot_joints", "height_threshold", "speed_threshold", "min_contact_frames", "blend_frames",
-                                           "reach_smoothing_seconds", "lift_out_of_reach", "soft_reach"};
-    for (const auto& [key, value] : f.items())
-      if (!fk.count(key)) return bad(source, "feet." + key, "unknown key");
-    if (f.contains("foot_joints")) {
-      if (!f["foot_joints"].is_array()) return bad(source, "feet.foot_joints", "must be a list of joint names");
-      s.feet.foot_joints.clear();
-      for (const auto& v : f["foot_joints"]) {
-        if (!v.is_string()) return bad(source, "feet.foot_joints", "must be a list of joint names");
-        s.feet.foot_joints.push_back(v.get<std::string>());
-      }
-    }
-    if (f.contains("height_threshold")) { SF_ASSIGN(s.feet.height_threshold, number(f["height_threshold"], "feet.height_threshold", source, 0, 1)); }
-    if (f.contains("speed_threshold")) { SF_ASSIGN(s.feet.speed_threshold, number(f["speed_threshold"], "feet.speed_threshold", source, 0, 10)); }
-    if (f.contains("min_contact_frames")) {
-      SF_ASSIGN(s.feet.min_contact_frames, whole_number(f["min_contact_frames"], "feet.min_contact_frames", source, 0, 1000));
-    }
-    if (f.contains("blend_frames")) {
-      SF_ASSIGN(s.feet.blend_frames, whole_number(f["blend_frames"], "feet.blend_frames", source, 0, 1000));
-    }
-    if (f.contains("lift_out_of_reach")) {
-      if (!f["lift_out_of_reach"].is_boolean()) return bad(source, "feet.lift_out_of_reach", "must be true or false");
-      s.feet.lift_out_of_reach = f["lift_out_of_reach"].get<bool>();
-    }
-    if (f.contains("soft_reach")) { SF_ASSIGN(s.feet.soft_reach, number(f["soft_reach"], "feet.soft_reach", source, 0, 0.5)); }
-    if (f.contains("reach_smoothing_seconds")) {
-      SF_ASSIGN(s.feet.reach_smoothing_seconds, number(f["reach_smoothing_seconds"], "feet.reach_smoothing_seconds", source, 0, 2));
-    }
-  }
+  SF_TRY(check_keys(j, source));
+  // The values in table order, so a config with two bad values names the same one always.
+  for (const SettingSpec& spec : setting_table())
+    if (const json::json_pointer p = setting_pointer(spec); j.contains(p)) SF_TRY(apply(spec, j[p], source, s));
   return s;
 }
 
@@ -210,45 +191,45 @@ Result<TransferSettings> settings_from_options(const std::string& config_path, c
   return st;
 }
 
+json::json_pointer setting_pointer(const SettingSpec& spec) {
+  std::string p(1, '/');
+  for (char c : spec.key) p.push_back(c == '.' ? '/' : c);
+  return json::json_pointer(p);
+}
+
 json to_json(const TransferSettings& s) {
-  return {
-      {"method", to_string(s.method)},
-      {"dc_policy", to_string(s.dc)},
-      {"s_over_ac", s.s_over_ac},
-      {"window_seconds", s.window_seconds},
-      {"k_neighbours", s.k_neighbours},
-      {"pairing", to_string(s.pairing)},
-      {"window_selection", to_string(s.window_selection)},
-      {"window_blend_width", s.window_blend_width},
-      {"selection", to_string(s.selection)},
-      {"blend_width", s.blend_width},
-      {"delta_smoothing_seconds", s.delta_smoothing_seconds},
-      {"ac_policy", to_string(s.ac)},
-      {"ratio_prior", s.ratio_prior},
-      {"lambda_s", s.lambda_s},
-      {"lambda_b_ratio", s.lambda_b_ratio},
-      {"phase_term", to_string(s.phase_term)},
-      {"foot_cleanup", s.foot_cleanup},
-      {"segments",
-       {{"threshold", s.segments.threshold},
-        {"min_seconds", s.segments.min_seconds},
-        {"max_segments", s.segments.max_segments},
-        {"speed_seconds", s.segments.speed_seconds},
-        {"use_speed", s.segments.use_speed},
-        {"fixed_seconds", s.segments.fixed_seconds}}},
-      {"segment_crossfade_seconds", s.segment_crossfade_seconds},
-      {"power_include_dc", s.power.include_dc},
-      {"up_axis", s.motion.up_axis},
-      {"feet",
-       {{"foot_joints", s.feet.foot_joints},
-        {"height_threshold", s.feet.height_threshold},
-        {"speed_threshold", s.feet.speed_threshold},
-        {"min_contact_frames", s.feet.min_contact_frames},
-        {"blend_frames", s.feet.blend_frames},
-        {"reach_smoothing_seconds", s.feet.reach_smoothing_seconds},
-        {"lift_out_of_reach", s.feet.lift_out_of_reach},
-        {"soft_reach", s.feet.soft_reach}}},
-  };
+  json out = json::object();
+  for (const SettingSpec& spec : setting_table()) {
+    const json v = spec.get(s);
+    out[setting_pointer(spec)] = spec.type == SettingType::choice ? json(std::string(spec.choices.at(v.get<int>()))) : v;
+  }
+  return out;
+}
+
+json config_schema() {
+  json props = {{"$schema", {{"type", "string"}}}};
+  for (const auto& [group, description] : kGroupDescriptions) props[group]["description"] = description;
+  for (const SettingSpec& spec : setting_table()) {
+    const std::size_t dot = spec.key.find('.');
+    if (dot == std::string_view::npos) {
+      props[std::string(spec.key)] = schema_of(spec);
+      continue;
+    }
+    json& group = props[std::string(spec.key.substr(0, dot))];
+    group["type"] = "object";
+    group["additionalProperties"] = false;
+    group["properties"][std::string(spec.key.substr(dot + 1))] = schema_of(spec);
+  }
+  return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
+          {"$id", "https://stylefill.invalid/schemas/transfer-config.schema.json"},
+          {"title", "stylefill transfer settings (--config)"},
+          {"description",
+           "Every key is optional; missing keys keep the defaults documented in "
+           "lib/include/stylefill/transfer/settings.hpp. Unknown keys are errors. Generated from "
+           "transfer::setting_table() (tests/settings_table_test.cpp holds this file to it)."},
+          {"type", "object"},
+          {"additionalProperties", false},
+          {"properties", props}};
 }
 
 }  // namespace stylefill::transfer

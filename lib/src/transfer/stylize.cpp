@@ -75,7 +75,9 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
     share[ranked.front().first] = 1.0;
   }
-  CoreTransferJob{&target, &delta, &settings, &target_plans, &workspace.fft, &output, own}.run();
+  const CoreTransferJob job{&target, &delta, &settings, &target_plans, &workspace.fft, &output, own};
+  SF_TRY(job.validate());
+  job.run();
   return {};
 }
 

@@ -28,14 +28,10 @@
 namespace stylefill::eval {
 
 // A method under evaluation: "identity", "core", "windowed", "generalized", "segmented",
-// with '+'-separated modifiers: nofoot, dc=signed_mean|magnitude|keep, sall (s over all
-// bins), win=SECONDS[/SECONDS...]|paper, k=N, pair=dtw|nearest, sel=power|blend,
-// bw=WIDTH (blend width), wsel=nearest|blend and wbw=WIDTH (windowed: window selection
-// and its kernel width), ds=σ (delta smoothing), rp=κ (ratio prior),
-// ac=eq5|eq5_then_ratio|ratio, phase=paper|style_change; segmented: segth=THRESHOLD,
-// segmin=SECONDS (shortest segment), segfix=SECONDS (a fixed grid), segpose (pose
-// features only), segx=SECONDS (crossfade); nolift, sr=SOFT (feet.soft_reach),
-// bf=FRAMES (feet.blend_frames).
+// with '+'-separated modifiers, each a setting's eval alias (transfer::setting_table()):
+// KEY=VALUE for a number, a choice or a '/'-separated list (win=1/2, or win=paper), and a
+// bare flag that turns a boolean setting off (nofoot: foot_cleanup false). method_modifiers()
+// lists them.
 // "default" is the shipped TransferSettings (what `enhance` runs without a config).
 // "copy" is the copy control: each fill is the real clip of the cell's style from the
 // nearest source action (skeletal power) that has one, a fill that copies instead of
@@ -47,6 +43,8 @@ struct MethodSpec {
   transfer::TransferSettings settings;
 };
 Result<MethodSpec> parse_method_spec(const std::string& spec);
+// The modifiers parse_method_spec knows, in table order: "dc=, sall, win=, ...".
+std::string method_modifiers();
 
 struct EvalOptions {
   std::vector<std::pair<std::string, std::string>> cells;  // empty: every evaluable cell

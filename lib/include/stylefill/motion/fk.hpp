@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "stylefill/base/result.hpp"
 #include "stylefill/motion/animation.hpp"
 
 namespace stylefill::motion {
@@ -23,6 +24,11 @@ struct FkJob {
   int frame_count = 0;
   std::span<Eigen::Vector3d> positions;   // frame_count * joint_count
   std::span<Eigen::Matrix3d> rotations;   // world rotations; may be empty
+  // Checks the job before run(): an animation with a skeleton, frames inside the clip,
+  // and spans of at least frame_count × joint_count entries. The error names the mismatch.
+  // A caller that sizes the spans from the clip itself (world_positions) meets it by
+  // construction; run() asserts it.
+  Status validate() const;
   void run() const;
 };
 

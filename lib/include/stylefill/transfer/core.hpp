@@ -67,7 +67,12 @@ struct CoreTransferJob {
   // Optional: clip_spectrum(*target, target->dofs), computed once by a caller that
   // stylizes the target in many styles; run() then does no forward FFT (same numbers).
   const ClipSpectrum* target_spectrum = nullptr;
-  void run() const;
+  // Checks the job before run(): every pointer set, a target of at least one frame with
+  // plans prepared for its length and scratch that holds it, an output of its shape, a
+  // delta on its DOFs and bins (and ratios when settings.ac reads them), and a given
+  // target spectrum of its length and DOFs. The error names the mismatch.
+  Status validate() const;
+  void run() const;  // validate() must have passed
 };
 
 }  // namespace stylefill::transfer

@@ -2,7 +2,9 @@
 // Every knob of the style transfer in one struct with its default and why. Loaded
 // from JSON by transfer/settings_json.hpp (schemas/transfer-config.schema.json).
 
+#include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stylefill/base/result.hpp"
@@ -132,6 +134,49 @@ struct TransferSettings {
   spectral::PowerSettings power;
   motion::MotionSettings motion;
 };
+
+// The kinds of value a setting takes in JSON (schemas/transfer-config.schema.json).
+enum class SettingType {
+  number,   // a finite number in [lo, hi]
+  integer,  // a whole number in [lo, hi] (3.0 counts, as JSON Schema's "integer")
+  boolean,
+  choice,   // one of `choices`, spelled as the enum's values in declaration order
+  numbers,  // 1 to max_items numbers, each in [lo, hi]
+  names,    // a list of strings, any length
+};
+
+// One transfer setting, declared once in setting_table(). The config parser and
+// to_json (settings_json.hpp), the generated JSON Schema, the eval method modifiers
+// (eval/loo.hpp) and the enums' spellings all read this; tests hold the checked-in
+// schema and the fuzz dictionary to it.
+struct SettingSpec {
+  std::string_view key = {};  // JSON key; "group.key" for a key inside the `feet` or `segments` object
+  SettingType type = SettingType::number;
+  double lo = 0, hi = 0;                  // number, integer: inclusive bounds; numbers: each item's
+  int max_items = 0;                      // numbers: at most this many items (at least 1)
+  std::vector<std::string_view> choices = {};  // choice: the spellings, in the enum's order
+  // The eval method modifier ("bw" in core+bw=1.5; "" for none). A boolean's alias is a
+  // flag that turns the setting off (core+nofoot); `preset` names a value the alias may
+  // take instead of a number list (win=paper).
+  std::string_view alias = {};
+  std::string_view preset = {};
+  std::vector<double> (*preset_value)() = nullptr;
+  // StyleDb::build reads it: a database built with another value refuses the job
+  // (StyleDb::check_settings), for the methods that read what it changes.
+  bool database = false;
+  std::string_view description = {};  // the schema's description ("": none)
+  // The value as JSON (a choice: its index) and back; `set` gets a value already checked
+  // against the type and bounds.
+  nlohmann::json (*get)(const TransferSettings&) = nullptr;
+  void (*set)(TransferSettings&, const nlohmann::json&) = nullptr;
+};
+
+// Every setting of TransferSettings, in the order of its members. The groups (`feet`,
+// `segments`) are the keys before a dot.
+const std::vector<SettingSpec>& setting_table();
+// The setting with this JSON key ("feet.soft_reach"), or its eval alias; nullptr if none.
+const SettingSpec* find_setting(std::string_view key);
+const SettingSpec* find_setting_alias(std::string_view alias);
 
 std::string to_string(Method m);
 std::string to_string(DcPolicy p);

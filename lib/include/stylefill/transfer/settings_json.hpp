@@ -1,5 +1,6 @@
 #pragma once
-// TransferSettings <-> JSON (schemas/transfer-config.schema.json). Reading is strict:
+// TransferSettings <-> JSON (schemas/transfer-config.schema.json), all from the one
+// declaration of the settings, setting_table() (settings.hpp). Reading is strict:
 // an unknown key or a value of the wrong type or range is an error naming the key,
 // so a typo in a CI config cannot silently fall back to a default.
 
@@ -21,5 +22,11 @@ Result<TransferSettings> settings_from_options(const std::string& config_path, c
 
 // Every value, for provenance and job records.
 nlohmann::json to_json(const TransferSettings& s);
+
+// Where a setting sits in a config: "feet.soft_reach" is /feet/soft_reach.
+nlohmann::json::json_pointer setting_pointer(const SettingSpec& spec);
+
+// The JSON Schema of a config, made from setting_table(): schemas/transfer-config.schema.json.
+nlohmann::json config_schema();
 
 }  // namespace stylefill::transfer

@@ -1,6 +1,6 @@
 #pragma once
-// Shard files (schemas/shard.sql), private to enhance/: the writer that `enhance
-// --shard` fills and renames into place when complete, and the reader `merge` checks.
+// Shard files (schemas/shard.sql): the writer that `enhance --shard` fills and renames
+// into place when complete, and the reader `merge` checks (fuzzed: tests/fuzz/fuzz_shard.cpp).
 
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -54,8 +54,10 @@ class ShardWriter {
   bool committed_ = false;
 };
 
-// A shard file opened read-only: its header and items, checked for form (format,
-// version, keys, the plan digest of its items), and its clips on demand.
+// A shard file opened read-only: its header and items, checked for form (tables exactly
+// as schemas/shard.sql makes them, format, version, keys, whole numbers in range, items
+// numbered 0..n-1 of shards 1..count, the plan digest of its items), and its clips on
+// demand.
 class ShardReader {
  public:
   static Result<ShardReader> open(const std::string& path);

@@ -1,0 +1,1 @@
+DELETE FROM clips WHERE seq = 2; UPDATE clips SET frames = x'00' WHERE seq = 0;

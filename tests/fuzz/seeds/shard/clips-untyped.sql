@@ -1,0 +1,1 @@
+DROP TABLE clips; CREATE TABLE clips (seq, name, action, style, take, frame_time, frame_count, channel_count, frames, hash, provenance);

@@ -1,0 +1,1 @@
+UPDATE header SET value = '4294967297' WHERE key = 'shard_count';

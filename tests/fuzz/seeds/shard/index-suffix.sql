@@ -1,0 +1,1 @@
+UPDATE header SET value = '1x' WHERE key = 'shard_index';

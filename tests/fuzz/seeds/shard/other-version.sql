@@ -1,0 +1,1 @@
+UPDATE header SET value = '1' WHERE key = 'shard_version';

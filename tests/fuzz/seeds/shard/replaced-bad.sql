@@ -1,0 +1,1 @@
+UPDATE header SET value = '[["walk", 1]]' WHERE key = 'replaced_cells';

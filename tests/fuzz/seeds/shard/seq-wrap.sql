@@ -1,0 +1,1 @@
+UPDATE items SET seq = seq + 4294967296;

@@ -1,0 +1,1 @@
+UPDATE items SET shard = 3 WHERE seq = 1;

@@ -1,0 +1,1 @@
+VACUUM INTO '/tmp/stylefill-fuzz-vacuum.db';
