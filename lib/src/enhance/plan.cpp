@@ -184,6 +184,43 @@ std::string generated_name(const std::string& input_name, const std::string& sty
   return n.size() <= 128 ? n : n.substr(0, 128);
 }
 
+namespace {
+
+// The actions that have both `style` and neutral clips on the inputs' skeletons, nearest
+// first by the smallest whole-clip skeletal-power distance of an input to one of their
+// neutral clips. `other_skeleton` is set when the style exists only on another skeleton.
+std::vector<SourceAction> source_actions(const std::vector<transfer::LibraryClip>& library, const std::string& neutral,
+                                         const std::string& style, const std::set<std::string>& skeletons,
+                                         const std::vector<PlannedInput>& inputs,
+                                         const std::map<std::string, std::vector<const transfer::LibraryClip*>>& neutral_of,
+                                         const std::map<std::int64_t, Eigen::VectorXd>& power, bool& other_skeleton) {
+  std::map<std::string, std::pair<bool, bool>> has;
+  for (const auto& c : library) {
+    if (c.style != style && c.style != neutral) continue;
+    if (!skeletons.count(c.skeleton)) {
+      if (c.style == style) other_skeleton = true;
+      continue;
+    }
+    (c.style == style ? has[c.action].second : has[c.action].first) = true;
+  }
+  std::vector<SourceAction> out;
+  for (const auto& [a, h] : has) {
+    if (!h.first || !h.second) continue;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& in : inputs) {
+      const Eigen::VectorXd& pi = power.at(in.id);
+      for (const transfer::LibraryClip* c : neutral_of.at(a))
+        if (const Eigen::VectorXd& pc = power.at(c->id); pi.size() == pc.size()) best = std::min(best, (pi - pc).squaredNorm());
+    }
+    out.push_back({a, best});
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const SourceAction& x, const SourceAction& y) { return x.power_distance < y.power_distance; });
+  return out;
+}
+
+}  // namespace
+
 Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer::LibraryClip>& library,
                        const PlanFilter& filter, const transfer::TransferSettings& settings,
                        transfer::SpectrumCache* spectra, int threads) {
@@ -259,30 +296,8 @@ Result<Plan> make_plan(const corpus::Corpus& corpus, const std::vector<transfer:
         plan.cells.push_back(std::move(pc));
         continue;
       }
-      // Actions that have both the style and neutral clips, on the inputs' skeleton.
-      std::map<std::string, std::pair<bool, bool>> has;
       bool other_skeleton = false;
-      for (const auto& c : library) {
-        if (c.style != style && c.style != cov.neutral) continue;
-        if (!skeletons.count(c.skeleton)) {
-          if (c.style == style) other_skeleton = true;
-          continue;
-        }
-        (c.style == style ? has[c.action].second : has[c.action].first) = true;
-      }
-      for (const auto& [a, h] : has) {
-        if (!h.first || !h.second) continue;
-        double best = std::numeric_limits<double>::infinity();
-        for (const auto& in : pc.inputs) {
-          const Eigen::VectorXd& pi = power.at(in.id);
-          for (const transfer::LibraryClip* c : neutral_of.at(a))
-            if (const Eigen::VectorXd& pc_ = power.at(c->id); pi.size() == pc_.size())
-              best = std::min(best, (pi - pc_).squaredNorm());
-        }
-        pc.source_actions.push_back({a, best});
-      }
-      std::stable_sort(pc.source_actions.begin(), pc.source_actions.end(),
-                       [](const SourceAction& x, const SourceAction& y) { return x.power_distance < y.power_distance; });
+      pc.source_actions = source_actions(library, cov.neutral, style, skeletons, pc.inputs, neutral_of, power, other_skeleton);
       if (pc.source_actions.empty())
         pc.unfillable = other_skeleton ? "style '" + style + "' exists only on another skeleton (skeleton mismatch)"
                                        : "style '" + style + "' exists in no action that also has '" + cov.neutral +

@@ -87,6 +87,32 @@ class PairRunner {
             ec_.delta(clip_features(motion::slice_frames(joined, seg[1].first, seg[1].second)), b_)};
   }
 
+  // The judges: visible styled clips only, none of either family (judge_may_see of the
+  // family protocol), each action's centred on its own mean over styles (eval/centre.hpp).
+  Result<std::vector<Judge>> train_pair_judges() const {
+    JudgeSets sets;
+    for (std::size_t i = 0; i < ec_.captured.size(); ++i) {
+      const auto& r = ec_.captured[i].record;
+      if (r.style == ec_.neutral || in_pair_family(r.action)) continue;
+      if (!ec_.neutral_mean.count(r.action)) continue;
+      sets.add(r.action, 0, ec_.features[i], r.style);
+    }
+    if (sets.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
+    const int joints = ec_.captured.front().animation.skeleton->joint_count();
+    return train_judges(eval::judges(), sets.rows(ec_.families), joints);
+  }
+
+  // The styles both actions have real clips of (and --styles names, if given).
+  std::vector<std::string> pair_styles() const {
+    std::vector<std::string> styles;
+    for (const std::string& s : ec_.styles) {
+      if (s == ec_.neutral || longest_take(ec_, a_, s) < 0 || longest_take(ec_, b_, s) < 0) continue;
+      if (!o_.styles.empty() && std::find(o_.styles.begin(), o_.styles.end(), s) == o_.styles.end()) continue;
+      styles.push_back(s);
+    }
+    return styles;
+  }
+
   Status run_into(PairOutput& out) {
     const auto& cap = ec_.captured;
     const int na = longest_take(ec_, a_, ec_.neutral), nb = longest_take(ec_, b_, ec_.neutral);
@@ -109,19 +135,7 @@ class PairRunner {
                                               "' clips have different skeletons and cannot be joined");
     const std::vector<transfer::LibraryClip> clips = of_skeleton(library, topology);
 
-    // The judges: visible styled clips only, none of either family (judge_may_see of
-    // the family protocol).
-    // Each action's clips are centred on its own mean over styles (eval/centre.hpp).
-    JudgeSets sets;
-    for (std::size_t i = 0; i < cap.size(); ++i) {
-      const auto& r = cap[i].record;
-      if (r.style == ec_.neutral || in_pair_family(r.action)) continue;
-      if (!ec_.neutral_mean.count(r.action)) continue;
-      sets.add(r.action, 0, ec_.features[i], r.style);
-    }
-    if (sets.empty()) return make_error(ErrorCode::usage, "pair " + a_ + ">" + b_ + " leaves no styled clip to train a judge on");
-    const int joints = cap.front().animation.skeleton->joint_count();
-    SF_ASSIGN(const std::vector<Judge> judges, train_judges(eval::judges(), sets.rows(ec_.families), joints));
+    SF_ASSIGN(const std::vector<Judge> judges, train_pair_judges());
     // Segment features kept until every style is done: each set (the joined real clips'
     // segment s, a method's outputs' segment s) is read against its own centre.
     std::vector<std::array<Eigen::VectorXd, 2>> truth_x, item_x;
@@ -134,13 +148,7 @@ class PairRunner {
     const int in_len = input.frame_count;
     const Split split = ec_.split.at(ec_.families.at(a_));
 
-    std::vector<std::string> styles;
-    for (const std::string& s : ec_.styles) {
-      if (s == ec_.neutral || longest_take(ec_, a_, s) < 0 || longest_take(ec_, b_, s) < 0) continue;
-      if (!o_.styles.empty() && std::find(o_.styles.begin(), o_.styles.end(), s) == o_.styles.end()) continue;
-      styles.push_back(s);
-    }
-    for (const std::string& style : styles) {
+    for (const std::string& style : pair_styles()) {
       const int sa = longest_take(ec_, a_, style), sb = longest_take(ec_, b_, style);
       auto joined_truth = motion::splice(cap[sa].animation, cap[sb].animation, crossfade, motion_.up_axis);
       if (!joined_truth.ok())
