@@ -74,11 +74,10 @@ Result<json> checked(const SettingSpec& spec, const json& j, const std::string& 
       if (!j.is_boolean()) return bad(source, key, "must be true or false");
       return j;
     case SettingType::choice: {
-      std::string known;
-      for (std::size_t i = 0; i < spec.choices.size(); ++i) {
+      for (std::size_t i = 0; i < spec.choices.size(); ++i)
         if (j.is_string() && j.get<std::string>() == spec.choices[i]) return json(static_cast<int>(i));
-        known += (i == 0 ? "" : ", ") + std::string(spec.choices[i]);
-      }
+      std::string known;
+      for (std::string_view c : spec.choices) known += (known.empty() ? "" : ", ") + std::string(c);
       return bad(source, key, "must be one of " + known);
     }
     case SettingType::numbers: return number_list(j, spec, key, source);

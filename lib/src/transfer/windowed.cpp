@@ -85,6 +85,12 @@ struct ScalePass {
   int D, T, N, bins, h;
   std::size_t per;
   bool generalized, blend;
+  // Generalized: Eq. 8's edges, their count, the AC bins, and the phasors its phase term
+  // reads (the style's change zdA, or the source's absolute zAs).
+  const std::vector<std::pair<int, int>>& edges;
+  std::size_t E, ac_bins;
+  bool style_change;
+  const std::vector<std::complex<float>>& z;
   int kk = 0;  // neighbours per frame
   double sigma = 0;
   bool smooth = false;
@@ -94,7 +100,9 @@ struct ScalePass {
       : sdb(db), st(settings), ws(workspace), sig(signals), sc(scale), usage(u), frame_time(frame_time_seconds),
         D(static_cast<int>(db.layout().size())), T(frames), N(scale.N), bins(scale.bins), h(scale.N / 2),
         per(static_cast<std::size_t>(D) * scale.bins), generalized(settings.method == Method::generalized),
-        blend(settings.window_selection == WindowSelection::blend) {}
+        blend(settings.window_selection == WindowSelection::blend), edges(workspace.graph.edges()), E(edges.size()),
+        ac_bins(static_cast<std::size_t>(scale.bins - 1)), style_change(settings.phase_term == PhaseTerm::style_change),
+        z(style_change ? scale.zdA : scale.zAs) {}
 
   void run(WindowScratch& win) {
     find_neighbours(win);
@@ -361,8 +369,8 @@ struct ScalePass {
       const double wsum = weights_at(t);
       for (int i = 0; i < kk; ++i) ws.frame_w[static_cast<std::size_t>(t) * kk + i] = ws.blend_w[i] / wsum;
     }
-    ws.e.resize(static_cast<Eigen::Index>(ws.graph.edges().size()));
-    const bool smoothed_phases = smooth && bins > 1 && !ws.graph.edges().empty();
+    ws.e.resize(static_cast<Eigen::Index>(E));
+    const bool smoothed_phases = smooth && ac_bins > 0 && E > 0;
     if (smoothed_phases) solve_smoothed_phases();
     for (int t = 0; t < T; ++t) synthesize_generalized(t, smoothed_phases);
   }
@@ -384,9 +392,6 @@ struct ScalePass {
   // phasors: Σ_n w_n·z_i·conj(z_j) over frame t's neighbours n (PhaseTerm::paper: times
   // the target's e^{−i(A_i − A_j)}), into cs[0] (real) and cs[1] (imaginary).
   void edge_phasor(int t, int b, std::size_t q, double* cs) const {
-    const auto& edges = ws.graph.edges();
-    const bool style_change = st.phase_term == PhaseTerm::style_change;
-    const std::vector<std::complex<float>>& z = style_change ? sc.zdA : sc.zAs;
     const Neighbour* nbs = ws.neighbours.data() + static_cast<std::size_t>(t) * kk;
     const double* w = ws.frame_w.data() + static_cast<std::size_t>(t) * kk;
     const std::size_t i = static_cast<std::size_t>(edges[q].first) * bins + b;
@@ -419,7 +424,6 @@ struct ScalePass {
   // Smoothed, one bin at a time: the mean phasors are smoothed over time like the
   // magnitudes, then each frame's solution is kept [frame][AC bin][dof].
   void solve_smoothed_phases() {
-    const std::size_t E = ws.graph.edges().size(), ac_bins = static_cast<std::size_t>(bins - 1);
     ws.frame_phase.resize(static_cast<std::size_t>(T) * E * 2);
     ws.phase_delta.resize(static_cast<std::size_t>(T) * ac_bins * D);
     for (int b = 1; b < bins; ++b) {
@@ -458,7 +462,6 @@ struct ScalePass {
         A[b] = tA[d * bins + b];
       }
     }
-    const std::size_t E = ws.graph.edges().size(), ac_bins = static_cast<std::size_t>(bins - 1);
     for (int b = 1; b < bins; ++b) {
       if (smoothed_phases) {
         const double* delta = ws.phase_delta.data() + (static_cast<std::size_t>(t) * ac_bins + (b - 1)) * D;
