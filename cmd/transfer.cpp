@@ -89,14 +89,15 @@ int run_transfer(const TransferOptions& o) {
   if (auto s = bvh::write_bvh_file(o.output, motion::to_document(result->animation)); !s.ok()) return report(s.error());
 
   const auto& m = result->metrics;
+  // Every clip with a share, in database order (a pair's share counts for both its clips).
   nlohmann::json used = nlohmann::json::array();
-  for (std::size_t k = 0; k < db.pairs().size(); ++k) {
-    const double share = result->usage.pair_share[k];
+  for (std::size_t c = 0; c < db.clips().size(); ++c) {
+    const double share = result->usage.clip_share[c];
     if (share <= 0) continue;
-    const auto& p = db.pairs()[k];
-    used.push_back({{"action", p.action},
-                    {"reference", db.clips()[p.neutral].name},
-                    {"source", db.clips()[p.styled].name},
+    const auto& clip = db.clips()[c];
+    used.push_back({{"action", clip.action},
+                    {"name", clip.name},
+                    {"role", clip.style == db.neutral() ? "reference_neutral" : "source_style"},
                     {"share", share}});
   }
   if (o.json) {
@@ -112,9 +113,8 @@ int run_transfer(const TransferOptions& o) {
     std::cout << "wrote " << o.output << " (" << result->animation.frame_count << " frames, method "
               << transfer::to_string(st.method) << ")\n";
     for (const auto& u : used)
-      std::cout << "  from " << u["action"].get<std::string>() << ": source " << u["source"].get<std::string>()
-                << ", reference " << u["reference"].get<std::string>() << ", share "
-                << u["share"].get<double>() << '\n';
+      std::cout << "  from " << u["action"].get<std::string>() << ": " << u["role"].get<std::string>() << ' '
+                << u["name"].get<std::string>() << ", share " << u["share"].get<double>() << '\n';
     std::cout << "  foot skate (skeleton heights/s): input " << m.skate_input << ", raw " << m.skate_raw
               << ", cleaned " << m.skate_clean << "; mean |DOF change| " << m.mean_abs_dof_change << '\n';
   }

@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "stylefill/motion/fk.hpp"
+#include "stylefill/library/synthesize.hpp"
 #include "stylefill/motion/splice.hpp"
 #include "stylefill/transfer/pipeline.hpp"
 #include "stylefill/transfer/spectrum_cache.hpp"
@@ -147,12 +148,14 @@ TEST_CASE("style database: a styled clip's spectrum has no phases, and the ampli
 
 TEST_CASE("style database: every pair's posture and ratio are summed into its group once, for the core blend and its ratio prior only") {
   TransferSettings st;
+  st.ac = AcPolicy::ratio;  // a policy that reads the ratios: the groups sum them
   spectral::FftPlans plans;
   const std::vector<LibraryClip> clips = reuse_clips();
   const std::shared_ptr<const StyleDb> built = proud_db(clips, st, plans);
   const StyleDb& db = *built;
-  const PairGroups* groups = db.pair_groups(st.ratio_prior);
+  const PairGroups* groups = db.pair_groups(st.ratio_prior, true);
   REQUIRE(groups);
+  CHECK(groups->ratios);
   // The bits of grouping every pair's pair_delta, held at once.
   const Motion& on_layout = *db.clips()[db.pairs().front().neutral].motion;
   std::vector<const ClipSpectrum*> ptrs;
@@ -170,7 +173,26 @@ TEST_CASE("style database: every pair's posture and ratio are summed into its gr
   CHECK(groups->sets == want.sets);
   CHECK(groups->set_of_styled == want.set_of_styled);
   CHECK(std::any_of(want.dir.begin(), want.dir.end(), [](double x) { return x != 0; }));  // not vacuous
-  CHECK(db.pair_groups(st.ratio_prior + 0.25) == nullptr);  // another prior groups its own
+  CHECK(db.pair_groups(st.ratio_prior + 0.25, true) == nullptr);  // another prior groups its own
+  CHECK(db.pair_groups(st.ratio_prior + 0.25, false) == groups);   // unless the job reads no ratio
+  {
+    // Eq. 5 as printed reads no ratio: its database sums none (no log per pair and DOF),
+    // serves a job of any prior that reads none, and one that reads them groups its own.
+    TransferSettings eq5 = st;
+    eq5.ac = AcPolicy::eq5;
+    const std::shared_ptr<const StyleDb> plain = proud_db(clips, eq5, plans);
+    const PairGroups* without = plain->pair_groups(eq5.ratio_prior + 0.25, false);
+    REQUIRE(without);
+    CHECK_FALSE(without->ratios);
+    CHECK(without->log_ratio.empty());
+    CHECK(same_bits(without->dir, want.dir));
+    CHECK(same_bits(without->count, want.count));
+    CHECK(plain->pair_groups(eq5.ratio_prior, true) == nullptr);
+    Engine with_ratios(clips, "proud", st), eq5_db(clips, "proud", eq5);
+    eq5_db.st = st;  // reads ratios from a database that has none: grouped per target
+    const auto target = motion_of(action("walk", 4.4));
+    CHECK(same_bits(with_ratios.run(*target).values, eq5_db.run(*target).values));
+  }
   // A core stylize that reads them gives the bits of one that computes them per target:
   // the second database was built with another prior, so the job's finds none there.
   Engine reads(clips, "proud", st);
@@ -178,8 +200,8 @@ TEST_CASE("style database: every pair's posture and ratio are summed into its gr
   other.ratio_prior = st.ratio_prior + 0.25;
   Engine computes(clips, "proud", other);
   computes.st = st;
-  REQUIRE(reads.db->pair_groups(st.ratio_prior));
-  REQUIRE_FALSE(computes.db->pair_groups(st.ratio_prior));
+  REQUIRE(reads.db->pair_groups(st.ratio_prior, true));
+  REQUIRE_FALSE(computes.db->pair_groups(st.ratio_prior, true));
   const auto target = motion_of(action("walk", 4.4));
   const Motion a = reads.run(*target), b = computes.run(*target);
   CHECK(same_bits(a.values, b.values));
@@ -188,7 +210,7 @@ TEST_CASE("style database: every pair's posture and ratio are summed into its gr
   windowed.method = Method::windowed;
   auto wdb = StyleDb::build(clips, "neutral", "proud", windowed, plans);
   REQUIRE(wdb.ok());
-  CHECK_FALSE((*wdb)->pair_groups(st.ratio_prior));  // windowed never reads them
+  CHECK_FALSE((*wdb)->pair_groups(st.ratio_prior, false));  // windowed never reads them
 }
 
 TEST_CASE("style database: a target on other DOFs reads a view made once per layout, with the numbers of recomputing") {
@@ -223,10 +245,13 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
     CHECK(view->spectra[c].present == full[c].present);
     CHECK(view->spectra[c].A.empty());
   }
-  // Its groups are those of the recomputed spectra's postures, bit for bit.
+  // Its groups are those of the recomputed spectra's postures, bit for bit (without
+  // ratios, as the database's: Eq. 5 reads none).
   std::vector<const ClipSpectrum*> ptrs;
   for (const ClipSpectrum& cs : full) ptrs.push_back(&cs);
-  const PairGroups want = group_pairs(ptrs, db.pair_indices(), pair_postures(ptrs, db.pair_indices(), *target, st.ratio_prior));
+  const PairGroups want =
+      group_pairs(ptrs, db.pair_indices(), pair_postures(ptrs, db.pair_indices(), *target, st.ratio_prior), false);
+  CHECK_FALSE(view->groups.ratios);
   CHECK(view->groups.neutral == want.neutral);
   CHECK(view->groups.group_of_pair == want.group_of_pair);
   CHECK(view->groups.present == want.present);
@@ -342,4 +367,76 @@ TEST_CASE("target analysis: given change points are used only with the settings 
   auto refused = stylize(*target, *e.db, st, e.plans, ws2, bad);
   REQUIRE_FALSE(refused.ok());
   CHECK(refused.error().message.find("target spectrum") != std::string::npos);
+}
+
+TEST_CASE("core blend: targets blended at once get the bits each gets alone, and a fill's chunks change no clip") {
+  TransferSettings st;
+  // Two neutral takes of the same length per action, so the blend sums clips of one
+  // length before resampling them.
+  std::vector<LibraryClip> clips = reuse_clips();
+  clips.push_back(lib(5, "walk", "neutral", action("walk", 4.0, 30.0, 2)));
+  clips.push_back(lib(6, "squat", "neutral", action("squat", 3.7, 30.0, 2)));
+  clips[4].take = clips[5].take = "2";
+  Engine e(clips, "proud", st);
+  // Targets of several lengths (two of one length), one on other DOFs than the database's.
+  std::vector<std::shared_ptr<const Motion>> motions;
+  for (double seconds : {3.0, 4.4, 4.4, 5.1, 3.3}) motions.push_back(motion_of(action("march", seconds)));
+  motions.push_back(without_dof(motion_of(action("march", 4.0)), "LeftForeArm.log0"));
+  REQUIRE(motions.back()->dofs != e.db->layout());
+  std::vector<const Motion*> all;
+  std::vector<const ClipSpectrum*> none;
+  for (const auto& m : motions) {
+    e.plans.prepare(m->frame_count);
+    all.push_back(m.get());
+    none.push_back(nullptr);
+  }
+  Workspace ws(*e.db, e.plans, st);
+  const std::vector<CoreBlend> together = blend_core(all, none, *e.db, st, e.plans, e.plans, ws);
+  REQUIRE(together.size() == all.size());
+  for (std::size_t t = 0; t < all.size(); ++t) {
+    CAPTURE(t);
+    const std::vector<CoreBlend> alone =
+        blend_core(std::span<const Motion* const>(&all[t], 1), std::span<const ClipSpectrum* const>(&none[t], 1), *e.db, st,
+                   e.plans, e.plans, ws);
+    CHECK(same_bits(together[t].delta.dR, alone[0].delta.dR));
+    CHECK(same_bits(together[t].delta.dmu, alone[0].delta.dmu));
+    CHECK(same_bits(together[t].share, alone[0].share));
+    // And stylize's own blend, through the same path: the same output.
+    TargetAnalysis given;
+    given.blend = &together[t];
+    const auto with = stylize(*all[t], *e.db, st, e.plans, ws, given), without = stylize(*all[t], *e.db, st, e.plans, ws);
+    REQUIRE(with.ok());
+    REQUIRE(without.ok());
+    CHECK(same_bits(with->motion.values, without->motion.values));
+    CHECK(same_bits(with->usage.clip_share, without->usage.clip_share));
+  }
+  CHECK_FALSE(same_bits(together[0].delta.dR, together[3].delta.dR));  // the targets differ
+  // The synthesizer stylizes prepared targets a chunk of blends at a time: each clip as
+  // the one-by-one path gives it (more targets than a chunk).
+  std::vector<Animation> targets;
+  std::vector<int> frames;
+  for (int k = 0; k < library::StyleSynthesizer::kBlendChunk + 3; ++k) {
+    targets.push_back(action("march", 3.0 + 0.25 * (k % 5), 30.0, k + 1));  // pairs of one length, each its own
+    frames.push_back(targets.back().frame_count);
+  }
+  auto synth = library::StyleSynthesizer::build(clips, "neutral", "proud", st, frames, 2);
+  REQUIRE(synth.ok());
+  (*synth)->set_blend_chunk_bytes(0);  // chunk this small database too
+  std::vector<PreparedTarget> prepared;
+  for (const Animation& a : targets) {
+    auto p = prepare_target(std::make_shared<const Animation>(a), st, (*synth)->db().reference());
+    REQUIRE(p.ok());
+    prepared.push_back(std::move(*p));
+  }
+  std::vector<const PreparedTarget*> ptrs;
+  for (const PreparedTarget& p : prepared) ptrs.push_back(&p);
+  const auto chunked = (*synth)->run(ptrs);
+  const auto one_by_one = (*synth)->run(targets);
+  REQUIRE(chunked.size() == one_by_one.size());
+  for (std::size_t i = 0; i < chunked.size(); ++i) {
+    REQUIRE(chunked[i].ok());
+    REQUIRE(one_by_one[i].ok());
+    CHECK(same_bits(chunked[i]->animation.values, one_by_one[i]->animation.values));
+    CHECK(same_bits(chunked[i]->usage.clip_share, one_by_one[i]->usage.clip_share));
+  }
 }

@@ -11,6 +11,16 @@
 #include "stylefill/enhance/provenance.hpp"
 #include "transfer_support.hpp"
 
+namespace {
+// TransferUsage::clip_share of these pair shares (each counts for both clips of its pair).
+std::vector<double> of_pairs(const StyleDb& db, const std::vector<double>& pair_share) {
+  transfer::TransferUsage u;
+  u.clip_share.assign(db.clips().size(), 0.0);
+  for (std::size_t p = 0; p < pair_share.size(); ++p) u.add_pair(db, static_cast<int>(p), pair_share[p]);
+  return u.clip_share;
+}
+}  // namespace
+
 TEST_CASE("provenance writer: the text of provenance_document byte for byte, each database's entries made once") {
   const Animation walk = action("walk"), squat = action("squat", 3.7);
   std::vector<LibraryClip> clips{lib(1, "walk", "neutral", walk), lib(2, "walk", "proud", styled(walk, "proud")),
@@ -44,7 +54,7 @@ TEST_CASE("provenance writer: the text of provenance_document byte for byte, eac
   const std::vector<std::vector<double>> shares{{0.5, 0.25, 0.25}, {0.0, 1.0, 0.0}, {0.7, 0.3 + 1e-16, 1e-300}};
   for (const auto& s : shares) {
     in.db = db.get();
-    result.usage.pair_share = s;
+    result.usage.clip_share = of_pairs(*db, s);
     const std::string want = enhance::provenance_json_text(enhance::provenance_document(in));
     CHECK(writer.text(in, db) == want);
     CHECK(want.find("\"used\":[") != std::string::npos);
@@ -52,7 +62,7 @@ TEST_CASE("provenance writer: the text of provenance_document byte for byte, eac
   // A share of zero leaves the clip out, as the document does (pair 0 is squat's: its
   // styled clip's name, tab escaped, is in the text only while it has a share).
   CHECK(writer.text(in, db).find("squat\\ttab") != std::string::npos);
-  result.usage.pair_share = shares[1];
+  result.usage.clip_share = of_pairs(*db, shares[1]);
   CHECK(writer.text(in, db).find("squat\\ttab") == std::string::npos);
   // Another database: its own entries (the names changed), not the first one's.
   clips[1].name = "renamed";
@@ -61,7 +71,7 @@ TEST_CASE("provenance writer: the text of provenance_document byte for byte, eac
   db = *rebuilt;
   in.db = db.get();
   in.target = &db->clips().front();
-  result.usage.pair_share = shares[0];
+  result.usage.clip_share = of_pairs(*db, shares[0]);
   const std::string text = writer.text(in, db);
   CHECK(text == enhance::provenance_json_text(enhance::provenance_document(in)));
   CHECK(text.find("renamed") != std::string::npos);
@@ -132,7 +142,9 @@ TEST_CASE("provenance of a large database: used lists the largest shares, uses s
   // Shares falling with the pair index, summing to 1.
   double sum = 0;
   for (std::size_t k = 0; k < 400; ++k) sum += std::exp(-0.01 * k);
-  for (std::size_t k = 0; k < 400; ++k) result.usage.pair_share.push_back(std::exp(-0.01 * k) / sum);
+  std::vector<double> pair_share;
+  for (std::size_t k = 0; k < 400; ++k) pair_share.push_back(std::exp(-0.01 * k) / sum);
+  result.usage.clip_share = of_pairs(*db, pair_share);
   enhance::ProvenanceInput in;
   in.name = "walk_proud_g1";
   in.action = in.style = "x";

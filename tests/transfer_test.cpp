@@ -515,10 +515,60 @@ TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' bl
     compare(grouped.ratio, pairwise.ratio);
     CHECK(scale > 1e-3);  // something to compare
     CHECK(worst <= 1e-12 * scale);
+    // Read twice, the styled sums per target length are made once and give the same bits.
+    CHECK(blend_groups(ptrs, groups, gw, *target).dR == grouped.dR);
+    CHECK(groups.styled_sums->at(ptrs, groups, target->frame_count) ==
+          groups.styled_sums->at(ptrs, groups, target->frame_count));
+    // Each clip's share is the sum of its pairs' shares (a pair's counts for both clips).
+    std::vector<double> share(ptrs.size(), 0.0), of_pairs(ptrs.size(), 0.0);
+    group_shares(groups, gw, share);
+    double wsum = 0;
+    for (double x : w) wsum += x;
+    for (std::size_t p = 0; p < pairs.size(); ++p)
+      for (int c : pairs[p]) of_pairs[c] += w[p] / wsum;
+    double styled_total = 0;
+    for (std::size_t c = 0; c < ptrs.size(); ++c) {
+      CHECK(share[c] == doctest::Approx(of_pairs[c]).epsilon(1e-14));
+      if (c % 2 == 1) styled_total += share[c];
+    }
+    CHECK(styled_total == doctest::Approx(1.0).epsilon(1e-14));
+    // Without ratios (Eq. 5 reads none) the posture is the same bits and every ratio 1.
+    const PairGroups plain = group_pairs(ptrs, pairs, posture, false);
+    CHECK(plain.log_ratio.empty());
+    const StyleDelta unscaled = blend_groups(ptrs, plain, gw, *target);
+    CHECK(unscaled.dmu == grouped.dmu);
+    CHECK(unscaled.dR == grouped.dR);
+    CHECK(std::all_of(unscaled.ratio.begin(), unscaled.ratio.end(), [](double r) { return r == 1.0; }));
+    CHECK(std::any_of(grouped.ratio.begin(), grouped.ratio.end(), [](double r) { return r != 1.0; }));
     // A group's sums are what is read: change one and the blend changes.
     PairGroups wrong = groups;
     wrong.dir[3] += 1.0;
     CHECK(blend_groups(ptrs, wrong, gw, *target).dmu != grouped.dmu);
+  }
+  {
+    // Clips of one length are summed before they are resampled: walk's second styled
+    // take made as long as its first (the neutral clips 0 and 4 share a length already).
+    spectral::FftScratch scratch(plans.max_length());
+    const auto same_length = motion_of(styled(action("walk", 4.5, 30.0, 3), "tired"));
+    REQUIRE(same_length->frame_count == spectra[1].n);
+    spectra[3] = clip_spectrum(*same_length, target->dofs, plans, scratch);
+    REQUIRE(spectra[0].n == spectra[4].n);
+    const std::vector<StyleDelta> post = pair_postures(ptrs, pairs, *target, 0.5);
+    const PairGroups groups = group_pairs(ptrs, pairs, post);
+    CHECK(groups.length_starts.size() == 3);  // 2 neutral lengths: 0 with 4, 2 with 6
+    CHECK(groups.set_styled[0] == std::vector<int>{1, 3});
+    const std::vector<double> gw{0.9, 0.4, 0.7, 0.2};
+    std::vector<double> w;
+    for (std::size_t p = 0; p < pairs.size(); ++p) w.push_back(gw[groups.group_of_pair[p]]);
+    const StyleDelta grouped = blend_groups(ptrs, groups, gw, *target);
+    const StyleDelta pairwise = blend_pairs(ptrs, pairs, w, *target, 0.5, post);
+    double worst = 0, scale = 0;
+    for (std::size_t i = 0; i < pairwise.dR.size(); ++i) {
+      worst = std::max(worst, std::abs(grouped.dR[i] - pairwise.dR[i]));
+      scale = std::max(scale, std::abs(pairwise.dR[i]));
+    }
+    CHECK(scale > 1e-3);
+    CHECK(worst <= 1e-12 * scale);
   }
   // Most pair distances 0 (σ = 0): only the nearest get a weight, as blend_weights; an
   // even count with a median between two groups; a kernel so narrow every weight underflows.

@@ -25,18 +25,12 @@ nlohmann::json document_but_used(const ProvenanceInput& in, nlohmann::json uses)
 }  // namespace
 
 std::vector<ClipUse> clip_uses(const transfer::StyleDb& db, const transfer::ClipResult& result) {
-  std::vector<double> share(db.clips().size(), 0.0);
-  std::vector<char> styled(db.clips().size(), 0);
-  for (std::size_t k = 0; k < db.pairs().size(); ++k) {
-    const double x = result.usage.pair_share[k];
-    if (!(x > 0)) continue;
-    share[db.pairs()[k].styled] += x;
-    share[db.pairs()[k].neutral] += x;
-    styled[db.pairs()[k].styled] = 1;
-  }
+  const std::vector<double>& share = result.usage.clip_share;
+  assert(share.size() == db.clips().size());
   std::vector<ClipUse> out;
   for (std::size_t c = 0; c < share.size(); ++c)
-    if (share[c] > 0) out.push_back({static_cast<int>(c), styled[c] != 0, std::min(share[c], 1.0)});  // a sum of 1 may round above it
+    if (share[c] > 0)  // a sum of 1 may round above it
+      out.push_back({static_cast<int>(c), db.clips()[c].style != db.neutral(), std::min(share[c], 1.0)});
   return out;
 }
 

@@ -55,11 +55,64 @@ std::vector<Result<transfer::ClipResult>> run_batch(int n, int threads, Frames f
 std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
     std::span<const transfer::PreparedTarget* const> targets,
     const std::function<void(int, const transfer::ClipResult&)>& on_result) const {
-  return run_batch(
-      static_cast<int>(targets.size()), static_cast<int>(workspaces_.size()),
-      [&](int i) { return targets[i]->frame_count; },
-      [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(*targets[i], *db_, settings_, *plans_, ws); },
-      on_result, workspaces_);
+  const bool blend =
+      !transfer::uses_windows(settings_.method) && settings_.selection == transfer::SourceSelection::blend;
+  // A database whose neutral amplitudes pass blend_chunk_bytes_ is large: its blends pay
+  // for chunks (below: they stay in cache from one target to the next otherwise), and a
+  // view of it on another DOF layout (StyleDb::on_layout, once per layout) is made here,
+  // before the parallel region, on every thread instead of one while the others wait.
+  std::size_t neutral_bytes = 0;
+  for (std::size_t c = 0; c < db_->clips().size(); ++c)
+    if (db_->clips()[c].style == db_->neutral())
+      neutral_bytes += db_->clip_spectrum_of(static_cast<int>(c)).R.size() * sizeof(double);
+  const bool large = neutral_bytes > blend_chunk_bytes_;
+  if (blend && large)
+    for (const transfer::PreparedTarget* t : targets)
+      if (t->motion->dofs != db_->layout()) (void)db_->on_layout(*t->motion, settings_.ratio_prior, *plans_);
+  if (!blend || settings_.method != transfer::Method::core)
+    return run_batch(
+        static_cast<int>(targets.size()), static_cast<int>(workspaces_.size()),
+        [&](int i) { return targets[i]->frame_count; },
+        [&](int i, transfer::Workspace& ws) { return transfer::stylize_clip(*targets[i], *db_, settings_, *plans_, ws); },
+        on_result, workspaces_);
+  // Core with the blend reads every neutral clip of the database per target: the targets
+  // go in chunks, longest first, whose blends are made at once (blend_core reads each
+  // clip once for the chunk and gives every target the bits it gets alone).
+  const int n = static_cast<int>(targets.size());
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return targets[a]->frame_count > targets[b]->frame_count; });
+  // Chunks of up to kBlendChunk, so that every thread gets some.
+  const int threads = static_cast<int>(workspaces_.size());
+  const int chunk = large ? std::clamp(n / (2 * threads), 1, kBlendChunk) : 1;
+  const int chunks = (n + chunk - 1) / chunk;
+  std::vector<std::optional<Result<transfer::ClipResult>>> results(n);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (!omp_in_parallel())
+  for (int c = 0; c < chunks; ++c) {
+    transfer::Workspace& ws = *workspaces_[omp_get_thread_num()];
+    const int k0 = c * chunk, k1 = std::min(n, k0 + chunk);
+    std::vector<const motion::Motion*> motions;
+    std::vector<const transfer::ClipSpectrum*> own;
+    for (int k = k0; k < k1; ++k) {
+      const transfer::PreparedTarget& t = *targets[order[k]];
+      motions.push_back(t.motion.get());
+      // A spectrum of another shape is refused by stylize(); the blend does not read it.
+      const bool fits = t.spectrum && t.spectrum->n == t.frame_count && t.spectrum->present.size() == t.motion->dofs.size();
+      own.push_back(fits ? t.spectrum.get() : nullptr);
+    }
+    const std::vector<transfer::CoreBlend> blends =
+        transfer::blend_core(motions, own, *db_, settings_, *plans_, *plans_, ws);
+    for (int k = k0; k < k1; ++k) {
+      const int i = order[k];
+      results[i] = transfer::stylize_clip(*targets[i], *db_, settings_, *plans_, ws, &blends[k - k0]);
+      if (on_result && results[i]->ok()) on_result(i, **results[i]);
+    }
+  }
+  std::vector<Result<transfer::ClipResult>> out;
+  out.reserve(n);
+  for (auto& r : results) out.push_back(std::move(*r));
+  return out;
 }
 
 std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(

@@ -27,39 +27,50 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
       missing.push_back(target.dofs[d]);
     }
   }
-  std::optional<spectral::FftScratch> scratch;
-  if (!missing.empty()) scratch.emplace(plans.max_length());
   view->spectra.resize(clips_.size());
   std::vector<std::vector<double>> power(clips_.size());
-  for (std::size_t c = 0; c < clips_.size(); ++c) {
-    const ClipSpectrum& base = *spectra_[c];
-    const ClipSpectrum extra =
-        missing.empty() ? ClipSpectrum{} : clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
-    ClipSpectrum& out = view->spectra[c];
-    out.n = base.n;
-    out.bins = base.bins;
-    out.fs = base.fs;
-    out.present.assign(D, 0);
-    out.mean.assign(D, 0.0);
-    out.R.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
-    for (int d = 0; d < D; ++d) {
-      const ClipSpectrum& from = row[d] >= 0 ? base : extra;
-      const int j = row[d] >= 0 ? row[d] : missing_row[d];
-      out.present[d] = from.present[j];
-      out.mean[d] = from.mean[j];
-      const auto R = from.amplitudes(j);
-      std::copy(R.begin(), R.end(), out.R.begin() + static_cast<std::ptrdiff_t>(d) * out.bins);
+  const int C = static_cast<int>(clips_.size());
+#pragma omp parallel
+  {
+    std::optional<spectral::FftScratch> scratch;  // per thread
+    if (!missing.empty()) scratch.emplace(plans.max_length());
+#pragma omp for schedule(dynamic, 8)
+    for (int c = 0; c < C; ++c) {
+      const ClipSpectrum& base = *spectra_[c];
+      const ClipSpectrum extra =
+          missing.empty() ? ClipSpectrum{} : clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
+      ClipSpectrum& out = view->spectra[c];
+      out.n = base.n;
+      out.bins = base.bins;
+      out.fs = base.fs;
+      out.present.assign(D, 0);
+      out.mean.assign(D, 0.0);
+      out.R.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
+      for (int d = 0; d < D; ++d) {
+        const ClipSpectrum& from = row[d] >= 0 ? base : extra;
+        const int j = row[d] >= 0 ? row[d] : missing_row[d];
+        out.present[d] = from.present[j];
+        out.mean[d] = from.mean[j];
+        const auto R = from.amplitudes(j);
+        std::copy(R.begin(), R.end(), out.R.begin() + static_cast<std::ptrdiff_t>(d) * out.bins);
+      }
+      power[c] = dof_powers(out);
     }
-    power[c] = dof_powers(out);
   }
-  std::vector<StyleDelta> posture;
-  posture.reserve(pairs_.size());
-  for (const StylePair& p : pairs_)
-    posture.push_back(pair_delta(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral], power[p.neutral],
-                                 target, ratio_prior, false));
   std::vector<const ClipSpectrum*> spectra;
   for (const ClipSpectrum& sp : view->spectra) spectra.push_back(&sp);
-  view->groups = group_pairs(spectra, pair_indices(), posture);
+  // Each pair's posture is summed into its group and dropped, as the database's own:
+  // T² pairs per action are never held.
+  const bool ratios = built_.ac != AcPolicy::eq5;
+  view->groups = group_pairs(
+      spectra, pair_indices(),
+      [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
+        const StylePair& p = pairs_[k];
+        pair_posture(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral], power[p.neutral], target.dofs,
+                     ratio_prior, ratios, scratch);
+        return scratch;
+      },
+      ratios);
   views_.push_back(view);
   return view;
 }

@@ -58,12 +58,14 @@ TargetAnalysis PreparedTarget::analysis() const {
 }
 
 Result<ClipResult> stylize_clip(const PreparedTarget& t, const StyleDb& db, const TransferSettings& settings,
-                                const spectral::FftPlans& plans, Workspace& workspace) {
+                                const spectral::FftPlans& plans, Workspace& workspace, const CoreBlend* blend) {
   const motion::Motion& m = *t.motion;
   if (m.reference != db.reference())
     return make_error(ErrorCode::internal, "the target was decomposed around another rotation reference than the "
                                            "style database for '" + db.style() + "'");
-  SF_ASSIGN(StylizeOutcome out, stylize(m, db, settings, plans, workspace, t.analysis()));
+  TargetAnalysis analysis = t.analysis();
+  analysis.blend = blend;
+  SF_ASSIGN(StylizeOutcome out, stylize(m, db, settings, plans, workspace, analysis));
   ClipResult r;
   r.usage = std::move(out.usage);
   double change = 0;

@@ -200,24 +200,21 @@ void StyleDb::make_pairs(bool windowed) {
 }
 
 void StyleDb::group_pair_postures() {
-  const motion::Motion* on_layout = nullptr;  // a clip whose DOFs are the layout
-  for (const auto& c : clips_)
-    if (c.motion->dofs == layout_) {
-      on_layout = c.motion.get();
-      break;
-    }
-  assert(on_layout);
   std::vector<std::vector<double>> power(clips_.size());
   for (std::size_t c = 0; c < power.size(); ++c) power[c] = dof_powers(*spectra_[c]);
   std::vector<const ClipSpectrum*> spectra;
   for (const auto& sp : spectra_) spectra.push_back(sp.get());
   // Each pair's posture is summed into its group and dropped: T² pairs per action.
-  pair_groups_ = group_pairs(spectra, pair_indices(), [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
-    const StylePair& p = pairs_[k];
-    scratch = pair_delta(*spectra_[p.styled], power[p.styled], *spectra_[p.neutral], power[p.neutral], *on_layout,
-                         built_.ratio_prior, false);
-    return scratch;
-  });
+  const bool ratios = built_.ac != AcPolicy::eq5;
+  pair_groups_ = group_pairs(
+      spectra, pair_indices(),
+      [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
+        const StylePair& p = pairs_[k];
+        pair_posture(*spectra_[p.styled], power[p.styled], *spectra_[p.neutral], power[p.neutral], layout_,
+                     built_.ratio_prior, ratios, scratch);
+        return scratch;
+      },
+      ratios);
   grouped_ = true;
 }
 

@@ -23,38 +23,50 @@ std::vector<double> dof_powers(const ClipSpectrum& cs) {
   return p;
 }
 
-StyleDelta pair_delta(const ClipSpectrum& source, std::span<const double> ps, const ClipSpectrum& reference,
-                      std::span<const double> pr, const motion::Motion& target, double ratio_prior, bool with_dR) {
-  const int D = target.dof_count();
-  const int n = target.frame_count;
-  StyleDelta out;
-  out.bins = with_dR ? spectral::bin_count(n) : 0;
+void pair_posture(const ClipSpectrum& source, std::span<const double> ps, const ClipSpectrum& reference,
+                  std::span<const double> pr, const std::vector<motion::DofInfo>& dofs, double ratio_prior, bool ratios,
+                  StyleDelta& out) {
+  const int D = static_cast<int>(dofs.size());
+  out.bins = 0;
+  out.dR.clear();
   out.present.assign(D, 0);
-  out.dR.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
   out.dmu.assign(D, 0.0);
   out.ratio.assign(D, 1.0);
-  std::vector<double> s(out.bins), r(out.bins), moving;
-  for (int d = 0; d < D; ++d)
-    if (source.present[d] && reference.present[d] && pr[d] > 1e-12) moving.push_back(pr[d]);
   double prior = 0;
-  if (ratio_prior > 0 && !moving.empty()) {
-    std::nth_element(moving.begin(), moving.begin() + moving.size() / 2, moving.end());
-    prior = ratio_prior * moving[moving.size() / 2];
+  if (ratios && ratio_prior > 0) {
+    std::vector<double> moving;
+    for (int d = 0; d < D; ++d)
+      if (source.present[d] && reference.present[d] && pr[d] > 1e-12) moving.push_back(pr[d]);
+    if (!moving.empty()) {
+      std::nth_element(moving.begin(), moving.begin() + moving.size() / 2, moving.end());
+      prior = ratio_prior * moving[moving.size() / 2];
+    }
   }
   for (int d = 0; d < D; ++d) {
     if (!source.present[d] || !reference.present[d]) continue;
     out.present[d] = 1;
-    if (with_dR) {
-      spectral::resample_bins(source.amplitudes(d), source.n, s, n);
-      spectral::resample_bins(reference.amplitudes(d), reference.n, r, n);
-      double* dR = out.dR.data() + static_cast<std::size_t>(d) * out.bins;
-      for (int k = 0; k < out.bins; ++k) dR[k] = s[k] - r[k];
-    }
-    out.dmu[d] = target.dofs[d].kind == motion::DofKind::rotation
-                     ? motion::unwrap_near(source.mean[d] - reference.mean[d], 0.0)
-                     : source.mean[d] - reference.mean[d];
-    if (pr[d] > 1e-12 && ps[d] > 1e-12)
+    out.dmu[d] = dofs[d].kind == motion::DofKind::rotation ? motion::unwrap_near(source.mean[d] - reference.mean[d], 0.0)
+                                                           : source.mean[d] - reference.mean[d];
+    if (ratios && pr[d] > 1e-12 && ps[d] > 1e-12)
       out.ratio[d] = std::clamp((ps[d] + prior) / (pr[d] + prior), 1.0 / kMaxRatio, kMaxRatio);
+  }
+}
+
+StyleDelta pair_delta(const ClipSpectrum& source, std::span<const double> ps, const ClipSpectrum& reference,
+                      std::span<const double> pr, const motion::Motion& target, double ratio_prior, bool with_dR) {
+  StyleDelta out;
+  pair_posture(source, ps, reference, pr, target.dofs, ratio_prior, true, out);
+  if (!with_dR) return out;
+  const int D = target.dof_count(), n = target.frame_count;
+  out.bins = spectral::bin_count(n);
+  out.dR.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
+  std::vector<double> s(out.bins), r(out.bins);
+  for (int d = 0; d < D; ++d) {
+    if (!out.present[d]) continue;
+    spectral::resample_bins(source.amplitudes(d), source.n, s, n);
+    spectral::resample_bins(reference.amplitudes(d), reference.n, r, n);
+    double* dR = out.dR.data() + static_cast<std::size_t>(d) * out.bins;
+    for (int k = 0; k < out.bins; ++k) dR[k] = s[k] - r[k];
   }
   return out;
 }

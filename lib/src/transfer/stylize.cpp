@@ -25,55 +25,78 @@ StyleDelta delta_of(const StyleDb& db, int p, const motion::Motion& target, cons
   return pair_delta(src, ref, target, settings.ratio_prior);
 }
 
+// The core blend's inputs for one target: the pairs grouped by neutral clip and the
+// clips' spectra on its DOFs (the database's, or its view on the target's layout, made
+// once per layout; grouped here for a job the database's groups do not serve), and each
+// group's weight by whole-clip power similarity (a pair's distance is its neutral
+// clip's, as rank_pairs: its weight is its group's).
+struct BlendInputs {
+  std::shared_ptr<const LayoutView> view;
+  std::optional<PairGroups> made;
+  const PairGroups* groups = nullptr;
+  std::vector<const ClipSpectrum*> spectra;
+  std::vector<double> weights;
+};
+
+void blend_inputs(const motion::Motion& target, const Eigen::VectorXd& power, const StyleDb& db,
+                  const TransferSettings& settings, const spectral::FftPlans& plans, BlendInputs& in) {
+  const bool same = target.dofs == db.layout();
+  if (!same) in.view = db.on_layout(target, settings.ratio_prior, plans);
+  in.spectra.resize(db.clips().size());
+  for (std::size_t c = 0; c < in.spectra.size(); ++c)
+    in.spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &in.view->spectra[c];
+  const bool reads_ratios = settings.ac != AcPolicy::eq5;
+  in.groups = same ? db.pair_groups(settings.ratio_prior, reads_ratios) : &in.view->groups;
+  if (in.groups && reads_ratios && !in.groups->ratios) in.groups = nullptr;  // a view of a database made for Eq. 5
+  if (!in.groups) {
+    const auto pairs = db.pair_indices();
+    in.made = group_pairs(in.spectra, pairs, pair_postures(in.spectra, pairs, target, settings.ratio_prior), reads_ratios);
+    in.groups = &*in.made;
+  }
+  const std::size_t G = in.groups->neutral.size();
+  std::vector<double> distance(G);
+  for (std::size_t k = 0; k < G; ++k) distance[k] = std::sqrt((db.clip_power_of(in.groups->neutral[k]) - power).squaredNorm());
+  in.weights.resize(G);
+  group_weights(distance, in.groups->pairs_in, settings.blend_width, in.weights);
+}
+
+// The database's clip_power is clip_power(clip_spectrum(target, layout)), and
+// check_settings made its power settings the job's. `own`, if given, is
+// clip_spectrum(target, target.dofs).
+Eigen::VectorXd target_power(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
+                             const spectral::FftPlans& target_plans, Workspace& workspace, const ClipSpectrum* own) {
+  return own && target.dofs == db.layout() ? clip_power(*own, settings.power)
+                                           : db.clip_power(target, target_plans, workspace.fft);
+}
+
 // Core (Eq. 5 on the whole clip) of `target` into `output`, a copy of it; `share` gets
-// each pair's share of the change. `plans` must hold the database's clip lengths (for
-// a target of another layout), `target_plans` the target's.
-// `own`, if given, is clip_spectrum(target, target.dofs): the power and Eq. 5's target
-// spectra are read from it instead of being computed again.
+// each database clip's share of the change (TransferUsage::clip_share). `plans` must
+// hold the database's clip lengths (for a target of another layout), `target_plans` the
+// target's. `own`, if given, is clip_spectrum(target, target.dofs): the power and
+// Eq. 5's target spectra are read from it instead of being computed again. `given`, if
+// set, is blend_core's blend of this target.
 Status run_core(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                 const spectral::FftPlans& plans, const spectral::FftPlans& target_plans, Workspace& workspace,
-                motion::Motion& output, std::vector<double>& share, const ClipSpectrum* own = nullptr) {
-  // The database's clip_power is clip_power(clip_spectrum(target, layout)), and
-  // check_settings made its power settings the job's.
-  const Eigen::VectorXd power = own && target.dofs == db.layout()
-                                    ? clip_power(*own, settings.power)
-                                    : db.clip_power(target, target_plans, workspace.fft);
-  share.assign(db.pairs().size(), 0.0);
+                motion::Motion& output, std::vector<double>& share, const ClipSpectrum* own = nullptr,
+                const CoreBlend* given = nullptr) {
   StyleDelta delta;
   if (settings.selection == SourceSelection::blend) {
-    // Every pair, in database order, weighted by whole-clip power similarity.
-    const int P = static_cast<int>(db.pairs().size());
-    // The clips' spectra and the pairs' postures on the target's DOFs: the database's,
-    // or its view on the target's layout (made once per layout, not per target).
-    const bool same = target.dofs == db.layout();
-    const std::shared_ptr<const LayoutView> view = same ? nullptr : db.on_layout(target, settings.ratio_prior, plans);
-    std::vector<const ClipSpectrum*> spectra(db.clips().size());
-    for (std::size_t c = 0; c < spectra.size(); ++c)
-      spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &view->spectra[c];
-    // The pairs grouped by neutral clip (grouped_blend.hpp): the database's or the view's;
-    // grouped here for another ratio prior.
-    const PairGroups* groups = same ? db.pair_groups(settings.ratio_prior) : &view->groups;
-    std::optional<PairGroups> made;
-    if (!groups) {
-      const auto pairs = db.pair_indices();
-      made = group_pairs(spectra, pairs, pair_postures(spectra, pairs, target, settings.ratio_prior));
-      groups = &*made;
+    if (!given) {
+      const motion::Motion* targets[] = {&target};
+      const ClipSpectrum* owns[] = {own};
+      CoreBlend made = std::move(blend_core(targets, owns, db, settings, plans, target_plans, workspace).front());
+      delta = std::move(made.delta);
+      share = std::move(made.share);
+    } else {
+      delta = given->delta;
+      share = given->share;
     }
-    // A pair's distance is its neutral clip's (as rank_pairs), so its weight is its group's.
-    const std::size_t G = groups->neutral.size();
-    std::vector<double> group_w(G), distance(G);
-    for (std::size_t k = 0; k < G; ++k) distance[k] = std::sqrt((db.clip_power_of(groups->neutral[k]) - power).squaredNorm());
-    group_weights(distance, groups->pairs_in, settings.blend_width, group_w);
-    delta = blend_groups(spectra, *groups, group_w, target);
-    // A pair's share: its group's weight over the sum.
-    double wsum = 0;
-    for (int p = 0; p < P; ++p) wsum += group_w[groups->group_of_pair[p]];
-    for (int p = 0; p < P; ++p) share[p] = group_w[groups->group_of_pair[p]] / wsum;
   } else {
-    const auto ranked = db.rank_pairs(power);
+    share.assign(db.clips().size(), 0.0);
+    const auto ranked = db.rank_pairs(target_power(target, db, settings, target_plans, workspace, own));
     assert(!ranked.empty());
     delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
-    share[ranked.front().first] = 1.0;
+    share[db.pairs()[ranked.front().first].styled] = share[db.pairs()[ranked.front().first].neutral] = 1.0;
   }
   const CoreTransferJob job{&target, &delta, &settings, &target_plans, &workspace.fft, &output, own};
   SF_TRY(job.validate());
@@ -94,7 +117,7 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
   out.usage.segment_starts = {0};
   out.usage.segment_starts.insert(out.usage.segment_starts.end(), cuts.begin(), cuts.end());
   if (cuts.empty()) {
-    return run_core(target, db, settings, plans, plans, ws, out.motion, out.usage.pair_share, analysis.spectrum);
+    return run_core(target, db, settings, plans, plans, ws, out.motion, out.usage.clip_share, analysis.spectrum);
   }
   const int T = target.frame_count;
   std::vector<int> b = out.usage.segment_starts;
@@ -105,7 +128,7 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
   std::vector<int> half(b.size(), 0);
   for (int j = 1; j < S; ++j) half[j] = std::max(0, std::min({want, (b[j] - b[j - 1]) / 2, (b[j + 1] - b[j]) / 2}));
   std::vector<double> change(static_cast<std::size_t>(target.dof_count()) * T, 0.0);
-  out.usage.pair_share.assign(db.pairs().size(), 0.0);
+  out.usage.clip_share.assign(db.clips().size(), 0.0);
   std::vector<double> share, weight;
   // The weight the segment after a cut gets at frame f: a ramp over [cut − h, cut + h)
   // (a step at the cut when h = 0); the segment before it gets 1 − that.
@@ -122,7 +145,7 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
     const spectral::FftPlans& piece_plans = plans.find(n) ? plans : ws.segment_plans;
     motion::Motion styled = piece;
     SF_TRY(run_core(piece, db, settings, plans, piece_plans, ws, styled, share));
-    for (std::size_t p = 0; p < share.size(); ++p) out.usage.pair_share[p] += share[p] * (b[s + 1] - b[s]) / T;
+    for (std::size_t c = 0; c < share.size(); ++c) out.usage.clip_share[c] += share[c] * (b[s + 1] - b[s]) / T;
     // The segment's weight per frame of the piece, then its change DOF by DOF ([dof][frame]).
     weight.resize(n);
     for (int f = lo; f < hi; ++f) {
@@ -144,6 +167,44 @@ Status run_segmented(const motion::Motion& target, const StyleDb& db, const Tran
 
 }  // namespace
 
+std::vector<CoreBlend> blend_core(std::span<const motion::Motion* const> targets,
+                                  std::span<const ClipSpectrum* const> own, const StyleDb& db,
+                                  const TransferSettings& settings, const spectral::FftPlans& plans,
+                                  const spectral::FftPlans& target_plans, Workspace& workspace) {
+  assert(own.size() == targets.size());
+  const std::size_t T = targets.size();
+  std::vector<BlendInputs> in(T);
+  for (std::size_t t = 0; t < T; ++t)
+    blend_inputs(*targets[t], target_power(*targets[t], db, settings, target_plans, workspace, own[t]), db, settings,
+                 plans, in[t]);
+  std::vector<CoreBlend> out(T);
+  // The targets that share groups (and so spectra) are blended at once.
+  std::vector<char> done(T, 0);
+  for (std::size_t t0 = 0; t0 < T; ++t0) {
+    if (done[t0]) continue;
+    std::vector<std::size_t> batch;
+    for (std::size_t t = t0; t < T; ++t)
+      if (!done[t] && in[t].groups == in[t0].groups) {
+        batch.push_back(t);
+        done[t] = 1;
+      }
+    std::vector<std::span<const double>> weights;
+    std::vector<int> frames;
+    for (std::size_t t : batch) {
+      weights.push_back(in[t].weights);
+      frames.push_back(targets[t]->frame_count);
+    }
+    std::vector<StyleDelta> deltas = blend_groups(in[t0].spectra, *in[t0].groups, weights, frames);
+    for (std::size_t b = 0; b < batch.size(); ++b) {
+      CoreBlend& o = out[batch[b]];
+      o.delta = std::move(deltas[b]);
+      o.share.assign(db.clips().size(), 0.0);
+      group_shares(*in[batch[b]].groups, in[batch[b]].weights, o.share);
+    }
+  }
+  return out;
+}
+
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                                const spectral::FftPlans& plans, Workspace& workspace, const TargetAnalysis& analysis) {
   SF_TRY(db.check_settings(settings));
@@ -153,7 +214,8 @@ Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, 
                             analysis.spectrum->present.size() != target.dofs.size()))
     return make_error(ErrorCode::internal, "stylize: the given target spectrum does not have the target's length and DOFs");
   if (settings.method == Method::core) {
-    SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.pair_share, analysis.spectrum));
+    SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.clip_share, analysis.spectrum,
+                    analysis.blend));
     return out;
   }
   if (settings.method == Method::segmented) {

@@ -215,7 +215,7 @@ struct ScalePass {
           for (int d = 0; d < D; ++d) ws.blend_dir[d] += wgt * dmu[d] / norm;
         }
       }
-      if (record && usage) usage->pair_share[sc.owner[nb.window].first] += wgt * sc.weight / T;
+      if (record && usage) usage->add_pair(sdb, sc.owner[nb.window].first, wgt * sc.weight / T);
     }
     if (blend) {
       double dir2 = 0;
@@ -494,7 +494,7 @@ void WindowedTransferJob::run() const {
   const DofSignals sig = dof_signals(*target, layout);
   Workspace& ws = *workspace;
   ws.out.assign(static_cast<std::size_t>(D) * T, 0.0);
-  if (usage) usage->pair_share.assign(db->pairs().size(), 0.0);
+  if (usage) usage->clip_share.assign(db->clips().size(), 0.0);
   for (std::size_t s = 0; s < db->scales().size(); ++s)
     ScalePass(*db, *settings, ws, sig, db->scales()[s], usage, target->frame_time, T).run(ws.windows[s]);
 

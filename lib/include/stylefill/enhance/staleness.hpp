@@ -30,7 +30,7 @@
 namespace stylefill::enhance {
 
 // Raised whenever the same inputs give other bytes (the determinism digests change).
-inline constexpr int kFillEngine = 2;
+inline constexpr int kFillEngine = 3;
 
 struct FillInputs {
   std::string target, style_database, rotation_reference, settings;  // SHA-256 hex digests

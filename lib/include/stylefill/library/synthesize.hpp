@@ -40,7 +40,14 @@ class StyleSynthesizer {
       std::span<const motion::Animation> targets,
       const std::function<void(int, const transfer::ClipResult&)>& on_result = {}) const;
   // The same for targets prepared once (transfer::prepare_target with db().reference()),
-  // for a fill that stylizes each neutral clip in many styles.
+  // for a fill that stylizes each neutral clip in many styles. Core's blends are made up
+  // to kBlendChunk targets at a time (transfer::blend_core: the same bits as one by one).
+  // (when the database's neutral amplitudes pass kBlendChunkBytes: below, they stay in
+  // cache from one target to the next, and one target at a time balances the threads).
+  static constexpr int kBlendChunk = 8;
+  static constexpr std::size_t kBlendChunkBytes = std::size_t{8} << 20;
+  // The threshold above, for a test that chunks a small database (no bit changes).
+  void set_blend_chunk_bytes(std::size_t bytes) { blend_chunk_bytes_ = bytes; }
   std::vector<Result<transfer::ClipResult>> run(
       std::span<const transfer::PreparedTarget* const> targets,
       const std::function<void(int, const transfer::ClipResult&)>& on_result = {}) const;
@@ -59,6 +66,7 @@ class StyleSynthesizer {
   transfer::TransferSettings settings_;
   std::shared_ptr<spectral::FftPlans> plans_;
   mutable std::vector<std::unique_ptr<transfer::Workspace>> workspaces_;
+  std::size_t blend_chunk_bytes_ = kBlendChunkBytes;
 };
 
 }  // namespace stylefill::library

@@ -9,12 +9,18 @@
 
 #include <array>
 #include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
 #include <span>
 #include <vector>
 
 #include "stylefill/transfer/style_delta.hpp"
 
 namespace stylefill::transfer {
+
+class StyledSums;
 
 // A database's pairs grouped by their neutral clip, with the pair sums the blend reads.
 // [group][dof] arrays are row-major.
@@ -24,8 +30,10 @@ struct PairGroups {
   std::vector<int> group_of_pair;  // [pair]
   std::vector<int> pairs_in;       // [group]: how many pairs share its distance
   // [group][dof], over the group's pairs that have the DOF: how many, Σ log ratio, and
-  // Σ Δμ/|Δμ| (pairs whose posture moves).
+  // Σ Δμ/|Δμ| (pairs whose posture moves). log_ratio only with `ratios` (else empty,
+  // and the blend's ratios are 1): Eq. 5 as printed (AcPolicy::eq5) reads none.
   std::vector<double> count, log_ratio, dir;
+  bool ratios = true;
   // [group], over the group's pairs with |Δμ| > 0: Σ |Δμ|, and how many.
   std::vector<double> length, length_count;
   std::vector<char> present;  // [dof]: some pair has it
@@ -33,12 +41,48 @@ struct PairGroups {
   // `sets`; the styled clips of one action share one set).
   std::vector<int> styled, set_of_styled;
   std::vector<std::vector<int>> sets;
+  // The blend resamples once per clip length, not per clip (blend_groups): the groups
+  // by their neutral clip's length (stable), starting at length_starts (one past the
+  // last at the end), and each set's styled clips (indices into the clips) by length.
+  std::vector<int> by_length, length_starts;
+  std::vector<std::vector<int>> set_styled;
+  // The styled side of the blend per target length, made when first read (shared by
+  // copies of these groups).
+  std::shared_ptr<StyledSums> styled_sums;
+};
+
+// Per target length n: each set's styled amplitudes, resampled onto n's bins and summed
+// ([set][dof][bin]; a DOF a clip lacks adds nothing). In the blend every styled clip of
+// a set has the same coefficient per DOF, so its styled side is these sums, made once
+// per length instead of once per target. A length is kept from its first request when
+// the sets hold kKeepAtOnce styled clips each on average (a sum then saves that many
+// resamplings), else from its second (a corpus of a few takes per cell, whose targets
+// all differ in length, keeps none). Thread safe. Bounded: past kMaxBytes it starts
+// again, and a sum is the same bits whenever it is made.
+class StyledSums {
+ public:
+  static constexpr std::size_t kMaxBytes = std::size_t{64} << 20;
+  static constexpr std::size_t kKeepAtOnce = 4;
+  // The sums for `n`-frame targets, of `groups` over `clips` (those group_pairs read).
+  std::shared_ptr<const std::vector<double>> at(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
+                                                int n);
+
+ private:
+  struct Entry {
+    std::once_flag made;  // the first reader makes the sums, the others wait for them
+    std::vector<double> sums;
+  };
+  std::mutex mutex_;
+  std::map<int, std::shared_ptr<Entry>> by_length_;
+  std::set<int> seen_;  // lengths asked for
+  std::size_t bytes_ = 0;
 };
 
 // Groups `pairs` ((styled, neutral) indices into `clips`) by neutral clip and sums
-// their `posture` (pair_delta with with_dR false, one per pair, on the target's DOFs).
+// their `posture` (pair_delta with with_dR false, one per pair, on the target's DOFs);
+// their amplitude ratios only with `ratios` (a log per pair and DOF).
 PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
-                       std::span<const StyleDelta> posture);
+                       std::span<const StyleDelta> posture, bool ratios = true);
 
 // The same sums with each pair's posture made on demand (posture(p, scratch), into
 // `scratch` or found elsewhere) and dropped once summed: the T² postures per action are
@@ -46,7 +90,7 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
 // its pairs in pair order, so the bits are the span form's.
 using PostureOf = std::function<const StyleDelta&(std::size_t pair, StyleDelta& scratch)>;
 PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<const std::array<int, 2>> pairs,
-                       const PostureOf& posture);
+                       const PostureOf& posture, bool ratios = true);
 
 // blend_weights of the pairs' distances, computed per group: `distance` and
 // `multiplicity` per group (each of a group's pairs has its distance), `weights` per
@@ -54,8 +98,20 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
 void group_weights(std::span<const double> distance, std::span<const int> multiplicity, double width,
                    std::span<double> weights);
 
+// Each clip's share of the blend with these group weights (TransferUsage::clip_share),
+// into `share` ([clip], zeroed by the caller): a neutral clip's is its group's weight
+// times its pairs, a styled clip's the weights of the groups it is paired with, both
+// over the weight of all pairs. O(clips + groups), where a share per pair is O(T²).
+void group_shares(const PairGroups& groups, std::span<const double> weights, std::span<double> share);
+
 // blend_pairs over the grouped pairs: `weights` has one weight per group (group_weights).
 StyleDelta blend_groups(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
                         std::span<const double> weights, const motion::Motion& target);
+
+// The same for several targets at once (weights[t], frames[t] each; the groups' DOFs):
+// every neutral clip's amplitudes are read once for all of them, where a large
+// database's blend is bound by reading them, and each target gets the bits it gets alone.
+std::vector<StyleDelta> blend_groups(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
+                                     std::span<const std::span<const double>> weights, std::span<const int> frames);
 
 }  // namespace stylefill::transfer

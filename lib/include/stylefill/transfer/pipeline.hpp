@@ -67,8 +67,9 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
 
 // Stylizes a prepared target with `db`. Plans for the target's length must be
 // prepared. A target decomposed around another rotation reference than db's is refused.
+// `blend`, if given, is blend_core's for this target, db and settings (core only).
 Result<ClipResult> stylize_clip(const PreparedTarget& target, const StyleDb& db, const TransferSettings& settings,
-                                const spectral::FftPlans& plans, Workspace& workspace);
+                                const spectral::FftPlans& plans, Workspace& workspace, const CoreBlend* blend = nullptr);
 
 // prepare_target, then stylize_clip: for a target stylized once.
 Result<ClipResult> stylize_clip(const motion::Animation& target, const StyleDb& db, const TransferSettings& settings,

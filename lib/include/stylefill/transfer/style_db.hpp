@@ -155,12 +155,15 @@ class StyleDb {
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }
   // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
   const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
-  // The pairs grouped by neutral clip with their postures and amplitude ratios summed
-  // (pair_delta with with_dR false, on the layout), made at build time for the core
-  // blend, which reads them for every target. Null for a windowed database, for
-  // another selection, or when `ratio_prior` is not the one they were made with.
-  const PairGroups* pair_groups(double ratio_prior) const {
-    return ratio_prior == built_.ratio_prior && grouped_ ? &pair_groups_ : nullptr;
+  // The pairs grouped by neutral clip with their postures (and amplitude ratios, when
+  // the database's ac_policy reads them) summed (pair_delta with with_dR false, on the
+  // layout), made at build time for the core blend, which reads them for every target.
+  // Null for a windowed database, for another selection, or for a job that reads ratios
+  // (`reads_ratios`) they lack or were made with another `ratio_prior`.
+  const PairGroups* pair_groups(double ratio_prior, bool reads_ratios) const {
+    if (!grouped_) return nullptr;
+    if (reads_ratios && (!pair_groups_.ratios || ratio_prior != built_.ratio_prior)) return nullptr;
+    return &pair_groups_;
   }
   // The database on the DOFs of `target` (which are not the layout's), made on the first
   // call for those DOFs and `ratio_prior` and kept with the database: the targets of one

@@ -42,6 +42,13 @@ StyleDelta pair_delta(const ClipSpectrum& source, std::span<const double> source
                       std::span<const double> reference_power, const motion::Motion& target, double ratio_prior,
                       bool with_dR);
 
+// pair_delta(…, with_dR = false) on `dofs` into `out`, reusing its storage: the posture
+// change, and with `ratios` the amplitude ratio (else every ratio is 1, and the prior's
+// median is not taken). What a style database sums for each of its T² pairs per action.
+void pair_posture(const ClipSpectrum& source, std::span<const double> source_power, const ClipSpectrum& reference,
+                  std::span<const double> reference_power, const std::vector<motion::DofInfo>& dofs, double ratio_prior,
+                  bool ratios, StyleDelta& out);
+
 // Per-DOF motion power (Eq. 6, AC, default PowerSettings) of a clip: what the amplitude
 // ratio reads. 0 for an absent DOF.
 std::vector<double> dof_powers(const ClipSpectrum& cs);

@@ -24,11 +24,17 @@
 
 namespace stylefill::transfer {
 
-// How much each (neutral, styled) pair of the database contributed, as a share of
-// all window weights (sums to 1), for provenance.
+// How much each clip of the database contributed, for provenance: a pair's share of
+// all the weights counts for both of its clips, so the styled clips' shares sum to 1,
+// and so do the neutral ones'. Per clip, not per pair (T² pairs per action, 2T clips).
 struct TransferUsage {
-  std::vector<double> pair_share;
+  std::vector<double> clip_share;   // [clip of StyleDb::clips()]
   std::vector<int> segment_starts;  // Method::segmented: first frame of every segment (0 first)
+  // clip_share += `share` for both clips of pair `p` of `db`.
+  void add_pair(const StyleDb& db, int p, double share) {
+    clip_share[db.pairs()[p].styled] += share;
+    clip_share[db.pairs()[p].neutral] += share;
+  }
 };
 
 // Per-thread scratch; make one per thread before the parallel region.
