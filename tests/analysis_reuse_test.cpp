@@ -146,7 +146,7 @@ TEST_CASE("style database: a styled clip's spectrum has no phases, and the ampli
   CHECK(std::any_of(with.mean.begin(), with.mean.end(), [](double m) { return m < 0; }));
 }
 
-TEST_CASE("style database: every pair's posture and ratio are summed into its group once, for the core blend and its ratio prior only") {
+TEST_CASE("style database: every pair's posture (and ratio, when read) is summed into its group once, for the core blend") {
   TransferSettings st;
   st.ac = AcPolicy::ratio;  // a policy that reads the ratios: the groups sum them
   spectral::FftPlans plans;
@@ -234,7 +234,7 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
   const auto view = db.on_layout(*target, st.ratio_prior, plans);
   REQUIRE(view);
   CHECK(db.on_layout(*target, st.ratio_prior, plans) == view);  // made once
-  CHECK(db.on_layout(*target, st.ratio_prior + 0.25, plans) != view);  // the posture's prior is part of it
+  CHECK(db.on_layout(*target, st.ratio_prior + 0.25, plans) == view);  // Eq. 5 reads no ratio: any prior's
   spectral::FftScratch scratch(plans.max_length());
   std::vector<ClipSpectrum> full;
   for (const LibraryClip& c : db.clips()) full.push_back(clip_spectrum(*c.motion, target->dofs, plans, scratch));
@@ -261,6 +261,20 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
   CHECK(same_bits(view->groups.length, want.length));
   CHECK(same_bits(view->groups.length_count, want.length_count));
   CHECK(view->groups.sets == want.sets);
+  {
+    // A database whose ac_policy reads ratios: its views sum them, one per prior.
+    TransferSettings scaled = st;
+    scaled.ac = AcPolicy::ratio;
+    auto with = StyleDb::build(clips, "neutral", "proud", scaled, plans);
+    REQUIRE(with.ok());
+    const auto rview = (*with)->on_layout(*target, st.ratio_prior, plans);
+    CHECK(rview->groups.ratios);
+    CHECK((*with)->on_layout(*target, st.ratio_prior + 0.25, plans) != rview);
+    const PairGroups rwant =
+        group_pairs(ptrs, db.pair_indices(), pair_postures(ptrs, db.pair_indices(), *target, st.ratio_prior), true);
+    CHECK(same_bits(rview->groups.log_ratio, rwant.log_ratio));
+    CHECK(std::any_of(rwant.log_ratio.begin(), rwant.log_ratio.end(), [](double x) { return x != 0; }));
+  }
   // Stylizing the target twice makes one view and changes the target.
   Engine e(clips, "proud", st);
   CHECK(e.db->layout_views() == 0);
@@ -380,7 +394,8 @@ TEST_CASE("core blend: targets blended at once get the bits each gets alone, and
   Engine e(clips, "proud", st);
   // Targets of several lengths (two of one length), one on other DOFs than the database's.
   std::vector<std::shared_ptr<const Motion>> motions;
-  for (double seconds : {3.0, 4.4, 4.4, 5.1, 3.3}) motions.push_back(motion_of(action("march", seconds)));
+  int take = 0;
+  for (double seconds : {3.0, 4.4, 4.4, 5.1, 3.3}) motions.push_back(motion_of(action("march", seconds, 30.0, ++take)));
   motions.push_back(without_dof(motion_of(action("march", 4.0)), "LeftForeArm.log0"));
   REQUIRE(motions.back()->dofs != e.db->layout());
   std::vector<const Motion*> all;
@@ -410,7 +425,8 @@ TEST_CASE("core blend: targets blended at once get the bits each gets alone, and
     CHECK(same_bits(with->motion.values, without->motion.values));
     CHECK(same_bits(with->usage.clip_share, without->usage.clip_share));
   }
-  CHECK_FALSE(same_bits(together[0].delta.dR, together[3].delta.dR));  // the targets differ
+  REQUIRE(all[1]->frame_count == all[2]->frame_count);
+  CHECK_FALSE(same_bits(together[1].delta.dR, together[2].delta.dR));  // two takes of one length differ
   // The synthesizer stylizes prepared targets a chunk of blends at a time: each clip as
   // the one-by-one path gives it (more targets than a chunk).
   std::vector<Animation> targets;

@@ -76,7 +76,18 @@ TEST_CASE("transfer (Bandai): kick as angry from the corpus reads back with the 
       CHECK(starts.front() == 0);
       CHECK(std::is_sorted(starts.begin(), starts.end()));
     }
-    for (const auto& u : j["used"]) CHECK(u["action"].get<std::string>() != "kick");
+    // The clips used, each once with its role (a pair's share counts for both its clips):
+    // each role's shares sum to 1.
+    double styled = 0, neutral = 0;
+    for (const auto& u : j["used"]) {
+      CHECK(u["action"].get<std::string>() != "kick");
+      CHECK(!u["name"].get<std::string>().empty());
+      const std::string role = u["role"].get<std::string>();
+      CHECK((role == "source_style" || role == "reference_neutral"));
+      (role == "source_style" ? styled : neutral) += u["share"].get<double>();
+    }
+    CHECK(styled == doctest::Approx(1.0).epsilon(1e-9));
+    CHECK(neutral == doctest::Approx(1.0).epsilon(1e-9));
     // The same object, key for key, as a generated clip's provenance `quality`.
     const auto provenance_schema =
         nlohmann::json::parse(test::slurp(fs::path(STYLEFILL_SOURCE_DIR) / "schemas" / "provenance.schema.json"));

@@ -517,8 +517,8 @@ TEST_CASE("grouped blend: the pairs summed per neutral clip give blend_pairs' bl
     CHECK(worst <= 1e-12 * scale);
     // Read twice, the styled sums per target length are made once and give the same bits.
     CHECK(blend_groups(ptrs, groups, gw, *target).dR == grouped.dR);
-    CHECK(groups.styled_sums->at(ptrs, groups, target->frame_count) ==
-          groups.styled_sums->at(ptrs, groups, target->frame_count));
+    CHECK(groups.styled_sums.at(ptrs, groups, target->frame_count) ==
+          groups.styled_sums.at(ptrs, groups, target->frame_count));
     // Each clip's share is the sum of its pairs' shares (a pair's counts for both clips).
     std::vector<double> share(ptrs.size(), 0.0), of_pairs(ptrs.size(), 0.0);
     group_shares(groups, gw, share);

@@ -71,7 +71,7 @@ nlohmann::json use_json(const transfer::StyleDb& db, const ClipUse& use) {
 }
 
 nlohmann::json uses_summary(const transfer::StyleDb& db, std::span<const ClipUse> uses, std::span<const std::size_t> listed) {
-  assert(!uses.empty());  // a fill's pair shares sum to 1
+  assert(!uses.empty());  // a fill's clip shares sum to 1 per role
   double total = 0, in_list = 0;
   for (const ClipUse& u : uses) total += u.share;
   for (std::size_t i : listed) in_list += uses[i].share;

@@ -69,7 +69,8 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   if (blend && large)
     for (const transfer::PreparedTarget* t : targets)
       if (t->motion->dofs != db_->layout()) (void)db_->on_layout(*t->motion, settings_.ratio_prior, *plans_);
-  if (!blend || settings_.method != transfer::Method::core)
+  // A job the database refuses goes one by one, and each target reports the refusal.
+  if (!blend || settings_.method != transfer::Method::core || !db_->check_settings(settings_).ok())
     return run_batch(
         static_cast<int>(targets.size()), static_cast<int>(workspaces_.size()),
         [&](int i) { return targets[i]->frame_count; },

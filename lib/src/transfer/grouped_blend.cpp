@@ -100,7 +100,6 @@ PairGroups group_pairs(std::span<const ClipSpectrum* const> clips, std::span<con
   for (std::size_t i = 0; i < g.styled.size(); ++i) g.set_styled[g.set_of_styled[i]].push_back(g.styled[i]);
   for (auto& members : g.set_styled)
     std::stable_sort(members.begin(), members.end(), [&](int a, int b) { return length_of(a) < length_of(b); });
-  g.styled_sums = std::make_shared<StyledSums>();
   return g;
 }
 
@@ -163,13 +162,16 @@ void accumulate_one_length(std::span<const ClipSpectrum* const> clips, std::span
 std::shared_ptr<const std::vector<double>> StyledSums::at(std::span<const ClipSpectrum* const> clips,
                                                           const PairGroups& groups, int n) {
   const std::size_t per_set = static_cast<std::size_t>(groups.dofs) * spectral::bin_count(n);
+  const std::size_t bytes = groups.set_styled.size() * per_set * sizeof(double);
   std::shared_ptr<Entry> entry;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    assert(!first_clip_ || first_clip_ == clips.front());  // the sums are of one set of clips
+    first_clip_ = clips.front();
     if (const auto it = by_length_.find(n); it != by_length_.end()) {
       entry = it->second;
-    } else if (!seen_.insert(n).second || groups.styled.size() >= kKeepAtOnce * groups.set_styled.size()) {
-      const std::size_t bytes = groups.set_styled.size() * per_set * sizeof(double);
+    } else if ((!seen_.insert(n).second || groups.styled.size() >= kKeepAtOnce * groups.set_styled.size()) &&
+               bytes <= kMaxBytes) {
       if (bytes_ + bytes > kMaxBytes) {  // entries being read stay alive with their readers
         by_length_.clear();
         bytes_ = 0;
@@ -236,12 +238,12 @@ void group_shares(const PairGroups& groups, std::span<const double> weights, std
   assert(weights.size() == groups.neutral.size());
   double total = 0;
   for (std::size_t k = 0; k < weights.size(); ++k) total += weights[k] * groups.pairs_in[k];
-  for (std::size_t k = 0; k < weights.size(); ++k) share[groups.neutral[k]] = weights[k] * groups.pairs_in[k] / total;
+  for (std::size_t k = 0; k < weights.size(); ++k) share[groups.neutral[k]] += weights[k] * groups.pairs_in[k] / total;
   std::vector<double> set_share(groups.sets.size(), 0.0);
   for (std::size_t s = 0; s < groups.sets.size(); ++s)
     for (int k : groups.sets[s]) set_share[s] += weights[static_cast<std::size_t>(k)];
   for (std::size_t i = 0; i < groups.styled.size(); ++i)
-    share[groups.styled[i]] = set_share[static_cast<std::size_t>(groups.set_of_styled[i])] / total;
+    share[groups.styled[i]] += set_share[static_cast<std::size_t>(groups.set_of_styled[i])] / total;
 }
 
 namespace {
@@ -292,7 +294,7 @@ void add_styled(std::span<const ClipSpectrum* const> clips, const PairGroups& gr
       for (int d = 0; d < D; ++d)
         if (neutral.present[d]) set_weight[s * D + d] += weights[static_cast<std::size_t>(k)];
     }
-  const std::shared_ptr<const std::vector<double>> styled = groups.styled_sums->at(clips, groups, n);
+  const std::shared_ptr<const std::vector<double>> styled = groups.styled_sums.at(clips, groups, n);
   for (std::size_t s = 0; s < groups.sets.size(); ++s)
     for (int d = 0; d < D; ++d) {
       const double c = set_weight[s * D + d];
@@ -309,7 +311,7 @@ std::vector<StyleDelta> blend_groups(std::span<const ClipSpectrum* const> clips,
                                      std::span<const std::span<const double>> weights, std::span<const int> frames) {
   const int D = groups.dofs;
   const std::size_t T = frames.size();
-  assert(weights.size() == T);
+  assert(weights.size() == T && !groups.length_starts.empty());  // groups made by group_pairs
   std::vector<StyleDelta> out(T);
   std::vector<std::vector<double>> wsum(T);
   for (std::size_t t = 0; t < T; ++t) {

@@ -9,7 +9,7 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
                                                      const spectral::FftPlans& plans) const {
   std::lock_guard<std::mutex> lock(views_mutex_);
   for (const auto& v : views_)
-    if (v->ratio_prior == ratio_prior && v->dofs == target.dofs) return v;
+    if (v->dofs == target.dofs && (!v->groups.ratios || v->ratio_prior == ratio_prior)) return v;
   auto view = std::make_shared<LayoutView>();
   view->dofs = target.dofs;
   view->ratio_prior = ratio_prior;

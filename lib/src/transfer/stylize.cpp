@@ -80,6 +80,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
                 motion::Motion& output, std::vector<double>& share, const ClipSpectrum* own = nullptr,
                 const CoreBlend* given = nullptr) {
   StyleDelta delta;
+  const StyleDelta* use = &delta;
   if (settings.selection == SourceSelection::blend) {
     if (!given) {
       const motion::Motion* targets[] = {&target};
@@ -88,7 +89,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
       delta = std::move(made.delta);
       share = std::move(made.share);
     } else {
-      delta = given->delta;
+      use = &given->delta;
       share = given->share;
     }
   } else {
@@ -98,7 +99,7 @@ Status run_core(const motion::Motion& target, const StyleDb& db, const TransferS
     delta = delta_of(db, ranked.front().first, target, settings, plans, workspace);
     share[db.pairs()[ranked.front().first].styled] = share[db.pairs()[ranked.front().first].neutral] = 1.0;
   }
-  const CoreTransferJob job{&target, &delta, &settings, &target_plans, &workspace.fft, &output, own};
+  const CoreTransferJob job{&target, use, &settings, &target_plans, &workspace.fft, &output, own};
   SF_TRY(job.validate());
   job.run();
   return {};

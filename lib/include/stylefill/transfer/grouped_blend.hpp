@@ -20,7 +20,40 @@
 
 namespace stylefill::transfer {
 
-class StyledSums;
+struct PairGroups;
+
+// Per target length n: each set's styled amplitudes, resampled onto n's bins and summed
+// ([set][dof][bin]; a DOF a clip lacks adds nothing). In the blend every styled clip of
+// a set has the same coefficient per DOF, so its styled side is these sums, made once
+// per length instead of once per target. A length is kept from its first request when
+// the sets hold kKeepAtOnce styled clips each on average (a sum then saves that many
+// resamplings), else from its second (a corpus of a few takes per cell, whose targets
+// all differ in length, keeps none). Thread safe. Bounded: past kMaxBytes it starts
+// again, and a sum is the same bits whenever it is made.
+class StyledSums {
+ public:
+  static constexpr std::size_t kMaxBytes = std::size_t{64} << 20;
+  static constexpr std::size_t kKeepAtOnce = 4;
+  StyledSums() = default;
+  // A copy starts empty: the sums are of the groups that hold them.
+  StyledSums(const StyledSums&) {}
+  StyledSums& operator=(const StyledSums&) { return *this; }
+  // The sums for `n`-frame targets, of `groups` over `clips` (those group_pairs read;
+  // every call passes the same). The bound is per groups: the database's, each view's.
+  std::shared_ptr<const std::vector<double>> at(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
+                                                int n);
+
+ private:
+  struct Entry {
+    std::once_flag made;  // the first reader makes the sums, the others wait for them
+    std::vector<double> sums;
+  };
+  std::mutex mutex_;
+  std::map<int, std::shared_ptr<Entry>> by_length_;
+  std::set<int> seen_;  // lengths asked for
+  std::size_t bytes_ = 0;
+  const ClipSpectrum* first_clip_ = nullptr;  // of the first call's clips (checked by assert)
+};
 
 // A database's pairs grouped by their neutral clip, with the pair sums the blend reads.
 // [group][dof] arrays are row-major.
@@ -46,36 +79,8 @@ struct PairGroups {
   // last at the end), and each set's styled clips (indices into the clips) by length.
   std::vector<int> by_length, length_starts;
   std::vector<std::vector<int>> set_styled;
-  // The styled side of the blend per target length, made when first read (shared by
-  // copies of these groups).
-  std::shared_ptr<StyledSums> styled_sums;
-};
-
-// Per target length n: each set's styled amplitudes, resampled onto n's bins and summed
-// ([set][dof][bin]; a DOF a clip lacks adds nothing). In the blend every styled clip of
-// a set has the same coefficient per DOF, so its styled side is these sums, made once
-// per length instead of once per target. A length is kept from its first request when
-// the sets hold kKeepAtOnce styled clips each on average (a sum then saves that many
-// resamplings), else from its second (a corpus of a few takes per cell, whose targets
-// all differ in length, keeps none). Thread safe. Bounded: past kMaxBytes it starts
-// again, and a sum is the same bits whenever it is made.
-class StyledSums {
- public:
-  static constexpr std::size_t kMaxBytes = std::size_t{64} << 20;
-  static constexpr std::size_t kKeepAtOnce = 4;
-  // The sums for `n`-frame targets, of `groups` over `clips` (those group_pairs read).
-  std::shared_ptr<const std::vector<double>> at(std::span<const ClipSpectrum* const> clips, const PairGroups& groups,
-                                                int n);
-
- private:
-  struct Entry {
-    std::once_flag made;  // the first reader makes the sums, the others wait for them
-    std::vector<double> sums;
-  };
-  std::mutex mutex_;
-  std::map<int, std::shared_ptr<Entry>> by_length_;
-  std::set<int> seen_;  // lengths asked for
-  std::size_t bytes_ = 0;
+  // The styled side of the blend per target length, made when first read.
+  mutable StyledSums styled_sums;
 };
 
 // Groups `pairs` ((styled, neutral) indices into `clips`) by neutral clip and sums

@@ -96,7 +96,9 @@ struct LayoutView {
   double ratio_prior = 0;
   std::vector<ClipSpectrum> spectra;  // per clip of the database, on `dofs`
   // The pairs grouped by neutral clip with their postures (pair_delta with with_dR
-  // false, on `dofs`) summed; the postures themselves are not kept.
+  // false, on `dofs`) summed, and their ratios when the database's ac_policy reads them
+  // (else `ratio_prior` changes nothing, and one view serves every prior); the postures
+  // themselves are not kept.
   PairGroups groups;
 };
 

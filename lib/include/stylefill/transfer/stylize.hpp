@@ -12,7 +12,7 @@ namespace stylefill::transfer {
 
 struct StylizeOutcome {
   motion::Motion motion;  // stylized DOFs, the target's root path and fixed channels
-  TransferUsage usage;    // share of each StyleDb pair
+  TransferUsage usage;    // share of each StyleDb clip
 };
 
 // The core blend of one target (SourceSelection::blend): the style delta Eq. 5 applies,
@@ -26,6 +26,7 @@ struct CoreBlend {
 // bits): those on one DOF layout are blended at once (blend_groups of a batch), so every
 // database clip is read once for all of them. `own[t]` is clip_spectrum(target, its
 // DOFs) or null; `plans` hold the database's clip lengths, `target_plans` the targets'.
+// The caller has checked db.check_settings(settings), as stylize() does.
 std::vector<CoreBlend> blend_core(std::span<const motion::Motion* const> targets,
                                   std::span<const ClipSpectrum* const> own, const StyleDb& db,
                                   const TransferSettings& settings, const spectral::FftPlans& plans,
