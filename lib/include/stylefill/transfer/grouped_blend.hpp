@@ -5,7 +5,10 @@
 // neutral clip, only sums over its pairs that do not depend on the target. They are
 // made once per database (PairGroups), and a target's blend then costs
 // O(clips × DOFs) instead of O(pairs × DOFs): 13,689 pairs but 702 clips per style at
-// 39 takes per cell. Equal to blend_pairs up to rounding (a test holds it to 1e-12).
+// 39 takes per cell. ΔR is linear in the clips' amplitudes: the styled side is summed
+// per set and target length (StyledSums), neutral clips of one length are summed before
+// one resampling, and several targets share one pass over the clips. Equal to
+// blend_pairs up to rounding (a test holds it to 1e-12).
 
 #include <array>
 #include <functional>
