@@ -100,7 +100,8 @@ TEST_CASE("spectrum cache: a second database reads the neutral clips' spectra an
   int shared = 0;
   for (int c = 0; c < static_cast<int>(a.clips().size()); ++c) {
     CHECK(same_bits(a.clip_spectrum_of(c).R, b.clip_spectrum_of(c).R));
-    CHECK(same_bits(a.clip_spectrum_of(c).A, b.clip_spectrum_of(c).A));
+    CHECK(a.clip_spectrum_of(c).A.empty());  // the databases keep no phases
+    CHECK(b.clip_spectrum_of(c).A.empty());
     CHECK(a.clip_power_of(c) == b.clip_power_of(c));
     shared += &b.clip_spectrum_of(c) == &(*first)->clip_spectrum_of(c);
   }
@@ -118,7 +119,7 @@ TEST_CASE("spectrum cache: a second database reads the neutral clips' spectra an
   CHECK((*third)->clip_spectrum_of(walk).n == changed[0].motion->frame_count);
 }
 
-TEST_CASE("style database: a styled clip's spectrum has no phases, and the amplitudes and means of one that has") {
+TEST_CASE("style database: a clip's spectrum has no phases, and the amplitudes and means of one that has") {
   TransferSettings st;
   spectral::FftPlans plans;
   const std::vector<LibraryClip> clips = reuse_clips();
@@ -131,12 +132,8 @@ TEST_CASE("style database: a styled clip's spectrum has no phases, and the ampli
     const ClipSpectrum full = clip_spectrum(*db.clips()[c].motion, db.layout(), plans, scratch);
     CHECK(same_bits(kept.R, full.R));
     CHECK(same_bits(kept.mean, full.mean));
-    if (db.clips()[c].style == "neutral") {
-      CHECK(same_bits(kept.A, full.A));  // a neutral clip is also a target: its phases are read
-    } else {
-      CHECK(kept.A.empty());
-      ++styled;
-    }
+    CHECK(kept.A.empty());  // a target's phases are prepare_target's
+    styled += db.clips()[c].style == "proud";
   }
   CHECK(styled == 2);
   // A clip whose mean is negative somewhere: the DC sign comes through without phases.
@@ -231,16 +228,19 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
   };
   REQUIRE(lacks(target->dofs, db.layout()));
   REQUIRE(lacks(db.layout(), target->dofs));
-  const auto view = db.on_layout(*target, st.ratio_prior, plans);
+  const auto view = db.on_layout(target->dofs, st.ratio_prior, plans);
   REQUIRE(view);
-  CHECK(db.on_layout(*target, st.ratio_prior, plans) == view);  // made once
-  CHECK(db.on_layout(*target, st.ratio_prior + 0.25, plans) == view);  // Eq. 5 reads no ratio: any prior's
+  CHECK(db.on_layout(target->dofs, st.ratio_prior, plans) == view);  // made once
+  CHECK(db.on_layout(target->dofs, st.ratio_prior + 0.25, plans) == view);  // Eq. 5 reads no ratio: any prior's
   spectral::FftScratch scratch(plans.max_length());
   std::vector<ClipSpectrum> full;
   for (const LibraryClip& c : db.clips()) full.push_back(clip_spectrum(*c.motion, target->dofs, plans, scratch));
   REQUIRE(view->spectra.size() == full.size());
   for (std::size_t c = 0; c < full.size(); ++c) {
-    CHECK(same_bits(view->spectra[c].R, full[c].R));
+    const ClipSpectrum& v = view->spectra[c];
+    REQUIRE(v.rows.size() == full[c].present.size());
+    CHECK(v.R.empty());  // the view references its database's rows
+    for (int d = 0; d < static_cast<int>(v.rows.size()); ++d) CHECK(same_bits(v.amplitudes(d), full[c].amplitudes(d)));
     CHECK(same_bits(view->spectra[c].mean, full[c].mean));
     CHECK(view->spectra[c].present == full[c].present);
     CHECK(view->spectra[c].A.empty());
@@ -267,9 +267,9 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
     scaled.ac = AcPolicy::ratio;
     auto with = StyleDb::build(clips, "neutral", "proud", scaled, plans);
     REQUIRE(with.ok());
-    const auto rview = (*with)->on_layout(*target, st.ratio_prior, plans);
+    const auto rview = (*with)->on_layout(target->dofs, st.ratio_prior, plans);
     CHECK(rview->groups.ratios);
-    CHECK((*with)->on_layout(*target, st.ratio_prior + 0.25, plans) != rview);
+    CHECK((*with)->on_layout(target->dofs, st.ratio_prior + 0.25, plans) != rview);
     const PairGroups rwant =
         group_pairs(ptrs, db.pair_indices(), pair_postures(ptrs, db.pair_indices(), *target, st.ratio_prior), true);
     CHECK(same_bits(rview->groups.log_ratio, rwant.log_ratio));
@@ -283,6 +283,91 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
   CHECK(same_bits(e.run(*target).values, out.values));
   CHECK(e.db->layout_views() == 1);
   CHECK_FALSE(same_bits(out.values, target->values));
+}
+
+TEST_CASE("style database: told its targets' layouts, a core database makes their views, lets the styled DOFs go, "
+          "and stylizes the same bits") {
+  TransferSettings st;
+  std::vector<LibraryClip> clips = reuse_clips();
+  clips[2].motion = without_dof(clips[2].motion, "LeftForeArm.log0");  // the layout lacks a DOF of the walk's
+  const Animation walk = action("walk", 4.4);
+  const std::vector<int> frames{walk.frame_count};
+  auto keeping = library::StyleSynthesizer::build(clips, "neutral", "proud", st, frames, 2);
+  REQUIRE(keeping.ok());
+  auto prepared = prepare_target(std::make_shared<const Animation>(walk), st, (*keeping)->db().reference());
+  REQUIRE(prepared.ok());
+  REQUIRE(prepared->motion->dofs != (*keeping)->db().layout());
+  const std::vector<std::vector<DofInfo>> layouts{prepared->motion->dofs};
+  auto dropping = library::StyleSynthesizer::build(clips, "neutral", "proud", st, frames, 2, nullptr, nullptr, layouts);
+  REQUIRE(dropping.ok());
+  const StyleDb& db = (*dropping)->db();
+  CHECK(db.layout_views() == 1);  // made at build
+  CHECK((*keeping)->db().layout_views() == 0);
+  for (std::size_t c = 0; c < db.clips().size(); ++c) {
+    const Motion& m = *db.clips()[c].motion;
+    const Motion& kept = *(*keeping)->db().clips()[c].motion;
+    CAPTURE(db.clips()[c].name);
+    CHECK(m.values.empty() == (db.clips()[c].style == "proud"));  // the styled clips' DOF values are gone
+    CHECK(m.dofs == kept.dofs);  // their shape stays
+    CHECK(m.frame_count == kept.frame_count);
+  }
+  const transfer::PreparedTarget* one[] = {&*prepared};
+  const auto a = (*keeping)->run(one), b = (*dropping)->run(one);
+  REQUIRE(a[0].ok());
+  REQUIRE(b[0].ok());
+  CHECK(same_bits(a[0]->animation.values, b[0]->animation.values));
+  CHECK(same_bits(a[0]->usage.clip_share, b[0]->usage.clip_share));
+  // A target on a layout it was not told of is refused by the database that let go, and
+  // stylized by the one that kept its DOFs.
+  auto other = prepare_target(std::make_shared<const Animation>(walk), st, db.reference(),
+                              without_dof(prepared->motion, "RightLeg.log1"));
+  REQUIRE(other.ok());
+  CHECK_FALSE(db.serves(other->motion->dofs, st.ratio_prior));
+  CHECK(db.serves(prepared->motion->dofs, st.ratio_prior));
+  CHECK(db.serves(db.layout(), st.ratio_prior));
+  CHECK((*keeping)->db().serves(other->motion->dofs, st.ratio_prior));
+  const transfer::PreparedTarget* two[] = {&*other, &*prepared};
+  const auto refused = (*dropping)->run(two);
+  REQUIRE_FALSE(refused[0].ok());
+  CHECK(refused[0].error().message.find("view") != std::string::npos);
+  REQUIRE(refused[1].ok());  // the others of the batch are stylized
+  CHECK(same_bits(refused[1]->animation.values, a[0]->animation.values));
+  CHECK((*keeping)->run(std::span<const transfer::PreparedTarget* const>(two, 1))[0].ok());
+  // stylize() refuses it too, for core and segmented (a path that does not chunk).
+  for (const Method m : {Method::core, Method::segmented}) {
+    TransferSettings with = st;
+    with.method = m;
+    spectral::FftPlans plans;
+    plans.prepare(walk.frame_count);
+    for (const LibraryClip& c : db.clips()) plans.prepare(c.motion->frame_count);
+    Workspace ws(db, plans, with);
+    const auto r = stylize(*other->motion, db, with, plans, ws);
+    REQUIRE_FALSE(r.ok());
+    CHECK(r.error().message.find("view") != std::string::npos);
+  }
+}
+
+TEST_CASE("target analysis: a target whose clip a database spectrum cached without phases gets its own, with them") {
+  TransferSettings st;
+  Engine e(reuse_clips(), "proud", st);
+  const Animation walk = action("walk", 4.0);
+  e.plans.prepare(walk.frame_count);
+  auto fresh = prepare_target(std::make_shared<const Animation>(walk), st, e.db->reference(), nullptr, &e.plans);
+  REQUIRE(fresh.ok());
+  REQUIRE(fresh->spectrum->has_phases());
+  // The cache holds the clip's spectrum on its own DOFs without phases, as a database
+  // on that layout keeps it.
+  SpectrumCache cache;
+  spectral::FftScratch scratch(e.plans.max_length());
+  cache.put(fresh->motion, fresh->motion->dofs,
+            std::make_shared<const ClipSpectrum>(clip_spectrum(*fresh->motion, fresh->motion->dofs, e.plans, scratch, false)));
+  auto cached =
+      prepare_target(std::make_shared<const Animation>(walk), st, e.db->reference(), fresh->motion, &e.plans, &cache);
+  REQUIRE(cached.ok());
+  REQUIRE(cached->spectrum->has_phases());
+  CHECK(same_bits(cached->spectrum->R, fresh->spectrum->R));
+  CHECK(same_bits(cached->spectrum->A, fresh->spectrum->A));
+  CHECK(cache.find(fresh->motion, fresh->motion->dofs) == cached->spectrum);  // and it replaces the phase-less one
 }
 
 TEST_CASE("target analysis: a prepared target stylizes to the bytes of an unprepared one, for core and segmented") {

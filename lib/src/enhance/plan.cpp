@@ -137,7 +137,8 @@ std::map<std::int64_t, Eigen::VectorXd> neutral_powers(const std::vector<const t
       std::shared_ptr<const transfer::ClipSpectrum> s = spectra ? spectra->find(c.motion, on) : nullptr;
       if (!s) {
         if (!scratch) scratch.emplace(std::max(1, plans.max_length()));
-        s = std::make_shared<const transfer::ClipSpectrum>(transfer::clip_spectrum(*c.motion, on, plans, *scratch));
+        // Without phases, as the style databases keep them (a target's are prepare_target's).
+        s = std::make_shared<const transfer::ClipSpectrum>(transfer::clip_spectrum(*c.motion, on, plans, *scratch, false));
         if (spectra) spectra->put(c.motion, on, s);
       }
       p[i] = transfer::clip_power(*s, settings.power);

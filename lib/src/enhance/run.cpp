@@ -243,6 +243,13 @@ class Fill {
       }
       auto synth = synthesizer_for(group);
       if (!synth.ok()) return finish_writer(writer, synth.take_error());
+      // The style's last group has its database: the library lets go of the style's
+      // clips now, so that what the database let go of is freed before the stylize.
+      const std::size_t gi = static_cast<std::size_t>(&group - work_.groups.data());
+      if (gi + 1 == work_.groups.size() || work_.groups[gi + 1].style != group.style) {
+        library_->release(group.style);
+        loaded_style.clear();
+      }
       {
         std::vector<const transfer::LibraryClip*> kept;
         for (const transfer::LibraryClip& c : (*synth)->db().clips()) kept.push_back(&c);
@@ -336,9 +343,14 @@ class Fill {
     std::vector<transfer::LibraryClip> clips;
     for (const transfer::LibraryClip* c : from) clips.push_back(*c);
     std::vector<int> lengths;
-    for (const WorkItem& it : group.items) lengths.push_back(it.target->motion->frame_count);
-    return library::StyleSynthesizer::build(std::move(clips), report_.plan.neutral, group.style, o_.settings, lengths, threads_,
-                                   plans_, &spectra_);
+    std::vector<std::vector<motion::DofInfo>> layouts;
+    for (const WorkItem& it : group.items) {
+      lengths.push_back(it.target->motion->frame_count);
+      if (std::find(layouts.begin(), layouts.end(), it.target->motion->dofs) == layouts.end())
+        layouts.push_back(it.target->motion->dofs);
+    }
+    return library::StyleSynthesizer::build(std::move(clips), report_.plan.neutral, group.style, o_.settings, lengths,
+                                            threads_, plans_, &spectra_, layouts);
   }
 
   // Prepares the round's targets not prepared yet (their channels read from SQLite on

@@ -13,12 +13,17 @@ Result<std::unique_ptr<StyleSynthesizer>> StyleSynthesizer::build(std::vector<tr
                                                                   const transfer::TransferSettings& settings,
                                                                   std::span<const int> target_frames, int threads,
                                                                   std::shared_ptr<spectral::FftPlans> plans,
-                                                                  transfer::SpectrumCache* spectra) {
+                                                                  transfer::SpectrumCache* spectra,
+                                                                  std::span<const std::vector<motion::DofInfo>> target_layouts) {
   std::unique_ptr<StyleSynthesizer> s(new StyleSynthesizer());
   s->settings_ = settings;
   s->plans_ = plans ? std::move(plans) : std::make_shared<spectral::FftPlans>();
-  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_, spectra));
+  SF_ASSIGN(s->db_,
+            transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_, spectra, target_layouts));
   for (int n : target_frames) s->plans_->prepare(n);
+  for (std::size_t c = 0; c < s->db_->clips().size(); ++c)
+    if (s->db_->clips()[c].style == neutral)
+      s->neutral_bytes_ += s->db_->clip_spectrum_of(static_cast<int>(c)).R.size() * sizeof(double);
   const int n = threads > 0 ? threads : omp_get_max_threads();
   for (int t = 0; t < n; ++t)
     s->workspaces_.push_back(std::make_unique<transfer::Workspace>(*s->db_, *s->plans_, s->settings_));
@@ -59,16 +64,14 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
       !transfer::uses_windows(settings_.method) && settings_.selection == transfer::SourceSelection::blend;
   // A database whose neutral amplitudes pass blend_chunk_bytes_ is large: its blends pay
   // for chunks (below: they stay in cache from one target to the next otherwise), and a
-  // view of it on another DOF layout (StyleDb::on_layout, once per layout) is made here,
-  // before the parallel region, on every thread instead of one while the others wait.
-  std::size_t neutral_bytes = 0;
-  for (std::size_t c = 0; c < db_->clips().size(); ++c)
-    if (db_->clips()[c].style == db_->neutral())
-      neutral_bytes += db_->clip_spectrum_of(static_cast<int>(c)).R.size() * sizeof(double);
-  const bool large = neutral_bytes > blend_chunk_bytes_;
+  // view of it on another DOF layout (StyleDb::on_layout, once per layout) not made by
+  // build() is made here, before the parallel region, on every thread instead of one
+  // while the others wait.
+  const bool large = neutral_bytes_ > blend_chunk_bytes_;
   if (blend && large)
     for (const transfer::PreparedTarget* t : targets)
-      if (t->motion->dofs != db_->layout()) (void)db_->on_layout(*t->motion, settings_.ratio_prior, *plans_);
+      if (t->motion->dofs != db_->layout() && db_->serves(t->motion->dofs, settings_.ratio_prior))
+        (void)db_->on_layout(t->motion->dofs, settings_.ratio_prior, *plans_);
   // A job the database refuses goes one by one, and each target reports the refusal.
   if (!blend || settings_.method != transfer::Method::core || !db_->check_settings(settings_).ok())
     return run_batch(
@@ -79,27 +82,38 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   // Core with the blend reads every neutral clip of the database per target: the targets
   // go in chunks, longest first, whose blends are made at once (blend_core reads each
   // clip once for the chunk and gives every target the bits it gets alone).
+  // A target on DOFs the database no longer serves (its styled DOFs let go before a view
+  // for them was made) is refused.
   const int n = static_cast<int>(targets.size());
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
+  std::vector<std::optional<Result<transfer::ClipResult>>> results(n);
+  std::vector<int> order;
+  for (int i = 0; i < n; ++i) {
+    if (db_->serves(targets[i]->motion->dofs, settings_.ratio_prior)) {
+      order.push_back(i);
+      continue;
+    }
+    results[i] = make_error(ErrorCode::internal, "stylize: the style database was built without a view on this target's "
+                                                 "DOF layout, and has let go of the styled clips' DOFs it would need");
+  }
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return targets[a]->frame_count > targets[b]->frame_count; });
+  const int served = static_cast<int>(order.size());
   // Chunks of up to kBlendChunk, so that every thread gets some.
   const int threads = static_cast<int>(workspaces_.size());
-  const int chunk = large ? std::clamp(n / (2 * threads), 1, kBlendChunk) : 1;
-  const int chunks = (n + chunk - 1) / chunk;
-  std::vector<std::optional<Result<transfer::ClipResult>>> results(n);
+  const int chunk = large ? std::clamp(served / (2 * threads), 1, kBlendChunk) : 1;
+  const int chunks = (served + chunk - 1) / chunk;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (!omp_in_parallel())
   for (int c = 0; c < chunks; ++c) {
     transfer::Workspace& ws = *workspaces_[omp_get_thread_num()];
-    const int k0 = c * chunk, k1 = std::min(n, k0 + chunk);
+    const int k0 = c * chunk, k1 = std::min(served, k0 + chunk);
     std::vector<const motion::Motion*> motions;
     std::vector<const transfer::ClipSpectrum*> own;
     for (int k = k0; k < k1; ++k) {
       const transfer::PreparedTarget& t = *targets[order[k]];
       motions.push_back(t.motion.get());
       // A spectrum of another shape is refused by stylize(); the blend does not read it.
-      const bool fits = t.spectrum && t.spectrum->n == t.frame_count && t.spectrum->present.size() == t.motion->dofs.size();
+      const bool fits = t.spectrum && t.spectrum->n == t.frame_count && t.spectrum->present.size() == t.motion->dofs.size() &&
+                        t.spectrum->has_phases();
       own.push_back(fits ? t.spectrum.get() : nullptr);
     }
     const std::vector<transfer::CoreBlend> blends =

@@ -50,6 +50,7 @@ ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, 
   assert(plan && "FFT plan not prepared for this length");
   std::vector<double> sig(cs.n);
   for (int d = 0; d < D; ++d) {
+    assert(m.values.size() == m.dofs.size() * static_cast<std::size_t>(m.frame_count) && "a clip's shape, without its DOFs");
     if (!dof_signal(m, layout[d], sig)) continue;
     cs.present[d] = 1;
     std::span<double> R(cs.R.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);
@@ -117,8 +118,8 @@ Status CoreTransferJob::validate() const {
       delta->dR.size() != D * static_cast<std::size_t>(bins) || (settings->ac != AcPolicy::eq5 && delta->ratio.size() != D))
     return internal("the style difference is not on the target's " + std::to_string(D) + " DOFs and " +
                     std::to_string(bins) + " bins");
-  if (target_spectrum && (target_spectrum->n != n || target_spectrum->present.size() != D))
-    return internal("the given target spectrum is not the target's");
+  if (target_spectrum && (target_spectrum->n != n || target_spectrum->present.size() != D || !target_spectrum->has_phases()))
+    return internal("the given target spectrum is not the target's, or has no phases");
   return {};
 }
 

@@ -140,7 +140,7 @@ void accumulate_one_length(std::span<const ClipSpectrum* const> clips, std::span
         const double c = coef(t, i, d);
         if (c == 0.0) continue;
         any[t * D + d] = 1;
-        const double* a = clip.R.data() + static_cast<std::size_t>(d) * src_bins;
+        const double* a = clip.amplitudes(d).data();
         double* sum = scratch.data() + t * per + static_cast<std::size_t>(d) * src_bins;
         for (int b = 0; b < src_bins; ++b) sum[b] += c * a[b];
       }

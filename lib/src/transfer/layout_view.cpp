@@ -1,33 +1,37 @@
 #include <algorithm>
+#include <cassert>
 #include <optional>
 
 #include "stylefill/transfer/style_db.hpp"
 
 namespace stylefill::transfer {
 
-std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& target, double ratio_prior,
+std::shared_ptr<const LayoutView> StyleDb::on_layout(const std::vector<motion::DofInfo>& dofs, double ratio_prior,
                                                      const spectral::FftPlans& plans) const {
   std::lock_guard<std::mutex> lock(views_mutex_);
   for (const auto& v : views_)
-    if (v->dofs == target.dofs && (!v->groups.ratios || v->ratio_prior == ratio_prior)) return v;
+    if (v->serves(dofs, ratio_prior)) return v;
   auto view = std::make_shared<LayoutView>();
-  view->dofs = target.dofs;
+  view->dofs = dofs;
   view->ratio_prior = ratio_prior;
-  const int D = target.dof_count();
+  const int D = static_cast<int>(dofs.size());
   // Per DOF of the target: its row in the layout, or in `missing` (the DOFs the layout
   // lacks, spectra computed clip by clip on them alone: clip_spectrum is per DOF).
   std::vector<int> row(D, -1), missing_row(D, -1);
   std::vector<motion::DofInfo> missing;
   for (int d = 0; d < D; ++d) {
-    const auto it = std::find(layout_.begin(), layout_.end(), target.dofs[d]);
+    const auto it = std::find(layout_.begin(), layout_.end(), dofs[d]);
     if (it != layout_.end()) {
       row[d] = static_cast<int>(it - layout_.begin());
     } else {
       missing_row[d] = static_cast<int>(missing.size());
-      missing.push_back(target.dofs[d]);
+      missing.push_back(dofs[d]);
     }
   }
+  // The DOFs the layout lacks are read from the clips: not from those let go (serves()).
+  assert(missing.empty() || !styled_dofs_dropped_);
   view->spectra.resize(clips_.size());
+  view->extra.resize(missing.empty() ? 0 : clips_.size());
   std::vector<std::vector<double>> power(clips_.size());
   const int C = static_cast<int>(clips_.size());
 #pragma omp parallel
@@ -37,22 +41,20 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
 #pragma omp for schedule(dynamic, 8)
     for (int c = 0; c < C; ++c) {
       const ClipSpectrum& base = *spectra_[c];
-      const ClipSpectrum extra =
-          missing.empty() ? ClipSpectrum{} : clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
+      if (!missing.empty()) view->extra[c] = clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
       ClipSpectrum& out = view->spectra[c];
       out.n = base.n;
       out.bins = base.bins;
       out.fs = base.fs;
       out.present.assign(D, 0);
       out.mean.assign(D, 0.0);
-      out.R.assign(static_cast<std::size_t>(D) * out.bins, 0.0);
+      out.rows.assign(D, nullptr);
       for (int d = 0; d < D; ++d) {
-        const ClipSpectrum& from = row[d] >= 0 ? base : extra;
+        const ClipSpectrum& from = row[d] >= 0 ? base : view->extra[c];
         const int j = row[d] >= 0 ? row[d] : missing_row[d];
         out.present[d] = from.present[j];
         out.mean[d] = from.mean[j];
-        const auto R = from.amplitudes(j);
-        std::copy(R.begin(), R.end(), out.R.begin() + static_cast<std::ptrdiff_t>(d) * out.bins);
+        out.rows[d] = from.amplitudes(j).data();
       }
       power[c] = dof_powers(out);
     }
@@ -66,7 +68,7 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const motion::Motion& targe
       spectra, pair_indices(),
       [&](std::size_t k, StyleDelta& scratch) -> const StyleDelta& {
         const StylePair& p = pairs_[k];
-        pair_posture(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral], power[p.neutral], target.dofs,
+        pair_posture(view->spectra[p.styled], power[p.styled], view->spectra[p.neutral], power[p.neutral], dofs,
                      ratio_prior, ratios, scratch);
         return scratch;
       },

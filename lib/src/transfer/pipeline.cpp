@@ -36,6 +36,7 @@ Result<PreparedTarget> prepare_target(std::shared_ptr<const motion::Animation> t
     if (!plans->find(m.frame_count))
       return make_error(ErrorCode::internal, "prepare_target: no FFT plan for the target's length");
     if (spectra) t.spectrum = spectra->find(t.motion, m.dofs);
+    if (t.spectrum && !t.spectrum->has_phases()) t.spectrum = nullptr;  // a database's: a target needs its phases
     if (!t.spectrum) {
       spectral::FftScratch scratch(m.frame_count);
       t.spectrum = std::make_shared<const ClipSpectrum>(clip_spectrum(m, m.dofs, *plans, scratch));

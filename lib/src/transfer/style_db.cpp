@@ -55,7 +55,8 @@ std::vector<std::array<int, 2>> StyleDb::pair_indices() const {
 
 Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
-                                                      spectral::FftPlans& plans, SpectrumCache* cache) {
+                                                      spectral::FftPlans& plans, SpectrumCache* cache,
+                                                      std::span<const std::vector<motion::DofInfo>> target_layouts) {
   auto db = std::make_shared<StyleDb>();
   db->style_ = style;
   db->neutral_ = neutral;
@@ -71,7 +72,10 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   if (windowed)
     for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
   db->make_pairs(windowed);
-  if (!windowed && settings.selection == SourceSelection::blend) db->group_pair_postures();
+  if (!windowed && settings.selection == SourceSelection::blend) {
+    db->group_pair_postures();
+    if (!target_layouts.empty()) db->make_views_and_drop_styled_dofs(target_layouts, plans);
+  }
   if (!windowed) return std::shared_ptr<const StyleDb>(std::move(db));
   if (settings.pairing == Pairing::dtw) db->align_pairs(signals);
   SF_TRY(db->make_window_index(signals));
@@ -149,9 +153,9 @@ void StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache
       std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c.motion, layout_) : nullptr;
       if (!s) {
         if (!scratch) scratch.emplace(plans.max_length());
-        // A styled clip's phases are read by nothing (the blend reads amplitudes and
-        // means); a neutral clip's are, as a target's.
-        s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, layout_, plans, *scratch, c.style == neutral_));
+        // No phases: the blend reads amplitudes and means (a target's phases are
+        // prepare_target's, on its own DOFs).
+        s = std::make_shared<const ClipSpectrum>(clip_spectrum(*c.motion, layout_, plans, *scratch, false));
         if (shared) cache->put(c.motion, layout_, s);
       }
       clip_power_[i] = transfer::clip_power(*s, built_.power);
@@ -216,6 +220,33 @@ void StyleDb::group_pair_postures() {
       },
       ratios);
   grouped_ = true;
+}
+
+void StyleDb::make_views_and_drop_styled_dofs(std::span<const std::vector<motion::DofInfo>> target_layouts,
+                                              const spectral::FftPlans& plans) {
+  for (const auto& dofs : target_layouts)
+    if (dofs != layout_) (void)on_layout(dofs, built_.ratio_prior, plans);
+  for (LibraryClip& c : clips_) {
+    if (c.style == neutral_) continue;
+    auto shape = std::make_shared<motion::Motion>();
+    const motion::Motion& m = *c.motion;
+    shape->skeleton = m.skeleton;
+    shape->frame_time = m.frame_time;
+    shape->frame_count = m.frame_count;
+    shape->settings = m.settings;
+    shape->dofs = m.dofs;
+    shape->reference = m.reference;
+    c.motion = std::move(shape);
+  }
+  styled_dofs_dropped_ = true;
+}
+
+bool StyleDb::serves(const std::vector<motion::DofInfo>& dofs, double ratio_prior) const {
+  // A view on DOFs the layout all has reads no clip's DOFs: it can always be made.
+  const auto in_layout = [&](const motion::DofInfo& d) { return std::find(layout_.begin(), layout_.end(), d) != layout_.end(); };
+  if (!styled_dofs_dropped_ || std::all_of(dofs.begin(), dofs.end(), in_layout)) return true;
+  std::lock_guard<std::mutex> lock(views_mutex_);
+  return std::any_of(views_.begin(), views_.end(), [&](const auto& v) { return v->serves(dofs, ratio_prior); });
 }
 
 void StyleDb::align_pairs(const std::vector<DofSignals>& signals) {

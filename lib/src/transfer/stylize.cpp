@@ -41,7 +41,7 @@ struct BlendInputs {
 void blend_inputs(const motion::Motion& target, const Eigen::VectorXd& power, const StyleDb& db,
                   const TransferSettings& settings, const spectral::FftPlans& plans, BlendInputs& in) {
   const bool same = target.dofs == db.layout();
-  if (!same) in.view = db.on_layout(target, settings.ratio_prior, plans);
+  if (!same) in.view = db.on_layout(target.dofs, settings.ratio_prior, plans);
   in.spectra.resize(db.clips().size());
   for (std::size_t c = 0; c < in.spectra.size(); ++c)
     in.spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &in.view->spectra[c];
@@ -209,11 +209,16 @@ std::vector<CoreBlend> blend_core(std::span<const motion::Motion* const> targets
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                                const spectral::FftPlans& plans, Workspace& workspace, const TargetAnalysis& analysis) {
   SF_TRY(db.check_settings(settings));
+  if (!db.serves(target.dofs, settings.ratio_prior))
+    return make_error(ErrorCode::internal, "stylize: the style database was built without a view on this target's DOF "
+                                           "layout, and has let go of the styled clips' DOFs it would need");
   StylizeOutcome out{target, {}};
   // A spectrum of another shape cannot be the target's (its content is the caller's word).
   if (analysis.spectrum && (analysis.spectrum->n != target.frame_count ||
-                            analysis.spectrum->present.size() != target.dofs.size()))
-    return make_error(ErrorCode::internal, "stylize: the given target spectrum does not have the target's length and DOFs");
+                            analysis.spectrum->present.size() != target.dofs.size() ||
+                            !analysis.spectrum->has_phases()))
+    return make_error(ErrorCode::internal,
+                      "stylize: the given target spectrum does not have the target's length and DOFs, or its phases");
   if (settings.method == Method::core) {
     SF_TRY(run_core(target, db, settings, plans, plans, workspace, out.motion, out.usage.clip_share, analysis.spectrum,
                     analysis.blend));

@@ -28,7 +28,15 @@ struct ClipSpectrum {
   std::vector<char> present;    // per DOF
   std::vector<double> R, A;     // [dof][bin]
   std::vector<double> mean;     // signed mean per DOF
-  std::span<const double> amplitudes(int d) const { return {R.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
+  // When not empty, DOF d's amplitudes are the `bins` values at rows[d], held elsewhere
+  // (a LayoutView's: in its database's spectra or its own `extra`), and R and A are empty.
+  std::vector<const double*> rows;
+  // Whether phases(d) may be read: A holds every DOF's bins.
+  bool has_phases() const { return rows.empty() && A.size() == present.size() * static_cast<std::size_t>(bins); }
+  std::span<const double> amplitudes(int d) const {
+    return {rows.empty() ? R.data() + static_cast<std::size_t>(d) * bins : rows[static_cast<std::size_t>(d)],
+            static_cast<std::size_t>(bins)};
+  }
   std::span<const double> phases(int d) const { return {A.data() + static_cast<std::size_t>(d) * bins, static_cast<std::size_t>(bins)}; }
 };
 

@@ -47,7 +47,7 @@ struct PreparedTarget {
   // skate, foot locks) and the motion root (its path); FK computes only their chains.
   std::vector<int> fk_joints;
   // Style-independent analysis, when prepare_target was given FFT plans: the whole-clip
-  // spectra on its own DOFs and, for `segmented` by motion or on a grid, its change
+  // spectra on its own DOFs, with phases, and, for `segmented` by motion or on a grid, its change
   // points (what stylize() would otherwise compute once per style; TargetAnalysis).
   std::shared_ptr<const ClipSpectrum> spectrum;
   std::optional<std::vector<int>> change_points;

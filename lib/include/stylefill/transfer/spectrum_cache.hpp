@@ -3,7 +3,8 @@
 // fill builds one style database per style, every one of them reads the same neutral
 // clips, and the fill's targets are neutral clips too. An entry belongs to a Motion
 // object (immutable; a clip decomposed again, or released and loaded again, misses) and
-// to the layout it was computed on; a lookup on another layout misses.
+// to the layout it was computed on; a lookup on another layout misses. The databases'
+// spectra have no phases; a target's, which has, replaces its clip's entry.
 
 #include <map>
 #include <memory>

@@ -89,17 +89,28 @@ class SpectrumCache;
 // The core blend's inputs on a DOF layout other than the database's: for a target whose
 // animated DOFs are not the layout's (a channel that stays still in the layout's clip
 // moves in the target). The numbers are clip_spectrum's and pair_delta's on `dofs`:
-// rows the layout has are taken from the database, the others computed. Amplitudes and
-// means only (A is empty): the blend reads no phases of the database's clips.
+// rows the layout has are the database's, the others computed. Amplitudes and means
+// only (A is empty): the blend reads no phases of the database's clips.
 struct LayoutView {
+  LayoutView() = default;
+  LayoutView(const LayoutView&) = delete;  // its spectra point into its own `extra`
+  LayoutView& operator=(const LayoutView&) = delete;
   std::vector<motion::DofInfo> dofs;
   double ratio_prior = 0;
-  std::vector<ClipSpectrum> spectra;  // per clip of the database, on `dofs`
+  // Per clip of the database, on `dofs`: present and means copied, amplitudes referenced
+  // (ClipSpectrum::rows) in the database's spectra, or in `extra` for the DOFs its
+  // layout lacks. Valid while the database lives (it holds its views).
+  std::vector<ClipSpectrum> spectra;
+  std::vector<ClipSpectrum> extra;  // per clip: clip_spectrum on the DOFs the layout lacks (none if it lacks none)
   // The pairs grouped by neutral clip with their postures (pair_delta with with_dR
   // false, on `dofs`) summed, and their ratios when the database's ac_policy reads them
   // (else `ratio_prior` changes nothing, and one view serves every prior); the postures
   // themselves are not kept.
   PairGroups groups;
+  // Whether this view is the one for a target on `target_dofs` with `prior`.
+  bool serves(const std::vector<motion::DofInfo>& target_dofs, double prior) const {
+    return dofs == target_dofs && (!groups.ratios || ratio_prior == prior);
+  }
 };
 
 class StyleDb {
@@ -110,17 +121,24 @@ class StyleDb {
   // planner lock, spectral/sliding.hpp); window caches only for the windowed
   // methods (core reads none). Fails if no action has both S and neutral. `spectra`, if
   // given, serves the neutral clips' whole-clip spectra computed by an earlier build and
-  // keeps the new ones (the same numbers either way).
+  // keeps the new ones (the same numbers either way). `target_layouts`, for the core
+  // blend, are the DOF layouts of every target to come: their views (on_layout) are made
+  // now, and then the styled clips' DOF values, which nothing reads after that, are let
+  // go (styled_dofs_dropped(): their LibraryClip::motion keeps the clip's shape, its
+  // skeleton, length, frame time, DOFs and reference, and no values).
   static Result<std::shared_ptr<const StyleDb>> build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
-                                                      spectral::FftPlans& plans, SpectrumCache* spectra = nullptr);
+                                                      spectral::FftPlans& plans, SpectrumCache* spectra = nullptr,
+                                                      std::span<const std::vector<motion::DofInfo>> target_layouts = {});
 
   const std::string& style() const { return style_; }
   const std::string& neutral() const { return neutral_; }  // the corpus's neutral style
   const std::vector<motion::DofInfo>& layout() const { return layout_; }
   // The rotation reference every clip was decomposed with; decompose targets with it.
   const motion::RotationReferencePtr& reference() const { return reference_; }
+  // The clips; a styled clip's motion has no values once styled_dofs_dropped().
   const std::vector<LibraryClip>& clips() const { return clips_; }
+  bool styled_dofs_dropped() const { return styled_dofs_dropped_; }
   const std::vector<StylePair>& pairs() const { return pairs_; }
   // Every pair as (styled, neutral) clip indices, in pairs() order (blend_pairs' form).
   std::vector<std::array<int, 2>> pair_indices() const;
@@ -152,8 +170,8 @@ class StyleDb {
   // window index, so its first entry is nearest(scale, queries, 1)'s.
   void nearest_per_pair(int scale, const FeatureRows& queries, std::vector<Neighbour>& out) const;
 
-  // Whole-clip spectra of a clip on the layout (for the core method); a styled clip's
-  // without phases (A empty).
+  // Whole-clip spectra of a clip on the layout (for the core method), without phases (A
+  // empty), unless the SpectrumCache gave a target's.
   const ClipSpectrum& clip_spectrum_of(int clip) const { return *spectra_[clip]; }
   // Whole-clip skeletal power of clip `clip` per DOF of layout() (Eq. 6).
   const Eigen::VectorXd& clip_power_of(int clip) const { return clip_power_[clip]; }
@@ -167,12 +185,17 @@ class StyleDb {
     if (reads_ratios && (!pair_groups_.ratios || ratio_prior != built_.ratio_prior)) return nullptr;
     return &pair_groups_;
   }
-  // The database on the DOFs of `target` (which are not the layout's), made on the first
-  // call for those DOFs and `ratio_prior` and kept with the database: the targets of one
-  // clip share it, instead of each recomputing every clip's spectra. Thread safe (the
-  // first caller makes it, the others wait). `plans` must hold the clips' lengths.
-  std::shared_ptr<const LayoutView> on_layout(const motion::Motion& target, double ratio_prior,
+  // The database on a target's DOFs `dofs` (which are not the layout's), made on the
+  // first call for those DOFs and `ratio_prior` and kept with the database: the targets
+  // of one clip share it, instead of each recomputing every clip's spectra. Thread safe
+  // (the first caller makes it, the others wait). `plans` must hold the clips' lengths.
+  // Once the styled DOFs are let go, a view on DOFs the layout lacks is only one made
+  // before (serves()); the caller must not ask for another.
+  std::shared_ptr<const LayoutView> on_layout(const std::vector<motion::DofInfo>& dofs, double ratio_prior,
                                               const spectral::FftPlans& plans) const;
+  // Whether a target on `dofs` can be stylized with `ratio_prior`: always, unless build()
+  // let the styled DOFs go; then on DOFs the layout all has, or on a view made before.
+  bool serves(const std::vector<motion::DofInfo>& dofs, double ratio_prior) const;
   // How many views on_layout has made so far.
   std::size_t layout_views() const {
     std::lock_guard<std::mutex> lock(views_mutex_);
@@ -190,6 +213,9 @@ class StyleDb {
   void make_pairs(bool windowed);
   // Core blend: every pair's posture and ratio summed into its neutral clip's group.
   void group_pair_postures();
+  // Core blend with its targets' layouts known: their views, then the styled DOFs let go.
+  void make_views_and_drop_styled_dofs(std::span<const std::vector<motion::DofInfo>> target_layouts,
+                                       const spectral::FftPlans& plans);
   // Pairing::dtw: each pair's frame match by DTW of its clips' DOF signals.
   void align_pairs(const std::vector<DofSignals>& signals);
   // The window caches, one scale per distinct window length, refused up front when
@@ -208,6 +234,7 @@ class StyleDb {
   PairGroups pair_groups_;  // when the core blend reads them (grouped_)
   bool grouped_ = false;
   std::vector<ScaleIndex> scales_;
+  bool styled_dofs_dropped_ = false;  // build() let the styled clips' DOF values go
   spectral::PowerSettings power_;
   TransferSettings built_;
   mutable std::mutex views_mutex_;  // guards views_

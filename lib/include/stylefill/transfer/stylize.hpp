@@ -26,7 +26,8 @@ struct CoreBlend {
 // bits): those on one DOF layout are blended at once (blend_groups of a batch), so every
 // database clip is read once for all of them. `own[t]` is clip_spectrum(target, its
 // DOFs) or null; `plans` hold the database's clip lengths, `target_plans` the targets'.
-// The caller has checked db.check_settings(settings), as stylize() does.
+// The caller has checked db.check_settings(settings) and db.serves(each target's DOFs),
+// as stylize() does.
 std::vector<CoreBlend> blend_core(std::span<const motion::Motion* const> targets,
                                   std::span<const ClipSpectrum* const> own, const StyleDb& db,
                                   const TransferSettings& settings, const spectral::FftPlans& plans,
