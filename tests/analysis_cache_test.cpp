@@ -3,6 +3,7 @@
 // the cached reference sums, and the bytes of a fill are the same with and without it.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -140,6 +141,58 @@ TEST_CASE("analysis cache: the first fill stores the reference sums, the second 
   CHECK(rows(b, "analysis_cache") == 0);
   fill(b);
   CHECK(rows(b, "analysis_cache") == 10);
+}
+
+TEST_CASE("library: a style loaded with on_decomposed hands it every clip once, from the cache or not, and what it keeps "
+          "stays until released") {
+  test::TempDir dir("keep-load");
+  const fs::path a = dir.path / "a.db";
+  make_procedural_corpus(a, 1, 3.0, 2);
+  fill(a);
+  fill(a, {.regenerate = true});  // stores every clip's DOFs
+  for (const library::CacheMode mode : {library::CacheMode::off, library::CacheMode::read}) {
+    CAPTURE(static_cast<int>(mode));
+    auto c = corpus::Corpus::open(a.string(), corpus::OpenMode::read_only);
+    REQUIRE(c.ok());
+    auto lib = library::StagedLibrary::open(*c, {}, "neutral", mode);
+    REQUIRE_MESSAGE(lib.ok(), lib.error().to_string());
+    std::string style;
+    std::vector<std::int64_t> want;
+    for (const transfer::LibraryClip& x : (*lib)->clips())
+      if (x.style != "neutral" && (style.empty() || x.style == style)) {
+        style = x.style;
+        want.push_back(x.id);
+      }
+    REQUIRE(!want.empty());
+    transfer::SpectraLayouts on;
+    for (const transfer::LibraryClip& x : (*lib)->clips())
+      if (x.motion) on.layout = x.motion->dofs;  // a neutral clip's
+    std::vector<std::int64_t> handed;
+    spectral::FftPlans plans;
+    const int hits_before = (*lib)->cache_counts().dofs_hits;  // the neutral clips', at open
+    REQUIRE((*lib)->load(style, [&](std::span<transfer::LibraryClip* const> chunk) {
+      for (const transfer::LibraryClip* x : chunk) {
+        handed.push_back(x->id);
+        CHECK_FALSE(x->motion->values.empty());  // decomposed
+      }
+      transfer::keep_spectra(chunk, on, plans, 1);
+    }).ok());
+    std::sort(handed.begin(), handed.end());
+    std::sort(want.begin(), want.end());
+    CHECK(handed == want);
+    const int hits = (*lib)->cache_counts().dofs_hits - hits_before;
+    CHECK(hits == (mode == library::CacheMode::read ? static_cast<int>(want.size()) : 0));
+    for (const transfer::LibraryClip& x : (*lib)->clips()) {
+      if (x.style != style) continue;
+      REQUIRE(x.motion);
+      CHECK(x.motion->values.empty());
+      REQUIRE(x.spectra);
+      CHECK(x.spectra->on_layout.n == x.motion->frame_count);
+    }
+    (*lib)->release(style);
+    for (const transfer::LibraryClip& x : (*lib)->clips())
+      if (x.style == style) CHECK((!x.motion && !x.spectra));
+  }
 }
 
 TEST_CASE("analysis cache: a fill reads only the frames it uses, and checks every clip it reads") {

@@ -285,66 +285,96 @@ TEST_CASE("style database: a target on other DOFs reads a view made once per lay
   CHECK_FALSE(same_bits(out.values, target->values));
 }
 
-TEST_CASE("style database: told its targets' layouts, a core database makes their views, lets the styled DOFs go, "
-          "and stylizes the same bits") {
+TEST_CASE("style database: clips that bring their spectra instead of their DOFs give the same bits, their views read "
+          "those spectra, and what they do not hold is refused") {
   TransferSettings st;
   std::vector<LibraryClip> clips = reuse_clips();
   clips[2].motion = without_dof(clips[2].motion, "LeftForeArm.log0");  // the layout lacks a DOF of the walk's
   const Animation walk = action("walk", 4.4);
   const std::vector<int> frames{walk.frame_count};
-  auto keeping = library::StyleSynthesizer::build(clips, "neutral", "proud", st, frames, 2);
-  REQUIRE(keeping.ok());
-  auto prepared = prepare_target(std::make_shared<const Animation>(walk), st, (*keeping)->db().reference());
+  auto full = library::StyleSynthesizer::build(clips, "neutral", "proud", st, frames, 2);
+  REQUIRE(full.ok());
+  auto prepared = prepare_target(std::make_shared<const Animation>(walk), st, (*full)->db().reference());
   REQUIRE(prepared.ok());
-  REQUIRE(prepared->motion->dofs != (*keeping)->db().layout());
-  const std::vector<std::vector<DofInfo>> layouts{prepared->motion->dofs};
-  auto dropping = library::StyleSynthesizer::build(clips, "neutral", "proud", st, frames, 2, nullptr, nullptr, layouts);
-  REQUIRE(dropping.ok());
-  const StyleDb& db = (*dropping)->db();
-  CHECK(db.layout_views() == 1);  // made at build
-  CHECK((*keeping)->db().layout_views() == 0);
-  for (std::size_t c = 0; c < db.clips().size(); ++c) {
-    const Motion& m = *db.clips()[c].motion;
-    const Motion& kept = *(*keeping)->db().clips()[c].motion;
-    CAPTURE(db.clips()[c].name);
-    CHECK(m.values.empty() == (db.clips()[c].style == "proud"));  // the styled clips' DOF values are gone
-    CHECK(m.dofs == kept.dofs);  // their shape stays
-    CHECK(m.frame_count == kept.frame_count);
+  // The styled clips keep their spectra on the database's layout and on the target's
+  // DOFs the layout lacks.
+  std::vector<const LibraryClip*> all;
+  for (const LibraryClip& c : clips) all.push_back(&c);
+  SpectraLayouts on{StyleDb::layout_of(all, "neutral", "proud"), {}};
+  CHECK(on.layout == (*full)->db().layout());
+  for (const DofInfo& d : prepared->motion->dofs)
+    if (std::find(on.layout.begin(), on.layout.end(), d) == on.layout.end()) on.extra.push_back(d);
+  REQUIRE_FALSE(on.extra.empty());
+  auto kept_with = [&](const SpectraLayouts& layouts) {
+    std::vector<LibraryClip> out = clips;
+    std::vector<LibraryClip*> styled;
+    for (LibraryClip& c : out)
+      if (c.style == "proud") styled.push_back(&c);
+    spectral::FftPlans plans;
+    keep_spectra(styled, layouts, plans, 2);
+    return out;
+  };
+  const std::vector<LibraryClip> kept = kept_with(on);
+  for (std::size_t c = 0; c < kept.size(); ++c) {
+    CAPTURE(kept[c].name);
+    const bool styled = kept[c].style == "proud";
+    CHECK(kept[c].motion->values.empty() == styled);  // the styled clips' DOFs are gone
+    CHECK((kept[c].spectra != nullptr) == styled);
+    CHECK(kept[c].motion->dofs == clips[c].motion->dofs);  // their shape stays
+    CHECK(kept[c].motion->frame_count == clips[c].motion->frame_count);
   }
+  auto lean = library::StyleSynthesizer::build(kept, "neutral", "proud", st, frames, 2);
+  REQUIRE(lean.ok());
+  const StyleDb& db = (*lean)->db();
+  CHECK(db.serves(prepared->motion->dofs));
   const transfer::PreparedTarget* one[] = {&*prepared};
-  const auto a = (*keeping)->run(one), b = (*dropping)->run(one);
+  const auto a = (*full)->run(one), b = (*lean)->run(one);
   REQUIRE(a[0].ok());
   REQUIRE(b[0].ok());
   CHECK(same_bits(a[0]->animation.values, b[0]->animation.values));
   CHECK(same_bits(a[0]->usage.clip_share, b[0]->usage.clip_share));
-  // A target on a layout it was not told of is refused by the database that let go, and
-  // stylized by the one that kept its DOFs.
-  auto other = prepare_target(std::make_shared<const Animation>(walk), st, db.reference(),
-                              without_dof(prepared->motion, "RightLeg.log1"));
-  REQUIRE(other.ok());
-  CHECK_FALSE(db.serves(other->motion->dofs, st.ratio_prior));
-  CHECK(db.serves(prepared->motion->dofs, st.ratio_prior));
-  CHECK(db.serves(db.layout(), st.ratio_prior));
-  CHECK((*keeping)->db().serves(other->motion->dofs, st.ratio_prior));
-  const transfer::PreparedTarget* two[] = {&*other, &*prepared};
-  const auto refused = (*dropping)->run(two);
+  // The view reads the kept clips' rows, and computes only the others'.
+  spectral::FftPlans view_plans;
+  for (const LibraryClip& c : db.clips()) view_plans.prepare(c.motion->frame_count);
+  const auto view = db.on_layout(prepared->motion->dofs, st.ratio_prior, view_plans);
+  REQUIRE(view);
+  for (std::size_t c = 0; c < db.clips().size(); ++c) CHECK(view->extra[c].R.empty() == (db.clips()[c].spectra != nullptr));
+  // Spectra kept without the target's extra DOF: the target is refused, by run() and by
+  // stylize() for core and segmented; a target on the layout is not.
+  auto short_db = library::StyleSynthesizer::build(kept_with({on.layout, {}}), "neutral", "proud", st, frames, 2);
+  REQUIRE(short_db.ok());
+  CHECK_FALSE((*short_db)->db().serves(prepared->motion->dofs));
+  CHECK((*short_db)->db().serves((*short_db)->db().layout()));
+  CHECK((*full)->db().serves(prepared->motion->dofs));
+  CHECK((*short_db)->db().on_layout(prepared->motion->dofs, st.ratio_prior, view_plans) == nullptr);
+  const auto refused = (*short_db)->run(one);
   REQUIRE_FALSE(refused[0].ok());
-  CHECK(refused[0].error().message.find("view") != std::string::npos);
-  REQUIRE(refused[1].ok());  // the others of the batch are stylized
-  CHECK(same_bits(refused[1]->animation.values, a[0]->animation.values));
-  CHECK((*keeping)->run(std::span<const transfer::PreparedTarget* const>(two, 1))[0].ok());
-  // stylize() refuses it too, for core and segmented (a path that does not chunk).
+  CHECK(refused[0].error().message.find("spectra") != std::string::npos);
   for (const Method m : {Method::core, Method::segmented}) {
     TransferSettings with = st;
     with.method = m;
     spectral::FftPlans plans;
     plans.prepare(walk.frame_count);
     for (const LibraryClip& c : db.clips()) plans.prepare(c.motion->frame_count);
-    Workspace ws(db, plans, with);
-    const auto r = stylize(*other->motion, db, with, plans, ws);
+    Workspace ws((*short_db)->db(), plans, with);
+    const auto r = stylize(*prepared->motion, (*short_db)->db(), with, plans, ws);
     REQUIRE_FALSE(r.ok());
-    CHECK(r.error().message.find("view") != std::string::npos);
+    CHECK(r.error().message.find("spectra") != std::string::npos);
   }
+  // Such a database serves the core blend only, and spectra kept on another layout than
+  // the database's are refused.
+  TransferSettings ranked = st;
+  ranked.selection = SourceSelection::power;
+  CHECK_FALSE(db.check_settings(ranked).ok());
+  TransferSettings windowed = st;
+  windowed.method = Method::windowed;
+  spectral::FftPlans plans;
+  const auto no_windows = StyleDb::build(kept, "neutral", "proud", windowed, plans);
+  REQUIRE_FALSE(no_windows.ok());
+  CHECK(no_windows.error().message.find("windowed") != std::string::npos);
+  const auto elsewhere = StyleDb::build(kept_with({prepared->motion->dofs, {}}), "neutral", "proud", st, plans);
+  REQUIRE_FALSE(elsewhere.ok());
+  CHECK(elsewhere.error().message.find("another layout") != std::string::npos);
 }
 
 TEST_CASE("target analysis: a target whose clip a database spectrum cached without phases gets its own, with them") {

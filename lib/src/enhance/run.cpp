@@ -7,6 +7,7 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <set>
 
 #include "stylefill/base/sha256.hpp"
 #include "stylefill/corpus/encoding.hpp"
@@ -236,20 +237,14 @@ class Fill {
       lap();
       if (group.style != loaded_style) {  // one style's groups are consecutive
         if (!loaded_style.empty()) library_->release(loaded_style);
-        if (Status st = library_->load(group.style); !st.ok()) return finish_writer(writer, st.take_error());
+        if (Status st = library_->load(group.style, keep_spectra_for(group.style)); !st.ok())
+          return finish_writer(writer, st.take_error());
         if (Status st = queue_cache_rows(); !st.ok()) return finish_writer(writer, st.take_error());
         loaded_style = group.style;
         report_.t_library += lap();
       }
       auto synth = synthesizer_for(group);
       if (!synth.ok()) return finish_writer(writer, synth.take_error());
-      // The style's last group has its database: the library lets go of the style's
-      // clips now, so that what the database let go of is freed before the stylize.
-      const std::size_t gi = static_cast<std::size_t>(&group - work_.groups.data());
-      if (gi + 1 == work_.groups.size() || work_.groups[gi + 1].style != group.style) {
-        library_->release(group.style);
-        loaded_style.clear();
-      }
       {
         std::vector<const transfer::LibraryClip*> kept;
         for (const transfer::LibraryClip& c : (*synth)->db().clips()) kept.push_back(&c);
@@ -336,6 +331,36 @@ class Fill {
     return e;
   }
 
+  // For the core blend, what load(style) keeps of the style's clips instead of their
+  // DOFs (transfer::keep_spectra): per skeleton, their spectra on its database's layout
+  // and on the DOFs its targets have that the layout lacks. Null for the windowed
+  // methods and the other selections, which read the DOFs.
+  library::StagedLibrary::OnDecomposed keep_spectra_for(const std::string& style) {
+    if (transfer::uses_windows(o_.settings.method) || o_.settings.selection != transfer::SourceSelection::blend) return {};
+    auto on = std::make_shared<std::map<std::string, transfer::SpectraLayouts>>();
+    auto read = std::make_shared<std::set<std::int64_t>>();  // the clips a database of the style reads
+    for (const WorkGroup& g : work_.groups) {
+      if (g.style != style) continue;
+      transfer::SpectraLayouts& l = (*on)[g.skeleton];
+      const auto from = style_database_clips(library_->clips(), report_.plan.neutral, style, g.skeleton);
+      for (const transfer::LibraryClip* c : from) read->insert(c->id);
+      l.layout = transfer::StyleDb::layout_of(from, report_.plan.neutral, style);
+      for (const WorkItem& it : g.items)
+        for (const motion::DofInfo& d : it.target->motion->dofs)
+          if (std::find(l.layout.begin(), l.layout.end(), d) == l.layout.end() &&
+              std::find(l.extra.begin(), l.extra.end(), d) == l.extra.end())
+            l.extra.push_back(d);
+    }
+    return [this, on, read](std::span<transfer::LibraryClip* const> chunk) {
+      for (const auto& [skeleton, layouts] : *on) {
+        std::vector<transfer::LibraryClip*> of;
+        for (transfer::LibraryClip* c : chunk)
+          if (c->skeleton == skeleton && read->count(c->id)) of.push_back(c);
+        if (!of.empty()) transfer::keep_spectra(of, layouts, *plans_, threads_);
+      }
+    };
+  }
+
   // The database of one group: the neutral clips and the style's of its skeleton.
   Result<std::unique_ptr<library::StyleSynthesizer>> synthesizer_for(const WorkGroup& group) {
     const std::vector<const transfer::LibraryClip*> from =
@@ -343,14 +368,9 @@ class Fill {
     std::vector<transfer::LibraryClip> clips;
     for (const transfer::LibraryClip* c : from) clips.push_back(*c);
     std::vector<int> lengths;
-    std::vector<std::vector<motion::DofInfo>> layouts;
-    for (const WorkItem& it : group.items) {
-      lengths.push_back(it.target->motion->frame_count);
-      if (std::find(layouts.begin(), layouts.end(), it.target->motion->dofs) == layouts.end())
-        layouts.push_back(it.target->motion->dofs);
-    }
+    for (const WorkItem& it : group.items) lengths.push_back(it.target->motion->frame_count);
     return library::StyleSynthesizer::build(std::move(clips), report_.plan.neutral, group.style, o_.settings, lengths,
-                                            threads_, plans_, &spectra_, layouts);
+                                            threads_, plans_, &spectra_);
   }
 
   // Prepares the round's targets not prepared yet (their channels read from SQLite on

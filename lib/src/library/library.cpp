@@ -225,7 +225,8 @@ Result<std::unique_ptr<StagedLibrary>> StagedLibrary::open(const corpus::Corpus&
   return lib;
 }
 
-Status StagedLibrary::decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which) {
+Status StagedLibrary::decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which,
+                                     const OnDecomposed& on_decomposed) {
   std::vector<std::size_t> wanted;
   for (std::size_t i = 0; i < clips_.size(); ++i)
     if (!clips_[i].motion && which(clips_[i])) wanted.push_back(i);
@@ -256,16 +257,19 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
                                                   settings_, references_.at(clips_[i].skeleton)});
         if (m.ok()) decoded[k] = std::move(m).value();
       }
+      std::vector<transfer::LibraryClip*> done;
       for (std::size_t k = begin; k < end; ++k) {
         if (decoded[k - begin]) {
           ac->note_hit();
           clips_[wanted[k]].motion = std::make_shared<const motion::Motion>(std::move(*decoded[k - begin]));
           kept_[wanted[k]].reset();  // channels kept by open() are not needed any more
+          done.push_back(&clips_[wanted[k]]);
         } else {
           if (rows[k - begin]) ac->note_damaged();
           remaining.push_back(wanted[k]);
         }
       }
+      if (on_decomposed && !done.empty()) on_decomposed(done);
     }
   } else {
     remaining = wanted;
@@ -310,6 +314,7 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
         checksums[k] = AnalysisCache::checksum(payloads[k]);
       }
     }
+    std::vector<transfer::LibraryClip*> done;
     for (std::size_t k = 0; k < motions.size(); ++k) {
       transfer::LibraryClip& c = clips_[todo[begin + k]];
       if (!motions[k]->ok()) {
@@ -320,7 +325,9 @@ Status StagedLibrary::decompose_where(const std::function<bool(const transfer::L
       }
       c.motion = std::make_shared<const motion::Motion>(std::move(*motions[k]).value());
       if (!payloads[k].empty()) ac->stage_dofs(c.id, keys[todo[begin + k]], std::move(payloads[k]), std::move(checksums[k]));
+      done.push_back(&c);
     }
+    if (on_decomposed && !done.empty()) on_decomposed(done);
   }
   return {};
 }
@@ -329,14 +336,17 @@ std::size_t StagedLibrary::kept_clips() const {
   return static_cast<std::size_t>(std::count_if(kept_.begin(), kept_.end(), [](const auto& k) { return k.has_value(); }));
 }
 
-Status StagedLibrary::load(const std::string& style) {
-  return decompose_where([&](const transfer::LibraryClip& c) { return c.style == style; });
+Status StagedLibrary::load(const std::string& style, const OnDecomposed& on_decomposed) {
+  return decompose_where([&](const transfer::LibraryClip& c) { return c.style == style; }, on_decomposed);
 }
 
 void StagedLibrary::release(const std::string& style) {
   if (style == neutral_) return;  // every style needs them
   for (auto& c : clips_)
-    if (c.style == style) c.motion.reset();
+    if (c.style == style) {
+      c.motion.reset();
+      c.spectra.reset();
+    }
 }
 
 Status StagedLibrary::load_all() {

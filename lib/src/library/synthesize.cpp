@@ -13,13 +13,11 @@ Result<std::unique_ptr<StyleSynthesizer>> StyleSynthesizer::build(std::vector<tr
                                                                   const transfer::TransferSettings& settings,
                                                                   std::span<const int> target_frames, int threads,
                                                                   std::shared_ptr<spectral::FftPlans> plans,
-                                                                  transfer::SpectrumCache* spectra,
-                                                                  std::span<const std::vector<motion::DofInfo>> target_layouts) {
+                                                                  transfer::SpectrumCache* spectra) {
   std::unique_ptr<StyleSynthesizer> s(new StyleSynthesizer());
   s->settings_ = settings;
   s->plans_ = plans ? std::move(plans) : std::make_shared<spectral::FftPlans>();
-  SF_ASSIGN(s->db_,
-            transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_, spectra, target_layouts));
+  SF_ASSIGN(s->db_, transfer::StyleDb::build(std::move(clips), neutral, style, settings, *s->plans_, spectra));
   for (int n : target_frames) s->plans_->prepare(n);
   for (std::size_t c = 0; c < s->db_->clips().size(); ++c)
     if (s->db_->clips()[c].style == neutral)
@@ -64,13 +62,12 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
       !transfer::uses_windows(settings_.method) && settings_.selection == transfer::SourceSelection::blend;
   // A database whose neutral amplitudes pass blend_chunk_bytes_ is large: its blends pay
   // for chunks (below: they stay in cache from one target to the next otherwise), and a
-  // view of it on another DOF layout (StyleDb::on_layout, once per layout) not made by
-  // build() is made here, before the parallel region, on every thread instead of one
-  // while the others wait.
+  // view of it on another DOF layout (StyleDb::on_layout, once per layout) is made here,
+  // before the parallel region, on every thread instead of one while the others wait.
   const bool large = neutral_bytes_ > blend_chunk_bytes_;
   if (blend && large)
     for (const transfer::PreparedTarget* t : targets)
-      if (t->motion->dofs != db_->layout() && db_->serves(t->motion->dofs, settings_.ratio_prior))
+      if (t->motion->dofs != db_->layout() && db_->serves(t->motion->dofs))
         (void)db_->on_layout(t->motion->dofs, settings_.ratio_prior, *plans_);
   // A job the database refuses goes one by one, and each target reports the refusal.
   if (!blend || settings_.method != transfer::Method::core || !db_->check_settings(settings_).ok())
@@ -82,18 +79,17 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   // Core with the blend reads every neutral clip of the database per target: the targets
   // go in chunks, longest first, whose blends are made at once (blend_core reads each
   // clip once for the chunk and gives every target the bits it gets alone).
-  // A target on DOFs the database no longer serves (its styled DOFs let go before a view
-  // for them was made) is refused.
+  // A target on DOFs the database does not serve (StyleDb::serves) is refused.
   const int n = static_cast<int>(targets.size());
   std::vector<std::optional<Result<transfer::ClipResult>>> results(n);
   std::vector<int> order;
   for (int i = 0; i < n; ++i) {
-    if (db_->serves(targets[i]->motion->dofs, settings_.ratio_prior)) {
+    if (db_->serves(targets[i]->motion->dofs)) {
       order.push_back(i);
       continue;
     }
-    results[i] = make_error(ErrorCode::internal, "stylize: the style database was built without a view on this target's "
-                                                 "DOF layout, and has let go of the styled clips' DOFs it would need");
+    results[i] = make_error(ErrorCode::internal, "stylize: the style database keeps no spectra on some of this target's "
+                                                 "DOFs, and has let go of the clips' DOFs it would need");
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return targets[a]->frame_count > targets[b]->frame_count; });

@@ -48,9 +48,9 @@ ClipSpectrum clip_spectrum(const Motion& m, const std::vector<DofInfo>& layout, 
   cs.mean.assign(D, 0.0);
   const spectral::FftPlanPair* plan = plans.find(cs.n);
   assert(plan && "FFT plan not prepared for this length");
+  assert(m.values.size() == m.dofs.size() * static_cast<std::size_t>(m.frame_count) && "a clip's shape, without its DOFs");
   std::vector<double> sig(cs.n);
   for (int d = 0; d < D; ++d) {
-    assert(m.values.size() == m.dofs.size() * static_cast<std::size_t>(m.frame_count) && "a clip's shape, without its DOFs");
     if (!dof_signal(m, layout[d], sig)) continue;
     cs.present[d] = 1;
     std::span<double> R(cs.R.data() + static_cast<std::size_t>(d) * cs.bins, cs.bins);

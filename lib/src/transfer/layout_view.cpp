@@ -1,16 +1,26 @@
 #include <algorithm>
-#include <cassert>
 #include <optional>
 
 #include "stylefill/transfer/style_db.hpp"
 
 namespace stylefill::transfer {
 
+namespace {
+
+// The row of `dof` in a clip's kept spectra on the DOFs its database's layout lacks
+// (which hold it: StyleDb::serves).
+int kept_row(const KeptSpectra& kept, const motion::DofInfo& dof) {
+  return static_cast<int>(std::find(kept.extra_layout.begin(), kept.extra_layout.end(), dof) - kept.extra_layout.begin());
+}
+
+}  // namespace
+
 std::shared_ptr<const LayoutView> StyleDb::on_layout(const std::vector<motion::DofInfo>& dofs, double ratio_prior,
                                                      const spectral::FftPlans& plans) const {
   std::lock_guard<std::mutex> lock(views_mutex_);
   for (const auto& v : views_)
     if (v->serves(dofs, ratio_prior)) return v;
+  if (!serves(dofs)) return nullptr;
   auto view = std::make_shared<LayoutView>();
   view->dofs = dofs;
   view->ratio_prior = ratio_prior;
@@ -28,8 +38,6 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const std::vector<motion::D
       missing.push_back(dofs[d]);
     }
   }
-  // The DOFs the layout lacks are read from the clips: not from those let go (serves()).
-  assert(missing.empty() || !styled_dofs_dropped_);
   view->spectra.resize(clips_.size());
   view->extra.resize(missing.empty() ? 0 : clips_.size());
   std::vector<std::vector<double>> power(clips_.size());
@@ -41,7 +49,10 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const std::vector<motion::D
 #pragma omp for schedule(dynamic, 8)
     for (int c = 0; c < C; ++c) {
       const ClipSpectrum& base = *spectra_[c];
-      if (!missing.empty()) view->extra[c] = clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
+      const KeptSpectra* kept = clips_[c].spectra.get();
+      // A clip whose DOFs were let go brings its spectra on the DOFs the layout lacks
+      // (serves() checked that they hold these); the others are computed.
+      if (!missing.empty() && !kept) view->extra[c] = clip_spectrum(*clips_[c].motion, missing, plans, *scratch, false);
       ClipSpectrum& out = view->spectra[c];
       out.n = base.n;
       out.bins = base.bins;
@@ -50,8 +61,8 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const std::vector<motion::D
       out.mean.assign(D, 0.0);
       out.rows.assign(D, nullptr);
       for (int d = 0; d < D; ++d) {
-        const ClipSpectrum& from = row[d] >= 0 ? base : view->extra[c];
-        const int j = row[d] >= 0 ? row[d] : missing_row[d];
+        const ClipSpectrum& from = row[d] >= 0 ? base : kept ? kept->extra : view->extra[c];
+        const int j = row[d] >= 0 ? row[d] : kept ? kept_row(*kept, dofs[d]) : missing_row[d];
         out.present[d] = from.present[j];
         out.mean[d] = from.mean[j];
         out.rows[d] = from.amplitudes(j).data();

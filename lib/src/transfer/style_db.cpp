@@ -55,16 +55,17 @@ std::vector<std::array<int, 2>> StyleDb::pair_indices() const {
 
 Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
-                                                      spectral::FftPlans& plans, SpectrumCache* cache,
-                                                      std::span<const std::vector<motion::DofInfo>> target_layouts) {
+                                                      spectral::FftPlans& plans, SpectrumCache* cache) {
   auto db = std::make_shared<StyleDb>();
   db->style_ = style;
   db->neutral_ = neutral;
   db->power_ = settings.power;
   db->built_ = settings;
   SF_TRY(db->keep_clips(std::move(clips)));
+  if (uses_windows(settings.method) && db->kept_spectra_)
+    return make_error(ErrorCode::internal, "a windowed style database needs its clips' DOFs, and some were let go");
   SF_TRY(db->check_clips(plans));
-  db->make_spectra(plans, cache);
+  SF_TRY(db->make_spectra(plans, cache));
   // Per-frame signals and DTW paths only for what reads them: the window caches, and
   // their DTW pairing. The core method reads whole-clip spectra only.
   const bool windowed = uses_windows(settings.method);
@@ -72,32 +73,51 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   if (windowed)
     for (const auto& c : db->clips_) signals.push_back(dof_signals(*c.motion, db->layout_));
   db->make_pairs(windowed);
-  if (!windowed && settings.selection == SourceSelection::blend) {
-    db->group_pair_postures();
-    if (!target_layouts.empty()) db->make_views_and_drop_styled_dofs(target_layouts, plans);
-  }
+  if (!windowed && settings.selection == SourceSelection::blend) db->group_pair_postures();
   if (!windowed) return std::shared_ptr<const StyleDb>(std::move(db));
   if (settings.pairing == Pairing::dtw) db->align_pairs(signals);
   SF_TRY(db->make_window_index(signals));
   return std::shared_ptr<const StyleDb>(std::move(db));
 }
 
-Status StyleDb::keep_clips(std::vector<LibraryClip> clips) {
-  // Keep the clips of actions that have both styles, in an order that depends on the
-  // clips alone (not their ids, which depend on the import order).
+namespace {
+
+// The clips of actions that have both styles, in an order that depends on the clips
+// alone (not their ids, which depend on the import order).
+std::vector<const LibraryClip*> usable_in_order(std::span<const LibraryClip* const> clips, const std::string& neutral,
+                                                const std::string& style) {
   std::map<std::string, std::pair<bool, bool>> has;
-  for (const auto& c : clips) {
-    if (c.style == neutral_) has[c.action].first = true;
-    if (c.style == style_) has[c.action].second = true;
+  for (const LibraryClip* c : clips) {
+    if (c->style == neutral) has[c->action].first = true;
+    if (c->style == style) has[c->action].second = true;
   }
-  std::sort(clips.begin(), clips.end(), [](const LibraryClip& a, const LibraryClip& b) {
-    return std::tie(a.action, a.style, a.take, a.name) < std::tie(b.action, b.style, b.take, b.name);
-  });
-  for (auto& c : clips) {
-    const auto it = has.find(c.action);
+  std::vector<const LibraryClip*> out;
+  for (const LibraryClip* c : clips) {
+    const auto it = has.find(c->action);
     if (it == has.end() || !it->second.first || !it->second.second) continue;
-    if (c.style != neutral_ && c.style != style_) continue;
-    clips_.push_back(std::move(c));
+    if (c->style == neutral || c->style == style) out.push_back(c);
+  }
+  std::sort(out.begin(), out.end(), [](const LibraryClip* a, const LibraryClip* b) {
+    return std::tie(a->action, a->style, a->take, a->name) < std::tie(b->action, b->style, b->take, b->name);
+  });
+  return out;
+}
+
+}  // namespace
+
+std::vector<motion::DofInfo> StyleDb::layout_of(std::span<const LibraryClip* const> clips, const std::string& neutral,
+                                                const std::string& style) {
+  for (const LibraryClip* c : usable_in_order(clips, neutral, style))
+    if (c->style == neutral) return c->motion->dofs;
+  return {};
+}
+
+Status StyleDb::keep_clips(std::vector<LibraryClip> clips) {
+  std::vector<const LibraryClip*> all;
+  for (const LibraryClip& c : clips) all.push_back(&c);
+  for (const LibraryClip* c : usable_in_order(all, neutral_, style_)) {
+    clips_.push_back(*c);
+    kept_spectra_ = kept_spectra_ || c->spectra != nullptr;
   }
   if (clips_.empty())
     return make_error(ErrorCode::not_found, "style '" + style_ + "' exists in no action that also has '" + neutral_ +
@@ -137,9 +157,13 @@ Status StyleDb::check_clips(spectral::FftPlans& plans) {
   return {};
 }
 
-void StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache) {
-  // Whole-clip spectra (the neutral clips' from the cache when it has them) and power,
-  // clip by clip in parallel.
+Status StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache) {
+  // Whole-clip spectra (the neutral clips' from the cache when it has them, a clip's kept
+  // ones when its DOFs were let go) and power, clip by clip in parallel.
+  for (const LibraryClip& c : clips_)
+    if (c.spectra && c.spectra->layout != layout_)
+      return make_error(ErrorCode::internal, "clip '" + c.name + "' kept its spectra on another layout than its "
+                                             "style database's, and its DOFs were let go");
   const int C = static_cast<int>(clips_.size());
   spectra_.resize(C);
   clip_power_.resize(C);
@@ -149,8 +173,10 @@ void StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache
 #pragma omp for schedule(dynamic)
     for (int i = 0; i < C; ++i) {
       const LibraryClip& c = clips_[i];
-      const bool shared = cache && c.style == neutral_;
-      std::shared_ptr<const ClipSpectrum> s = shared ? cache->find(c.motion, layout_) : nullptr;
+      const bool shared = cache && c.style == neutral_ && !c.spectra;
+      std::shared_ptr<const ClipSpectrum> s = c.spectra ? std::shared_ptr<const ClipSpectrum>(c.spectra, &c.spectra->on_layout)
+                                              : shared  ? cache->find(c.motion, layout_)
+                                                        : nullptr;
       if (!s) {
         if (!scratch) scratch.emplace(plans.max_length());
         // No phases: the blend reads amplitudes and means (a target's phases are
@@ -162,6 +188,7 @@ void StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache
       spectra_[i] = std::move(s);
     }
   }
+  return {};
 }
 
 void StyleDb::make_pairs(bool windowed) {
@@ -222,31 +249,18 @@ void StyleDb::group_pair_postures() {
   grouped_ = true;
 }
 
-void StyleDb::make_views_and_drop_styled_dofs(std::span<const std::vector<motion::DofInfo>> target_layouts,
-                                              const spectral::FftPlans& plans) {
-  for (const auto& dofs : target_layouts)
-    if (dofs != layout_) (void)on_layout(dofs, built_.ratio_prior, plans);
-  for (LibraryClip& c : clips_) {
-    if (c.style == neutral_) continue;
-    auto shape = std::make_shared<motion::Motion>();
-    const motion::Motion& m = *c.motion;
-    shape->skeleton = m.skeleton;
-    shape->frame_time = m.frame_time;
-    shape->frame_count = m.frame_count;
-    shape->settings = m.settings;
-    shape->dofs = m.dofs;
-    shape->reference = m.reference;
-    c.motion = std::move(shape);
+bool StyleDb::serves(const std::vector<motion::DofInfo>& dofs) const {
+  if (!kept_spectra_) return true;
+  // A view reads the DOFs the layout lacks from each clip: from its kept spectra, if any.
+  auto has = [](const std::vector<motion::DofInfo>& in, const motion::DofInfo& d) {
+    return std::find(in.begin(), in.end(), d) != in.end();
+  };
+  for (const motion::DofInfo& d : dofs) {
+    if (has(layout_, d)) continue;
+    for (const LibraryClip& c : clips_)
+      if (c.spectra && !has(c.spectra->extra_layout, d)) return false;
   }
-  styled_dofs_dropped_ = true;
-}
-
-bool StyleDb::serves(const std::vector<motion::DofInfo>& dofs, double ratio_prior) const {
-  // A view on DOFs the layout all has reads no clip's DOFs: it can always be made.
-  const auto in_layout = [&](const motion::DofInfo& d) { return std::find(layout_.begin(), layout_.end(), d) != layout_.end(); };
-  if (!styled_dofs_dropped_ || std::all_of(dofs.begin(), dofs.end(), in_layout)) return true;
-  std::lock_guard<std::mutex> lock(views_mutex_);
-  return std::any_of(views_.begin(), views_.end(), [&](const auto& v) { return v->serves(dofs, ratio_prior); });
+  return true;
 }
 
 void StyleDb::align_pairs(const std::vector<DofSignals>& signals) {
@@ -447,6 +461,10 @@ Status StyleDb::check_settings(const TransferSettings& job) const {
     if (job.method == Method::generalized && built_.method != Method::generalized)
       return mismatch("method", to_string(built_.method) + " (no window phases)", to_string(job.method));
   }
+  if (kept_spectra_ && job.selection != SourceSelection::blend)
+    return make_error(ErrorCode::validation, "the style database for '" + style_ +
+                                                 "' keeps some clips' spectra instead of their DOFs, which serves the "
+                                                 "core blend only; build it from decomposed clips for this transfer");
   if (job.power.include_dc != built_.power.include_dc)
     return mismatch("power include_dc", built_.power.include_dc ? "true" : "false", job.power.include_dc ? "true" : "false");
   return {};

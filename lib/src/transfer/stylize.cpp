@@ -41,7 +41,10 @@ struct BlendInputs {
 void blend_inputs(const motion::Motion& target, const Eigen::VectorXd& power, const StyleDb& db,
                   const TransferSettings& settings, const spectral::FftPlans& plans, BlendInputs& in) {
   const bool same = target.dofs == db.layout();
-  if (!same) in.view = db.on_layout(target.dofs, settings.ratio_prior, plans);
+  if (!same) {
+    in.view = db.on_layout(target.dofs, settings.ratio_prior, plans);
+    assert(in.view && "a target the database does not serve (stylize checks)");
+  }
   in.spectra.resize(db.clips().size());
   for (std::size_t c = 0; c < in.spectra.size(); ++c)
     in.spectra[c] = same ? &db.clip_spectrum_of(static_cast<int>(c)) : &in.view->spectra[c];
@@ -209,9 +212,9 @@ std::vector<CoreBlend> blend_core(std::span<const motion::Motion* const> targets
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                                const spectral::FftPlans& plans, Workspace& workspace, const TargetAnalysis& analysis) {
   SF_TRY(db.check_settings(settings));
-  if (!db.serves(target.dofs, settings.ratio_prior))
-    return make_error(ErrorCode::internal, "stylize: the style database was built without a view on this target's DOF "
-                                           "layout, and has let go of the styled clips' DOFs it would need");
+  if (!db.serves(target.dofs))
+    return make_error(ErrorCode::internal, "stylize: the style database keeps no spectra on some of this target's DOFs, "
+                                           "and has let go of the clips' DOFs it would need");
   StylizeOutcome out{target, {}};
   // A spectrum of another shape cannot be the target's (its content is the caller's word).
   if (analysis.spectrum && (analysis.spectrum->n != target.frame_count ||

@@ -74,9 +74,14 @@ class StagedLibrary {
                                                      const motion::MotionSettings& settings,
                                                      const std::string& neutral, CacheMode cache = CacheMode::off,
                                                      std::size_t keep_bytes = kDefaultKeepBytes);
-  // Every captured clip in canonical order; `motion` is set for neutral clips and loaded styles.
+  // Every captured clip in canonical order; `motion` is set for neutral clips and loaded
+  // styles (a shape only, with `spectra`, where load's on_decomposed kept spectra).
   const std::vector<transfer::LibraryClip>& clips() const { return clips_; }
-  Status load(const std::string& style);
+  // Decomposes the style's clips. `on_decomposed`, if given, gets each chunk of them as
+  // soon as it is decomposed (on this thread), to replace their DOFs by what it keeps
+  // (transfer::keep_spectra), so that the style's DOFs are never all held at once.
+  using OnDecomposed = std::function<void(std::span<transfer::LibraryClip* const>)>;
+  Status load(const std::string& style, const OnDecomposed& on_decomposed = {});
   void release(const std::string& style);
   // Clips whose channels open() kept and no load() has decomposed yet.
   std::size_t kept_clips() const;
@@ -89,7 +94,8 @@ class StagedLibrary {
 
  private:
   StagedLibrary() = default;
-  Status decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which);
+  Status decompose_where(const std::function<bool(const transfer::LibraryClip&)>& which,
+                         const OnDecomposed& on_decomposed = {});
   const corpus::Corpus* corpus_ = nullptr;
   motion::MotionSettings settings_;
   std::string neutral_;

@@ -24,15 +24,15 @@ class StyleSynthesizer {
   // (omp_get_max_threads() when 0). `plans`, if given, is shared with other
   // synthesizers built one after another (a fill plans each clip length once); none of
   // them may be built while another runs. `spectra`, if given, shares the neutral
-  // clips' spectra between them (transfer::SpectrumCache). `target_layouts`, if given,
-  // are the DOF layouts of every target run() will get: the core blend's database then
-  // makes their views and lets go of its styled clips' DOFs (StyleDb::build), and run()
-  // refuses a target on a layout it then cannot serve (StyleDb::serves).
-  static Result<std::unique_ptr<StyleSynthesizer>> build(
-      std::vector<transfer::LibraryClip> clips, const std::string& neutral, const std::string& style,
-      const transfer::TransferSettings& settings, std::span<const int> target_frames, int threads = 0,
-      std::shared_ptr<spectral::FftPlans> plans = nullptr, transfer::SpectrumCache* spectra = nullptr,
-      std::span<const std::vector<motion::DofInfo>> target_layouts = {});
+  // clips' spectra between them (transfer::SpectrumCache). Clips may bring their spectra
+  // instead of their DOFs (transfer::keep_spectra): run() then refuses a target on DOFs
+  // they do not hold (StyleDb::serves).
+  static Result<std::unique_ptr<StyleSynthesizer>> build(std::vector<transfer::LibraryClip> clips,
+                                                         const std::string& neutral, const std::string& style,
+                                                         const transfer::TransferSettings& settings,
+                                                         std::span<const int> target_frames, int threads = 0,
+                                                         std::shared_ptr<spectral::FftPlans> plans = nullptr,
+                                                         transfer::SpectrumCache* spectra = nullptr);
 
   // Stylizes every target (the largest first, results in input order). `on_result`,
   // if set, runs on the worker thread right after clip i is done (encode, hash).

@@ -29,7 +29,8 @@ struct ClipSpectrum {
   std::vector<double> R, A;     // [dof][bin]
   std::vector<double> mean;     // signed mean per DOF
   // When not empty, DOF d's amplitudes are the `bins` values at rows[d], held elsewhere
-  // (a LayoutView's: in its database's spectra or its own `extra`), and R and A are empty.
+  // (a LayoutView's: in its database's spectra, its own `extra` or a clip's
+  // KeptSpectra), and R and A are empty.
   std::vector<const double*> rows;
   // Whether phases(d) may be read: A holds every DOF's bins.
   bool has_phases() const { return rows.empty() && A.size() == present.size() * static_cast<std::size_t>(bins); }

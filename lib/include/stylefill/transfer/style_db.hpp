@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,14 @@
 
 namespace stylefill::transfer {
 
+// What a core blend reads of a clip whose DOFs were let go (keep_spectra): its
+// whole-clip spectra without phases on a database's layout, and on the DOFs its targets
+// have that the layout lacks (`extra_layout`, for the database's views; may be empty).
+struct KeptSpectra {
+  std::vector<motion::DofInfo> layout, extra_layout;
+  ClipSpectrum on_layout, extra;
+};
+
 // A clip the database may draw on, with the labels provenance needs.
 struct LibraryClip {
   std::int64_t id = 0;
@@ -32,7 +41,23 @@ struct LibraryClip {
   std::shared_ptr<const motion::Motion> motion;
   std::string skeleton;  // skeleton identity (a hash); a StyleDb uses one skeleton
   std::string take;
+  // Set when `motion` is the clip's shape only (skeleton, length, frame time, DOFs and
+  // reference; no values): what keep_spectra kept of it instead.
+  std::shared_ptr<const KeptSpectra> spectra;
 };
+
+// The DOFs keep_spectra keeps a clip's spectra on: a database's layout
+// (StyleDb::layout_of), and the DOFs its targets have that the layout lacks.
+struct SpectraLayouts {
+  std::vector<motion::DofInfo> layout, extra;
+};
+
+// Replaces each clip's DOFs by their spectra on `on` (LibraryClip::spectra, the motion
+// kept as its shape), in parallel on `threads`: a fill's styled clips, so that a style's
+// DOFs are never all held at once. Prepares `plans` for their lengths, so nothing else
+// may use `plans` meanwhile. A database built from such clips serves the core blend only
+// (StyleDb::check_settings).
+void keep_spectra(std::span<LibraryClip* const> clips, const SpectraLayouts& on, spectral::FftPlans& plans, int threads);
 
 // A neutral clip and a styled clip of the same action.
 struct StylePair {
@@ -98,10 +123,12 @@ struct LayoutView {
   std::vector<motion::DofInfo> dofs;
   double ratio_prior = 0;
   // Per clip of the database, on `dofs`: present and means copied, amplitudes referenced
-  // (ClipSpectrum::rows) in the database's spectra, or in `extra` for the DOFs its
-  // layout lacks. Valid while the database lives (it holds its views).
+  // (ClipSpectrum::rows) in the database's spectra, or for the DOFs its layout lacks in
+  // `extra` or the clip's KeptSpectra. Valid while the database lives (it holds its views).
   std::vector<ClipSpectrum> spectra;
-  std::vector<ClipSpectrum> extra;  // per clip: clip_spectrum on the DOFs the layout lacks (none if it lacks none)
+  // Per clip: clip_spectrum on the DOFs the layout lacks (none if it lacks none; empty
+  // for a clip with KeptSpectra).
+  std::vector<ClipSpectrum> extra;
   // The pairs grouped by neutral clip with their postures (pair_delta with with_dR
   // false, on `dofs`) summed, and their ratios when the database's ac_policy reads them
   // (else `ratio_prior` changes nothing, and one view serves every prior); the postures
@@ -121,24 +148,24 @@ class StyleDb {
   // planner lock, spectral/sliding.hpp); window caches only for the windowed
   // methods (core reads none). Fails if no action has both S and neutral. `spectra`, if
   // given, serves the neutral clips' whole-clip spectra computed by an earlier build and
-  // keeps the new ones (the same numbers either way). `target_layouts`, for the core
-  // blend, are the DOF layouts of every target to come: their views (on_layout) are made
-  // now, and then the styled clips' DOF values, which nothing reads after that, are let
-  // go (styled_dofs_dropped(): their LibraryClip::motion keeps the clip's shape, its
-  // skeleton, length, frame time, DOFs and reference, and no values).
+  // keeps the new ones (the same numbers either way). Clips whose DOFs were let go
+  // (keep_spectra) bring their spectra, on the layout the database gets; a windowed
+  // database needs every clip's DOFs.
   static Result<std::shared_ptr<const StyleDb>> build(std::vector<LibraryClip> clips, const std::string& neutral,
                                                       const std::string& style, const TransferSettings& settings,
-                                                      spectral::FftPlans& plans, SpectrumCache* spectra = nullptr,
-                                                      std::span<const std::vector<motion::DofInfo>> target_layouts = {});
+                                                      spectral::FftPlans& plans, SpectrumCache* spectra = nullptr);
+  // The layout build() gives a database of `clips`: the DOFs of its first neutral clip,
+  // which must be decomposed; empty when no action has both styles.
+  static std::vector<motion::DofInfo> layout_of(std::span<const LibraryClip* const> clips, const std::string& neutral,
+                                                const std::string& style);
 
   const std::string& style() const { return style_; }
   const std::string& neutral() const { return neutral_; }  // the corpus's neutral style
   const std::vector<motion::DofInfo>& layout() const { return layout_; }
   // The rotation reference every clip was decomposed with; decompose targets with it.
   const motion::RotationReferencePtr& reference() const { return reference_; }
-  // The clips; a styled clip's motion has no values once styled_dofs_dropped().
+  // The clips; one with `spectra` set has a motion without values (keep_spectra).
   const std::vector<LibraryClip>& clips() const { return clips_; }
-  bool styled_dofs_dropped() const { return styled_dofs_dropped_; }
   const std::vector<StylePair>& pairs() const { return pairs_; }
   // Every pair as (styled, neutral) clip indices, in pairs() order (blend_pairs' form).
   std::vector<std::array<int, 2>> pair_indices() const;
@@ -189,13 +216,13 @@ class StyleDb {
   // first call for those DOFs and `ratio_prior` and kept with the database: the targets
   // of one clip share it, instead of each recomputing every clip's spectra. Thread safe
   // (the first caller makes it, the others wait). `plans` must hold the clips' lengths.
-  // Once the styled DOFs are let go, a view on DOFs the layout lacks is only one made
-  // before (serves()); the caller must not ask for another.
+  // Null for DOFs it does not serve().
   std::shared_ptr<const LayoutView> on_layout(const std::vector<motion::DofInfo>& dofs, double ratio_prior,
                                               const spectral::FftPlans& plans) const;
-  // Whether a target on `dofs` can be stylized with `ratio_prior`: always, unless build()
-  // let the styled DOFs go; then on DOFs the layout all has, or on a view made before.
-  bool serves(const std::vector<motion::DofInfo>& dofs, double ratio_prior) const;
+  // Whether a target on `dofs` can be stylized: always, unless some clips' DOFs were let
+  // go (keep_spectra); then when their kept spectra hold every DOF of `dofs` that the
+  // layout lacks.
+  bool serves(const std::vector<motion::DofInfo>& dofs) const;
   // How many views on_layout has made so far.
   std::size_t layout_views() const {
     std::lock_guard<std::mutex> lock(views_mutex_);
@@ -209,13 +236,10 @@ class StyleDb {
   // posture for the windowed methods), and what the method reads of them.
   Status keep_clips(std::vector<LibraryClip> clips);
   Status check_clips(spectral::FftPlans& plans);
-  void make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache);
+  Status make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache);
   void make_pairs(bool windowed);
   // Core blend: every pair's posture and ratio summed into its neutral clip's group.
   void group_pair_postures();
-  // Core blend with its targets' layouts known: their views, then the styled DOFs let go.
-  void make_views_and_drop_styled_dofs(std::span<const std::vector<motion::DofInfo>> target_layouts,
-                                       const spectral::FftPlans& plans);
   // Pairing::dtw: each pair's frame match by DTW of its clips' DOF signals.
   void align_pairs(const std::vector<DofSignals>& signals);
   // The window caches, one scale per distinct window length, refused up front when
@@ -234,7 +258,7 @@ class StyleDb {
   PairGroups pair_groups_;  // when the core blend reads them (grouped_)
   bool grouped_ = false;
   std::vector<ScaleIndex> scales_;
-  bool styled_dofs_dropped_ = false;  // build() let the styled clips' DOF values go
+  bool kept_spectra_ = false;  // some clips bring their spectra instead of their DOFs
   spectral::PowerSettings power_;
   TransferSettings built_;
   mutable std::mutex views_mutex_;  // guards views_
