@@ -117,7 +117,13 @@ Status StyleDb::keep_clips(std::vector<LibraryClip> clips) {
   for (const LibraryClip& c : clips) all.push_back(&c);
   for (const LibraryClip* c : usable_in_order(all, neutral_, style_)) {
     clips_.push_back(*c);
-    kept_spectra_ = kept_spectra_ || c->spectra != nullptr;
+    if (!c->spectra) continue;
+    // kept_extra_: the DOFs every kept clip holds beyond its layout.
+    if (!kept_spectra_) kept_extra_ = c->spectra->extra_layout;
+    std::erase_if(kept_extra_, [&](const motion::DofInfo& d) {
+      return std::find(c->spectra->extra_layout.begin(), c->spectra->extra_layout.end(), d) == c->spectra->extra_layout.end();
+    });
+    kept_spectra_ = true;
   }
   if (clips_.empty())
     return make_error(ErrorCode::not_found, "style '" + style_ + "' exists in no action that also has '" + neutral_ +
@@ -255,12 +261,7 @@ bool StyleDb::serves(const std::vector<motion::DofInfo>& dofs) const {
   auto has = [](const std::vector<motion::DofInfo>& in, const motion::DofInfo& d) {
     return std::find(in.begin(), in.end(), d) != in.end();
   };
-  for (const motion::DofInfo& d : dofs) {
-    if (has(layout_, d)) continue;
-    for (const LibraryClip& c : clips_)
-      if (c.spectra && !has(c.spectra->extra_layout, d)) return false;
-  }
-  return true;
+  return std::all_of(dofs.begin(), dofs.end(), [&](const motion::DofInfo& d) { return has(layout_, d) || has(kept_extra_, d); });
 }
 
 void StyleDb::align_pairs(const std::vector<DofSignals>& signals) {

@@ -259,6 +259,7 @@ class StyleDb {
   bool grouped_ = false;
   std::vector<ScaleIndex> scales_;
   bool kept_spectra_ = false;  // some clips bring their spectra instead of their DOFs
+  std::vector<motion::DofInfo> kept_extra_;  // the DOFs beyond the layout that all their KeptSpectra hold
   spectral::PowerSettings power_;
   TransferSettings built_;
   mutable std::mutex views_mutex_;  // guards views_
