@@ -345,11 +345,13 @@ class Fill {
       const auto from = style_database_clips(library_->clips(), report_.plan.neutral, style, g.skeleton);
       for (const transfer::LibraryClip* c : from) read->insert(c->id);
       l.layout = transfer::StyleDb::layout_of(from, report_.plan.neutral, style);
-      for (const WorkItem& it : g.items)
+      for (const WorkItem& it : g.items) {
+        if (it.target->motion->dofs == l.layout) continue;
         for (const motion::DofInfo& d : it.target->motion->dofs)
           if (std::find(l.layout.begin(), l.layout.end(), d) == l.layout.end() &&
               std::find(l.extra.begin(), l.extra.end(), d) == l.extra.end())
             l.extra.push_back(d);
+      }
     }
     return [this, on, read](std::span<transfer::LibraryClip* const> chunk) {
       for (const auto& [skeleton, layouts] : *on) {

@@ -67,7 +67,7 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   const bool large = neutral_bytes_ > blend_chunk_bytes_;
   if (blend && large)
     for (const transfer::PreparedTarget* t : targets)
-      if (t->motion->dofs != db_->layout() && db_->serves(t->motion->dofs))
+      if (t->motion->dofs != db_->layout())
         (void)db_->on_layout(t->motion->dofs, settings_.ratio_prior, *plans_);
   // A job the database refuses goes one by one, and each target reports the refusal.
   if (!blend || settings_.method != transfer::Method::core || !db_->check_settings(settings_).ok())
@@ -84,12 +84,10 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
   std::vector<std::optional<Result<transfer::ClipResult>>> results(n);
   std::vector<int> order;
   for (int i = 0; i < n; ++i) {
-    if (db_->serves(targets[i]->motion->dofs)) {
+    if (Status st = db_->check_dofs(targets[i]->motion->dofs); !st.ok())
+      results[i] = st.take_error();
+    else
       order.push_back(i);
-      continue;
-    }
-    results[i] = make_error(ErrorCode::internal, "stylize: the style database keeps no spectra on some of this target's "
-                                                 "DOFs, and has let go of the clips' DOFs it would need");
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return targets[a]->frame_count > targets[b]->frame_count; });
@@ -108,8 +106,7 @@ std::vector<Result<transfer::ClipResult>> StyleSynthesizer::run(
       const transfer::PreparedTarget& t = *targets[order[k]];
       motions.push_back(t.motion.get());
       // A spectrum of another shape is refused by stylize(); the blend does not read it.
-      const bool fits = t.spectrum && t.spectrum->n == t.frame_count && t.spectrum->present.size() == t.motion->dofs.size() &&
-                        t.spectrum->has_phases();
+      const bool fits = t.spectrum && t.spectrum->fits(t.frame_count, t.motion->dofs.size());
       own.push_back(fits ? t.spectrum.get() : nullptr);
     }
     const std::vector<transfer::CoreBlend> blends =

@@ -118,7 +118,7 @@ Status CoreTransferJob::validate() const {
       delta->dR.size() != D * static_cast<std::size_t>(bins) || (settings->ac != AcPolicy::eq5 && delta->ratio.size() != D))
     return internal("the style difference is not on the target's " + std::to_string(D) + " DOFs and " +
                     std::to_string(bins) + " bins");
-  if (target_spectrum && (target_spectrum->n != n || target_spectrum->present.size() != D || !target_spectrum->has_phases()))
+  if (target_spectrum && !target_spectrum->fits(n, D))
     return internal("the given target spectrum is not the target's, or has no phases");
   return {};
 }

@@ -8,6 +8,7 @@ namespace stylefill::transfer {
 
 void keep_spectra(std::span<LibraryClip* const> clips, const SpectraLayouts& on, spectral::FftPlans& plans, int threads) {
   for (const LibraryClip* c : clips) plans.prepare(c->motion->frame_count);
+  const auto shared = std::make_shared<const SpectraLayouts>(on);
   const int n = static_cast<int>(clips.size());
 #pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())
   {
@@ -19,8 +20,7 @@ void keep_spectra(std::span<LibraryClip* const> clips, const SpectraLayouts& on,
       if (!scratch) scratch.emplace(plans.max_length());
       // Without phases, as a database computes them (the same bits: clip_spectrum is per DOF).
       auto kept = std::make_shared<KeptSpectra>();
-      kept->layout = on.layout;
-      kept->extra_layout = on.extra;
+      kept->on = shared;
       kept->on_layout = clip_spectrum(m, on.layout, plans, *scratch, false);
       if (!on.extra.empty()) kept->extra = clip_spectrum(m, on.extra, plans, *scratch, false);
       auto shape = std::make_shared<motion::Motion>();

@@ -10,7 +10,8 @@ namespace {
 // The row of `dof` in a clip's kept spectra on the DOFs its database's layout lacks
 // (which hold it: StyleDb::serves).
 int kept_row(const KeptSpectra& kept, const motion::DofInfo& dof) {
-  return static_cast<int>(std::find(kept.extra_layout.begin(), kept.extra_layout.end(), dof) - kept.extra_layout.begin());
+  const std::vector<motion::DofInfo>& extra = kept.on->extra;
+  return static_cast<int>(std::find(extra.begin(), extra.end(), dof) - extra.begin());
 }
 
 }  // namespace
@@ -19,7 +20,7 @@ std::shared_ptr<const LayoutView> StyleDb::on_layout(const std::vector<motion::D
                                                      const spectral::FftPlans& plans) const {
   std::lock_guard<std::mutex> lock(views_mutex_);
   for (const auto& v : views_)
-    if (v->serves(dofs, ratio_prior)) return v;
+    if (v->dofs == dofs && (!v->groups.ratios || v->ratio_prior == ratio_prior)) return v;
   if (!serves(dofs)) return nullptr;
   auto view = std::make_shared<LayoutView>();
   view->dofs = dofs;

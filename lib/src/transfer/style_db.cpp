@@ -65,7 +65,7 @@ Result<std::shared_ptr<const StyleDb>> StyleDb::build(std::vector<LibraryClip> c
   if (uses_windows(settings.method) && db->kept_spectra_)
     return make_error(ErrorCode::internal, "a windowed style database needs its clips' DOFs, and some were let go");
   SF_TRY(db->check_clips(plans));
-  SF_TRY(db->make_spectra(plans, cache));
+  db->make_spectra(plans, cache);
   // Per-frame signals and DTW paths only for what reads them: the window caches, and
   // their DTW pairing. The core method reads whole-clip spectra only.
   const bool windowed = uses_windows(settings.method);
@@ -116,13 +116,13 @@ Status StyleDb::keep_clips(std::vector<LibraryClip> clips) {
   std::vector<const LibraryClip*> all;
   for (const LibraryClip& c : clips) all.push_back(&c);
   for (const LibraryClip* c : usable_in_order(all, neutral_, style_)) {
-    clips_.push_back(*c);
-    if (!c->spectra) continue;
+    clips_.push_back(std::move(clips[static_cast<std::size_t>(c - clips.data())]));
+    const LibraryClip& kept = clips_.back();
+    if (!kept.spectra) continue;
     // kept_extra_: the DOFs every kept clip holds beyond its layout.
-    if (!kept_spectra_) kept_extra_ = c->spectra->extra_layout;
-    std::erase_if(kept_extra_, [&](const motion::DofInfo& d) {
-      return std::find(c->spectra->extra_layout.begin(), c->spectra->extra_layout.end(), d) == c->spectra->extra_layout.end();
-    });
+    const std::vector<motion::DofInfo>& extra = kept.spectra->on->extra;
+    if (!kept_spectra_) kept_extra_ = extra;
+    std::erase_if(kept_extra_, [&](const motion::DofInfo& d) { return std::find(extra.begin(), extra.end(), d) == extra.end(); });
     kept_spectra_ = true;
   }
   if (clips_.empty())
@@ -148,12 +148,16 @@ Status StyleDb::check_clips(spectral::FftPlans& plans) {
   for (const auto& c : clips_)
     if (!same_reference(c.motion->reference))
       return make_error(ErrorCode::internal, "clip '" + c.name + "' was decomposed with another rotation reference");
-  // The layout: the first neutral clip's DOFs.
+  // The layout: the first neutral clip's DOFs (layout_of's rule, as keep_clips orders them).
   for (const auto& c : clips_)
     if (c.style == neutral_) {
       layout_ = c.motion->dofs;
       break;
     }
+  for (const LibraryClip& c : clips_)
+    if (c.spectra && c.spectra->on->layout != layout_)
+      return make_error(ErrorCode::internal, "clip '" + c.name + "' kept its spectra on another layout than its "
+                                             "style database's, and its DOFs were let go");
   const double fps = 1.0 / clips_.front().motion->frame_time;
   for (const auto& c : clips_) {
     if (std::abs(1.0 / c.motion->frame_time - fps) > 1e-6 * fps)
@@ -163,13 +167,9 @@ Status StyleDb::check_clips(spectral::FftPlans& plans) {
   return {};
 }
 
-Status StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache) {
+void StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache) {
   // Whole-clip spectra (the neutral clips' from the cache when it has them, a clip's kept
   // ones when its DOFs were let go) and power, clip by clip in parallel.
-  for (const LibraryClip& c : clips_)
-    if (c.spectra && c.spectra->layout != layout_)
-      return make_error(ErrorCode::internal, "clip '" + c.name + "' kept its spectra on another layout than its "
-                                             "style database's, and its DOFs were let go");
   const int C = static_cast<int>(clips_.size());
   spectra_.resize(C);
   clip_power_.resize(C);
@@ -179,7 +179,7 @@ Status StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cac
 #pragma omp for schedule(dynamic)
     for (int i = 0; i < C; ++i) {
       const LibraryClip& c = clips_[i];
-      const bool shared = cache && c.style == neutral_ && !c.spectra;
+      const bool shared = cache && c.style == neutral_;
       std::shared_ptr<const ClipSpectrum> s = c.spectra ? std::shared_ptr<const ClipSpectrum>(c.spectra, &c.spectra->on_layout)
                                               : shared  ? cache->find(c.motion, layout_)
                                                         : nullptr;
@@ -194,7 +194,6 @@ Status StyleDb::make_spectra(const spectral::FftPlans& plans, SpectrumCache* cac
       spectra_[i] = std::move(s);
     }
   }
-  return {};
 }
 
 void StyleDb::make_pairs(bool windowed) {
@@ -253,6 +252,13 @@ void StyleDb::group_pair_postures() {
       },
       ratios);
   grouped_ = true;
+}
+
+Status StyleDb::check_dofs(const std::vector<motion::DofInfo>& dofs) const {
+  if (serves(dofs)) return {};
+  return make_error(ErrorCode::internal, "stylize: the style database for '" + style_ +
+                                             "' keeps no spectra on some of this target's DOFs, and has let go of the "
+                                             "clips' DOFs it would need");
 }
 
 bool StyleDb::serves(const std::vector<motion::DofInfo>& dofs) const {

@@ -212,14 +212,10 @@ std::vector<CoreBlend> blend_core(std::span<const motion::Motion* const> targets
 Result<StylizeOutcome> stylize(const motion::Motion& target, const StyleDb& db, const TransferSettings& settings,
                                const spectral::FftPlans& plans, Workspace& workspace, const TargetAnalysis& analysis) {
   SF_TRY(db.check_settings(settings));
-  if (!db.serves(target.dofs))
-    return make_error(ErrorCode::internal, "stylize: the style database keeps no spectra on some of this target's DOFs, "
-                                           "and has let go of the clips' DOFs it would need");
+  SF_TRY(db.check_dofs(target.dofs));
   StylizeOutcome out{target, {}};
   // A spectrum of another shape cannot be the target's (its content is the caller's word).
-  if (analysis.spectrum && (analysis.spectrum->n != target.frame_count ||
-                            analysis.spectrum->present.size() != target.dofs.size() ||
-                            !analysis.spectrum->has_phases()))
+  if (analysis.spectrum && !analysis.spectrum->fits(target.frame_count, target.dofs.size()))
     return make_error(ErrorCode::internal,
                       "stylize: the given target spectrum does not have the target's length and DOFs, or its phases");
   if (settings.method == Method::core) {

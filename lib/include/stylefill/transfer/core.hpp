@@ -34,6 +34,9 @@ struct ClipSpectrum {
   std::vector<const double*> rows;
   // Whether phases(d) may be read: A holds every DOF's bins.
   bool has_phases() const { return rows.empty() && A.size() == present.size() * static_cast<std::size_t>(bins); }
+  // Whether this can be the own spectrum of a target of `frames` frames on `dofs` DOFs
+  // (what Eq. 5 rewrites): its length and DOF count, with phases.
+  bool fits(int frames, std::size_t dofs) const { return n == frames && present.size() == dofs && has_phases(); }
   std::span<const double> amplitudes(int d) const {
     return {rows.empty() ? R.data() + static_cast<std::size_t>(d) * bins : rows[static_cast<std::size_t>(d)],
             static_cast<std::size_t>(bins)};

@@ -26,11 +26,17 @@
 
 namespace stylefill::transfer {
 
+// The DOFs keep_spectra keeps a clip's spectra on: a database's layout
+// (StyleDb::layout_of), and the DOFs its targets have that the layout lacks.
+struct SpectraLayouts {
+  std::vector<motion::DofInfo> layout, extra;
+};
+
 // What a core blend reads of a clip whose DOFs were let go (keep_spectra): its
-// whole-clip spectra without phases on a database's layout, and on the DOFs its targets
-// have that the layout lacks (`extra_layout`, for the database's views; may be empty).
+// whole-clip spectra without phases on `on->layout`, and on `on->extra` (for the
+// database's views; may be empty).
 struct KeptSpectra {
-  std::vector<motion::DofInfo> layout, extra_layout;
+  std::shared_ptr<const SpectraLayouts> on;  // shared by the clips of one keep_spectra
   ClipSpectrum on_layout, extra;
 };
 
@@ -43,17 +49,11 @@ struct LibraryClip {
   std::string take;
   // Set when `motion` is the clip's shape only (skeleton, length, frame time, DOFs and
   // reference; no values): what keep_spectra kept of it instead.
-  std::shared_ptr<const KeptSpectra> spectra;
-};
-
-// The DOFs keep_spectra keeps a clip's spectra on: a database's layout
-// (StyleDb::layout_of), and the DOFs its targets have that the layout lacks.
-struct SpectraLayouts {
-  std::vector<motion::DofInfo> layout, extra;
+  std::shared_ptr<const KeptSpectra> spectra = nullptr;
 };
 
 // Replaces each clip's DOFs by their spectra on `on` (LibraryClip::spectra, the motion
-// kept as its shape), in parallel on `threads`: a fill's styled clips, so that a style's
+// kept as its shape), in parallel on `threads` (0: omp_get_max_threads()): a fill's styled clips, so that a style's
 // DOFs are never all held at once. Prepares `plans` for their lengths, so nothing else
 // may use `plans` meanwhile. A database built from such clips serves the core blend only
 // (StyleDb::check_settings).
@@ -114,7 +114,8 @@ class SpectrumCache;
 // The core blend's inputs on a DOF layout other than the database's: for a target whose
 // animated DOFs are not the layout's (a channel that stays still in the layout's clip
 // moves in the target). The numbers are clip_spectrum's and pair_delta's on `dofs`:
-// rows the layout has are the database's, the others computed. Amplitudes and means
+// rows the layout has are the database's, the others computed or a kept clip's
+// (KeptSpectra). Amplitudes and means
 // only (A is empty): the blend reads no phases of the database's clips.
 struct LayoutView {
   LayoutView() = default;
@@ -134,10 +135,6 @@ struct LayoutView {
   // (else `ratio_prior` changes nothing, and one view serves every prior); the postures
   // themselves are not kept.
   PairGroups groups;
-  // Whether this view is the one for a target on `target_dofs` with `prior`.
-  bool serves(const std::vector<motion::DofInfo>& target_dofs, double prior) const {
-    return dofs == target_dofs && (!groups.ratios || ratio_prior == prior);
-  }
 };
 
 class StyleDb {
@@ -223,6 +220,8 @@ class StyleDb {
   // go (keep_spectra); then when their kept spectra hold every DOF of `dofs` that the
   // layout lacks.
   bool serves(const std::vector<motion::DofInfo>& dofs) const;
+  // serves(dofs), as the error that refuses such a target.
+  Status check_dofs(const std::vector<motion::DofInfo>& dofs) const;
   // How many views on_layout has made so far.
   std::size_t layout_views() const {
     std::lock_guard<std::mutex> lock(views_mutex_);
@@ -236,7 +235,7 @@ class StyleDb {
   // posture for the windowed methods), and what the method reads of them.
   Status keep_clips(std::vector<LibraryClip> clips);
   Status check_clips(spectral::FftPlans& plans);
-  Status make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache);
+  void make_spectra(const spectral::FftPlans& plans, SpectrumCache* cache);
   void make_pairs(bool windowed);
   // Core blend: every pair's posture and ratio summed into its neutral clip's group.
   void group_pair_postures();
